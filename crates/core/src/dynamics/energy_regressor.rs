@@ -1,0 +1,57 @@
+//! Energy regressor: `h(q, qd)` with `h . pi = K + P`, split into kinetic and potential rows.
+//!
+//! For body `i` with twist `(v, w)` in its frame and world pose `(R_i, p_i)`:
+//! `K_i = 1/2 m |v|^2 + h . (v x w) + 1/2 w^T I_O w` and `P_i = -m g . p_i - h . (R_i^T g)`.
+
+use super::kinematics::{forward_kinematics, KinematicsWs};
+use super::rnea::RneaWs;
+use super::{check_len, check_ws, joint_axis, DynError};
+use crate::model::{Model, BASE, PARAMS_PER_BODY};
+
+/// Writes the kinetic-energy row into `kinetic` and the potential-energy row into `potential`
+/// (each of length `10 n`). Uses the kinematics workspace for poses and the velocity part of
+/// the Newton-Euler workspace for twists.
+pub fn energy_regressor(
+    model: &Model,
+    kin: &mut KinematicsWs,
+    rnea: &mut RneaWs,
+    q: &[f64],
+    qd: &[f64],
+    kinetic: &mut [f64],
+    potential: &mut [f64],
+) -> Result<(), DynError> {
+    let n = model.dof();
+    check_ws(rnea.v.len(), model)?;
+    check_len("qd", qd, n)?;
+    check_len("kinetic energy regressor", kinetic, PARAMS_PER_BODY * n)?;
+    check_len("potential energy regressor", potential, PARAMS_PER_BODY * n)?;
+    forward_kinematics(model, kin, q)?;
+    let g = model.gravity();
+    for i in 0..n {
+        let li = &kin.li[i];
+        let p = model.parents[i];
+        let vj = joint_axis(model, i).scale(qd[i]);
+        let v = if p == BASE { vj } else { li.inv_act_motion(&rnea.v[p]).add(&vj) };
+        rnea.v[i] = v;
+        let (vl, w) = (v.v, v.w);
+        let vxw = vl.cross(&w);
+        let k = &mut kinetic[PARAMS_PER_BODY * i..PARAMS_PER_BODY * (i + 1)];
+        k.copy_from_slice(&[
+            0.5 * vl.norm_squared(),
+            vxw.x,
+            vxw.y,
+            vxw.z,
+            0.5 * w.x * w.x,
+            w.x * w.y,
+            0.5 * w.y * w.y,
+            w.x * w.z,
+            w.y * w.z,
+            0.5 * w.z * w.z,
+        ]);
+        let o = &kin.o[i];
+        let gb = o.rot.transpose() * g;
+        let pp = &mut potential[PARAMS_PER_BODY * i..PARAMS_PER_BODY * (i + 1)];
+        pp.copy_from_slice(&[-g.dot(&o.trans), -gb.x, -gb.y, -gb.z, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    }
+    Ok(())
+}

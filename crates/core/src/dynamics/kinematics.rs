@@ -1,0 +1,91 @@
+//! Forward kinematics of every body and frame, and the geometric Jacobian of a frame.
+//!
+//! `oMi = oMparent * placement_i * exp(S_i q_i)`; a frame's pose is `oMi * placement_frame`.
+//! The Jacobian maps `qd` to the frame origin's linear velocity and the frame's angular
+//! velocity, both in world axes (Pinocchio's `LOCAL_WORLD_ALIGNED`), rows `(v, w)`.
+
+use nalgebra::{DMatrix, Vector3};
+
+use super::{check_len, check_mat, check_ws, joint_pose, DynError};
+use crate::model::{Model, BASE};
+use crate::spatial::Se3;
+
+/// Workspace of the kinematics family.
+#[derive(Clone, Debug)]
+pub struct KinematicsWs {
+    /// Pose of each body in its parent.
+    pub li: Vec<Se3>,
+    /// Pose of each body in the world.
+    pub o: Vec<Se3>,
+}
+
+impl KinematicsWs {
+    pub fn new(model: &Model) -> Self {
+        Self { li: vec![Se3::identity(); model.dof()], o: vec![Se3::identity(); model.dof()] }
+    }
+    /// World pose of body `i` after [`forward_kinematics`].
+    pub fn body_pose(&self, i: usize) -> &Se3 {
+        &self.o[i]
+    }
+}
+
+/// World poses of all bodies at `q`.
+pub fn forward_kinematics(model: &Model, ws: &mut KinematicsWs, q: &[f64]) -> Result<(), DynError> {
+    let n = model.dof();
+    check_ws(ws.o.len(), model)?;
+    check_len("q", q, n)?;
+    for i in 0..n {
+        let li = joint_pose(model, i, q[i]);
+        ws.li[i] = li;
+        let p = model.parents[i];
+        ws.o[i] = if p == BASE { li } else { ws.o[p].compose(&li) };
+    }
+    Ok(())
+}
+
+/// World pose of frame `frame` (needs [`forward_kinematics`] first).
+pub fn frame_pose(model: &Model, ws: &KinematicsWs, frame: usize) -> Se3 {
+    let f = &model.frames()[frame];
+    if f.body == BASE {
+        f.placement
+    } else {
+        ws.o[f.body].compose(&f.placement)
+    }
+}
+
+/// Geometric Jacobian of frame `frame` (needs [`forward_kinematics`] first), `6 x n`.
+pub fn frame_jacobian(model: &Model, ws: &KinematicsWs, frame: usize, jac: &mut DMatrix<f64>) -> Result<(), DynError> {
+    let n = model.dof();
+    check_mat("jacobian", jac, 6, n)?;
+    jac.fill(0.0);
+    let f = &model.frames()[frame];
+    if f.body == BASE {
+        return Ok(());
+    }
+    let p = frame_pose(model, ws, frame).trans;
+    let mut j = f.body;
+    while j != BASE {
+        let o = &ws.o[j];
+        let u: Vector3<f64> = o.rot * model.axes[j];
+        if model.prismatic[j] {
+            jac.fixed_view_mut::<3, 1>(0, j).copy_from(&u);
+        } else {
+            let lin = u.cross(&(p - o.trans));
+            jac.fixed_view_mut::<3, 1>(0, j).copy_from(&lin);
+            jac.fixed_view_mut::<3, 1>(3, j).copy_from(&u);
+        }
+        j = model.parents[j];
+    }
+    Ok(())
+}
+
+/// Convenience: world position of the model's tip frame at `q`.
+pub fn tip_position(model: &Model, ws: &mut KinematicsWs, q: &[f64]) -> Result<Vector3<f64>, DynError> {
+    forward_kinematics(model, ws, q)?;
+    Ok(frame_pose(model, ws, model.tip_frame()).trans)
+}
+
+/// Checks `q` has the model's size (used by callers that skip [`forward_kinematics`]).
+pub fn check_q(model: &Model, q: &[f64]) -> Result<(), DynError> {
+    check_len("q", q, model.dof())
+}

@@ -1,0 +1,103 @@
+//! Rigid-body algorithms on a [`Model`](crate::model::Model), one per file.
+//!
+//! Every hot function takes `&Model`, a preallocated workspace of its family and caller
+//! buffers, and allocates nothing. Joint order, `q`, `qd`, `qdd` and `tau` follow the model's
+//! body order; matrices are `nalgebra::DMatrix` sized by the caller (`n x n`, `6 x n`,
+//! `n x 10 n`). Sizes are checked and reported as [`DynError::Dimension`].
+//!
+//! Equations follow Featherstone, *Rigid Body Dynamics Algorithms* (2008), with spatial
+//! vectors ordered `(linear, angular)` as in Pinocchio.
+
+pub mod aba;
+pub mod base_parameters;
+pub mod coriolis;
+pub mod crba;
+pub mod energy;
+pub mod energy_regressor;
+pub mod kinematics;
+pub mod regressor;
+pub mod rnea;
+pub mod thesis_closed_form;
+pub mod thesis_kinematics;
+mod workspace;
+
+pub use aba::aba;
+pub use base_parameters::BaseParameters;
+pub use coriolis::coriolis_matrix;
+pub use crba::crba;
+pub use energy::{kinetic_energy, potential_energy};
+pub use energy_regressor::energy_regressor;
+pub use kinematics::{forward_kinematics, frame_jacobian, frame_pose};
+pub use regressor::joint_torque_regressor;
+pub use rnea::{gravity_torque, nonlinear_effects, rnea};
+pub use workspace::Workspace;
+
+use thiserror::Error;
+
+use crate::model::Model;
+use crate::spatial::{axis_angle, Motion, Se3};
+
+/// Errors of the dynamics algorithms.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum DynError {
+    #[error("{what} has size {got}, expected {expected}")]
+    Dimension { what: &'static str, got: String, expected: String },
+    #[error("{what}: the articulated inertia of joint '{joint}' is {value:e}, expected > 0 (singular mass matrix)")]
+    Singular { what: &'static str, joint: String, value: f64 },
+    #[error("workspace was made for a model with {got} dof, this model has {expected}")]
+    Workspace { got: usize, expected: usize },
+}
+
+#[inline]
+pub(crate) fn check_len(what: &'static str, v: &[f64], n: usize) -> Result<(), DynError> {
+    if v.len() != n {
+        return Err(DynError::Dimension { what, got: v.len().to_string(), expected: n.to_string() });
+    }
+    Ok(())
+}
+
+#[inline]
+pub(crate) fn check_mat(what: &'static str, m: &nalgebra::DMatrix<f64>, r: usize, c: usize) -> Result<(), DynError> {
+    if m.nrows() != r || m.ncols() != c {
+        return Err(DynError::Dimension { what, got: format!("{}x{}", m.nrows(), m.ncols()), expected: format!("{r}x{c}") });
+    }
+    Ok(())
+}
+
+#[inline]
+pub(crate) fn check_ws(n_ws: usize, model: &Model) -> Result<(), DynError> {
+    if n_ws != model.dof() {
+        return Err(DynError::Workspace { got: n_ws, expected: model.dof() });
+    }
+    Ok(())
+}
+
+/// Pose of body `i` in its parent's frame at joint position `q`.
+#[inline]
+pub(crate) fn joint_pose(model: &Model, i: usize, q: f64) -> Se3 {
+    let p = &model.placements[i];
+    let u = &model.axes[i];
+    if model.prismatic[i] {
+        Se3 { rot: p.rot, trans: p.rot * (u * q) + p.trans }
+    } else {
+        Se3 { rot: p.rot * axis_angle(u, q), trans: p.trans }
+    }
+}
+
+/// Motion subspace of joint `i` (a unit twist in body `i`'s frame).
+#[inline]
+pub(crate) fn joint_axis(model: &Model, i: usize) -> Motion {
+    let u = model.axes[i];
+    if model.prismatic[i] {
+        Motion { v: u, w: nalgebra::Vector3::zeros() }
+    } else {
+        Motion { v: nalgebra::Vector3::zeros(), w: u }
+    }
+}
+
+/// Spatial acceleration of the base that stands for gravity (`-g`, Featherstone's trick).
+#[inline]
+pub(crate) fn base_acceleration(model: &Model) -> Motion {
+    Motion { v: -model.gravity(), w: nalgebra::Vector3::zeros() }
+}

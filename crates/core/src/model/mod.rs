@@ -1,0 +1,341 @@
+//! Kinematic trees of rigid bodies: an immutable, validated structure whose inertial
+//! parameters (and payloads) can change at run time without rebuilding it.
+//!
+//! Each movable joint moves exactly one body; fixed joints are merged into their parent by
+//! the loaders. Bodies are stored in topological order (a parent before its children), and
+//! this order is the joint order used everywhere: in `q`, in `tau`, in the rows of every
+//! matrix and in the parameter vector `pi` (10 entries per body, see [`Inertia`]).
+
+mod builder;
+pub mod builtin;
+pub mod dh;
+mod inertia;
+mod payload;
+
+pub use builder::{JointSpec, ModelBuilder};
+pub use inertia::{Inertia, PARAMETER_NAMES, PARAMS_PER_BODY};
+pub use payload::Payload;
+
+use nalgebra::Vector3;
+use thiserror::Error;
+
+use crate::spatial::Se3;
+
+/// Index of a body (and of the joint that moves it).
+pub type BodyId = usize;
+/// Marks "no parent": the body hangs from the fixed base.
+pub const BASE: usize = usize::MAX;
+
+/// How a joint moves its body.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the axis, within limits.
+    Revolute,
+    /// Rotation about the axis without limits; `q` is an angle.
+    Continuous,
+    /// Translation along the axis.
+    Prismatic,
+}
+
+impl JointKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
+        }
+    }
+    pub fn is_prismatic(self) -> bool {
+        self == JointKind::Prismatic
+    }
+}
+
+/// Optional joint limits (position in rad or m, velocity, effort).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointLimits {
+    pub lower: Option<f64>,
+    pub upper: Option<f64>,
+    pub velocity: Option<f64>,
+    pub effort: Option<f64>,
+}
+
+/// Per-joint friction, kept apart from the rigid-body terms: `tau_f = viscous qd + coulomb sign(qd)`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Friction {
+    /// N m s / rad (or N s / m).
+    pub viscous: f64,
+    /// N m (or N).
+    pub coulomb: f64,
+}
+
+/// A movable joint and the body it moves.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    /// Name of the body (URDF link) this joint moves.
+    pub body: String,
+    pub kind: JointKind,
+    /// Parent body, or [`BASE`].
+    pub parent: usize,
+    /// Pose of the joint frame in the parent body's frame at `q = 0`.
+    pub placement: Se3,
+    /// Unit axis in the joint frame.
+    pub axis: Vector3<f64>,
+    pub limits: JointLimits,
+    pub friction: Friction,
+}
+
+/// A named frame rigidly attached to a body (or to the base when `body` is [`BASE`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    pub name: String,
+    pub body: usize,
+    /// Pose of the frame in the body frame.
+    pub placement: Se3,
+}
+
+/// Errors of model construction and modification.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ModelError {
+    #[error("body '{body}': {reason}")]
+    InvalidInertia { body: String, reason: String },
+    #[error("{what} '{name}' is defined twice: names must be unique")]
+    DuplicateName { what: &'static str, name: String },
+    #[error("joint '{joint}': parent body index {parent} is not an earlier body (bodies must be added parent first)")]
+    BadParent { joint: String, parent: usize },
+    #[error("joint '{joint}': axis {axis:?} has zero length, expected a non-zero vector")]
+    ZeroAxis { joint: String, axis: [f64; 3] },
+    #[error("{field} is {value}, expected {expected}")]
+    InvalidValue { field: String, value: String, expected: String },
+    #[error("model '{model}' has no movable joint")]
+    NoJoints { model: String },
+    #[error("no {what} named '{name}' (known: {known})")]
+    Unknown { what: &'static str, name: String, known: String },
+    #[error("{what} has {got} entries, expected {expected}")]
+    Length { what: String, got: usize, expected: usize },
+}
+
+/// A validated kinematic tree with its current inertial parameters.
+#[derive(Clone, Debug)]
+pub struct Model {
+    name: String,
+    joints: Vec<Joint>,
+    frames: Vec<Frame>,
+    tip: usize,
+    gravity: Vector3<f64>,
+    /// The bodies' own inertias (without payloads).
+    own: Vec<Inertia>,
+    payloads: Vec<Payload>,
+    /// Accept bodies that violate the triangle inequalities (published data sets do), noting
+    /// them in `warnings` instead of failing.
+    lenient: bool,
+    warnings: Vec<String>,
+    // Hot, derived arrays (struct of arrays for the recursive algorithms).
+    pub(crate) parents: Vec<usize>,
+    pub(crate) placements: Vec<Se3>,
+    pub(crate) axes: Vec<Vector3<f64>>,
+    pub(crate) prismatic: Vec<bool>,
+    /// `support[a * n + b]`: body `a` is `b` or one of its ancestors.
+    pub(crate) support: Vec<bool>,
+    /// Effective inertia of each body: own plus attached payloads.
+    pub(crate) inertias: Vec<Inertia>,
+}
+
+impl Model {
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    /// Number of degrees of freedom (= movable joints = bodies).
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+    /// Length of the full inertial parameter vector `pi`.
+    pub fn n_parameters(&self) -> usize {
+        PARAMS_PER_BODY * self.dof()
+    }
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+    pub fn joint_names(&self) -> Vec<&str> {
+        self.joints.iter().map(|j| j.name.as_str()).collect()
+    }
+    pub fn joint_index(&self, name: &str) -> Result<usize, ModelError> {
+        self.joints.iter().position(|j| j.name == name).ok_or_else(|| ModelError::Unknown {
+            what: "joint",
+            name: name.into(),
+            known: self.joint_names().join(", "),
+        })
+    }
+    /// Index of the body named `name` (a joint name also works).
+    pub fn body_index(&self, name: &str) -> Result<usize, ModelError> {
+        self.joints.iter().position(|j| j.body == name || j.name == name).ok_or_else(|| ModelError::Unknown {
+            what: "body",
+            name: name.into(),
+            known: self.joints.iter().map(|j| j.body.as_str()).collect::<Vec<_>>().join(", "),
+        })
+    }
+    pub fn parent(&self, body: usize) -> usize {
+        self.parents[body]
+    }
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+    pub fn frame_index(&self, name: &str) -> Result<usize, ModelError> {
+        self.frames.iter().position(|f| f.name == name).ok_or_else(|| ModelError::Unknown {
+            what: "frame",
+            name: name.into(),
+            known: self.frames.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", "),
+        })
+    }
+    /// The frame whose origin is "the tip" (end effector) for tip-path errors and IK.
+    pub fn tip_frame(&self) -> usize {
+        self.tip
+    }
+    pub fn gravity(&self) -> Vector3<f64> {
+        self.gravity
+    }
+    pub fn set_gravity(&mut self, g: Vector3<f64>) -> Result<(), ModelError> {
+        if !(g.x.is_finite() && g.y.is_finite() && g.z.is_finite()) {
+            return Err(ModelError::InvalidValue {
+                field: "gravity".into(),
+                value: format!("{:?}", [g.x, g.y, g.z]),
+                expected: "three finite numbers (m/s^2)".into(),
+            });
+        }
+        self.gravity = g;
+        Ok(())
+    }
+    /// Consistency notes accepted at construction (see [`ModelBuilder::allow_triangle_violations`]).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+    fn validate_inertia(&self, body: &str, inertia: &Inertia) -> Result<(), ModelError> {
+        if self.lenient {
+            inertia.validate_basic(body)
+        } else {
+            inertia.validate(body)
+        }
+    }
+    /// Effective inertia of body `i` (own + payloads).
+    pub fn inertia(&self, i: usize) -> &Inertia {
+        &self.inertias[i]
+    }
+    /// Own inertia of body `i`, without payloads.
+    pub fn own_inertia(&self, i: usize) -> &Inertia {
+        &self.own[i]
+    }
+    /// Is `a` an ancestor of `b` or `b` itself?
+    #[inline]
+    pub fn supports(&self, a: usize, b: usize) -> bool {
+        self.support[a * self.dof() + b]
+    }
+
+    /// The full parameter vector `pi` (effective: own + payloads), 10 per body.
+    pub fn parameters(&self) -> Vec<f64> {
+        let mut p = vec![0.0; self.n_parameters()];
+        self.write_parameters(&mut p);
+        p
+    }
+    pub fn write_parameters(&self, out: &mut [f64]) {
+        for (i, inertia) in self.inertias.iter().enumerate() {
+            inertia.write_parameters(&mut out[PARAMS_PER_BODY * i..PARAMS_PER_BODY * (i + 1)]);
+        }
+    }
+    /// Sets the effective parameters to `pi` (payloads stay attached; the bodies' own
+    /// inertias absorb the difference). Each body's result must be physically consistent.
+    pub fn set_parameters(&mut self, pi: &[f64]) -> Result<(), ModelError> {
+        if pi.len() != self.n_parameters() {
+            return Err(ModelError::Length { what: "parameter vector".into(), got: pi.len(), expected: self.n_parameters() });
+        }
+        for i in 0..self.dof() {
+            let eff = Inertia::from_parameters(&pi[PARAMS_PER_BODY * i..PARAMS_PER_BODY * (i + 1)]);
+            self.validate_inertia(&self.joints[i].body, &eff)?;
+        }
+        for i in 0..self.dof() {
+            let eff = Inertia::from_parameters(&pi[PARAMS_PER_BODY * i..PARAMS_PER_BODY * (i + 1)]);
+            self.own[i] = eff.sub(&self.payload_sum(i));
+        }
+        self.refresh_inertias();
+        Ok(())
+    }
+    /// Sets body `i`'s own inertia (payloads stay attached).
+    pub fn set_body_inertia(&mut self, i: usize, inertia: Inertia) -> Result<(), ModelError> {
+        self.check_body(i)?;
+        self.validate_inertia(&self.joints[i].body, &inertia.add(&self.payload_sum(i)))?;
+        self.own[i] = inertia;
+        self.refresh_inertias();
+        Ok(())
+    }
+    /// Attaches a payload; returns its index in [`Model::payloads`].
+    pub fn attach_payload(&mut self, payload: Payload) -> Result<usize, ModelError> {
+        self.check_body(payload.body)?;
+        payload.inertia.validate(&payload.name)?;
+        if self.payloads.iter().any(|p| p.name == payload.name) {
+            return Err(ModelError::DuplicateName { what: "payload", name: payload.name });
+        }
+        self.payloads.push(payload);
+        self.refresh_inertias();
+        Ok(self.payloads.len() - 1)
+    }
+    /// Detaches the payload named `name` and returns it.
+    pub fn detach_payload(&mut self, name: &str) -> Result<Payload, ModelError> {
+        let k = self.payloads.iter().position(|p| p.name == name).ok_or_else(|| ModelError::Unknown {
+            what: "payload",
+            name: name.into(),
+            known: self.payloads.iter().map(|p| p.name.as_str()).collect::<Vec<_>>().join(", "),
+        })?;
+        let p = self.payloads.remove(k);
+        self.refresh_inertias();
+        Ok(p)
+    }
+    pub fn payloads(&self) -> &[Payload] {
+        &self.payloads
+    }
+    /// Friction torque `viscous qd + coulomb sign(qd)` per joint (`sign(0) = 0`).
+    pub fn friction_torque(&self, qd: &[f64], out: &mut [f64]) {
+        for ((o, j), &v) in out.iter_mut().zip(&self.joints).zip(qd) {
+            let s = if v > 0.0 {
+                1.0
+            } else if v < 0.0 {
+                -1.0
+            } else {
+                0.0
+            };
+            *o = j.friction.viscous * v + j.friction.coulomb * s;
+        }
+    }
+    pub fn set_friction(&mut self, joint: usize, f: Friction) -> Result<(), ModelError> {
+        self.check_body(joint)?;
+        for (what, v) in [("viscous", f.viscous), ("coulomb", f.coulomb)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ModelError::InvalidValue {
+                    field: format!("joint '{}' friction.{what}", self.joints[joint].name),
+                    value: v.to_string(),
+                    expected: "a finite number >= 0".into(),
+                });
+            }
+        }
+        self.joints[joint].friction = f;
+        Ok(())
+    }
+
+    fn check_body(&self, i: usize) -> Result<(), ModelError> {
+        if i >= self.dof() {
+            return Err(ModelError::InvalidValue {
+                field: "body index".into(),
+                value: i.to_string(),
+                expected: format!("< {}", self.dof()),
+            });
+        }
+        Ok(())
+    }
+    fn payload_sum(&self, i: usize) -> Inertia {
+        self.payloads.iter().filter(|p| p.body == i).fold(Inertia::zero(), |acc, p| acc.add(&p.inertia))
+    }
+    fn refresh_inertias(&mut self) {
+        for i in 0..self.dof() {
+            self.inertias[i] = self.own[i].add(&self.payload_sum(i));
+        }
+    }
+}
