@@ -55,15 +55,18 @@ pub fn frame_pose(model: &Model, ws: &KinematicsWs, frame: usize) -> Se3 {
 
 /// Geometric Jacobian of frame `frame` (needs [`forward_kinematics`] first), `6 x n`.
 pub fn frame_jacobian(model: &Model, ws: &KinematicsWs, frame: usize, jac: &mut DMatrix<f64>) -> Result<(), DynError> {
+    let f = &model.frames()[frame];
+    let p = frame_pose(model, ws, frame).trans;
+    point_jacobian(model, ws, f.body, &p, jac)
+}
+
+/// Jacobian of a point `p` (world coordinates) rigidly attached to body `body`: rows are the
+/// point's linear velocity and the body's angular velocity, in world axes.
+pub fn point_jacobian(model: &Model, ws: &KinematicsWs, body: usize, p: &Vector3<f64>, jac: &mut DMatrix<f64>) -> Result<(), DynError> {
     let n = model.dof();
     check_mat("jacobian", jac, 6, n)?;
     jac.fill(0.0);
-    let f = &model.frames()[frame];
-    if f.body == BASE {
-        return Ok(());
-    }
-    let p = frame_pose(model, ws, frame).trans;
-    let mut j = f.body;
+    let mut j = body;
     while j != BASE {
         let o = &ws.o[j];
         let u: Vector3<f64> = o.rot * model.axes[j];

@@ -210,6 +210,11 @@ impl Model {
     pub fn warnings(&self) -> &[String] {
         &self.warnings
     }
+    /// Adds consistency notes (loaders use this for what the model cannot represent).
+    pub fn with_warnings(mut self, w: Vec<String>) -> Self {
+        self.warnings.extend(w);
+        self
+    }
     fn validate_inertia(&self, body: &str, inertia: &Inertia) -> Result<(), ModelError> {
         if self.lenient {
             inertia.validate_basic(body)
