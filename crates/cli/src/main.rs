@@ -1,1 +1,83 @@
-fn main() {}
+//! `sacm`: switching adaptive control of manipulators, command line.
+
+mod bench;
+mod dynamics_cmd;
+mod model_cmd;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "sacm", version, about = "Switching adaptive control of manipulators: models, dynamics and benchmarks")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Inspect models (built-in names, .urdf files, DH .toml files).
+    Model {
+        #[command(subcommand)]
+        command: ModelCommand,
+    },
+    /// Evaluate every dynamics quantity at the states of a JSON file.
+    Dynamics(dynamics_cmd::DynamicsArgs),
+    /// Measure speed.
+    Bench {
+        #[command(subcommand)]
+        command: BenchCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum ModelCommand {
+    /// Print joints, bodies, masses, parameter and base-parameter counts.
+    Show(model_cmd::ShowArgs),
+    /// Name the built-in models.
+    List,
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// ns per call of rnea, crba, aba, regressor, fk and jacobian (median over repetitions of
+    /// one pass over N random states).
+    Dynamics(bench::BenchArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Model { command: ModelCommand::Show(a) } => model_cmd::show(&a),
+        Command::Model { command: ModelCommand::List } => {
+            model_cmd::list();
+            Ok(())
+        }
+        Command::Dynamics(a) => dynamics_cmd::run(&a),
+        Command::Bench { command: BenchCommand::Dynamics(a) } => bench::run(&a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    }
+}
+
+/// Errors of the command line: wrapped, not stringified, from the layers below.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error(transparent)]
+    Load(#[from] sacm_io::LoadError),
+    #[error(transparent)]
+    Model(#[from] sacm_core::ModelError),
+    #[error(transparent)]
+    Dynamics(#[from] sacm_core::dynamics::DynError),
+    #[error("cannot write '{path}': {source}")]
+    Write { path: String, source: std::io::Error },
+    #[error("{field} is {value}, expected {expected}")]
+    Arg { field: String, value: String, expected: String },
+}
+
+/// Loads the model named on the command line, with its locks.
+pub fn load(model: &str, locks: &[String]) -> Result<sacm_core::Model, CliError> {
+    let locks = locks.iter().map(|s| sacm_io::parse_lock(s)).collect::<Result<Vec<_>, _>>()?;
+    Ok(sacm_io::load_model(model, &locks)?)
+}

@@ -1,63 +1,61 @@
 //! Composite rigid-body algorithm: the joint-space mass matrix `M(q)`.
 //!
-//! Featherstone 2008, Table 6.2: composite inertias `Ic_p += pXi* Ic_i iXp`, then
-//! `F = Ic_i S_i`, `M_ii = S_i^T F`, and `M_ji = S_j^T (jXi* F)` up the ancestors of `i`.
-//! Both triangles are written.
+//! Featherstone 2008, Table 6.2, evaluated in world coordinates (as Pinocchio does): with
+//! world joint axes `S_i` and world inertias `I_i`, composite inertias accumulate by plain
+//! addition, `Ic_p += Ic_i`, and `M_ji = S_j^T (Ic_i S_i)` for `j` an ancestor of `i` (or
+//! `i` itself). Both triangles are written; entries of bodies on different branches are 0.
 
 use nalgebra::DMatrix;
 
 use super::{check_len, check_mat, check_ws, joint_axis, joint_pose, DynError};
 use crate::model::{Inertia, Model, BASE};
-use crate::spatial::Se3;
+use crate::spatial::{Motion, Se3};
 
 /// Workspace of the composite-inertia family.
 #[derive(Clone, Debug)]
 pub struct CrbaWs {
-    pub li: Vec<Se3>,
+    /// World pose of each body.
+    pub o: Vec<Se3>,
+    /// World joint axes.
+    pub s: Vec<Motion>,
+    /// Composite inertias in world coordinates.
     pub ic: Vec<Inertia>,
 }
 
 impl CrbaWs {
     pub fn new(model: &Model) -> Self {
-        Self { li: vec![Se3::identity(); model.dof()], ic: vec![Inertia::zero(); model.dof()] }
+        let n = model.dof();
+        Self { o: vec![Se3::identity(); n], s: vec![Motion::zero(); n], ic: vec![Inertia::zero(); n] }
     }
 }
 
 /// Mass matrix `M(q)` into `m` (`n x n`, symmetric, both triangles written).
 pub fn crba(model: &Model, ws: &mut CrbaWs, q: &[f64], m: &mut DMatrix<f64>) -> Result<(), DynError> {
     let n = model.dof();
-    check_ws(ws.li.len(), model)?;
+    check_ws(ws.o.len(), model)?;
     check_len("q", q, n)?;
     check_mat("mass matrix", m, n, n)?;
     for i in 0..n {
-        ws.li[i] = joint_pose(model, i, q[i]);
-        ws.ic[i] = model.inertias[i];
+        let li = joint_pose(model, i, q[i]);
+        let p = model.parents[i];
+        let o = if p == BASE { li } else { ws.o[p].compose(&li) };
+        ws.s[i] = o.act_motion(&joint_axis(model, i));
+        ws.ic[i] = model.inertias[i].transformed(&o);
+        ws.o[i] = o;
     }
-    // Composite inertias and the rows of M, leaves first.
+    let data = m.as_mut_slice();
     for i in (0..n).rev() {
-        let mut f = ws.ic[i].mul_motion(&joint_axis(model, i));
-        m[(i, i)] = joint_axis(model, i).dot(&f);
-        let mut j = i;
-        while model.parents[j] != BASE {
-            f = ws.li[j].act_force(&f);
-            j = model.parents[j];
-            let mji = joint_axis(model, j).dot(&f);
-            m[(j, i)] = mji;
-            m[(i, j)] = mji;
+        let f = ws.ic[i].mul_motion(&ws.s[i]);
+        // Column-major storage: entry (r, c) at r + c n.
+        for j in 0..n {
+            let v = if model.supports(j, i) { ws.s[j].dot(&f) } else if model.supports(i, j) { continue } else { 0.0 };
+            data[j + i * n] = v;
+            data[i + j * n] = v;
         }
         let p = model.parents[i];
         if p != BASE {
-            let t = ws.ic[i].transformed(&ws.li[i]);
-            ws.ic[p] = ws.ic[p].add(&t);
-        }
-    }
-    // Entries between bodies on different branches are zero.
-    for i in 0..n {
-        for j in 0..i {
-            if !model.supports(j, i) {
-                m[(i, j)] = 0.0;
-                m[(j, i)] = 0.0;
-            }
+            let c = ws.ic[i];
+            ws.ic[p] = ws.ic[p].add(&c);
         }
     }
     Ok(())

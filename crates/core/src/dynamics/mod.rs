@@ -34,7 +34,9 @@ pub use workspace::Workspace;
 
 use thiserror::Error;
 
-use crate::model::Model;
+use nalgebra::Matrix3;
+
+use crate::model::{AxisKind, Model};
 use crate::spatial::{axis_angle, Motion, Se3};
 
 /// Errors of the dynamics algorithms.
@@ -74,15 +76,32 @@ pub(crate) fn check_ws(n_ws: usize, model: &Model) -> Result<(), DynError> {
 }
 
 /// Pose of body `i` in its parent's frame at joint position `q`.
-#[inline]
+#[inline(always)]
 pub(crate) fn joint_pose(model: &Model, i: usize, q: f64) -> Se3 {
     let p = &model.placements[i];
     let u = &model.axes[i];
     if model.prismatic[i] {
-        Se3 { rot: p.rot, trans: p.rot * (u * q) + p.trans }
-    } else {
-        Se3 { rot: p.rot * axis_angle(u, q), trans: p.trans }
+        return Se3 { rot: p.rot, trans: p.rot * (u * q) + p.trans };
     }
+    let r = &p.rot;
+    let (c0, c1, c2) = (r.column(0).into_owned(), r.column(1).into_owned(), r.column(2).into_owned());
+    // P R(q) column by column for coordinate axes: R(q) about -e is R(-q) about e.
+    let rot = match model.axis_kind[i] {
+        AxisKind::Z(sign) => {
+            let (s, c) = (sign * q).sin_cos();
+            Matrix3::from_columns(&[c0 * c + c1 * s, c1 * c - c0 * s, c2])
+        }
+        AxisKind::X(sign) => {
+            let (s, c) = (sign * q).sin_cos();
+            Matrix3::from_columns(&[c0, c1 * c + c2 * s, c2 * c - c1 * s])
+        }
+        AxisKind::Y(sign) => {
+            let (s, c) = (sign * q).sin_cos();
+            Matrix3::from_columns(&[c0 * c - c2 * s, c1, c0 * s + c2 * c])
+        }
+        AxisKind::General => r * axis_angle(u, q),
+    };
+    Se3 { rot, trans: p.trans }
 }
 
 /// Motion subspace of joint `i` (a unit twist in body `i`'s frame).

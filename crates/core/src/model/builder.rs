@@ -188,6 +188,7 @@ impl ModelBuilder {
         let placements = joints.iter().map(|j| j.placement).collect();
         let axes = joints.iter().map(|j| j.axis).collect();
         let prismatic = joints.iter().map(|j| j.kind == JointKind::Prismatic).collect();
+        let axis_kind = joints.iter().map(|j| super::AxisKind::of(&j.axis)).collect();
         let mut support = vec![false; n * n];
         for b in 0..n {
             let mut k = b;
@@ -211,6 +212,7 @@ impl ModelBuilder {
             placements,
             axes,
             prismatic,
+            axis_kind,
             support,
         })
     }

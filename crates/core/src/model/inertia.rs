@@ -115,13 +115,22 @@ impl Inertia {
     /// the parent's origin in parent coordinates.
     #[inline]
     pub fn transformed(&self, x: &Se3) -> Inertia {
+        // I' = R I R^T + 2 (p.h') 1 - h' p^T - p h'^T + m (|p|^2 1 - p p^T), with h' = R h
+        // (parallel-axis theorem for a shift by p of a body whose first moment is h').
         let r = &x.rot;
         let p = &x.trans;
         let h_r = r * self.h;
-        let i_r = r * self.i_o * r.transpose();
-        let sp = skew(p);
-        let sh = skew(&h_r);
-        Inertia { mass: self.mass, h: h_r + p * self.mass, i_o: i_r - sp * sh - sh * sp - sp * sp * self.mass }
+        let a = r * self.i_o;
+        let m = self.mass;
+        let ph = 2.0 * p.dot(&h_r);
+        let pp = m * p.norm_squared();
+        let e = |i: usize, j: usize| {
+            let rir = a[(i, 0)] * r[(j, 0)] + a[(i, 1)] * r[(j, 1)] + a[(i, 2)] * r[(j, 2)];
+            let d = if i == j { ph + pp } else { 0.0 };
+            rir + d - h_r[i] * p[j] - p[i] * h_r[j] - m * p[i] * p[j]
+        };
+        let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+        Inertia { mass: m, h: h_r + p * m, i_o: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) }
     }
 
     /// Spatial momentum `I v` (the wrench `I a` when `m` is an acceleration).

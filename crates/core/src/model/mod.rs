@@ -68,6 +68,31 @@ pub struct Friction {
     pub coulomb: f64,
 }
 
+/// Which coordinate axis (with sign) a joint axis is, if any; the rotation `R(q)` about it is
+/// then formed column by column instead of by Rodrigues' formula.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum AxisKind {
+    X(f64),
+    Y(f64),
+    Z(f64),
+    General,
+}
+
+impl AxisKind {
+    pub(crate) fn of(u: &Vector3<f64>) -> Self {
+        let exact = |a: f64, b: f64, c: f64| a.abs() == 1.0 && b == 0.0 && c == 0.0;
+        if exact(u.x, u.y, u.z) {
+            AxisKind::X(u.x)
+        } else if exact(u.y, u.x, u.z) {
+            AxisKind::Y(u.y)
+        } else if exact(u.z, u.x, u.y) {
+            AxisKind::Z(u.z)
+        } else {
+            AxisKind::General
+        }
+    }
+}
+
 /// A movable joint and the body it moves.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Joint {
@@ -136,6 +161,8 @@ pub struct Model {
     pub(crate) placements: Vec<Se3>,
     pub(crate) axes: Vec<Vector3<f64>>,
     pub(crate) prismatic: Vec<bool>,
+    /// Axis-aligned joints take a cheaper rotation.
+    pub(crate) axis_kind: Vec<AxisKind>,
     /// `support[a * n + b]`: body `a` is `b` or one of its ancestors.
     pub(crate) support: Vec<bool>,
     /// Effective inertia of each body: own plus attached payloads.
