@@ -24,16 +24,27 @@ pub struct DynamicsArgs {
 }
 
 fn rows(m: &DMatrix<f64>) -> Value {
-    Value::from((0..m.nrows()).map(|i| m.row(i).iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>())
+    Value::from(
+        (0..m.nrows())
+            .map(|i| m.row(i).iter().copied().collect::<Vec<f64>>())
+            .collect::<Vec<_>>(),
+    )
 }
 
 pub fn run(a: &DynamicsArgs) -> Result<(), CliError> {
     let model = load(&a.model, &a.locks)?;
-    let text = std::fs::read_to_string(&a.states).map_err(|e| sacm_io::LoadError::Io { path: a.states.clone(), source: e })?;
+    let text = std::fs::read_to_string(&a.states).map_err(|e| sacm_io::LoadError::Io {
+        path: a.states.clone(),
+        source: e,
+    })?;
     let states = sacm_io::states::parse_states(&text, &a.states, model.dof())?;
     let n = model.dof();
     let mut ws = Workspace::new(&model);
-    let (mut m, mut c, mut y) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n), DMatrix::zeros(n, 10 * n));
+    let (mut m, mut c, mut y) = (
+        DMatrix::zeros(n, n),
+        DMatrix::zeros(n, n),
+        DMatrix::zeros(n, 10 * n),
+    );
     let mut out = Vec::with_capacity(states.len());
     for k in 0..states.len() {
         let (q, qd, qdd) = (&states.q[k], &states.qd[k], &states.qdd[k]);
@@ -68,7 +79,10 @@ pub fn run(a: &DynamicsArgs) -> Result<(), CliError> {
     });
     let text = serde_json::to_string_pretty(&doc).expect("JSON of finite numbers");
     match &a.output {
-        Some(p) => std::fs::write(p, text + "\n").map_err(|e| CliError::Write { path: p.clone(), source: e })?,
+        Some(p) => std::fs::write(p, text + "\n").map_err(|e| CliError::Write {
+            path: p.clone(),
+            source: e,
+        })?,
         None => println!("{text}"),
     }
     Ok(())

@@ -1,4 +1,5 @@
 //! `sacm`: switching adaptive control of manipulators, command line.
+#![allow(clippy::needless_range_loop)]
 
 mod bench;
 mod dynamics_cmd;
@@ -7,7 +8,11 @@ mod model_cmd;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "sacm", version, about = "Switching adaptive control of manipulators: models, dynamics and benchmarks")]
+#[command(
+    name = "sacm",
+    version,
+    about = "Switching adaptive control of manipulators: models, dynamics and benchmarks"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -47,13 +52,19 @@ enum BenchCommand {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Model { command: ModelCommand::Show(a) } => model_cmd::show(&a),
-        Command::Model { command: ModelCommand::List } => {
+        Command::Model {
+            command: ModelCommand::Show(a),
+        } => model_cmd::show(&a),
+        Command::Model {
+            command: ModelCommand::List,
+        } => {
             model_cmd::list();
             Ok(())
         }
         Command::Dynamics(a) => dynamics_cmd::run(&a),
-        Command::Bench { command: BenchCommand::Dynamics(a) } => bench::run(&a),
+        Command::Bench {
+            command: BenchCommand::Dynamics(a),
+        } => bench::run(&a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");
@@ -71,13 +82,23 @@ pub enum CliError {
     #[error(transparent)]
     Dynamics(#[from] sacm_core::dynamics::DynError),
     #[error("cannot write '{path}': {source}")]
-    Write { path: String, source: std::io::Error },
+    Write {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("{field} is {value}, expected {expected}")]
-    Arg { field: String, value: String, expected: String },
+    Arg {
+        field: String,
+        value: String,
+        expected: String,
+    },
 }
 
 /// Loads the model named on the command line, with its locks.
 pub fn load(model: &str, locks: &[String]) -> Result<sacm_core::Model, CliError> {
-    let locks = locks.iter().map(|s| sacm_io::parse_lock(s)).collect::<Result<Vec<_>, _>>()?;
+    let locks = locks
+        .iter()
+        .map(|s| sacm_io::parse_lock(s))
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(sacm_io::load_model(model, &locks)?)
 }

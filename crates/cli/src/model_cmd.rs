@@ -31,12 +31,26 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
     let model = load(&a.model, &a.locks)?;
     let n = model.dof();
     let g = model.gravity();
-    println!("model {}  ({} dof, gravity [{}, {}, {}] m/s^2)", model.name(), n, g.x, g.y, g.z);
+    println!(
+        "model {}  ({} dof, gravity [{}, {}, {}] m/s^2)",
+        model.name(),
+        n,
+        g.x,
+        g.y,
+        g.z
+    );
     println!();
     println!("joints (the order of q, tau and of every matrix):");
-    println!("  {:>2}  {:<24} {:<10} {:<20} {:<24} {:>9} {:>9}", "#", "joint", "type", "parent", "axis (joint frame)", "lower", "upper");
+    println!(
+        "  {:>2}  {:<24} {:<10} {:<20} {:<24} {:>9} {:>9}",
+        "#", "joint", "type", "parent", "axis (joint frame)", "lower", "upper"
+    );
     for (i, j) in model.joints().iter().enumerate() {
-        let parent = if j.parent == BASE { "base".to_string() } else { model.joints()[j.parent].body.clone() };
+        let parent = if j.parent == BASE {
+            "base".to_string()
+        } else {
+            model.joints()[j.parent].body.clone()
+        };
         let axis = format!("[{:.3}, {:.3}, {:.3}]", j.axis.x, j.axis.y, j.axis.z);
         println!(
             "  {:>2}  {:<24} {:<10} {:<20} {:<24} {:>9} {:>9}",
@@ -51,7 +65,10 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
     }
     println!();
     println!("bodies (inertial parameters in the body = joint frame):");
-    println!("  {:>2}  {:<24} {:>10} {:>28} {:>10} {:>10}", "#", "body", "mass kg", "centre of mass m", "viscous", "coulomb");
+    println!(
+        "  {:>2}  {:<24} {:>10} {:>28} {:>10} {:>10}",
+        "#", "body", "mass kg", "centre of mass m", "viscous", "coulomb"
+    );
     let mut total = 0.0;
     for (i, j) in model.joints().iter().enumerate() {
         let inertia = model.inertia(i);
@@ -69,15 +86,27 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
     }
     println!("  total moving mass {total:.4} kg");
     let tip = &model.frames()[model.tip_frame()];
-    let tip_body = if tip.body == BASE { "base".to_string() } else { model.joints()[tip.body].body.clone() };
-    println!("  tip frame '{}' on {} at [{:.4}, {:.4}, {:.4}]", tip.name, tip_body, tip.placement.trans.x, tip.placement.trans.y, tip.placement.trans.z);
+    let tip_body = if tip.body == BASE {
+        "base".to_string()
+    } else {
+        model.joints()[tip.body].body.clone()
+    };
+    println!(
+        "  tip frame '{}' on {} at [{:.4}, {:.4}, {:.4}]",
+        tip.name, tip_body, tip.placement.trans.x, tip.placement.trans.y, tip.placement.trans.z
+    );
     println!();
     let all = BaseParameters::compute(&model, None, 20 * n + 40, 1, DEFAULT_TOLERANCE)?;
     let last: Vec<usize> = ((n - 1) * PARAMS_PER_BODY..n * PARAMS_PER_BODY).collect();
-    let base_last = BaseParameters::compute(&model, Some(&last), 20 * n + 40, 1, DEFAULT_TOLERANCE)?;
+    let base_last =
+        BaseParameters::compute(&model, Some(&last), 20 * n + 40, 1, DEFAULT_TOLERANCE)?;
     println!("inertial parameters: {} ({} per body: m, mc_x, mc_y, mc_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz)", model.n_parameters(), PARAMS_PER_BODY);
     println!("base parameters, every body unknown: {}", all.count());
-    println!("base parameters, only the last body ('{}') unknown: {}", model.joints()[n - 1].body, base_last.count());
+    println!(
+        "base parameters, only the last body ('{}') unknown: {}",
+        model.joints()[n - 1].body,
+        base_last.count()
+    );
     for w in model.warnings() {
         println!("warning: {w}");
     }

@@ -10,6 +10,9 @@
 //!   torque and energy regressors, base parameters, and the thesis arm's closed forms.
 //! - [`spatial`]: spatial vectors and rigid transforms.
 
+// Joint indices address parallel model and workspace arrays in tree order.
+#![allow(clippy::needless_range_loop)]
+
 pub mod dynamics;
 pub mod model;
 pub mod spatial;

@@ -34,7 +34,9 @@ pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
 
 /// Rotation from roll, pitch, yaw (URDF: `R = Rz(yaw) Ry(pitch) Rx(roll)`).
 pub fn rpy(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
-    axis_angle(&Vector3::z(), yaw) * axis_angle(&Vector3::y(), pitch) * axis_angle(&Vector3::x(), roll)
+    axis_angle(&Vector3::z(), yaw)
+        * axis_angle(&Vector3::y(), pitch)
+        * axis_angle(&Vector3::x(), roll)
 }
 
 /// Rigid transform: pose of a child frame in a parent frame.
@@ -53,27 +55,42 @@ impl Default for Se3 {
 impl Se3 {
     #[inline]
     pub fn identity() -> Self {
-        Self { rot: Matrix3::identity(), trans: Vector3::zeros() }
+        Self {
+            rot: Matrix3::identity(),
+            trans: Vector3::zeros(),
+        }
     }
     #[inline]
     pub fn new(rot: Matrix3<f64>, trans: Vector3<f64>) -> Self {
         Self { rot, trans }
     }
     pub fn translation(t: Vector3<f64>) -> Self {
-        Self { rot: Matrix3::identity(), trans: t }
+        Self {
+            rot: Matrix3::identity(),
+            trans: t,
+        }
     }
     pub fn rotation(r: Matrix3<f64>) -> Self {
-        Self { rot: r, trans: Vector3::zeros() }
+        Self {
+            rot: r,
+            trans: Vector3::zeros(),
+        }
     }
     /// `self * other`: pose of `other`'s child in `self`'s parent.
     #[inline]
     pub fn compose(&self, other: &Se3) -> Se3 {
-        Se3 { rot: self.rot * other.rot, trans: self.rot * other.trans + self.trans }
+        Se3 {
+            rot: self.rot * other.rot,
+            trans: self.rot * other.trans + self.trans,
+        }
     }
     #[inline]
     pub fn inverse(&self) -> Se3 {
         let rt = self.rot.transpose();
-        Se3 { rot: rt, trans: -(rt * self.trans) }
+        Se3 {
+            rot: rt,
+            trans: -(rt * self.trans),
+        }
     }
     /// Parent coordinates of a child point.
     #[inline]
@@ -84,25 +101,37 @@ impl Se3 {
     #[inline]
     pub fn act_motion(&self, m: &Motion) -> Motion {
         let w = self.rot * m.w;
-        Motion { v: self.rot * m.v + self.trans.cross(&w), w }
+        Motion {
+            v: self.rot * m.v + self.trans.cross(&w),
+            w,
+        }
     }
     /// Parent motion expressed in the child frame.
     #[inline]
     pub fn inv_act_motion(&self, m: &Motion) -> Motion {
         let rt = self.rot.transpose();
-        Motion { v: rt * (m.v - self.trans.cross(&m.w)), w: rt * m.w }
+        Motion {
+            v: rt * (m.v - self.trans.cross(&m.w)),
+            w: rt * m.w,
+        }
     }
     /// Child force expressed in the parent frame.
     #[inline]
     pub fn act_force(&self, f: &Force) -> Force {
         let lin = self.rot * f.f;
-        Force { f: lin, n: self.rot * f.n + self.trans.cross(&lin) }
+        Force {
+            f: lin,
+            n: self.rot * f.n + self.trans.cross(&lin),
+        }
     }
     /// Parent force expressed in the child frame.
     #[inline]
     pub fn inv_act_force(&self, f: &Force) -> Force {
         let rt = self.rot.transpose();
-        Force { f: rt * f.f, n: rt * (f.n - self.trans.cross(&f.f)) }
+        Force {
+            f: rt * f.f,
+            n: rt * (f.n - self.trans.cross(&f.f)),
+        }
     }
     /// 6x6 matrix of [`Se3::act_motion`] on `(v, w)`.
     pub fn motion_matrix(&self) -> Matrix6<f64> {
@@ -125,7 +154,10 @@ pub struct Motion {
 impl Motion {
     #[inline]
     pub fn zero() -> Self {
-        Self { v: Vector3::zeros(), w: Vector3::zeros() }
+        Self {
+            v: Vector3::zeros(),
+            w: Vector3::zeros(),
+        }
     }
     #[inline]
     pub fn new(v: Vector3<f64>, w: Vector3<f64>) -> Self {
@@ -134,20 +166,32 @@ impl Motion {
     /// Motion cross motion: `self x m`.
     #[inline]
     pub fn cross_motion(&self, m: &Motion) -> Motion {
-        Motion { v: self.w.cross(&m.v) + self.v.cross(&m.w), w: self.w.cross(&m.w) }
+        Motion {
+            v: self.w.cross(&m.v) + self.v.cross(&m.w),
+            w: self.w.cross(&m.w),
+        }
     }
     /// Motion cross force: `self x* f`.
     #[inline]
     pub fn cross_force(&self, f: &Force) -> Force {
-        Force { f: self.w.cross(&f.f), n: self.w.cross(&f.n) + self.v.cross(&f.f) }
+        Force {
+            f: self.w.cross(&f.f),
+            n: self.w.cross(&f.n) + self.v.cross(&f.f),
+        }
     }
     #[inline]
     pub fn scale(&self, s: f64) -> Motion {
-        Motion { v: self.v * s, w: self.w * s }
+        Motion {
+            v: self.v * s,
+            w: self.w * s,
+        }
     }
     #[inline]
     pub fn add(&self, o: &Motion) -> Motion {
-        Motion { v: self.v + o.v, w: self.w + o.w }
+        Motion {
+            v: self.v + o.v,
+            w: self.w + o.w,
+        }
     }
     #[inline]
     pub fn to_vector(&self) -> Vector6<f64> {
@@ -155,7 +199,10 @@ impl Motion {
     }
     #[inline]
     pub fn from_vector(x: &Vector6<f64>) -> Self {
-        Self { v: Vector3::new(x[0], x[1], x[2]), w: Vector3::new(x[3], x[4], x[5]) }
+        Self {
+            v: Vector3::new(x[0], x[1], x[2]),
+            w: Vector3::new(x[3], x[4], x[5]),
+        }
     }
     /// Power of a force on this motion.
     #[inline]
@@ -174,15 +221,24 @@ pub struct Force {
 impl Force {
     #[inline]
     pub fn zero() -> Self {
-        Self { f: Vector3::zeros(), n: Vector3::zeros() }
+        Self {
+            f: Vector3::zeros(),
+            n: Vector3::zeros(),
+        }
     }
     #[inline]
     pub fn add(&self, o: &Force) -> Force {
-        Force { f: self.f + o.f, n: self.n + o.n }
+        Force {
+            f: self.f + o.f,
+            n: self.n + o.n,
+        }
     }
     #[inline]
     pub fn sub(&self, o: &Force) -> Force {
-        Force { f: self.f - o.f, n: self.n - o.n }
+        Force {
+            f: self.f - o.f,
+            n: self.n - o.n,
+        }
     }
     #[inline]
     pub fn to_vector(&self) -> Vector6<f64> {
@@ -190,7 +246,10 @@ impl Force {
     }
     #[inline]
     pub fn from_vector(x: &Vector6<f64>) -> Self {
-        Self { f: Vector3::new(x[0], x[1], x[2]), n: Vector3::new(x[3], x[4], x[5]) }
+        Self {
+            f: Vector3::new(x[0], x[1], x[2]),
+            n: Vector3::new(x[3], x[4], x[5]),
+        }
     }
 }
 
@@ -202,7 +261,10 @@ mod tests {
     fn transforms_preserve_power_and_invert() {
         let x = Se3::new(rpy(0.3, -0.7, 1.1), Vector3::new(0.2, -0.5, 0.9));
         let m = Motion::new(Vector3::new(1.0, 2.0, -0.5), Vector3::new(-0.3, 0.4, 0.8));
-        let f = Force { f: Vector3::new(0.1, -2.0, 0.3), n: Vector3::new(1.5, 0.2, -0.7) };
+        let f = Force {
+            f: Vector3::new(0.1, -2.0, 0.3),
+            n: Vector3::new(1.5, 0.2, -0.7),
+        };
         let p0 = m.dot(&f);
         let p1 = x.act_motion(&m).dot(&x.act_force(&f));
         assert!((p0 - p1).abs() < 1e-12);
@@ -222,6 +284,8 @@ mod tests {
         assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-14);
         assert!((r.determinant() - 1.0).abs() < 1e-14);
         let rz = axis_angle(&Vector3::z(), 0.5);
-        assert!((rz[(0, 0)] - 0.5f64.cos()).abs() < 1e-15 && (rz[(1, 0)] - 0.5f64.sin()).abs() < 1e-15);
+        assert!(
+            (rz[(0, 0)] - 0.5f64.cos()).abs() < 1e-15 && (rz[(1, 0)] - 0.5f64.sin()).abs() < 1e-15
+        );
     }
 }

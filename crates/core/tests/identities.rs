@@ -1,4 +1,5 @@
 //! Identities between our own algorithms, on random trees and random states.
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 
@@ -192,9 +193,16 @@ fn energy_rate_equals_joint_power_along_a_driven_motion() {
             }
         };
         let energy = |ws: &mut Workspace, q: &[f64], qd: &[f64]| {
-            kinetic_energy(&model, &mut ws.rnea, q, qd).unwrap() + potential_energy(&model, &mut ws.kinematics, q).unwrap()
+            kinetic_energy(&model, &mut ws.rnea, q, qd).unwrap()
+                + potential_energy(&model, &mut ws.kinematics, q).unwrap()
         };
-        let f = |ws: &mut Workspace, t: f64, q: &[f64], qd: &[f64], dq: &mut [f64], dqd: &mut [f64], p: &mut f64| {
+        let f = |ws: &mut Workspace,
+                 t: f64,
+                 q: &[f64],
+                 qd: &[f64],
+                 dq: &mut [f64],
+                 dqd: &mut [f64],
+                 p: &mut f64| {
             let mut tau = vec![0.0; n];
             torque(t, &mut tau);
             aba(&model, &mut ws.aba, q, qd, &tau, dqd).unwrap();
@@ -210,14 +218,40 @@ fn energy_rate_equals_joint_power_along_a_driven_motion() {
             let mut kq = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
             let mut kv = kq.clone();
             let mut kp = [0.0; 4];
-            let stage = |q0: &[f64], k: &[f64], h: f64| q0.iter().zip(k).map(|(a, b)| a + h * b).collect::<Vec<_>>();
+            let stage = |q0: &[f64], k: &[f64], h: f64| {
+                q0.iter().zip(k).map(|(a, b)| a + h * b).collect::<Vec<_>>()
+            };
             f(&mut ws, t, &q, &qd, &mut kq[0], &mut kv[0], &mut kp[0]);
             let (q1, v1) = (stage(&q, &kq[0], dt / 2.0), stage(&qd, &kv[0], dt / 2.0));
-            f(&mut ws, t + dt / 2.0, &q1, &v1, &mut kq[1], &mut kv[1], &mut kp[1]);
+            f(
+                &mut ws,
+                t + dt / 2.0,
+                &q1,
+                &v1,
+                &mut kq[1],
+                &mut kv[1],
+                &mut kp[1],
+            );
             let (q2, v2) = (stage(&q, &kq[1], dt / 2.0), stage(&qd, &kv[1], dt / 2.0));
-            f(&mut ws, t + dt / 2.0, &q2, &v2, &mut kq[2], &mut kv[2], &mut kp[2]);
+            f(
+                &mut ws,
+                t + dt / 2.0,
+                &q2,
+                &v2,
+                &mut kq[2],
+                &mut kv[2],
+                &mut kp[2],
+            );
             let (q3, v3) = (stage(&q, &kq[2], dt), stage(&qd, &kv[2], dt));
-            f(&mut ws, t + dt, &q3, &v3, &mut kq[3], &mut kv[3], &mut kp[3]);
+            f(
+                &mut ws,
+                t + dt,
+                &q3,
+                &v3,
+                &mut kq[3],
+                &mut kv[3],
+                &mut kp[3],
+            );
             for i in 0..n {
                 q[i] += dt / 6.0 * (kq[0][i] + 2.0 * kq[1][i] + 2.0 * kq[2][i] + kq[3][i]);
                 qd[i] += dt / 6.0 * (kv[0][i] + 2.0 * kv[1][i] + 2.0 * kv[2][i] + kv[3][i]);
@@ -227,8 +261,15 @@ fn energy_rate_equals_joint_power_along_a_driven_motion() {
         }
         let e1 = energy(&mut ws, &q, &qd);
         let moved: f64 = q.iter().zip(&s.q).map(|(a, b)| (a - b).abs()).sum();
-        assert!(moved > 0.1, "the motion must be substantial (moved {moved})");
-        assert!(((e1 - e0) - work).abs() < 1e-7 * work.abs().max(1.0), "seed {seed}: dE {} vs work {work}", e1 - e0);
+        assert!(
+            moved > 0.1,
+            "the motion must be substantial (moved {moved})"
+        );
+        assert!(
+            ((e1 - e0) - work).abs() < 1e-7 * work.abs().max(1.0),
+            "seed {seed}: dE {} vs work {work}",
+            e1 - e0
+        );
     }
 }
 
@@ -255,10 +296,32 @@ fn wrong_sizes_are_reported_not_panicked() {
     let model = random_tree(1, 3);
     let mut ws = Workspace::new(&model);
     let mut tau = vec![0.0; 3];
-    let err = rnea(&model, &mut ws.rnea, &[0.0; 2], &[0.0; 3], &[0.0; 3], &mut tau).unwrap_err();
-    assert!(err.to_string().contains("q has size 2, expected 3"), "{err}");
+    let err = rnea(
+        &model,
+        &mut ws.rnea,
+        &[0.0; 2],
+        &[0.0; 3],
+        &[0.0; 3],
+        &mut tau,
+    )
+    .unwrap_err();
+    assert!(
+        err.to_string().contains("q has size 2, expected 3"),
+        "{err}"
+    );
     let mut m = mat(2, 3);
-    assert!(crba(&model, &mut ws.crba, &[0.0; 3], &mut m).unwrap_err().to_string().contains("2x3"));
+    assert!(crba(&model, &mut ws.crba, &[0.0; 3], &mut m)
+        .unwrap_err()
+        .to_string()
+        .contains("2x3"));
     let other = random_tree(2, 4);
-    assert!(rnea(&other, &mut ws.rnea, &[0.0; 4], &[0.0; 4], &[0.0; 4], &mut [0.0; 4]).is_err());
+    assert!(rnea(
+        &other,
+        &mut ws.rnea,
+        &[0.0; 4],
+        &[0.0; 4],
+        &[0.0; 4],
+        &mut [0.0; 4]
+    )
+    .is_err());
 }

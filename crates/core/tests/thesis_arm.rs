@@ -1,5 +1,6 @@
 //! The thesis arm: closed forms (ERRATA) against the general algorithms, inverse kinematics,
 //! payloads, and base-parameter counts.
+#![allow(clippy::needless_range_loop)]
 
 use nalgebra::{DMatrix, DVector, Vector3};
 use rand::{RngExt, SeedableRng};
@@ -16,8 +17,16 @@ fn states(seed: u64, count: usize) -> Vec<([f64; 3], [f64; 3], [f64; 3])> {
         .map(|_| {
             let q3 = r.random_range(0.2..2.5) * if r.random_range(0..2) == 0 { 1.0 } else { -1.0 };
             let q = [r.random_range(-3.1..3.1), r.random_range(-1.2..1.2), q3];
-            let qd = [r.random_range(-2.0..2.0), r.random_range(-2.0..2.0), r.random_range(-2.0..2.0)];
-            let qdd = [r.random_range(-5.0..5.0), r.random_range(-5.0..5.0), r.random_range(-5.0..5.0)];
+            let qd = [
+                r.random_range(-2.0..2.0),
+                r.random_range(-2.0..2.0),
+                r.random_range(-2.0..2.0),
+            ];
+            let qdd = [
+                r.random_range(-5.0..5.0),
+                r.random_range(-5.0..5.0),
+                r.random_range(-5.0..5.0),
+            ];
             (q, qd, qdd)
         })
         .collect()
@@ -41,10 +50,18 @@ fn closed_form_agrees_with_general_algorithms_to_1e12() {
             let gc = cf::gravity(&p, &q);
             let sc = tau.iter().fold(1.0f64, |a, v| a.max(v.abs()));
             for i in 0..3 {
-                assert!((tau[i] - t[i]).abs() < 1e-12 * sc, "tau {i}: {} vs {}", tau[i], t[i]);
+                assert!(
+                    (tau[i] - t[i]).abs() < 1e-12 * sc,
+                    "tau {i}: {} vs {}",
+                    tau[i],
+                    t[i]
+                );
                 assert!((g[i] - gc[i]).abs() < 1e-12 * sc);
                 for j in 0..3 {
-                    assert!((m[(i, j)] - h[(i, j)]).abs() < 1e-12 * h.abs().max(), "H{i}{j}");
+                    assert!(
+                        (m[(i, j)] - h[(i, j)]).abs() < 1e-12 * h.abs().max(),
+                        "H{i}{j}"
+                    );
                 }
             }
             let (k, pe) = cf::energies(&p, &q, &qd);
@@ -56,7 +73,11 @@ fn closed_form_agrees_with_general_algorithms_to_1e12() {
             let v = cf::energy_regressor(set.a2, G, &q, &qd);
             let rho = cf::energy_parameters(&p);
             let e = v.iter().zip(&rho).map(|(a, b)| a * b).sum::<f64>();
-            assert!((e - (k + pe)).abs() < 1e-12 * (k + pe).abs().max(1.0), "Eq. 5.7: {e} vs {}", k + pe);
+            assert!(
+                (e - (k + pe)).abs() < 1e-12 * (k + pe).abs().max(1.0),
+                "Eq. 5.7: {e} vs {}",
+                k + pe
+            );
         }
     }
 }
@@ -68,8 +89,18 @@ fn misaligned_payload_matches_the_closed_form_of_eqs_4_41_to_4_49() {
     set.m3 = 0.0;
     let mut model = thesis_arm("t", &set).unwrap();
     let (m, e, delta) = (12.5, 0.31, 0.4);
-    model.attach_payload(Payload::thesis("load", 2, m, e, delta)).unwrap();
-    let p = ClosedFormParams { m2: set.m2, e2: set.e2, a2: set.a2, m, e, delta, g: G };
+    model
+        .attach_payload(Payload::thesis("load", 2, m, e, delta))
+        .unwrap();
+    let p = ClosedFormParams {
+        m2: set.m2,
+        e2: set.e2,
+        a2: set.a2,
+        m,
+        e,
+        delta,
+        g: G,
+    };
     let mut ws = Workspace::new(&model);
     for (q, qd, qdd) in states(11, 100) {
         let mut tau = [0.0; 3];
@@ -87,7 +118,11 @@ fn misaligned_payload_matches_the_closed_form_of_eqs_4_41_to_4_49() {
     assert!((b3[0] - m).abs() < 1e-15);
     assert!((b3[1] - m * x).abs() < 1e-14 && (b3[2] - m * y).abs() < 1e-14);
     // Inertia about the origin of a point mass: I_xx = m y^2, I_yy = m x^2, I_xy = -m x y.
-    assert!((b3[4] - m * y * y).abs() < 1e-14 && (b3[6] - m * x * x).abs() < 1e-14 && (b3[5] + m * x * y).abs() < 1e-14);
+    assert!(
+        (b3[4] - m * y * y).abs() < 1e-14
+            && (b3[6] - m * x * x).abs() < 1e-14
+            && (b3[5] + m * x * y).abs() < 1e-14
+    );
     // Dropping the payload leaves a massless last link.
     model.detach_payload("load").unwrap();
     assert_eq!(model.inertia(2).mass, 0.0);
@@ -108,42 +143,79 @@ fn forward_kinematics_matches_eq_4_3_and_inverse_kinematics_inverts_it() {
         assert!((Vector3::new(v[0], v[1], v[2]) - geo.forward_velocity(&q, &qd)).norm() < 1e-13);
         // The branch of q: shoulder front when the reach is positive, elbow up when theta3 < 0.
         let r = geo.a2 * q[1].cos() + geo.a3 * (q[1] + q[2]).cos();
-        let shoulder = if r >= 0.0 { Shoulder::Front } else { Shoulder::Back };
-        let elbow = if (q[2] < 0.0) == (r >= 0.0) { Elbow::Up } else { Elbow::Down };
+        let shoulder = if r >= 0.0 {
+            Shoulder::Front
+        } else {
+            Shoulder::Back
+        };
+        let elbow = if (q[2] < 0.0) == (r >= 0.0) {
+            Elbow::Up
+        } else {
+            Elbow::Down
+        };
         let back = geo.inverse(&tip, shoulder, elbow).unwrap();
-        let qw = [sacm_core::dynamics::thesis_kinematics::wrap(q[0]), q[1], q[2]];
-        let ok = (0..3).all(|k| sacm_core::dynamics::thesis_kinematics::wrap(back[k] - qw[k]).abs() < 1e-9);
+        let qw = [
+            sacm_core::dynamics::thesis_kinematics::wrap(q[0]),
+            q[1],
+            q[2],
+        ];
+        let ok = (0..3)
+            .all(|k| sacm_core::dynamics::thesis_kinematics::wrap(back[k] - qw[k]).abs() < 1e-9);
         let near = geo.inverse_nearest(&tip, &q).unwrap();
-        assert!((0..3).all(|k| (near[k] - q[k]).abs() < 1e-9), "nearest branch {near:?} vs {q:?}");
-        assert!(ok || (geo.forward(&back) - tip).norm() < 1e-12, "IK {back:?} vs {q:?}");
+        assert!(
+            (0..3).all(|k| (near[k] - q[k]).abs() < 1e-9),
+            "nearest branch {near:?} vs {q:?}"
+        );
+        assert!(
+            ok || (geo.forward(&back) - tip).norm() < 1e-12,
+            "IK {back:?} vs {q:?}"
+        );
         // Velocity and acceleration IK invert the forward maps.
         let pd = geo.forward_velocity(&q, &qd);
         let qd2 = geo.inverse_velocity(&q, &pd).unwrap();
-        assert!((0..3).all(|k| (qd2[k] - qd[k]).abs() < 1e-9), "{qd2:?} vs {qd:?}");
+        assert!(
+            (0..3).all(|k| (qd2[k] - qd[k]).abs() < 1e-9),
+            "{qd2:?} vs {qd:?}"
+        );
         // Tip acceleration by central differences of the tip velocity along the motion.
         let h = 1e-5;
         let step = |s: f64| {
-            let qs = [q[0] + s * qd[0] + 0.5 * s * s * qdd[0], q[1] + s * qd[1] + 0.5 * s * s * qdd[1], q[2] + s * qd[2] + 0.5 * s * s * qdd[2]];
+            let qs = [
+                q[0] + s * qd[0] + 0.5 * s * s * qdd[0],
+                q[1] + s * qd[1] + 0.5 * s * s * qdd[1],
+                q[2] + s * qd[2] + 0.5 * s * s * qdd[2],
+            ];
             let qds = [qd[0] + s * qdd[0], qd[1] + s * qdd[1], qd[2] + s * qdd[2]];
             geo.forward_velocity(&qs, &qds)
         };
         let pdd = (step(h) - step(-h)) / (2.0 * h);
         let qdd2 = geo.inverse_acceleration(&q, &qd, &pdd).unwrap();
-        assert!((0..3).all(|k| (qdd2[k] - qdd[k]).abs() < 1e-5), "{qdd2:?} vs {qdd:?}");
+        assert!(
+            (0..3).all(|k| (qdd2[k] - qdd[k]).abs() < 1e-5),
+            "{qdd2:?} vs {qdd:?}"
+        );
     }
 }
 
 #[test]
 fn inverse_kinematics_reports_unreachable_and_singular_targets() {
     let geo = ThesisGeometry::new(1.0, 0.6);
-    let far = geo.inverse(&Vector3::new(2.0, 0.0, 0.5), Shoulder::Front, Elbow::Up).unwrap_err();
+    let far = geo
+        .inverse(&Vector3::new(2.0, 0.0, 0.5), Shoulder::Front, Elbow::Up)
+        .unwrap_err();
     assert!(matches!(far, IkError::Unreachable { .. }), "{far}");
     assert!(far.to_string().contains("out of reach"));
-    let near = geo.inverse(&Vector3::new(0.3, 0.0, 0.0), Shoulder::Front, Elbow::Up).unwrap_err();
+    let near = geo
+        .inverse(&Vector3::new(0.3, 0.0, 0.0), Shoulder::Front, Elbow::Up)
+        .unwrap_err();
     assert!(matches!(near, IkError::Unreachable { .. }));
-    let axis = geo.inverse(&Vector3::new(0.0, 0.0, 1.2), Shoulder::Front, Elbow::Up).unwrap_err();
+    let axis = geo
+        .inverse(&Vector3::new(0.0, 0.0, 1.2), Shoulder::Front, Elbow::Up)
+        .unwrap_err();
     assert!(matches!(axis, IkError::Singular { .. }), "{axis}");
-    let stretched = geo.inverse_velocity(&[0.0, 0.3, 0.0], &Vector3::new(0.1, 0.0, 0.0)).unwrap_err();
+    let stretched = geo
+        .inverse_velocity(&[0.0, 0.3, 0.0], &Vector3::new(0.1, 0.0, 0.0))
+        .unwrap_err();
     assert!(stretched.to_string().contains("stretched"), "{stretched}");
 }
 
@@ -168,9 +240,18 @@ fn svd_rank(model: &sacm_core::Model, cols: &[usize], samples: usize, seed: u64)
     let sv = w.singular_values();
     let top = sv.max();
     let rank = sv.iter().filter(|&&x| x > 1e-8 * top).count();
-    let kept = sv.iter().filter(|&&x| x > 1e-8 * top).fold(f64::INFINITY, |a, &x| a.min(x));
-    let dropped = sv.iter().filter(|&&x| x <= 1e-8 * top).fold(0.0f64, |a, &x| a.max(x));
-    assert!(kept > 1e3 * dropped.max(1e-300) || dropped == 0.0 || kept / top > 1e-6, "no clear rank gap: {sv:?}");
+    let kept = sv
+        .iter()
+        .filter(|&&x| x > 1e-8 * top)
+        .fold(f64::INFINITY, |a, &x| a.min(x));
+    let dropped = sv
+        .iter()
+        .filter(|&&x| x <= 1e-8 * top)
+        .fold(0.0f64, |a, &x| a.max(x));
+    assert!(
+        kept > 1e3 * dropped.max(1e-300) || dropped == 0.0 || kept / top > 1e-6,
+        "no clear rank gap: {sv:?}"
+    );
     rank
 }
 
@@ -181,16 +262,29 @@ fn base_parameter_counts_for_the_thesis_arm_and_the_puma560() {
     let model = builtin("thesis-arm").unwrap();
     let cols: Vec<usize> = (20..30).collect();
     let b = BaseParameters::compute(&model, Some(&cols), 60, 1, tol).unwrap();
-    println!("thesis arm, last body unknown: {} base parameters: {:?}", b.count(), b.independent);
+    println!(
+        "thesis arm, last body unknown: {} base parameters: {:?}",
+        b.count(),
+        b.independent
+    );
     assert_eq!(b.count(), svd_rank(&model, &cols, 60, 1));
     let all: Vec<usize> = (0..30).collect();
     let ba = BaseParameters::compute(&model, None, 60, 1, tol).unwrap();
-    println!("thesis arm, all bodies unknown: {} base parameters", ba.count());
+    println!(
+        "thesis arm, all bodies unknown: {} base parameters",
+        ba.count()
+    );
     assert_eq!(ba.count(), svd_rank(&model, &all, 60, 1));
     let puma = builtin("puma560").unwrap();
     let bp = BaseParameters::compute(&puma, None, 80, 1, tol).unwrap();
-    println!("puma560, all bodies unknown: {} base parameters", bp.count());
-    assert_eq!(bp.count(), svd_rank(&puma, &(0..60).collect::<Vec<_>>(), 80, 1));
+    println!(
+        "puma560, all bodies unknown: {} base parameters",
+        bp.count()
+    );
+    assert_eq!(
+        bp.count(),
+        svd_rank(&puma, &(0..60).collect::<Vec<_>>(), 80, 1)
+    );
     // Literature count for a 6R arm of the PUMA's geometry (Khalil & Dombre): 36.
     assert_eq!(bp.count(), 36);
 }

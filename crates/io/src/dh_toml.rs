@@ -79,10 +79,18 @@ fn revolute() -> String {
 
 fn fixed<const N: usize>(field: String, v: &[f64], what: &str) -> Result<[f64; N], LoadError> {
     if v.len() != N {
-        return Err(LoadError::Field { field, value: format!("{v:?} ({} numbers)", v.len()), expected: format!("{N} numbers: {what}") });
+        return Err(LoadError::Field {
+            field,
+            value: format!("{v:?} ({} numbers)", v.len()),
+            expected: format!("{N} numbers: {what}"),
+        });
     }
     if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-        return Err(LoadError::Field { field, value: x.to_string(), expected: "finite numbers".into() });
+        return Err(LoadError::Field {
+            field,
+            value: x.to_string(),
+            expected: "finite numbers".into(),
+        });
     }
     let mut out = [0.0; N];
     out.copy_from_slice(v);
@@ -90,21 +98,37 @@ fn fixed<const N: usize>(field: String, v: &[f64], what: &str) -> Result<[f64; N
 }
 
 fn pose(field: &str, p: &Option<PoseToml>) -> Result<Se3, LoadError> {
-    let Some(p) = p else { return Ok(Se3::identity()) };
-    let xyz = if p.xyz.is_empty() { [0.0; 3] } else { fixed::<3>(format!("{field}.xyz"), &p.xyz, "x, y, z (m)")? };
-    let r = if p.rpy.is_empty() { [0.0; 3] } else { fixed::<3>(format!("{field}.rpy"), &p.rpy, "roll, pitch, yaw (rad)")? };
+    let Some(p) = p else {
+        return Ok(Se3::identity());
+    };
+    let xyz = if p.xyz.is_empty() {
+        [0.0; 3]
+    } else {
+        fixed::<3>(format!("{field}.xyz"), &p.xyz, "x, y, z (m)")?
+    };
+    let r = if p.rpy.is_empty() {
+        [0.0; 3]
+    } else {
+        fixed::<3>(format!("{field}.rpy"), &p.rpy, "roll, pitch, yaw (rad)")?
+    };
     Ok(Se3::new(rpy(r[0], r[1], r[2]), Vector3::from(xyz)))
 }
 
 /// Loads a DH table from a TOML file.
 pub fn load_dh_file(path: &str) -> Result<Model, LoadError> {
-    let text = std::fs::read_to_string(path).map_err(|e| LoadError::Io { path: path.into(), source: e })?;
+    let text = std::fs::read_to_string(path).map_err(|e| LoadError::Io {
+        path: path.into(),
+        source: e,
+    })?;
     load_dh_str(&text, path)
 }
 
 /// Parses DH TOML text; `path` names it in messages.
 pub fn load_dh_str(text: &str, path: &str) -> Result<Model, LoadError> {
-    let file: DhFile = toml::from_str(text).map_err(|e| LoadError::Toml { path: path.into(), message: e.to_string() })?;
+    let file: DhFile = toml::from_str(text).map_err(|e| LoadError::Toml {
+        path: path.into(),
+        message: e.to_string(),
+    })?;
     let convention = match file.convention.as_str() {
         "standard" => DhConvention::Standard,
         "modified" => DhConvention::Modified,
@@ -126,7 +150,13 @@ pub fn load_dh_str(text: &str, path: &str) -> Result<Model, LoadError> {
         let kind = match l.kind.as_str() {
             "revolute" => JointKind::Revolute,
             "prismatic" => JointKind::Prismatic,
-            other => return Err(LoadError::Field { field: f("type"), value: format!("'{other}'"), expected: "'revolute' or 'prismatic'".into() }),
+            other => {
+                return Err(LoadError::Field {
+                    field: f("type"),
+                    value: format!("'{other}'"),
+                    expected: "'revolute' or 'prismatic'".into(),
+                })
+            }
         };
         let [theta, d, a, alpha] = fixed::<4>(f("dh"), &l.dh, "theta, d, a, alpha")?;
         let com = match &l.com {
@@ -134,25 +164,47 @@ pub fn load_dh_str(text: &str, path: &str) -> Result<Model, LoadError> {
             None => Vector3::zeros(),
         };
         let ii = match &l.inertia {
-            Some(v) => fixed::<6>(f("inertia"), v, "Ixx, Iyy, Izz, Ixy, Iyz, Ixz about the centre of mass (kg m^2)")?,
+            Some(v) => fixed::<6>(
+                f("inertia"),
+                v,
+                "Ixx, Iyy, Izz, Ixy, Iyz, Ixz about the centre of mass (kg m^2)",
+            )?,
             None => [0.0; 6],
         };
-        let inertia = Matrix3::new(ii[0], ii[3], ii[5], ii[3], ii[1], ii[4], ii[5], ii[4], ii[2]);
+        let inertia = Matrix3::new(
+            ii[0], ii[3], ii[5], ii[3], ii[1], ii[4], ii[5], ii[4], ii[2],
+        );
         if !(l.mass.is_finite() && l.mass >= 0.0) {
-            return Err(LoadError::Field { field: f("mass"), value: l.mass.to_string(), expected: "a finite mass >= 0 (kg)".into() });
+            return Err(LoadError::Field {
+                field: f("mass"),
+                value: l.mass.to_string(),
+                expected: "a finite mass >= 0 (kg)".into(),
+            });
         }
         for (k, v) in [("viscous", l.viscous), ("coulomb", l.coulomb)] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(LoadError::Field { field: f(k), value: v.to_string(), expected: "a finite number >= 0".into() });
+                return Err(LoadError::Field {
+                    field: f(k),
+                    value: v.to_string(),
+                    expected: "a finite number >= 0".into(),
+                });
             }
         }
         let limits = match &l.limits {
             Some(v) => {
                 let [lo, hi] = fixed::<2>(f("limits"), v, "lower, upper")?;
                 if lo > hi {
-                    return Err(LoadError::Field { field: f("limits"), value: format!("{v:?}"), expected: "lower <= upper".into() });
+                    return Err(LoadError::Field {
+                        field: f("limits"),
+                        value: format!("{v:?}"),
+                        expected: "lower <= upper".into(),
+                    });
                 }
-                JointLimits { lower: Some(lo), upper: Some(hi), ..Default::default() }
+                JointLimits {
+                    lower: Some(lo),
+                    upper: Some(hi),
+                    ..Default::default()
+                }
             }
             None => JointLimits::default(),
         };
@@ -167,13 +219,30 @@ pub fn load_dh_str(text: &str, path: &str) -> Result<Model, LoadError> {
             com,
             inertia,
             limits,
-            friction: Friction { viscous: l.viscous, coulomb: l.coulomb },
+            friction: Friction {
+                viscous: l.viscous,
+                coulomb: l.coulomb,
+            },
         });
     }
     let name = file.name.clone().unwrap_or_else(|| {
-        std::path::Path::new(path).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "dh".into())
+        std::path::Path::new(path)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "dh".into())
     });
-    let builder = ModelBuilder::new(&name).gravity(gravity).allow_triangle_violations(file.allow_triangle_violations);
-    model_from_dh_with(builder, convention, &links, pose("base", &file.base)?, pose("tool", &file.tool)?)
-        .map_err(|e| LoadError::InModel { path: path.into(), source: e })
+    let builder = ModelBuilder::new(&name)
+        .gravity(gravity)
+        .allow_triangle_violations(file.allow_triangle_violations);
+    model_from_dh_with(
+        builder,
+        convention,
+        &links,
+        pose("base", &file.base)?,
+        pose("tool", &file.tool)?,
+    )
+    .map_err(|e| LoadError::InModel {
+        path: path.into(),
+        source: e,
+    })
 }

@@ -18,14 +18,19 @@ use sacm_core::Model;
 pub fn load_model(spec: &str, locks: &[(String, f64)]) -> Result<Model, LoadError> {
     let lower = spec.to_ascii_lowercase();
     if lower.ends_with(".urdf") {
-        let opts = urdf::UrdfOptions { locks: locks.to_vec(), ..Default::default() };
+        let opts = urdf::UrdfOptions {
+            locks: locks.to_vec(),
+            ..Default::default()
+        };
         return urdf::load_urdf_file(spec, &opts);
     }
     if !locks.is_empty() {
         return Err(LoadError::Field {
             field: "--lock".into(),
             value: format!("{locks:?}"),
-            expected: format!("no locked joints: locking applies to URDF models, '{spec}' is not one"),
+            expected: format!(
+                "no locked joints: locking applies to URDF models, '{spec}' is not one"
+            ),
         });
     }
     if lower.ends_with(".toml") {
@@ -47,7 +52,11 @@ pub fn parse_lock(s: &str) -> Result<(String, f64), LoadError> {
         expected: "a number (rad or m)".into(),
     })?;
     if !v.is_finite() {
-        return Err(LoadError::Field { field: format!("--lock {name}"), value: value.into(), expected: "a finite number".into() });
+        return Err(LoadError::Field {
+            field: format!("--lock {name}"),
+            value: value.into(),
+            expected: "a finite number".into(),
+        });
     }
     Ok((name.trim().to_string(), v))
 }

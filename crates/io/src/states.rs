@@ -35,7 +35,10 @@ impl States {
 /// Parses and validates state JSON for a model with `dof` joints.
 pub fn parse_states(text: &str, path: &str, dof: usize) -> Result<States, LoadError> {
     // serde_json rejects NaN literals itself (with line and column); we check finiteness too.
-    let f: StatesFile = serde_json::from_str(text).map_err(|e| LoadError::Json { path: path.into(), source: e })?;
+    let f: StatesFile = serde_json::from_str(text).map_err(|e| LoadError::Json {
+        path: path.into(),
+        source: e,
+    })?;
     let n = f.q.len();
     let check = |name: &str, rows: &[Vec<f64>]| -> Result<(), LoadError> {
         if rows.len() != n {
@@ -54,7 +57,11 @@ pub fn parse_states(text: &str, path: &str, dof: usize) -> Result<States, LoadEr
                 });
             }
             if let Some(k) = r.iter().position(|x| !x.is_finite()) {
-                return Err(LoadError::Field { field: format!("{path}: {name}[{i}][{k}]"), value: r[k].to_string(), expected: "a finite number".into() });
+                return Err(LoadError::Field {
+                    field: format!("{path}: {name}[{i}][{k}]"),
+                    value: r[k].to_string(),
+                    expected: "a finite number".into(),
+                });
             }
         }
         Ok(())
@@ -65,5 +72,10 @@ pub fn parse_states(text: &str, path: &str, dof: usize) -> Result<States, LoadEr
     if let Some(t) = &f.tau {
         check("tau", t)?;
     }
-    Ok(States { q: f.q, qd: f.qd, qdd: f.qdd, tau: f.tau })
+    Ok(States {
+        q: f.q,
+        qd: f.qd,
+        qdd: f.qdd,
+        tau: f.tau,
+    })
 }

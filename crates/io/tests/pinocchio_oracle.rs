@@ -1,5 +1,6 @@
 //! External oracle: Pinocchio 4.1.0 outputs committed as JSON fixtures by
 //! `scripts/pinocchio_fixtures.py`, compared entry by entry at 1e-9 relative.
+#![allow(clippy::needless_range_loop)]
 
 use nalgebra::DMatrix;
 use sacm_core::dynamics::kinematics::point_jacobian;
@@ -16,7 +17,11 @@ fn repo(p: &str) -> String {
 }
 
 fn vec1(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
 }
 
 fn mat(v: &Value) -> DMatrix<f64> {
@@ -28,7 +33,10 @@ fn close(what: &str, case: &str, k: usize, ours: &[f64], theirs: &[f64]) {
     assert_eq!(ours.len(), theirs.len(), "{case} state {k} {what}: sizes");
     let scale = theirs.iter().fold(1.0f64, |a, x| a.max(x.abs()));
     for (i, (a, b)) in ours.iter().zip(theirs).enumerate() {
-        assert!((a - b).abs() <= TOL * scale, "{case} state {k} {what}[{i}]: ours {a} vs Pinocchio {b} (scale {scale})");
+        assert!(
+            (a - b).abs() <= TOL * scale,
+            "{case} state {k} {what}[{i}]: ours {a} vs Pinocchio {b} (scale {scale})"
+        );
     }
 }
 
@@ -38,9 +46,21 @@ fn model_for(case: &str, fixture: &Value) -> Model {
         "thesis_arm_4_81" => thesis_arm(case, &SET_4_81).unwrap(),
         "thesis_arm_5_40" => thesis_arm(case, &SET_5_40).unwrap(),
         _ => {
-            let locks = fixture["locked"].as_object().unwrap().iter().map(|(k, v)| (k.clone(), v.as_f64().unwrap())).collect();
+            let locks = fixture["locked"]
+                .as_object()
+                .unwrap()
+                .iter()
+                .map(|(k, v)| (k.clone(), v.as_f64().unwrap()))
+                .collect();
             let src = fixture["source"].as_str().unwrap();
-            load_urdf_file(&repo(src), &UrdfOptions { locks, ..Default::default() }).unwrap()
+            load_urdf_file(
+                &repo(src),
+                &UrdfOptions {
+                    locks,
+                    ..Default::default()
+                },
+            )
+            .unwrap()
         }
     }
 }
@@ -50,50 +70,153 @@ fn check_case(case: &str) {
     let fx: Value = serde_json::from_str(&text).unwrap();
     let model = model_for(case, &fx);
     let n = model.dof();
-    let names: Vec<String> = fx["joints"].as_array().unwrap().iter().map(|s| s.as_str().unwrap().to_string()).collect();
+    let names: Vec<String> = fx["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap().to_string())
+        .collect();
     assert_eq!(model.joint_names(), names, "{case}: joint order");
-    let pi_pin: Vec<f64> = fx["parameters"].as_array().unwrap().iter().flat_map(vec1).collect();
+    let pi_pin: Vec<f64> = fx["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(vec1)
+        .collect();
     close("parameters", case, 0, &model.parameters(), &pi_pin);
     let mut ws = Workspace::new(&model);
     let states = fx["states"].as_array().unwrap();
     assert!(states.len() >= 10);
-    let (mut m, mut c, mut y, mut jac) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n), DMatrix::zeros(n, 10 * n), DMatrix::zeros(6, n));
+    let (mut m, mut c, mut y, mut jac) = (
+        DMatrix::zeros(n, n),
+        DMatrix::zeros(n, n),
+        DMatrix::zeros(n, 10 * n),
+        DMatrix::zeros(6, n),
+    );
     let (mut hk, mut hp) = (vec![0.0; 10 * n], vec![0.0; 10 * n]);
     for (k, s) in states.iter().enumerate() {
-        let (q, qd, qdd, tau_in) = (vec1(&s["q"]), vec1(&s["qd"]), vec1(&s["qdd"]), vec1(&s["tau_in"]));
+        let (q, qd, qdd, tau_in) = (
+            vec1(&s["q"]),
+            vec1(&s["qd"]),
+            vec1(&s["qdd"]),
+            vec1(&s["tau_in"]),
+        );
         let mut out = vec![0.0; n];
         rnea(&model, &mut ws.rnea, &q, &qd, &qdd, &mut out).unwrap();
         close("tau", case, k, &out, &vec1(&s["tau"]));
         gravity_torque(&model, &mut ws.rnea, &q, &mut out).unwrap();
         close("gravity", case, k, &out, &vec1(&s["gravity"]));
         nonlinear_effects(&model, &mut ws.rnea, &q, &qd, &mut out).unwrap();
-        close("nonlinear_effects", case, k, &out, &vec1(&s["nonlinear_effects"]));
+        close(
+            "nonlinear_effects",
+            case,
+            k,
+            &out,
+            &vec1(&s["nonlinear_effects"]),
+        );
         aba(&model, &mut ws.aba, &q, &qd, &tau_in, &mut out).unwrap();
         close("qdd_forward", case, k, &out, &vec1(&s["qdd_forward"]));
         crba(&model, &mut ws.crba, &q, &mut m).unwrap();
-        close("mass_matrix", case, k, m.transpose().as_slice(), mat(&s["mass_matrix"]).transpose().as_slice());
+        close(
+            "mass_matrix",
+            case,
+            k,
+            m.transpose().as_slice(),
+            mat(&s["mass_matrix"]).transpose().as_slice(),
+        );
         coriolis_matrix(&model, &mut ws.coriolis, &q, &qd, &mut c).unwrap();
-        close("coriolis_matrix", case, k, c.transpose().as_slice(), mat(&s["coriolis_matrix"]).transpose().as_slice());
+        close(
+            "coriolis_matrix",
+            case,
+            k,
+            c.transpose().as_slice(),
+            mat(&s["coriolis_matrix"]).transpose().as_slice(),
+        );
         joint_torque_regressor(&model, &mut ws.regressor, &q, &qd, &qdd, &mut y).unwrap();
-        close("regressor", case, k, y.transpose().as_slice(), mat(&s["regressor"]).transpose().as_slice());
+        close(
+            "regressor",
+            case,
+            k,
+            y.transpose().as_slice(),
+            mat(&s["regressor"]).transpose().as_slice(),
+        );
         let ke = kinetic_energy(&model, &mut ws.rnea, &q, &qd).unwrap();
         let pe = potential_energy(&model, &mut ws.kinematics, &q).unwrap();
-        close("kinetic_energy", case, k, &[ke], &[s["kinetic_energy"].as_f64().unwrap()]);
-        close("potential_energy", case, k, &[pe], &[s["potential_energy"].as_f64().unwrap()]);
-        energy_regressor(&model, &mut ws.kinematics, &mut ws.rnea, &q, &qd, &mut hk, &mut hp).unwrap();
-        close("kinetic_energy_regressor", case, k, &hk, &vec1(&s["kinetic_energy_regressor"]));
-        close("potential_energy_regressor", case, k, &hp, &vec1(&s["potential_energy_regressor"]));
+        close(
+            "kinetic_energy",
+            case,
+            k,
+            &[ke],
+            &[s["kinetic_energy"].as_f64().unwrap()],
+        );
+        close(
+            "potential_energy",
+            case,
+            k,
+            &[pe],
+            &[s["potential_energy"].as_f64().unwrap()],
+        );
+        energy_regressor(
+            &model,
+            &mut ws.kinematics,
+            &mut ws.rnea,
+            &q,
+            &qd,
+            &mut hk,
+            &mut hp,
+        )
+        .unwrap();
+        close(
+            "kinetic_energy_regressor",
+            case,
+            k,
+            &hk,
+            &vec1(&s["kinetic_energy_regressor"]),
+        );
+        close(
+            "potential_energy_regressor",
+            case,
+            k,
+            &hp,
+            &vec1(&s["potential_energy_regressor"]),
+        );
         forward_kinematics(&model, &mut ws.kinematics, &q).unwrap();
-        let pos: Vec<f64> = (0..n).flat_map(|i| ws.kinematics.o[i].trans.iter().copied().collect::<Vec<_>>()).collect();
-        let pos_pin: Vec<f64> = s["joint_positions"].as_array().unwrap().iter().flat_map(vec1).collect();
+        let pos: Vec<f64> = (0..n)
+            .flat_map(|i| ws.kinematics.o[i].trans.iter().copied().collect::<Vec<_>>())
+            .collect();
+        let pos_pin: Vec<f64> = s["joint_positions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(vec1)
+            .collect();
         close("joint_positions", case, k, &pos, &pos_pin);
-        let rot: Vec<f64> = (0..n).flat_map(|i| ws.kinematics.o[i].rot.transpose().as_slice().to_vec()).collect();
-        let rot_pin: Vec<f64> = s["joint_rotations"].as_array().unwrap().iter().flat_map(|r| r.as_array().unwrap().iter().flat_map(vec1).collect::<Vec<_>>()).collect();
+        let rot: Vec<f64> = (0..n)
+            .flat_map(|i| ws.kinematics.o[i].rot.transpose().as_slice().to_vec())
+            .collect();
+        let rot_pin: Vec<f64> = s["joint_rotations"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|r| {
+                r.as_array()
+                    .unwrap()
+                    .iter()
+                    .flat_map(vec1)
+                    .collect::<Vec<_>>()
+            })
+            .collect();
         close("joint_rotations", case, k, &rot, &rot_pin);
         let last = n - 1;
         let p = ws.kinematics.o[last].trans;
         point_jacobian(&model, &ws.kinematics, last, &p, &mut jac).unwrap();
-        close("jacobian_last", case, k, jac.transpose().as_slice(), mat(&s["jacobian_last"]).transpose().as_slice());
+        close(
+            "jacobian_last",
+            case,
+            k,
+            jac.transpose().as_slice(),
+            mat(&s["jacobian_last"]).transpose().as_slice(),
+        );
     }
 }
 

@@ -101,7 +101,14 @@ fn motion_from_parent(x: &Se3, m: &Vector6<f64>) -> Vector6<f64> {
 }
 
 /// Forward dynamics: joint accelerations `qdd` produced by torques `tau` at `(q, qd)`.
-pub fn aba(model: &Model, ws: &mut AbaWs, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> Result<(), DynError> {
+pub fn aba(
+    model: &Model,
+    ws: &mut AbaWs,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    qdd: &mut [f64],
+) -> Result<(), DynError> {
     let n = model.dof();
     check_ws(ws.v.len(), model)?;
     check_len("q", q, n)?;
@@ -112,7 +119,11 @@ pub fn aba(model: &Model, ws: &mut AbaWs, q: &[f64], qd: &[f64], tau: &[f64], qd
         let li = joint_pose(model, i, q[i]);
         let vj = joint_axis(model, i).scale(qd[i]);
         let p = model.parents[i];
-        let v = if p == BASE { vj } else { li.inv_act_motion(&ws.v[p]).add(&vj) };
+        let v = if p == BASE {
+            vj
+        } else {
+            li.inv_act_motion(&ws.v[p]).add(&vj)
+        };
         ws.c[i] = v.cross_motion(&vj).to_vector();
         let inertia = &model.inertias[i];
         ws.ia[i] = spatial_matrix(inertia);
@@ -124,8 +135,12 @@ pub fn aba(model: &Model, ws: &mut AbaWs, q: &[f64], qd: &[f64], tau: &[f64], qd
         let s = joint_axis(model, i).to_vector();
         let u_vec = ws.ia[i] * s;
         let d = s.dot(&u_vec);
-        if !(d > 0.0) {
-            return Err(DynError::Singular { what: "forward dynamics", joint: model.joints()[i].name.clone(), value: d });
+        if d.is_nan() || d <= 0.0 {
+            return Err(DynError::Singular {
+                what: "forward dynamics",
+                joint: model.joints()[i].name.clone(),
+                value: d,
+            });
         }
         let u = tau[i] - s.dot(&ws.pa[i]);
         ws.u_vec[i] = u_vec;

@@ -33,12 +33,30 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-8;
 
 /// A random state inside the joint limits (angles in `[-pi, pi]` where unlimited, slides in
 /// `[-0.5, 0.5]` m), velocities and accelerations uniform in `[-3, 3]`.
-pub fn random_state(model: &Model, rng: &mut ChaCha8Rng, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+pub fn random_state(
+    model: &Model,
+    rng: &mut ChaCha8Rng,
+    q: &mut [f64],
+    qd: &mut [f64],
+    qdd: &mut [f64],
+) {
     for (i, j) in model.joints().iter().enumerate() {
-        let (dlo, dhi) = if j.kind == JointKind::Prismatic { (-0.5, 0.5) } else { (-std::f64::consts::PI, std::f64::consts::PI) };
-        let lo = j.limits.lower.unwrap_or(dlo).max(dlo.min(j.limits.upper.unwrap_or(dlo)));
+        let (dlo, dhi) = if j.kind == JointKind::Prismatic {
+            (-0.5, 0.5)
+        } else {
+            (-std::f64::consts::PI, std::f64::consts::PI)
+        };
+        let lo = j
+            .limits
+            .lower
+            .unwrap_or(dlo)
+            .max(dlo.min(j.limits.upper.unwrap_or(dlo)));
         let hi = j.limits.upper.unwrap_or(dhi).min(dhi.max(lo));
-        q[i] = if hi > lo { rng.random_range(lo..hi) } else { lo };
+        q[i] = if hi > lo {
+            rng.random_range(lo..hi)
+        } else {
+            lo
+        };
         qd[i] = rng.random_range(-3.0..3.0);
         qdd[i] = rng.random_range(-3.0..3.0);
     }
@@ -47,12 +65,24 @@ pub fn random_state(model: &Model, rng: &mut ChaCha8Rng, q: &mut [f64], qd: &mut
 impl BaseParameters {
     /// Base parameters of the columns `columns` of the full vector (all when `None`), from
     /// `samples` random states drawn with `seed`.
-    pub fn compute(model: &Model, columns: Option<&[usize]>, samples: usize, seed: u64, tol: f64) -> Result<Self, DynError> {
+    pub fn compute(
+        model: &Model,
+        columns: Option<&[usize]>,
+        samples: usize,
+        seed: u64,
+        tol: f64,
+    ) -> Result<Self, DynError> {
         let n = model.dof();
         let p_full = model.n_parameters();
-        let columns: Vec<usize> = columns.map(|c| c.to_vec()).unwrap_or_else(|| (0..p_full).collect());
+        let columns: Vec<usize> = columns
+            .map(|c| c.to_vec())
+            .unwrap_or_else(|| (0..p_full).collect());
         if let Some(&bad) = columns.iter().find(|&&c| c >= p_full) {
-            return Err(DynError::Dimension { what: "parameter column", got: bad.to_string(), expected: format!("< {p_full}") });
+            return Err(DynError::Dimension {
+                what: "parameter column",
+                got: bad.to_string(),
+                expected: format!("< {p_full}"),
+            });
         }
         let p = columns.len();
         let samples = samples.max(p.div_ceil(n.max(1)) + 4);
@@ -83,12 +113,17 @@ impl BaseParameters {
         let order: Vec<usize> = order.iter().map(|x| *x as usize).collect();
         let r00 = r[(0, 0)].abs();
         let diag = r.nrows().min(p);
-        let rank = (0..diag).take_while(|&k| r00 > 0.0 && r[(k, k)].abs() > tol * r00).count();
+        let rank = (0..diag)
+            .take_while(|&k| r00 > 0.0 && r[(k, k)].abs() > tol * r00)
+            .count();
         let r11 = r.view((0, 0), (rank, rank)).into_owned();
         let r12 = r.view((0, rank), (rank, p - rank)).into_owned();
-        let beta = r11.solve_upper_triangular(&r12).unwrap_or_else(|| DMatrix::zeros(rank, p - rank));
+        let beta = r11
+            .solve_upper_triangular(&r12)
+            .unwrap_or_else(|| DMatrix::zeros(rank, p - rank));
         let mut ind: Vec<(usize, usize)> = (0..rank).map(|k| (columns[order[k]], k)).collect();
-        let mut dep: Vec<(usize, usize)> = (rank..p).map(|k| (columns[order[k]], k - rank)).collect();
+        let mut dep: Vec<(usize, usize)> =
+            (rank..p).map(|k| (columns[order[k]], k - rank)).collect();
         // Present both sets in full-vector order; permute beta to match.
         ind.sort();
         dep.sort();

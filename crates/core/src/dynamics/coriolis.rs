@@ -40,7 +40,13 @@ impl CoriolisWs {
 }
 
 /// Coriolis matrix into `c` (`n x n`).
-pub fn coriolis_matrix(model: &Model, ws: &mut CoriolisWs, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) -> Result<(), DynError> {
+pub fn coriolis_matrix(
+    model: &Model,
+    ws: &mut CoriolisWs,
+    q: &[f64],
+    qd: &[f64],
+    c: &mut DMatrix<f64>,
+) -> Result<(), DynError> {
     let n = model.dof();
     check_ws(ws.v.len(), model)?;
     check_len("q", q, n)?;
@@ -51,7 +57,11 @@ pub fn coriolis_matrix(model: &Model, ws: &mut CoriolisWs, q: &[f64], qd: &[f64]
         let p = model.parents[i];
         let o = if p == BASE { li } else { ws.o[p].compose(&li) };
         let s = o.act_motion(&joint_axis(model, i));
-        let v = if p == BASE { s.scale(qd[i]) } else { ws.v[p].add(&s.scale(qd[i])) };
+        let v = if p == BASE {
+            s.scale(qd[i])
+        } else {
+            ws.v[p].add(&s.scale(qd[i]))
+        };
         ws.o[i] = o;
         ws.s[i] = s;
         ws.v[i] = v;
@@ -71,7 +81,10 @@ pub fn coriolis_matrix(model: &Model, ws: &mut CoriolisWs, q: &[f64], qd: &[f64]
                 .sub(&inertia.mul_motion(&v.cross_motion(sk)))
                 .add(&sk.cross_force(&hv));
             let fk = inertia.mul_motion(&ws.sdot[k]);
-            ws.f[k] = fk.add(&crate::spatial::Force { f: b_s.f * 0.5, n: b_s.n * 0.5 });
+            ws.f[k] = fk.add(&crate::spatial::Force {
+                f: b_s.f * 0.5,
+                n: b_s.n * 0.5,
+            });
             k = model.parents[k];
         }
         let mut j = i;

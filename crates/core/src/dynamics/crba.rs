@@ -25,12 +25,21 @@ pub struct CrbaWs {
 impl CrbaWs {
     pub fn new(model: &Model) -> Self {
         let n = model.dof();
-        Self { o: vec![Se3::identity(); n], s: vec![Motion::zero(); n], ic: vec![Inertia::zero(); n] }
+        Self {
+            o: vec![Se3::identity(); n],
+            s: vec![Motion::zero(); n],
+            ic: vec![Inertia::zero(); n],
+        }
     }
 }
 
 /// Mass matrix `M(q)` into `m` (`n x n`, symmetric, both triangles written).
-pub fn crba(model: &Model, ws: &mut CrbaWs, q: &[f64], m: &mut DMatrix<f64>) -> Result<(), DynError> {
+pub fn crba(
+    model: &Model,
+    ws: &mut CrbaWs,
+    q: &[f64],
+    m: &mut DMatrix<f64>,
+) -> Result<(), DynError> {
     let n = model.dof();
     check_ws(ws.o.len(), model)?;
     check_len("q", q, n)?;
@@ -48,7 +57,13 @@ pub fn crba(model: &Model, ws: &mut CrbaWs, q: &[f64], m: &mut DMatrix<f64>) -> 
         let f = ws.ic[i].mul_motion(&ws.s[i]);
         // Column-major storage: entry (r, c) at r + c n.
         for j in 0..n {
-            let v = if model.supports(j, i) { ws.s[j].dot(&f) } else if model.supports(i, j) { continue } else { 0.0 };
+            let v = if model.supports(j, i) {
+                ws.s[j].dot(&f)
+            } else if model.supports(i, j) {
+                continue;
+            } else {
+                0.0
+            };
             data[j + i * n] = v;
             data[i + j * n] = v;
         }

@@ -9,7 +9,12 @@ use super::{check_len, check_ws, joint_axis, joint_pose, DynError};
 use crate::model::{Model, BASE};
 
 /// Kinetic energy at `(q, qd)`; uses the velocity part of the Newton-Euler workspace.
-pub fn kinetic_energy(model: &Model, ws: &mut RneaWs, q: &[f64], qd: &[f64]) -> Result<f64, DynError> {
+pub fn kinetic_energy(
+    model: &Model,
+    ws: &mut RneaWs,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<f64, DynError> {
     let n = model.dof();
     check_ws(ws.v.len(), model)?;
     check_len("q", q, n)?;
@@ -19,7 +24,11 @@ pub fn kinetic_energy(model: &Model, ws: &mut RneaWs, q: &[f64], qd: &[f64]) -> 
         let li = joint_pose(model, i, q[i]);
         let p = model.parents[i];
         let vj = joint_axis(model, i).scale(qd[i]);
-        let v = if p == BASE { vj } else { li.inv_act_motion(&ws.v[p]).add(&vj) };
+        let v = if p == BASE {
+            vj
+        } else {
+            li.inv_act_motion(&ws.v[p]).add(&vj)
+        };
         ws.v[i] = v;
         k += model.inertias[i].kinetic_energy(&v);
     }

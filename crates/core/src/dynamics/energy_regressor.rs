@@ -31,7 +31,11 @@ pub fn energy_regressor(
         let li = &kin.li[i];
         let p = model.parents[i];
         let vj = joint_axis(model, i).scale(qd[i]);
-        let v = if p == BASE { vj } else { li.inv_act_motion(&rnea.v[p]).add(&vj) };
+        let v = if p == BASE {
+            vj
+        } else {
+            li.inv_act_motion(&rnea.v[p]).add(&vj)
+        };
         rnea.v[i] = v;
         let (vl, w) = (v.v, v.w);
         let vxw = vl.cross(&w);
@@ -51,7 +55,18 @@ pub fn energy_regressor(
         let o = &kin.o[i];
         let gb = o.rot.transpose() * g;
         let pp = &mut potential[PARAMS_PER_BODY * i..PARAMS_PER_BODY * (i + 1)];
-        pp.copy_from_slice(&[-g.dot(&o.trans), -gb.x, -gb.y, -gb.z, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        pp.copy_from_slice(&[
+            -g.dot(&o.trans),
+            -gb.x,
+            -gb.y,
+            -gb.z,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ]);
     }
     Ok(())
 }

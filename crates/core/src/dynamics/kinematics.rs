@@ -21,7 +21,10 @@ pub struct KinematicsWs {
 
 impl KinematicsWs {
     pub fn new(model: &Model) -> Self {
-        Self { li: vec![Se3::identity(); model.dof()], o: vec![Se3::identity(); model.dof()] }
+        Self {
+            li: vec![Se3::identity(); model.dof()],
+            o: vec![Se3::identity(); model.dof()],
+        }
     }
     /// World pose of body `i` after [`forward_kinematics`].
     pub fn body_pose(&self, i: usize) -> &Se3 {
@@ -54,7 +57,12 @@ pub fn frame_pose(model: &Model, ws: &KinematicsWs, frame: usize) -> Se3 {
 }
 
 /// Geometric Jacobian of frame `frame` (needs [`forward_kinematics`] first), `6 x n`.
-pub fn frame_jacobian(model: &Model, ws: &KinematicsWs, frame: usize, jac: &mut DMatrix<f64>) -> Result<(), DynError> {
+pub fn frame_jacobian(
+    model: &Model,
+    ws: &KinematicsWs,
+    frame: usize,
+    jac: &mut DMatrix<f64>,
+) -> Result<(), DynError> {
     let f = &model.frames()[frame];
     let p = frame_pose(model, ws, frame).trans;
     point_jacobian(model, ws, f.body, &p, jac)
@@ -62,7 +70,13 @@ pub fn frame_jacobian(model: &Model, ws: &KinematicsWs, frame: usize, jac: &mut 
 
 /// Jacobian of a point `p` (world coordinates) rigidly attached to body `body`: rows are the
 /// point's linear velocity and the body's angular velocity, in world axes.
-pub fn point_jacobian(model: &Model, ws: &KinematicsWs, body: usize, p: &Vector3<f64>, jac: &mut DMatrix<f64>) -> Result<(), DynError> {
+pub fn point_jacobian(
+    model: &Model,
+    ws: &KinematicsWs,
+    body: usize,
+    p: &Vector3<f64>,
+    jac: &mut DMatrix<f64>,
+) -> Result<(), DynError> {
     let n = model.dof();
     check_mat("jacobian", jac, 6, n)?;
     jac.fill(0.0);
@@ -83,7 +97,11 @@ pub fn point_jacobian(model: &Model, ws: &KinematicsWs, body: usize, p: &Vector3
 }
 
 /// Convenience: world position of the model's tip frame at `q`.
-pub fn tip_position(model: &Model, ws: &mut KinematicsWs, q: &[f64]) -> Result<Vector3<f64>, DynError> {
+pub fn tip_position(
+    model: &Model,
+    ws: &mut KinematicsWs,
+    q: &[f64],
+) -> Result<Vector3<f64>, DynError> {
     forward_kinematics(model, ws, q)?;
     Ok(frame_pose(model, ws, model.tip_frame()).trans)
 }

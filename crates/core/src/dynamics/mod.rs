@@ -44,9 +44,17 @@ use crate::spatial::{axis_angle, Motion, Se3};
 #[non_exhaustive]
 pub enum DynError {
     #[error("{what} has size {got}, expected {expected}")]
-    Dimension { what: &'static str, got: String, expected: String },
+    Dimension {
+        what: &'static str,
+        got: String,
+        expected: String,
+    },
     #[error("{what}: the articulated inertia of joint '{joint}' is {value:e}, expected > 0 (singular mass matrix)")]
-    Singular { what: &'static str, joint: String, value: f64 },
+    Singular {
+        what: &'static str,
+        joint: String,
+        value: f64,
+    },
     #[error("workspace was made for a model with {got} dof, this model has {expected}")]
     Workspace { got: usize, expected: usize },
 }
@@ -54,15 +62,28 @@ pub enum DynError {
 #[inline]
 pub(crate) fn check_len(what: &'static str, v: &[f64], n: usize) -> Result<(), DynError> {
     if v.len() != n {
-        return Err(DynError::Dimension { what, got: v.len().to_string(), expected: n.to_string() });
+        return Err(DynError::Dimension {
+            what,
+            got: v.len().to_string(),
+            expected: n.to_string(),
+        });
     }
     Ok(())
 }
 
 #[inline]
-pub(crate) fn check_mat(what: &'static str, m: &nalgebra::DMatrix<f64>, r: usize, c: usize) -> Result<(), DynError> {
+pub(crate) fn check_mat(
+    what: &'static str,
+    m: &nalgebra::DMatrix<f64>,
+    r: usize,
+    c: usize,
+) -> Result<(), DynError> {
     if m.nrows() != r || m.ncols() != c {
-        return Err(DynError::Dimension { what, got: format!("{}x{}", m.nrows(), m.ncols()), expected: format!("{r}x{c}") });
+        return Err(DynError::Dimension {
+            what,
+            got: format!("{}x{}", m.nrows(), m.ncols()),
+            expected: format!("{r}x{c}"),
+        });
     }
     Ok(())
 }
@@ -70,7 +91,10 @@ pub(crate) fn check_mat(what: &'static str, m: &nalgebra::DMatrix<f64>, r: usize
 #[inline]
 pub(crate) fn check_ws(n_ws: usize, model: &Model) -> Result<(), DynError> {
     if n_ws != model.dof() {
-        return Err(DynError::Workspace { got: n_ws, expected: model.dof() });
+        return Err(DynError::Workspace {
+            got: n_ws,
+            expected: model.dof(),
+        });
     }
     Ok(())
 }
@@ -81,10 +105,17 @@ pub(crate) fn joint_pose(model: &Model, i: usize, q: f64) -> Se3 {
     let p = &model.placements[i];
     let u = &model.axes[i];
     if model.prismatic[i] {
-        return Se3 { rot: p.rot, trans: p.rot * (u * q) + p.trans };
+        return Se3 {
+            rot: p.rot,
+            trans: p.rot * (u * q) + p.trans,
+        };
     }
     let r = &p.rot;
-    let (c0, c1, c2) = (r.column(0).into_owned(), r.column(1).into_owned(), r.column(2).into_owned());
+    let (c0, c1, c2) = (
+        r.column(0).into_owned(),
+        r.column(1).into_owned(),
+        r.column(2).into_owned(),
+    );
     // P R(q) column by column for coordinate axes: R(q) about -e is R(-q) about e.
     let rot = match model.axis_kind[i] {
         AxisKind::Z(sign) => {
@@ -101,7 +132,10 @@ pub(crate) fn joint_pose(model: &Model, i: usize, q: f64) -> Se3 {
         }
         AxisKind::General => r * axis_angle(u, q),
     };
-    Se3 { rot, trans: p.trans }
+    Se3 {
+        rot,
+        trans: p.trans,
+    }
 }
 
 /// Motion subspace of joint `i` (a unit twist in body `i`'s frame).
@@ -109,14 +143,23 @@ pub(crate) fn joint_pose(model: &Model, i: usize, q: f64) -> Se3 {
 pub(crate) fn joint_axis(model: &Model, i: usize) -> Motion {
     let u = model.axes[i];
     if model.prismatic[i] {
-        Motion { v: u, w: nalgebra::Vector3::zeros() }
+        Motion {
+            v: u,
+            w: nalgebra::Vector3::zeros(),
+        }
     } else {
-        Motion { v: nalgebra::Vector3::zeros(), w: u }
+        Motion {
+            v: nalgebra::Vector3::zeros(),
+            w: u,
+        }
     }
 }
 
 /// Spatial acceleration of the base that stands for gravity (`-g`, Featherstone's trick).
 #[inline]
 pub(crate) fn base_acceleration(model: &Model) -> Motion {
-    Motion { v: -model.gravity(), w: nalgebra::Vector3::zeros() }
+    Motion {
+        v: -model.gravity(),
+        w: nalgebra::Vector3::zeros(),
+    }
 }

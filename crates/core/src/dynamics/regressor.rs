@@ -38,14 +38,20 @@ impl RegressorWs {
 
 /// Columns of the body wrench basis `A(v, a)` (6 x 10), as (force, moment) pairs.
 #[inline]
-pub(crate) fn wrench_basis(v: &Motion, a: &Motion) -> [(Vector3<f64>, Vector3<f64>); PARAMS_PER_BODY] {
+pub(crate) fn wrench_basis(
+    v: &Motion,
+    a: &Motion,
+) -> [(Vector3<f64>, Vector3<f64>); PARAMS_PER_BODY] {
     let (vl, w) = (&v.v, &v.w);
     let (al, alpha) = (&a.v, &a.w);
     let z = Vector3::zeros();
     let e = [Vector3::x(), Vector3::y(), Vector3::z()];
     let hcol = |ek: &Vector3<f64>| {
         let ekw = ek.cross(w);
-        (-ek.cross(alpha) - w.cross(&ekw), ek.cross(al) + w.cross(&ek.cross(vl)) - vl.cross(&ekw))
+        (
+            -ek.cross(alpha) - w.cross(&ekw),
+            ek.cross(al) + w.cross(&ek.cross(vl)) - vl.cross(&ekw),
+        )
     };
     let icol = |emat: Matrix3<f64>| (z, emat * alpha + w.cross(&(emat * w)));
     let sym = |r: usize, c: usize| {
@@ -88,10 +94,17 @@ pub fn joint_torque_regressor(
         let li = joint_pose(model, i, q[i]);
         let s = joint_axis(model, i);
         let p = model.parents[i];
-        let (vp, ap) = if p == BASE { (Motion::zero(), a0) } else { (ws.v[p], ws.a[p]) };
+        let (vp, ap) = if p == BASE {
+            (Motion::zero(), a0)
+        } else {
+            (ws.v[p], ws.a[p])
+        };
         let vj = s.scale(qd[i]);
         let v = li.inv_act_motion(&vp).add(&vj);
-        let a = li.inv_act_motion(&ap).add(&s.scale(qdd[i])).add(&v.cross_motion(&vj));
+        let a = li
+            .inv_act_motion(&ap)
+            .add(&s.scale(qdd[i]))
+            .add(&v.cross_motion(&vj));
         ws.li[i] = li;
         ws.v[i] = v;
         ws.a[i] = a;

@@ -21,7 +21,12 @@ pub struct RneaWs {
 impl RneaWs {
     pub fn new(model: &Model) -> Self {
         let n = model.dof();
-        Self { li: vec![Se3::identity(); n], v: vec![Motion::zero(); n], a: vec![Motion::zero(); n], f: vec![Force::zero(); n] }
+        Self {
+            li: vec![Se3::identity(); n],
+            v: vec![Motion::zero(); n],
+            a: vec![Motion::zero(); n],
+            f: vec![Force::zero(); n],
+        }
     }
 }
 
@@ -46,12 +51,20 @@ fn rnea_impl(
         check_len("qdd", qdd, n)?;
     }
     check_len("tau", tau, n)?;
-    let a0 = if gravity { base_acceleration(model) } else { Motion::zero() };
+    let a0 = if gravity {
+        base_acceleration(model)
+    } else {
+        Motion::zero()
+    };
     for i in 0..n {
         let li = joint_pose(model, i, q[i]);
         let s = joint_axis(model, i);
         let p = model.parents[i];
-        let (vp, ap) = if p == BASE { (Motion::zero(), a0) } else { (ws.v[p], ws.a[p]) };
+        let (vp, ap) = if p == BASE {
+            (Motion::zero(), a0)
+        } else {
+            (ws.v[p], ws.a[p])
+        };
         let mut v = li.inv_act_motion(&vp);
         let mut a = li.inv_act_motion(&ap);
         if let Some(qd) = qd {
@@ -85,26 +98,56 @@ fn rnea_impl(
 }
 
 /// Inverse dynamics `tau = M qdd + C qd + g` (rigid-body terms; friction is separate).
-pub fn rnea(model: &Model, ws: &mut RneaWs, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) -> Result<(), DynError> {
+pub fn rnea(
+    model: &Model,
+    ws: &mut RneaWs,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    tau: &mut [f64],
+) -> Result<(), DynError> {
     rnea_impl(model, ws, q, Some(qd), Some(qdd), true, tau)
 }
 
 /// Nonlinear effects `C(q, qd) qd + g(q)`.
-pub fn nonlinear_effects(model: &Model, ws: &mut RneaWs, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<(), DynError> {
+pub fn nonlinear_effects(
+    model: &Model,
+    ws: &mut RneaWs,
+    q: &[f64],
+    qd: &[f64],
+    out: &mut [f64],
+) -> Result<(), DynError> {
     rnea_impl(model, ws, q, Some(qd), None, true, out)
 }
 
 /// Gravity torque `g(q)`.
-pub fn gravity_torque(model: &Model, ws: &mut RneaWs, q: &[f64], out: &mut [f64]) -> Result<(), DynError> {
+pub fn gravity_torque(
+    model: &Model,
+    ws: &mut RneaWs,
+    q: &[f64],
+    out: &mut [f64],
+) -> Result<(), DynError> {
     rnea_impl(model, ws, q, None, None, true, out)
 }
 
 /// Velocity-product torque `C(q, qd) qd` (no gravity).
-pub fn velocity_torque(model: &Model, ws: &mut RneaWs, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<(), DynError> {
+pub fn velocity_torque(
+    model: &Model,
+    ws: &mut RneaWs,
+    q: &[f64],
+    qd: &[f64],
+    out: &mut [f64],
+) -> Result<(), DynError> {
     rnea_impl(model, ws, q, Some(qd), None, false, out)
 }
 
 /// `M(q) qdd` alone (no velocity, no gravity).
-pub fn mass_times(model: &Model, ws: &mut RneaWs, q: &[f64], qdd: &[f64], out: &mut [f64]) -> Result<(), DynError> {
+pub fn mass_times(
+    model: &Model,
+    ws: &mut RneaWs,
+    q: &[f64],
+    qdd: &[f64],
+    out: &mut [f64],
+) -> Result<(), DynError> {
     rnea_impl(model, ws, q, None, Some(qdd), false, out)
 }

@@ -25,7 +25,15 @@ pub struct ClosedFormParams {
 
 impl ClosedFormParams {
     pub fn from_set(p: &ThesisArmParams, g: f64) -> Self {
-        Self { m2: p.m2, e2: p.e2, a2: p.a2, m: p.m3, e: p.e3, delta: 0.0, g }
+        Self {
+            m2: p.m2,
+            e2: p.e2,
+            a2: p.a2,
+            m: p.m3,
+            e: p.e3,
+            delta: 0.0,
+            g,
+        }
     }
 }
 
@@ -73,7 +81,8 @@ pub fn velocity_terms(p: &ClosedFormParams, q: &[f64; 3], qd: &[f64; 3]) -> Vect
     let (d1, d2, d3) = (qd[0], qd[1], qd[2]);
     let k = m2 * e2 * e2 + m * a2 * a2;
     let r = a2 * t.c2 + e * t.c23d;
-    let v1 = -d1 * d2 * (k * t.s2_2 + 2.0 * m * a2 * e * t.s_223d + m * e * e * t.s_2233d) - 2.0 * d1 * d3 * m * e * t.s23d * r;
+    let v1 = -d1 * d2 * (k * t.s2_2 + 2.0 * m * a2 * e * t.s_223d + m * e * e * t.s_2233d)
+        - 2.0 * d1 * d3 * m * e * t.s23d * r;
     let v2 = d1 * d1 * (0.5 * k * t.s2_2 + m * a2 * e * t.s_223d + 0.5 * m * e * e * t.s_2233d)
         - m * a2 * e * t.s3d * (2.0 * d2 * d3 + d3 * d3);
     let v3 = m * a2 * e * t.s3d * d2 * d2 + d1 * d1 * m * e * t.s23d * r;
@@ -105,7 +114,12 @@ pub fn energies(p: &ClosedFormParams, q: &[f64; 3], qd: &[f64; 3]) -> (f64, f64)
 /// Parameter functions of the energy model, Eq. 5.7 (no misalignment):
 /// `rho = [m2 e2^2 + m3 a2^2, m3 e3^2, m3 e3, m2 e2 + m3 a2]`.
 pub fn energy_parameters(p: &ClosedFormParams) -> [f64; 4] {
-    [p.m2 * p.e2 * p.e2 + p.m * p.a2 * p.a2, p.m * p.e * p.e, p.m * p.e, p.m2 * p.e2 + p.m * p.a2]
+    [
+        p.m2 * p.e2 * p.e2 + p.m * p.a2 * p.a2,
+        p.m * p.e * p.e,
+        p.m * p.e,
+        p.m2 * p.e2 + p.m * p.a2,
+    ]
 }
 
 /// Energy regressor `V(q, qd)` of Eq. 5.7 (ERRATA), `E = V rho`.

@@ -41,7 +41,12 @@ pub enum Elbow {
 #[non_exhaustive]
 pub enum IkError {
     #[error("target {point:?} is out of reach: distance {distance} m from joint 2, reachable band is [{min}, {max}] m")]
-    Unreachable { point: [f64; 3], distance: f64, min: f64, max: f64 },
+    Unreachable {
+        point: [f64; 3],
+        distance: f64,
+        min: f64,
+        max: f64,
+    },
     #[error("singular configuration: {reason}")]
     Singular { reason: String },
 }
@@ -50,7 +55,11 @@ const SINGULAR_TOL: f64 = 1e-9;
 
 impl ThesisGeometry {
     pub fn new(a2: f64, a3: f64) -> Self {
-        Self { a2, a3, base: Vector3::zeros() }
+        Self {
+            a2,
+            a3,
+            base: Vector3::zeros(),
+        }
     }
 
     /// Forward kinematics of the tip (Eq. 4.3).
@@ -80,12 +89,22 @@ impl ThesisGeometry {
     }
 
     /// Position IK on the requested branch.
-    pub fn inverse(&self, p: &Vector3<f64>, shoulder: Shoulder, elbow: Elbow) -> Result<[f64; 3], IkError> {
+    pub fn inverse(
+        &self,
+        p: &Vector3<f64>,
+        shoulder: Shoulder,
+        elbow: Elbow,
+    ) -> Result<[f64; 3], IkError> {
         let d = p - self.base;
         let rho = (d.x * d.x + d.y * d.y).sqrt();
         let reach = self.a2 + self.a3;
         if rho < SINGULAR_TOL * reach {
-            return Err(IkError::Singular { reason: format!("target {:?} lies on joint 1's axis (theta1 undefined)", [p.x, p.y, p.z]) });
+            return Err(IkError::Singular {
+                reason: format!(
+                    "target {:?} lies on joint 1's axis (theta1 undefined)",
+                    [p.x, p.y, p.z]
+                ),
+            });
         }
         let (t1, r) = match shoulder {
             Shoulder::Front => (d.y.atan2(d.x), rho),
@@ -130,7 +149,8 @@ impl ThesisGeometry {
                 }
             }
         }
-        best.map(|b| b.0).ok_or_else(|| last_err.expect("four branches tried"))
+        best.map(|b| b.0)
+            .ok_or_else(|| last_err.expect("four branches tried"))
     }
 
     fn check_regular(&self, q: &[f64; 3]) -> Result<(f64, f64), IkError> {
@@ -138,10 +158,14 @@ impl ThesisGeometry {
         let s3 = q[2].sin();
         let reach = self.a2 + self.a3;
         if r.abs() < SINGULAR_TOL * reach {
-            return Err(IkError::Singular { reason: format!("wrist on joint 1's axis (r = {r:e} m) at q = {q:?}") });
+            return Err(IkError::Singular {
+                reason: format!("wrist on joint 1's axis (r = {r:e} m) at q = {q:?}"),
+            });
         }
         if s3.abs() < SINGULAR_TOL {
-            return Err(IkError::Singular { reason: format!("elbow stretched or folded (sin theta3 = {s3:e}) at q = {q:?}") });
+            return Err(IkError::Singular {
+                reason: format!("elbow stretched or folded (sin theta3 = {s3:e}) at q = {q:?}"),
+            });
         }
         Ok((r, s3))
     }
@@ -157,7 +181,12 @@ impl ThesisGeometry {
     }
 
     /// Acceleration IK: `qdd = J^-1 (pdd - Jdot qd)`.
-    pub fn inverse_acceleration(&self, q: &[f64; 3], qd: &[f64; 3], pdd: &Vector3<f64>) -> Result<[f64; 3], IkError> {
+    pub fn inverse_acceleration(
+        &self,
+        q: &[f64; 3],
+        qd: &[f64; 3],
+        pdd: &Vector3<f64>,
+    ) -> Result<[f64; 3], IkError> {
         let (r, _) = self.check_regular(q)?;
         let (s1, c1) = q[0].sin_cos();
         let (_, _, rd, _) = self.planar_rates(q, qd);
@@ -179,7 +208,10 @@ impl ThesisGeometry {
         let r = self.a2 * c2 + self.a3 * c23;
         let z = self.a2 * s2 + self.a3 * s23;
         let det = self.a2 * self.a3 * q[2].sin();
-        ((self.a3 * c23 * rr + self.a3 * s23 * zz) / det, (-r * rr - z * zz) / det)
+        (
+            (self.a3 * c23 * rr + self.a3 * s23 * zz) / det,
+            (-r * rr - z * zz) / det,
+        )
     }
 }
 

@@ -1,6 +1,9 @@
 //! Preallocated workspaces, one per algorithm family, and a bundle of all of them.
 
-use super::{aba::AbaWs, coriolis::CoriolisWs, crba::CrbaWs, kinematics::KinematicsWs, regressor::RegressorWs, rnea::RneaWs};
+use super::{
+    aba::AbaWs, coriolis::CoriolisWs, crba::CrbaWs, kinematics::KinematicsWs,
+    regressor::RegressorWs, rnea::RneaWs,
+};
 use crate::model::Model;
 
 /// All workspaces for one model; each algorithm borrows only its own part.
@@ -26,4 +29,3 @@ impl Workspace {
         }
     }
 }
-

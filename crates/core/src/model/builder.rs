@@ -23,7 +23,14 @@ pub struct JointSpec {
 
 impl JointSpec {
     /// A joint with no limits and no friction.
-    pub fn new(name: &str, kind: JointKind, parent: usize, placement: Se3, axis: Vector3<f64>, inertia: Inertia) -> Self {
+    pub fn new(
+        name: &str,
+        kind: JointKind,
+        parent: usize,
+        placement: Se3,
+        axis: Vector3<f64>,
+        inertia: Inertia,
+    ) -> Self {
         Self {
             name: name.into(),
             body: format!("{name}_body"),
@@ -51,7 +58,14 @@ pub struct ModelBuilder {
 
 impl ModelBuilder {
     pub fn new(name: &str) -> Self {
-        Self { name: name.into(), joints: vec![], frames: vec![], tip: None, gravity: Vector3::new(0.0, 0.0, -9.81), lenient: false }
+        Self {
+            name: name.into(),
+            joints: vec![],
+            frames: vec![],
+            tip: None,
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+            lenient: false,
+        }
     }
     pub fn gravity(mut self, g: Vector3<f64>) -> Self {
         self.gravity = g;
@@ -77,7 +91,11 @@ impl ModelBuilder {
     }
     /// Adds a named frame on body `body` (or [`BASE`]).
     pub fn add_frame(&mut self, name: &str, body: usize, placement: Se3) {
-        self.frames.push(Frame { name: name.into(), body, placement });
+        self.frames.push(Frame {
+            name: name.into(),
+            body,
+            placement,
+        });
     }
     /// Names the tip frame (default: a frame `tip` at the last body's origin).
     pub fn set_tip(&mut self, frame: &str) {
@@ -97,17 +115,29 @@ impl ModelBuilder {
         let mut warnings = Vec::new();
         for (i, s) in self.joints.into_iter().enumerate() {
             if !names.insert(s.name.clone()) {
-                return Err(ModelError::DuplicateName { what: "joint", name: s.name });
+                return Err(ModelError::DuplicateName {
+                    what: "joint",
+                    name: s.name,
+                });
             }
             if !bodies.insert(s.body.clone()) {
-                return Err(ModelError::DuplicateName { what: "body", name: s.body });
+                return Err(ModelError::DuplicateName {
+                    what: "body",
+                    name: s.body,
+                });
             }
             if s.parent != BASE && s.parent >= i {
-                return Err(ModelError::BadParent { joint: s.name, parent: s.parent });
+                return Err(ModelError::BadParent {
+                    joint: s.name,
+                    parent: s.parent,
+                });
             }
             let norm = s.axis.norm();
             if !(norm.is_finite() && norm > 1e-12) {
-                return Err(ModelError::ZeroAxis { joint: s.name, axis: [s.axis.x, s.axis.y, s.axis.z] });
+                return Err(ModelError::ZeroAxis {
+                    joint: s.name,
+                    axis: [s.axis.x, s.axis.y, s.axis.z],
+                });
             }
             check_pose(&format!("joint '{}' placement", s.name), &s.placement)?;
             if self.lenient {
@@ -119,7 +149,7 @@ impl ModelBuilder {
                 s.inertia.validate(&s.body)?;
             }
             if let (Some(lo), Some(hi)) = (s.limits.lower, s.limits.upper) {
-                if !(lo <= hi) {
+                if lo.is_nan() || hi.is_nan() || lo > hi {
                     return Err(ModelError::InvalidValue {
                         field: format!("joint '{}' limits", s.name),
                         value: format!("lower {lo} > upper {hi}"),
@@ -127,7 +157,10 @@ impl ModelBuilder {
                     });
                 }
             }
-            for (what, v) in [("viscous", s.friction.viscous), ("coulomb", s.friction.coulomb)] {
+            for (what, v) in [
+                ("viscous", s.friction.viscous),
+                ("coulomb", s.friction.coulomb),
+            ] {
                 if !(v.is_finite() && v >= 0.0) {
                     return Err(ModelError::InvalidValue {
                         field: format!("joint '{}' friction.{what}", s.name),
@@ -159,7 +192,10 @@ impl ModelBuilder {
         let mut fnames = std::collections::HashSet::new();
         for f in &frames {
             if !fnames.insert(f.name.clone()) {
-                return Err(ModelError::DuplicateName { what: "frame", name: f.name.clone() });
+                return Err(ModelError::DuplicateName {
+                    what: "frame",
+                    name: f.name.clone(),
+                });
             }
             if f.body != BASE && f.body >= n {
                 return Err(ModelError::InvalidValue {
@@ -171,15 +207,28 @@ impl ModelBuilder {
             check_pose(&format!("frame '{}' placement", f.name), &f.placement)?;
         }
         let tip = match self.tip {
-            Some(t) => frames.iter().position(|f| f.name == t).ok_or_else(|| ModelError::Unknown {
-                what: "frame",
-                name: t.clone(),
-                known: frames.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", "),
-            })?,
+            Some(t) => {
+                frames
+                    .iter()
+                    .position(|f| f.name == t)
+                    .ok_or_else(|| ModelError::Unknown {
+                        what: "frame",
+                        name: t.clone(),
+                        known: frames
+                            .iter()
+                            .map(|f| f.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                    })?
+            }
             None => match frames.iter().position(|f| f.name == "tip") {
                 Some(k) => k,
                 None => {
-                    frames.push(Frame { name: "tip".into(), body: n - 1, placement: Se3::identity() });
+                    frames.push(Frame {
+                        name: "tip".into(),
+                        body: n - 1,
+                        placement: Se3::identity(),
+                    });
                     frames.len() - 1
                 }
             },
@@ -187,8 +236,14 @@ impl ModelBuilder {
         let parents = joints.iter().map(|j| j.parent).collect();
         let placements = joints.iter().map(|j| j.placement).collect();
         let axes = joints.iter().map(|j| j.axis).collect();
-        let prismatic = joints.iter().map(|j| j.kind == JointKind::Prismatic).collect();
-        let axis_kind = joints.iter().map(|j| super::AxisKind::of(&j.axis)).collect();
+        let prismatic = joints
+            .iter()
+            .map(|j| j.kind == JointKind::Prismatic)
+            .collect();
+        let axis_kind = joints
+            .iter()
+            .map(|j| super::AxisKind::of(&j.axis))
+            .collect();
         let mut support = vec![false; n * n];
         for b in 0..n {
             let mut k = b;
@@ -220,9 +275,15 @@ impl ModelBuilder {
 
 fn check_pose(what: &str, x: &Se3) -> Result<(), ModelError> {
     if !(x.rot.iter().all(|v| v.is_finite()) && x.trans.iter().all(|v| v.is_finite())) {
-        return Err(ModelError::InvalidValue { field: what.into(), value: format!("{x:?}"), expected: "finite numbers".into() });
+        return Err(ModelError::InvalidValue {
+            field: what.into(),
+            value: format!("{x:?}"),
+            expected: "finite numbers".into(),
+        });
     }
-    let err = (x.rot.transpose() * x.rot - nalgebra::Matrix3::identity()).abs().max();
+    let err = (x.rot.transpose() * x.rot - nalgebra::Matrix3::identity())
+        .abs()
+        .max();
     if err > 1e-9 || x.rot.determinant() < 0.0 {
         return Err(ModelError::InvalidValue {
             field: format!("{what} rotation"),

@@ -25,11 +25,32 @@ pub struct ThesisArmParams {
 }
 
 /// Parameter set of Eq. 4.79 (Chapter 4).
-pub const SET_4_79: ThesisArmParams = ThesisArmParams { m2: 10.0, m3: 5.0, a2: 1.0, a3: 0.6, e2: 0.6, e3: 0.25 };
+pub const SET_4_79: ThesisArmParams = ThesisArmParams {
+    m2: 10.0,
+    m3: 5.0,
+    a2: 1.0,
+    a3: 0.6,
+    e2: 0.6,
+    e3: 0.25,
+};
 /// Parameter set of Eq. 4.81 (the second arm of Section 4.6.5).
-pub const SET_4_81: ThesisArmParams = ThesisArmParams { m2: 20.0, m3: 15.0, a2: 1.5, a3: 1.0, e2: 0.7, e3: 0.4 };
+pub const SET_4_81: ThesisArmParams = ThesisArmParams {
+    m2: 20.0,
+    m3: 15.0,
+    a2: 1.5,
+    a3: 1.0,
+    e2: 0.7,
+    e3: 0.4,
+};
 /// Parameter set of Eq. 5.40 (Chapter 5).
-pub const SET_5_40: ThesisArmParams = ThesisArmParams { m2: 10.0, m3: 15.0, a2: 1.0, a3: 0.6, e2: 0.6, e3: 0.25 };
+pub const SET_5_40: ThesisArmParams = ThesisArmParams {
+    m2: 10.0,
+    m3: 15.0,
+    a2: 1.0,
+    a3: 0.6,
+    e2: 0.6,
+    e3: 0.25,
+};
 
 /// Names accepted by [`builtin`], with one line each.
 pub const BUILTINS: [(&str, &str); 5] = [
@@ -63,10 +84,25 @@ pub fn thesis_arm(name: &str, p: &ThesisArmParams) -> Result<Model, ModelError> 
     let z = Matrix3::zeros();
     let links = [
         DhLink::revolute("joint1", 0.0, 0.0, 0.0, FRAC_PI_2),
-        DhLink::revolute("joint2", 0.0, 0.0, p.a2, 0.0).with_dynamics(p.m2, Vector3::new(p.e2 - p.a2, 0.0, 0.0), z),
-        DhLink::revolute("joint3", 0.0, 0.0, p.a3, 0.0).with_dynamics(p.m3, Vector3::new(p.e3 - p.a3, 0.0, 0.0), z),
+        DhLink::revolute("joint2", 0.0, 0.0, p.a2, 0.0).with_dynamics(
+            p.m2,
+            Vector3::new(p.e2 - p.a2, 0.0, 0.0),
+            z,
+        ),
+        DhLink::revolute("joint3", 0.0, 0.0, p.a3, 0.0).with_dynamics(
+            p.m3,
+            Vector3::new(p.e3 - p.a3, 0.0, 0.0),
+            z,
+        ),
     ];
-    model_from_dh(name, DhConvention::Standard, &links, Se3::identity(), Se3::identity(), Vector3::new(0.0, 0.0, -G))
+    model_from_dh(
+        name,
+        DhConvention::Standard,
+        &links,
+        Se3::identity(),
+        Se3::identity(),
+        Vector3::new(0.0, 0.0, -G),
+    )
 }
 
 /// PUMA 560 (Robotics Toolbox `mdl_puma560`: standard DH, Corke & Armstrong-Helouvry 1994).
@@ -80,28 +116,129 @@ pub fn puma560() -> Result<Model, ModelError> {
     let deg = std::f64::consts::PI / 180.0;
     // d, a, alpha, m, r, (Ixx, Iyy, Izz), G, B, Tc+, Tc-, qlim (deg)
     #[allow(clippy::type_complexity)]
-    let rows: [(f64, f64, f64, f64, [f64; 3], [f64; 3], f64, f64, f64, f64, [f64; 2]); 6] = [
-        (0.0, 0.0, FRAC_PI_2, 0.0, [0.0, 0.0, 0.0], [0.0, 0.35, 0.0], -62.6111, 1.48e-3, 0.395, -0.435, [-160.0, 160.0]),
-        (0.0, 0.4318, 0.0, 17.4, [-0.3638, 0.006, 0.2275], [0.13, 0.524, 0.539], 107.815, 0.817e-3, 0.126, -0.071, [-45.0, 225.0]),
-        (0.15005, 0.0203, -FRAC_PI_2, 4.8, [-0.0203, -0.0141, 0.070], [0.066, 0.086, 0.0125], -53.7063, 1.38e-3, 0.132, -0.105, [-225.0, 45.0]),
-        (0.4318, 0.0, FRAC_PI_2, 0.34, [0.0, 0.019, 0.0], [1.8e-3, 1.3e-3, 1.8e-3], 76.0364, 71.2e-6, 11.2e-3, -16.9e-3, [-110.0, 170.0]),
-        (0.0, 0.0, -FRAC_PI_2, 0.09, [0.0, 0.0, 0.0], [0.3e-3, 0.4e-3, 0.3e-3], 71.923, 82.6e-6, 9.26e-3, -14.5e-3, [-100.0, 100.0]),
-        (0.0, 0.0, 0.0, 0.09, [0.0, 0.0, 0.032], [0.15e-3, 0.15e-3, 0.04e-3], 76.686, 36.7e-6, 3.96e-3, -10.5e-3, [-266.0, 266.0]),
+    let rows: [(
+        f64,
+        f64,
+        f64,
+        f64,
+        [f64; 3],
+        [f64; 3],
+        f64,
+        f64,
+        f64,
+        f64,
+        [f64; 2],
+    ); 6] = [
+        (
+            0.0,
+            0.0,
+            FRAC_PI_2,
+            0.0,
+            [0.0, 0.0, 0.0],
+            [0.0, 0.35, 0.0],
+            -62.6111,
+            1.48e-3,
+            0.395,
+            -0.435,
+            [-160.0, 160.0],
+        ),
+        (
+            0.0,
+            0.4318,
+            0.0,
+            17.4,
+            [-0.3638, 0.006, 0.2275],
+            [0.13, 0.524, 0.539],
+            107.815,
+            0.817e-3,
+            0.126,
+            -0.071,
+            [-45.0, 225.0],
+        ),
+        (
+            0.15005,
+            0.0203,
+            -FRAC_PI_2,
+            4.8,
+            [-0.0203, -0.0141, 0.070],
+            [0.066, 0.086, 0.0125],
+            -53.7063,
+            1.38e-3,
+            0.132,
+            -0.105,
+            [-225.0, 45.0],
+        ),
+        (
+            0.4318,
+            0.0,
+            FRAC_PI_2,
+            0.34,
+            [0.0, 0.019, 0.0],
+            [1.8e-3, 1.3e-3, 1.8e-3],
+            76.0364,
+            71.2e-6,
+            11.2e-3,
+            -16.9e-3,
+            [-110.0, 170.0],
+        ),
+        (
+            0.0,
+            0.0,
+            -FRAC_PI_2,
+            0.09,
+            [0.0, 0.0, 0.0],
+            [0.3e-3, 0.4e-3, 0.3e-3],
+            71.923,
+            82.6e-6,
+            9.26e-3,
+            -14.5e-3,
+            [-100.0, 100.0],
+        ),
+        (
+            0.0,
+            0.0,
+            0.0,
+            0.09,
+            [0.0, 0.0, 0.032],
+            [0.15e-3, 0.15e-3, 0.04e-3],
+            76.686,
+            36.7e-6,
+            3.96e-3,
+            -10.5e-3,
+            [-266.0, 266.0],
+        ),
     ];
     let links: Vec<DhLink> = rows
         .iter()
         .enumerate()
         .map(|(i, &(d, a, alpha, m, r, ii, g, b, tcp, tcn, ql))| {
-            let mut l = DhLink::revolute(&format!("joint{}", i + 1), 0.0, d, a, alpha).with_dynamics(
-                m,
-                Vector3::from(r),
-                Matrix3::from_diagonal(&Vector3::from(ii)),
-            );
-            l.limits = JointLimits { lower: Some(ql[0] * deg), upper: Some(ql[1] * deg), velocity: None, effort: None };
-            l.friction = Friction { viscous: b * g * g, coulomb: 0.5 * (tcp.abs() + tcn.abs()) * g.abs() };
+            let mut l = DhLink::revolute(&format!("joint{}", i + 1), 0.0, d, a, alpha)
+                .with_dynamics(
+                    m,
+                    Vector3::from(r),
+                    Matrix3::from_diagonal(&Vector3::from(ii)),
+                );
+            l.limits = JointLimits {
+                lower: Some(ql[0] * deg),
+                upper: Some(ql[1] * deg),
+                velocity: None,
+                effort: None,
+            };
+            l.friction = Friction {
+                viscous: b * g * g,
+                coulomb: 0.5 * (tcp.abs() + tcn.abs()) * g.abs(),
+            };
             l
         })
         .collect();
-    let b = ModelBuilder::new("puma560").gravity(Vector3::new(0.0, 0.0, -G)).allow_triangle_violations(true);
-    model_from_dh_with(b, DhConvention::Standard, &links, Se3::identity(), Se3::identity())
+    let b = ModelBuilder::new("puma560")
+        .gravity(Vector3::new(0.0, 0.0, -G))
+        .allow_triangle_violations(true);
+    model_from_dh_with(
+        b,
+        DhConvention::Standard,
+        &links,
+        Se3::identity(),
+        Se3::identity(),
+    )
 }

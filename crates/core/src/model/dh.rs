@@ -13,7 +13,9 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::{Friction, Inertia, JointKind, JointLimits, JointSpec, Model, ModelBuilder, ModelError, BASE};
+use super::{
+    Friction, Inertia, JointKind, JointLimits, JointSpec, Model, ModelBuilder, ModelError, BASE,
+};
 use crate::spatial::{axis_angle, Se3};
 
 /// Which DH convention a table uses.
@@ -92,7 +94,13 @@ pub fn model_from_dh(
     tool: Se3,
     gravity: Vector3<f64>,
 ) -> Result<Model, ModelError> {
-    model_from_dh_with(ModelBuilder::new(name).gravity(gravity), convention, links, base, tool)
+    model_from_dh_with(
+        ModelBuilder::new(name).gravity(gravity),
+        convention,
+        links,
+        base,
+        tool,
+    )
 }
 
 /// As [`model_from_dh`], starting from a configured builder (name, gravity, leniency).
@@ -107,7 +115,13 @@ pub fn model_from_dh_with(
     // Pose, in the previous body frame, of what the next joint's placement starts from.
     let mut carry = base;
     for (i, l) in links.iter().enumerate() {
-        for (what, v) in [("theta", l.theta), ("d", l.d), ("a", l.a), ("alpha", l.alpha), ("mass", l.mass)] {
+        for (what, v) in [
+            ("theta", l.theta),
+            ("d", l.d),
+            ("a", l.a),
+            ("alpha", l.alpha),
+            ("mass", l.mass),
+        ] {
             if !v.is_finite() {
                 return Err(ModelError::InvalidValue {
                     field: format!("link {} ('{}') {what}", i + 1, l.name),
@@ -120,16 +134,25 @@ pub fn model_from_dh_with(
         // Constant part before the joint motion, and the DH link frame in the body frame.
         let (placement, link_frame) = match convention {
             DhConvention::Standard => {
-                let pre = if prismatic { rz(l.theta).compose(&tz(l.d)) } else { tz(l.d).compose(&rz(l.theta)) };
+                let pre = if prismatic {
+                    rz(l.theta).compose(&tz(l.d))
+                } else {
+                    tz(l.d).compose(&rz(l.theta))
+                };
                 (carry.compose(&pre), tx(l.a).compose(&rx(l.alpha)))
             }
             DhConvention::Modified => {
                 let pre = rx(l.alpha).compose(&tx(l.a));
-                let post = if prismatic { rz(l.theta).compose(&tz(l.d)) } else { tz(l.d).compose(&rz(l.theta)) };
+                let post = if prismatic {
+                    rz(l.theta).compose(&tz(l.d))
+                } else {
+                    tz(l.d).compose(&rz(l.theta))
+                };
                 (carry.compose(&pre).compose(&post), Se3::identity())
             }
         };
-        let inertia = Inertia::from_mass_com_inertia(l.mass, l.com, l.inertia).transformed(&link_frame);
+        let inertia =
+            Inertia::from_mass_com_inertia(l.mass, l.com, l.inertia).transformed(&link_frame);
         let body = format!("link{}", i + 1);
         let spec = JointSpec {
             name: l.name.clone(),

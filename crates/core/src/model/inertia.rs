@@ -14,8 +14,9 @@ use crate::spatial::{skew, Force, Motion, Se3};
 pub const PARAMS_PER_BODY: usize = 10;
 
 /// Names of the ten parameters, in vector order.
-pub const PARAMETER_NAMES: [&str; PARAMS_PER_BODY] =
-    ["m", "mc_x", "mc_y", "mc_z", "I_xx", "I_xy", "I_yy", "I_xz", "I_yz", "I_zz"];
+pub const PARAMETER_NAMES: [&str; PARAMS_PER_BODY] = [
+    "m", "mc_x", "mc_y", "mc_z", "I_xx", "I_xy", "I_yy", "I_xz", "I_yz", "I_zz",
+];
 
 /// Rigid-body inertia about the body frame's origin.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,13 +37,21 @@ impl Default for Inertia {
 
 impl Inertia {
     pub fn zero() -> Self {
-        Self { mass: 0.0, h: Vector3::zeros(), i_o: Matrix3::zeros() }
+        Self {
+            mass: 0.0,
+            h: Vector3::zeros(),
+            i_o: Matrix3::zeros(),
+        }
     }
 
     /// From mass, centre of mass and inertia about the centre of mass (parallel-axis theorem).
     pub fn from_mass_com_inertia(mass: f64, com: Vector3<f64>, i_c: Matrix3<f64>) -> Self {
         let s = skew(&com);
-        Self { mass, h: com * mass, i_o: i_c - s * s * mass }
+        Self {
+            mass,
+            h: com * mass,
+            i_o: i_c - s * s * mass,
+        }
     }
 
     /// A point mass at `p`.
@@ -52,7 +61,11 @@ impl Inertia {
 
     /// From the 10-vector (see the module doc for the order).
     pub fn from_parameters(p: &[f64]) -> Self {
-        assert_eq!(p.len(), PARAMS_PER_BODY, "inertial parameter vector must have 10 entries");
+        assert_eq!(
+            p.len(),
+            PARAMS_PER_BODY,
+            "inertial parameter vector must have 10 entries"
+        );
         Self {
             mass: p[0],
             h: Vector3::new(p[1], p[2], p[3]),
@@ -104,11 +117,19 @@ impl Inertia {
     }
 
     pub fn add(&self, o: &Inertia) -> Inertia {
-        Inertia { mass: self.mass + o.mass, h: self.h + o.h, i_o: self.i_o + o.i_o }
+        Inertia {
+            mass: self.mass + o.mass,
+            h: self.h + o.h,
+            i_o: self.i_o + o.i_o,
+        }
     }
 
     pub fn sub(&self, o: &Inertia) -> Inertia {
-        Inertia { mass: self.mass - o.mass, h: self.h - o.h, i_o: self.i_o - o.i_o }
+        Inertia {
+            mass: self.mass - o.mass,
+            h: self.h - o.h,
+            i_o: self.i_o - o.i_o,
+        }
     }
 
     /// This inertia, given in a child frame whose pose in the parent is `x`, expressed about
@@ -130,13 +151,20 @@ impl Inertia {
             rir + d - h_r[i] * p[j] - p[i] * h_r[j] - m * p[i] * p[j]
         };
         let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
-        Inertia { mass: m, h: h_r + p * m, i_o: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) }
+        Inertia {
+            mass: m,
+            h: h_r + p * m,
+            i_o: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+        }
     }
 
     /// Spatial momentum `I v` (the wrench `I a` when `m` is an acceleration).
     #[inline]
     pub fn mul_motion(&self, m: &Motion) -> Force {
-        Force { f: m.v * self.mass - self.h.cross(&m.w), n: self.i_o * m.w + self.h.cross(&m.v) }
+        Force {
+            f: m.v * self.mass - self.h.cross(&m.w),
+            n: self.i_o * m.w + self.h.cross(&m.v),
+        }
     }
 
     /// Kinetic energy `1/2 v^T I v` of a body moving with twist `v`.
@@ -152,7 +180,10 @@ impl Inertia {
     pub fn validate(&self, body: &str) -> Result<(), ModelError> {
         self.validate_basic(body)?;
         if let Some(reason) = self.triangle_violation() {
-            return Err(ModelError::InvalidInertia { body: body.to_string(), reason });
+            return Err(ModelError::InvalidInertia {
+                body: body.to_string(),
+                reason,
+            });
         }
         Ok(())
     }
@@ -164,7 +195,10 @@ impl Inertia {
         if let Some(k) = p.iter().position(|x| !x.is_finite()) {
             return Err(ModelError::InvalidInertia {
                 body: body.to_string(),
-                reason: format!("parameter {} is {}, expected a finite number", PARAMETER_NAMES[k], p[k]),
+                reason: format!(
+                    "parameter {} is {}, expected a finite number",
+                    PARAMETER_NAMES[k], p[k]
+                ),
             });
         }
         if self.mass < 0.0 {
@@ -208,7 +242,11 @@ impl Inertia {
     /// is relative to the larger of the two terms.
     fn moment_scale(&self) -> f64 {
         let c = self.com();
-        self.i_o.abs().max().max(self.mass * c.norm_squared()).max(1e-300)
+        self.i_o
+            .abs()
+            .max()
+            .max(self.mass * c.norm_squared())
+            .max(1e-300)
     }
 
     /// Describes how the principal moments about the centre of mass violate the triangle
@@ -265,11 +303,29 @@ mod tests {
         neg.mass = -1.0;
         let e = neg.validate("link3").unwrap_err().to_string();
         assert!(e.contains("link3") && e.contains("-1"), "{e}");
-        let bad = Inertia::from_mass_com_inertia(1.0, Vector3::zeros(), Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -0.1)));
-        assert!(bad.validate("b").unwrap_err().to_string().contains("semi-definite"));
-        let tri = Inertia::from_mass_com_inertia(1.0, Vector3::zeros(), Matrix3::from_diagonal(&Vector3::new(0.1, 0.1, 1.0)));
-        assert!(tri.validate("b").unwrap_err().to_string().contains("triangle"));
-        assert!(Inertia::point_mass(3.0, Vector3::new(1.0, 0.0, 0.0)).validate("b").is_ok());
+        let bad = Inertia::from_mass_com_inertia(
+            1.0,
+            Vector3::zeros(),
+            Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -0.1)),
+        );
+        assert!(bad
+            .validate("b")
+            .unwrap_err()
+            .to_string()
+            .contains("semi-definite"));
+        let tri = Inertia::from_mass_com_inertia(
+            1.0,
+            Vector3::zeros(),
+            Matrix3::from_diagonal(&Vector3::new(0.1, 0.1, 1.0)),
+        );
+        assert!(tri
+            .validate("b")
+            .unwrap_err()
+            .to_string()
+            .contains("triangle"));
+        assert!(Inertia::point_mass(3.0, Vector3::new(1.0, 0.0, 0.0))
+            .validate("b")
+            .is_ok());
         assert!(Inertia::zero().validate("b").is_ok());
     }
 }

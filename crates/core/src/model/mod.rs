@@ -132,13 +132,25 @@ pub enum ModelError {
     #[error("joint '{joint}': axis {axis:?} has zero length, expected a non-zero vector")]
     ZeroAxis { joint: String, axis: [f64; 3] },
     #[error("{field} is {value}, expected {expected}")]
-    InvalidValue { field: String, value: String, expected: String },
+    InvalidValue {
+        field: String,
+        value: String,
+        expected: String,
+    },
     #[error("model '{model}' has no movable joint")]
     NoJoints { model: String },
     #[error("no {what} named '{name}' (known: {known})")]
-    Unknown { what: &'static str, name: String, known: String },
+    Unknown {
+        what: &'static str,
+        name: String,
+        known: String,
+    },
     #[error("{what} has {got} entries, expected {expected}")]
-    Length { what: String, got: usize, expected: usize },
+    Length {
+        what: String,
+        got: usize,
+        expected: usize,
+    },
 }
 
 /// A validated kinematic tree with its current inertial parameters.
@@ -188,19 +200,30 @@ impl Model {
         self.joints.iter().map(|j| j.name.as_str()).collect()
     }
     pub fn joint_index(&self, name: &str) -> Result<usize, ModelError> {
-        self.joints.iter().position(|j| j.name == name).ok_or_else(|| ModelError::Unknown {
-            what: "joint",
-            name: name.into(),
-            known: self.joint_names().join(", "),
-        })
+        self.joints
+            .iter()
+            .position(|j| j.name == name)
+            .ok_or_else(|| ModelError::Unknown {
+                what: "joint",
+                name: name.into(),
+                known: self.joint_names().join(", "),
+            })
     }
     /// Index of the body named `name` (a joint name also works).
     pub fn body_index(&self, name: &str) -> Result<usize, ModelError> {
-        self.joints.iter().position(|j| j.body == name || j.name == name).ok_or_else(|| ModelError::Unknown {
-            what: "body",
-            name: name.into(),
-            known: self.joints.iter().map(|j| j.body.as_str()).collect::<Vec<_>>().join(", "),
-        })
+        self.joints
+            .iter()
+            .position(|j| j.body == name || j.name == name)
+            .ok_or_else(|| ModelError::Unknown {
+                what: "body",
+                name: name.into(),
+                known: self
+                    .joints
+                    .iter()
+                    .map(|j| j.body.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
     }
     pub fn parent(&self, body: usize) -> usize {
         self.parents[body]
@@ -209,11 +232,19 @@ impl Model {
         &self.frames
     }
     pub fn frame_index(&self, name: &str) -> Result<usize, ModelError> {
-        self.frames.iter().position(|f| f.name == name).ok_or_else(|| ModelError::Unknown {
-            what: "frame",
-            name: name.into(),
-            known: self.frames.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", "),
-        })
+        self.frames
+            .iter()
+            .position(|f| f.name == name)
+            .ok_or_else(|| ModelError::Unknown {
+                what: "frame",
+                name: name.into(),
+                known: self
+                    .frames
+                    .iter()
+                    .map(|f| f.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
     }
     /// The frame whose origin is "the tip" (end effector) for tip-path errors and IK.
     pub fn tip_frame(&self) -> usize {
@@ -278,7 +309,11 @@ impl Model {
     /// inertias absorb the difference). Each body's result must be physically consistent.
     pub fn set_parameters(&mut self, pi: &[f64]) -> Result<(), ModelError> {
         if pi.len() != self.n_parameters() {
-            return Err(ModelError::Length { what: "parameter vector".into(), got: pi.len(), expected: self.n_parameters() });
+            return Err(ModelError::Length {
+                what: "parameter vector".into(),
+                got: pi.len(),
+                expected: self.n_parameters(),
+            });
         }
         for i in 0..self.dof() {
             let eff = Inertia::from_parameters(&pi[PARAMS_PER_BODY * i..PARAMS_PER_BODY * (i + 1)]);
@@ -304,7 +339,10 @@ impl Model {
         self.check_body(payload.body)?;
         payload.inertia.validate(&payload.name)?;
         if self.payloads.iter().any(|p| p.name == payload.name) {
-            return Err(ModelError::DuplicateName { what: "payload", name: payload.name });
+            return Err(ModelError::DuplicateName {
+                what: "payload",
+                name: payload.name,
+            });
         }
         self.payloads.push(payload);
         self.refresh_inertias();
@@ -312,11 +350,20 @@ impl Model {
     }
     /// Detaches the payload named `name` and returns it.
     pub fn detach_payload(&mut self, name: &str) -> Result<Payload, ModelError> {
-        let k = self.payloads.iter().position(|p| p.name == name).ok_or_else(|| ModelError::Unknown {
-            what: "payload",
-            name: name.into(),
-            known: self.payloads.iter().map(|p| p.name.as_str()).collect::<Vec<_>>().join(", "),
-        })?;
+        let k = self
+            .payloads
+            .iter()
+            .position(|p| p.name == name)
+            .ok_or_else(|| ModelError::Unknown {
+                what: "payload",
+                name: name.into(),
+                known: self
+                    .payloads
+                    .iter()
+                    .map(|p| p.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })?;
         let p = self.payloads.remove(k);
         self.refresh_inertias();
         Ok(p)
@@ -363,7 +410,10 @@ impl Model {
         Ok(())
     }
     fn payload_sum(&self, i: usize) -> Inertia {
-        self.payloads.iter().filter(|p| p.body == i).fold(Inertia::zero(), |acc, p| acc.add(&p.inertia))
+        self.payloads
+            .iter()
+            .filter(|p| p.body == i)
+            .fold(Inertia::zero(), |acc, p| acc.add(&p.inertia))
     }
     fn refresh_inertias(&mut self) {
         for i in 0..self.dof() {
