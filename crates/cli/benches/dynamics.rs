@@ -7,9 +7,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use nalgebra::DMatrix;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use sacm_core::dynamics::base_parameters::random_state;
+use sacm_core::dynamics::base_parameters::random_states;
 use sacm_core::dynamics::*;
 
 const BATCH: usize = 64;
@@ -43,14 +41,7 @@ fn bench_model(c: &mut Criterion, case: &Case) {
         .set_gravity(nalgebra::Vector3::new(0.0, 0.0, -9.80665))
         .unwrap();
     let n = model.dof();
-    let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let states: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = (0..BATCH)
-        .map(|_| {
-            let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-            random_state(&model, &mut rng, &mut q, &mut qd, &mut qdd);
-            (q, qd, qdd)
-        })
-        .collect();
+    let states = random_states(&model, BATCH, 7);
     let mut ws = Workspace::new(&model);
     let taus: Vec<Vec<f64>> = states
         .iter()

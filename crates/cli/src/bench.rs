@@ -6,9 +6,7 @@ use std::time::Instant;
 
 use clap::Args;
 use nalgebra::DMatrix;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use sacm_core::dynamics::base_parameters::random_state;
+use sacm_core::dynamics::base_parameters::random_states;
 use sacm_core::dynamics::*;
 
 use crate::{load, CliError};
@@ -52,13 +50,7 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
     }
     let model = load(&a.model, &a.locks)?;
     let n = model.dof();
-    let mut rng = ChaCha8Rng::seed_from_u64(42);
-    let mut states = Vec::with_capacity(a.states);
-    for _ in 0..a.states {
-        let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        random_state(&model, &mut rng, &mut q, &mut qd, &mut qdd);
-        states.push((q, qd, qdd));
-    }
+    let states = random_states(&model, a.states, 42);
     let mut ws = Workspace::new(&model);
     let mut tau = vec![0.0; n];
     let mut out = vec![0.0; n];

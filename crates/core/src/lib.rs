@@ -9,6 +9,22 @@
 //! - [`dynamics`]: forward kinematics, Jacobians, RNEA, CRBA, ABA, Coriolis matrix, energies,
 //!   torque and energy regressors, base parameters, and the thesis arm's closed forms.
 //! - [`spatial`]: spatial vectors and rigid transforms.
+//!
+//! ```
+//! use nalgebra::{DMatrix, DVector};
+//! use sacm_core::dynamics::{joint_torque_regressor, rnea, Workspace};
+//! use sacm_core::model::builtin::builtin;
+//!
+//! let model = builtin("thesis-arm").unwrap();
+//! let mut ws = Workspace::new(&model); // preallocated once, reused every step
+//! let (q, qd, qdd) = ([0.1, 0.5, -0.9], [0.2, -0.1, 0.4], [1.0, 2.0, 3.0]);
+//! let mut tau = [0.0; 3];
+//! rnea(&model, &mut ws.rnea, &q, &qd, &qdd, &mut tau).unwrap();
+//! let mut y = DMatrix::zeros(3, model.n_parameters());
+//! joint_torque_regressor(&model, &mut ws.regressor, &q, &qd, &qdd, &mut y).unwrap();
+//! let tau_y = &y * DVector::from_vec(model.parameters());
+//! assert!((tau_y[1] - tau[1]).abs() < 1e-10);
+//! ```
 
 // Joint indices address parallel model and workspace arrays in tree order.
 #![allow(clippy::needless_range_loop)]

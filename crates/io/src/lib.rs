@@ -15,6 +15,13 @@ use sacm_core::Model;
 
 /// Loads `spec`: a path ending in `.urdf` or `.toml`, or a built-in name. `locks` (URDF only)
 /// fixes the named joints at the given positions.
+///
+/// ```
+/// let puma = sacm_io::load_model("puma560", &[]).unwrap();
+/// assert_eq!(puma.dof(), 6);
+/// let err = sacm_io::load_model("puma560", &[("joint1".into(), 0.0)]).unwrap_err();
+/// assert!(err.to_string().contains("--lock"));
+/// ```
 pub fn load_model(spec: &str, locks: &[(String, f64)]) -> Result<Model, LoadError> {
     let lower = spec.to_ascii_lowercase();
     if lower.ends_with(".urdf") {

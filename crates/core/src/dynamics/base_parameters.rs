@@ -62,6 +62,23 @@ pub fn random_state(
     }
 }
 
+/// `count` seeded random states `(q, qd, qdd)` drawn with [`random_state`].
+pub fn random_states(
+    model: &Model,
+    count: usize,
+    seed: u64,
+) -> Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let n = model.dof();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..count)
+        .map(|_| {
+            let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            random_state(model, &mut rng, &mut q, &mut qd, &mut qdd);
+            (q, qd, qdd)
+        })
+        .collect()
+}
+
 impl BaseParameters {
     /// Base parameters of the columns `columns` of the full vector (all when `None`), from
     /// `samples` random states drawn with `seed`.
