@@ -2,7 +2,9 @@
 
 use nalgebra::Vector3;
 
-use super::{Frame, Friction, Inertia, Joint, JointKind, JointLimits, Model, ModelError, BASE};
+use super::{
+    unknown, Frame, Friction, Inertia, Joint, JointKind, JointLimits, Model, ModelError, BASE,
+};
 use crate::spatial::Se3;
 
 /// What a loader says about one movable joint and its body.
@@ -207,20 +209,9 @@ impl ModelBuilder {
             check_pose(&format!("frame '{}' placement", f.name), &f.placement)?;
         }
         let tip = match self.tip {
-            Some(t) => {
-                frames
-                    .iter()
-                    .position(|f| f.name == t)
-                    .ok_or_else(|| ModelError::Unknown {
-                        what: "frame",
-                        name: t.clone(),
-                        known: frames
-                            .iter()
-                            .map(|f| f.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", "),
-                    })?
-            }
+            Some(t) => frames.iter().position(|f| f.name == t).ok_or_else(|| {
+                unknown("frame", t.clone(), frames.iter().map(|f| f.name.as_str()))
+            })?,
             None => match frames.iter().position(|f| f.name == "tip") {
                 Some(k) => k,
                 None => {

@@ -153,6 +153,19 @@ pub enum ModelError {
     },
 }
 
+/// The error for a name that is not among `known`.
+pub(crate) fn unknown<'a>(
+    what: &'static str,
+    name: impl Into<String>,
+    known: impl Iterator<Item = &'a str>,
+) -> ModelError {
+    ModelError::Unknown {
+        what,
+        name: name.into(),
+        known: known.collect::<Vec<_>>().join(", "),
+    }
+}
+
 /// A validated kinematic tree with its current inertial parameters.
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -203,27 +216,14 @@ impl Model {
         self.joints
             .iter()
             .position(|j| j.name == name)
-            .ok_or_else(|| ModelError::Unknown {
-                what: "joint",
-                name: name.into(),
-                known: self.joint_names().join(", "),
-            })
+            .ok_or_else(|| unknown("joint", name, self.joint_names().into_iter()))
     }
     /// Index of the body named `name` (a joint name also works).
     pub fn body_index(&self, name: &str) -> Result<usize, ModelError> {
         self.joints
             .iter()
             .position(|j| j.body == name || j.name == name)
-            .ok_or_else(|| ModelError::Unknown {
-                what: "body",
-                name: name.into(),
-                known: self
-                    .joints
-                    .iter()
-                    .map(|j| j.body.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })
+            .ok_or_else(|| unknown("body", name, self.joints.iter().map(|j| j.body.as_str())))
     }
     pub fn parent(&self, body: usize) -> usize {
         self.parents[body]
@@ -235,16 +235,7 @@ impl Model {
         self.frames
             .iter()
             .position(|f| f.name == name)
-            .ok_or_else(|| ModelError::Unknown {
-                what: "frame",
-                name: name.into(),
-                known: self
-                    .frames
-                    .iter()
-                    .map(|f| f.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })
+            .ok_or_else(|| unknown("frame", name, self.frames.iter().map(|f| f.name.as_str())))
     }
     /// The frame whose origin is "the tip" (end effector) for tip-path errors and IK.
     pub fn tip_frame(&self) -> usize {
@@ -354,15 +345,12 @@ impl Model {
             .payloads
             .iter()
             .position(|p| p.name == name)
-            .ok_or_else(|| ModelError::Unknown {
-                what: "payload",
-                name: name.into(),
-                known: self
-                    .payloads
-                    .iter()
-                    .map(|p| p.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
+            .ok_or_else(|| {
+                unknown(
+                    "payload",
+                    name,
+                    self.payloads.iter().map(|p| p.name.as_str()),
+                )
             })?;
         let p = self.payloads.remove(k);
         self.refresh_inertias();
