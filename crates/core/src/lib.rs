@@ -29,8 +29,10 @@
 // Joint indices address parallel model and workspace arrays in tree order.
 #![allow(clippy::needless_range_loop)]
 
+pub mod control;
 pub mod dynamics;
 pub mod model;
+pub mod sim;
 pub mod spatial;
 
 pub use model::{Model, ModelError};

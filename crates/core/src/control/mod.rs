@@ -1,0 +1,95 @@
+//! Controllers: one interface, configuration fixed at construction, evolving state explicit.
+//!
+//! The caller (the simulator, or a user's own loop) drives the steps: each control period it
+//! passes a [`Measurement`] and a [`Reference`] and receives the torque. Nothing allocates
+//! inside [`Controller::step`].
+
+mod computed_torque;
+mod pd;
+
+pub use computed_torque::{ComputedTorque, ComputedTorqueConfig};
+pub use pd::{Pd, PdConfig};
+
+use thiserror::Error;
+
+use crate::dynamics::DynError;
+
+/// What the sensors deliver at a control instant.
+#[derive(Clone, Copy, Debug)]
+pub struct Measurement<'a> {
+    pub q: &'a [f64],
+    pub qd: &'a [f64],
+    /// Joint accelerations, when the scenario grants them (the thesis assumes so).
+    pub qdd: Option<&'a [f64]>,
+}
+
+/// The desired motion at a control instant.
+#[derive(Clone, Copy, Debug)]
+pub struct Reference<'a> {
+    pub q: &'a [f64],
+    pub qd: &'a [f64],
+    pub qdd: &'a [f64],
+}
+
+/// Errors of controller construction and stepping.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ControlError {
+    #[error("{field} is {value}, expected {expected}")]
+    Config {
+        field: String,
+        value: String,
+        expected: String,
+    },
+    #[error(transparent)]
+    Dynamics(#[from] DynError),
+}
+
+/// A feedback law `tau = k(t, y, r)` with internal state.
+pub trait Controller: Send {
+    /// Short name for logs and plots.
+    fn name(&self) -> &str;
+    /// One control period: read measurement and reference, write the torque. No allocation.
+    fn step(
+        &mut self,
+        t: f64,
+        y: &Measurement,
+        r: &Reference,
+        tau: &mut [f64],
+    ) -> Result<(), ControlError>;
+    /// Back to the initial state (integrators, estimates, modes).
+    fn reset(&mut self);
+    /// Names and units of the extra columns this controller records (state worth plotting).
+    fn view_columns(&self) -> Vec<(String, String)> {
+        Vec::new()
+    }
+    /// Writes the current values of [`Controller::view_columns`] into `out`.
+    fn view(&self, _out: &mut [f64]) {}
+}
+
+/// Checks a per-joint gain vector: length `n`, every entry finite and `> 0` (or `>= 0` when
+/// `allow_zero`).
+pub fn check_gains(field: &str, v: &[f64], n: usize, allow_zero: bool) -> Result<(), ControlError> {
+    if v.len() != n {
+        return Err(ControlError::Config {
+            field: field.into(),
+            value: format!("{} entries", v.len()),
+            expected: format!("{n} (one per joint)"),
+        });
+    }
+    for (i, &x) in v.iter().enumerate() {
+        let ok = x.is_finite() && if allow_zero { x >= 0.0 } else { x > 0.0 };
+        if !ok {
+            return Err(ControlError::Config {
+                field: format!("{field}[{i}]"),
+                value: x.to_string(),
+                expected: if allow_zero {
+                    "a finite number >= 0".into()
+                } else {
+                    "a finite number > 0".into()
+                },
+            });
+        }
+    }
+    Ok(())
+}

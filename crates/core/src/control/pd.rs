@@ -1,0 +1,116 @@
+//! The PD regulator of Eq. 5.23, `T = Kv edot + Kp e` with `e = q_d - q`, with an optional
+//! integral action `Ki z`, `zdot = e` (Section 5.3.3), clamped for anti-windup to
+//! `|Ki_i z_i| <= integral_limit_i`, and optional gravity compensation `+ g_hat(q)` from the
+//! controller's own model.
+
+use super::{check_gains, ControlError, Controller, Measurement, Reference};
+use crate::dynamics::rnea::{gravity_torque, RneaWs};
+use crate::model::Model;
+
+/// Gains and options, fixed at construction.
+#[derive(Clone, Debug)]
+pub struct PdConfig {
+    pub kp: Vec<f64>,
+    pub kv: Vec<f64>,
+    /// Integral gains (all zero: no integral action).
+    pub ki: Vec<f64>,
+    /// Largest integral torque per joint, N m (anti-windup).
+    pub integral_limit: Vec<f64>,
+    /// Control period, s (the integral's step).
+    pub period: f64,
+}
+
+/// PD (+ I, + gravity compensation) regulator.
+pub struct Pd {
+    cfg: PdConfig,
+    /// The controller's model for gravity compensation, if any.
+    model: Option<(Model, RneaWs)>,
+    /// Integral of the servo error.
+    z: Vec<f64>,
+    g: Vec<f64>,
+}
+
+impl Pd {
+    pub fn new(
+        cfg: PdConfig,
+        n: usize,
+        gravity_model: Option<Model>,
+    ) -> Result<Self, ControlError> {
+        check_gains("controller.kp", &cfg.kp, n, false)?;
+        check_gains("controller.kv", &cfg.kv, n, false)?;
+        check_gains("controller.ki", &cfg.ki, n, true)?;
+        check_gains("controller.integral_limit", &cfg.integral_limit, n, true)?;
+        if !(cfg.period.is_finite() && cfg.period > 0.0) {
+            return Err(ControlError::Config {
+                field: "controller period".into(),
+                value: cfg.period.to_string(),
+                expected: "> 0 s".into(),
+            });
+        }
+        if let Some(m) = &gravity_model {
+            if m.dof() != n {
+                return Err(ControlError::Config {
+                    field: "controller model".into(),
+                    value: format!("{} dof", m.dof()),
+                    expected: format!("{n} dof"),
+                });
+            }
+        }
+        Ok(Self {
+            cfg,
+            model: gravity_model.map(|m| {
+                let ws = RneaWs::new(&m);
+                (m, ws)
+            }),
+            z: vec![0.0; n],
+            g: vec![0.0; n],
+        })
+    }
+    /// The integral state.
+    pub fn integral(&self) -> &[f64] {
+        &self.z
+    }
+    /// Sets the integral state (bumpless hand-over from another controller).
+    pub fn set_integral(&mut self, z: &[f64]) {
+        self.z.copy_from_slice(z);
+    }
+}
+
+impl Controller for Pd {
+    fn name(&self) -> &str {
+        "pd"
+    }
+    fn step(
+        &mut self,
+        _t: f64,
+        y: &Measurement,
+        r: &Reference,
+        tau: &mut [f64],
+    ) -> Result<(), ControlError> {
+        if let Some((m, ws)) = &mut self.model {
+            gravity_torque(m, ws, y.q, &mut self.g)?;
+        }
+        for i in 0..tau.len() {
+            let e = r.q[i] - y.q[i];
+            let ed = r.qd[i] - y.qd[i];
+            let ki = self.cfg.ki[i];
+            if ki > 0.0 {
+                let zmax = self.cfg.integral_limit[i] / ki;
+                self.z[i] = (self.z[i] + e * self.cfg.period).clamp(-zmax, zmax);
+            }
+            tau[i] = self.cfg.kp[i] * e + self.cfg.kv[i] * ed + ki * self.z[i] + self.g[i];
+        }
+        Ok(())
+    }
+    fn reset(&mut self) {
+        self.z.iter_mut().for_each(|z| *z = 0.0);
+    }
+    fn view_columns(&self) -> Vec<(String, String)> {
+        (1..=self.z.len())
+            .map(|i| (format!("pd_integral{i}"), "rad s".to_string()))
+            .collect()
+    }
+    fn view(&self, out: &mut [f64]) {
+        out.copy_from_slice(&self.z);
+    }
+}

@@ -1,0 +1,174 @@
+//! Metrics of a recorded run. Definitions (times are control instants, `T` the period):
+//!
+//! - tip error `E(t) = |p(q(t)) - p(q_d(t))|` in mm (forward kinematics of the tip frame;
+//!   the thesis's "tip path error"); servo errors `e_i = q_d,i - q_i`.
+//! - maxima and RMS over the whole run.
+//! - steady state: mean and maximum of `E` and of `|e_i|` over the last `steady_window` s.
+//! - per event at `t_e`, with the event window `[t_e, t_next)` (`t_next` the next event or the
+//!   end) and the pre-event window `[t_e - pre_window, t_e)`:
+//!   baseline `E_0` = mean of `E` before; maximum deviation `max (E - E_0)` after (the
+//!   thesis's "maximum deviation from the steady state condition"); per joint
+//!   `max |e_i - mean_before(e_i)|`; band `B = max(band_floor_mm, band_factor max_before E)`;
+//!   re-convergence time `t_r - t_e` with `t_r` the first instant after which `E <= B` until
+//!   the end of the event window (`0` if `E` never leaves the band, `None` if it is outside
+//!   at the window's end).
+//! - peak and RMS applied torque, and saturation time (`T` times the saturated periods).
+
+use super::tape::{EventRecord, Tape};
+
+/// Windows and bands of the metrics.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MetricsConfig {
+    pub pre_window: f64,
+    pub band_factor: f64,
+    pub band_floor_mm: f64,
+    pub steady_window: f64,
+}
+
+impl Default for MetricsConfig {
+    fn default() -> Self {
+        Self {
+            pre_window: 0.5,
+            band_factor: 1.5,
+            band_floor_mm: 0.05,
+            steady_window: 1.0,
+        }
+    }
+}
+
+/// Metrics of one event.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EventMetrics {
+    pub t: f64,
+    pub kind: String,
+    pub baseline_mm: f64,
+    pub max_deviation_mm: f64,
+    pub band_mm: f64,
+    pub reconverge_time: Option<f64>,
+    pub joint_max_deviation: Vec<f64>,
+}
+
+/// Metrics of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Summary {
+    pub simulated_time: f64,
+    pub rows: usize,
+    pub tip_error_max_mm: f64,
+    pub tip_error_rms_mm: f64,
+    pub joint_error_max: Vec<f64>,
+    pub joint_error_rms: Vec<f64>,
+    pub steady_window: f64,
+    pub steady_tip_error_mean_mm: f64,
+    pub steady_tip_error_max_mm: f64,
+    pub steady_joint_error_mean_abs: Vec<f64>,
+    pub steady_joint_error_max_abs: Vec<f64>,
+    pub torque_peak: Vec<f64>,
+    pub torque_rms: Vec<f64>,
+    pub saturation_time: Vec<f64>,
+    pub events: Vec<EventMetrics>,
+}
+
+fn rms(x: &[f64]) -> f64 {
+    if x.is_empty() {
+        return 0.0;
+    }
+    (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+fn max_abs(x: &[f64]) -> f64 {
+    x.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+}
+
+fn mean(x: &[f64]) -> f64 {
+    if x.is_empty() {
+        0.0
+    } else {
+        x.iter().sum::<f64>() / x.len() as f64
+    }
+}
+
+/// Computes the metrics of a tape. `events` are the applied events (kind `stop` is ignored).
+pub fn summarize(
+    tape: &Tape,
+    events: &[EventRecord],
+    saturated_steps: &[u64],
+    period: f64,
+    cfg: &MetricsConfig,
+) -> Summary {
+    let n = tape.joints.len();
+    let t = tape.column("t").unwrap_or(&[]);
+    let tip = tape.column("tip_error").unwrap_or(&[]);
+    let col = |p: &str, i: usize| tape.column(&format!("{p}{}", i + 1)).unwrap_or(&[]);
+    let end = t.last().copied().unwrap_or(0.0);
+    let range = |a: f64, b: f64| {
+        let lo = t.partition_point(|&x| x < a);
+        let hi = t.partition_point(|&x| x < b);
+        lo..hi
+    };
+    let steady = range(end - cfg.steady_window + 0.5 * period, end + period);
+    let evs: Vec<&EventRecord> = events.iter().filter(|e| e.kind != "stop").collect();
+    let mut ems = Vec::new();
+    for (k, ev) in evs.iter().enumerate() {
+        let t_next = evs.get(k + 1).map_or(end + period, |e| e.t);
+        let pre = range(ev.t - cfg.pre_window, ev.t);
+        let post = range(ev.t, t_next);
+        let baseline = mean(&tip[pre.clone()]);
+        let pre_max = tip[pre.clone()].iter().fold(0.0f64, |a, &v| a.max(v));
+        let band = cfg.band_floor_mm.max(cfg.band_factor * pre_max);
+        let max_dev = tip[post.clone()]
+            .iter()
+            .fold(f64::NEG_INFINITY, |a, &v| a.max(v - baseline));
+        let outside: Vec<usize> = post.clone().filter(|&r| tip[r] > band).collect();
+        let reconverge = match outside.last() {
+            None => Some(0.0),
+            Some(&r) if r + 1 >= post.end => None,
+            Some(&r) => Some(t[r + 1] - ev.t),
+        };
+        let joint_dev = (0..n)
+            .map(|i| {
+                let e = col("e", i);
+                let m0 = mean(&e[pre.clone()]);
+                e[post.clone()]
+                    .iter()
+                    .fold(0.0f64, |a, &v| a.max((v - m0).abs()))
+            })
+            .collect();
+        ems.push(EventMetrics {
+            t: ev.t,
+            kind: ev.kind.clone(),
+            baseline_mm: baseline,
+            max_deviation_mm: if max_dev.is_finite() { max_dev } else { 0.0 },
+            band_mm: band,
+            reconverge_time: reconverge,
+            joint_max_deviation: joint_dev,
+        });
+    }
+    Summary {
+        simulated_time: end,
+        rows: t.len(),
+        tip_error_max_mm: max_abs(tip),
+        tip_error_rms_mm: rms(tip),
+        joint_error_max: (0..n).map(|i| max_abs(col("e", i))).collect(),
+        joint_error_rms: (0..n).map(|i| rms(col("e", i))).collect(),
+        steady_window: cfg.steady_window,
+        steady_tip_error_mean_mm: mean(&tip[steady.clone()]),
+        steady_tip_error_max_mm: max_abs(&tip[steady.clone()]),
+        steady_joint_error_mean_abs: (0..n)
+            .map(|i| {
+                mean(
+                    &col("e", i)[steady.clone()]
+                        .iter()
+                        .map(|v| v.abs())
+                        .collect::<Vec<_>>(),
+                )
+            })
+            .collect(),
+        steady_joint_error_max_abs: (0..n)
+            .map(|i| max_abs(&col("e", i)[steady.clone()]))
+            .collect(),
+        torque_peak: (0..n).map(|i| max_abs(col("tau", i))).collect(),
+        torque_rms: (0..n).map(|i| rms(col("tau", i))).collect(),
+        saturation_time: saturated_steps.iter().map(|&s| s as f64 * period).collect(),
+        events: ems,
+    }
+}

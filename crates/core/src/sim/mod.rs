@@ -1,0 +1,16 @@
+//! The closed-loop simulator: a plant with its own true parameters, sensors, a controller in
+//! the loop at its own rate with zero-order hold, actuators, disturbances, timed events, and a
+//! runner that owns the loop and returns a typed stop reason with everything recorded so far.
+
+pub mod actuators;
+pub mod disturbance;
+pub mod events;
+pub mod integrator;
+pub mod metrics;
+pub mod plant;
+pub mod runner;
+pub mod sensors;
+pub mod tape;
+pub mod trajectory;
+
+pub use runner::{Divergence, RunOutput, SimConfig, Simulation, StopReason};

@@ -1,0 +1,373 @@
+//! The runner owns the loop. Each control period `T`: apply due events, sample the sensors,
+//! evaluate the reference, step the controller, saturate, sample the disturbance, record a
+//! row, then integrate the plant over `[t, t + T]` with the torque held (zero-order hold).
+//! It returns a typed stop reason and everything recorded up to the stop.
+
+use thiserror::Error;
+
+use super::actuators::Actuators;
+use super::disturbance::Disturbance;
+use super::events::{Drift, Event};
+use super::integrator::{DormandPrince, Rk4};
+use super::plant::Plant;
+use super::sensors::Sensors;
+use super::tape::{EventRecord, Tape};
+use super::trajectory::{Trajectory, TrajectoryError};
+use crate::control::{ControlError, Controller, Measurement, Reference};
+use crate::dynamics::kinematics::{forward_kinematics, frame_pose, KinematicsWs};
+use crate::dynamics::DynError;
+use crate::model::ModelError;
+
+/// How the plant is integrated between control instants.
+#[derive(Clone, Debug, PartialEq)]
+pub enum IntegratorKind {
+    /// Classical RK4 with `substeps` equal steps per control period.
+    Rk4 { substeps: usize },
+    /// Adaptive Dormand-Prince 5(4) (reference solutions).
+    DormandPrince { rtol: f64, atol: f64 },
+}
+
+/// Rates and limits of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimConfig {
+    /// Horizon, s.
+    pub duration: f64,
+    /// Control period `T`, s.
+    pub control_period: f64,
+    pub integrator: IntegratorKind,
+    /// A run whose joint speed exceeds this bound (rad/s or m/s) has diverged.
+    pub max_velocity: f64,
+}
+
+/// Why a run was declared diverged.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Divergence {
+    #[error("non-finite {what}")]
+    NonFinite { what: &'static str },
+    #[error("joint {joint} speed {value} exceeds the bound {bound}")]
+    VelocityBound {
+        joint: usize,
+        value: f64,
+        bound: f64,
+    },
+}
+
+/// What stopped a run that did not reach its horizon for numerical reasons.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum RunError {
+    #[error(transparent)]
+    Dynamics(#[from] DynError),
+    #[error(transparent)]
+    Control(#[from] ControlError),
+    #[error(transparent)]
+    Trajectory(#[from] TrajectoryError),
+    #[error(transparent)]
+    Event(#[from] ModelError),
+}
+
+/// Why a run stopped.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum StopReason {
+    /// Reached the horizon.
+    Horizon,
+    /// The state blew up at `t`.
+    Diverged { t: f64, why: Divergence },
+    /// A component failed at `t`.
+    Failed { t: f64, error: RunError },
+}
+
+impl StopReason {
+    pub fn is_horizon(&self) -> bool {
+        matches!(self, StopReason::Horizon)
+    }
+    /// One line for logs and `summary.json`.
+    pub fn describe(&self) -> String {
+        match self {
+            StopReason::Horizon => "horizon".into(),
+            StopReason::Diverged { t, why } => format!("diverged at t = {t} s: {why}"),
+            StopReason::Failed { t, error } => format!("failed at t = {t} s: {error}"),
+        }
+    }
+}
+
+/// What a run returns.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    pub stop: StopReason,
+    pub tape: Tape,
+    pub events: Vec<EventRecord>,
+    /// Control periods with saturation, per joint.
+    pub saturated_steps: Vec<u64>,
+    pub control_period: f64,
+}
+
+/// A configured closed loop.
+pub struct Simulation {
+    pub cfg: SimConfig,
+    pub plant: Plant,
+    pub controller: Box<dyn Controller>,
+    pub trajectory: Box<dyn Trajectory>,
+    pub sensors: Sensors,
+    pub actuators: Actuators,
+    pub disturbance: Disturbance,
+    pub events: Vec<Event>,
+    /// Initial state.
+    pub q0: Vec<f64>,
+    pub qd0: Vec<f64>,
+}
+
+enum Stepper {
+    Rk4(Rk4, usize),
+    Dp(DormandPrince),
+}
+
+impl Simulation {
+    /// Number of control periods in the horizon.
+    pub fn steps(&self) -> usize {
+        (self.cfg.duration / self.cfg.control_period).round() as usize
+    }
+
+    /// Runs to the horizon or the first failure. `progress` receives the simulated time now
+    /// and then.
+    pub fn run(&mut self, progress: &mut dyn FnMut(f64)) -> RunOutput {
+        let n = self.plant.dof();
+        let t_ctl = self.cfg.control_period;
+        let steps = self.steps();
+        let joints: Vec<String> = self
+            .plant
+            .model
+            .joint_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let mut cols: Vec<(String, String)> = vec![("t".into(), "s".into())];
+        let unit = |i: usize| {
+            if self.plant.model.joints()[i].kind.is_prismatic() {
+                ("m", "m/s", "N")
+            } else {
+                ("rad", "rad/s", "N m")
+            }
+        };
+        for (prefix, k) in [
+            ("q", 0),
+            ("qd", 1),
+            ("q_d", 0),
+            ("qd_d", 1),
+            ("e", 0),
+            ("tau", 2),
+            ("tau_cmd", 2),
+            ("dist", 2),
+        ] {
+            for i in 0..n {
+                let u = unit(i);
+                let u = [u.0, u.1, u.2][k];
+                cols.push((format!("{prefix}{}", i + 1), u.into()));
+            }
+        }
+        for c in ["tip_x", "tip_y", "tip_z", "tip_d_x", "tip_d_y", "tip_d_z"] {
+            cols.push((c.into(), "m".into()));
+        }
+        cols.push(("tip_error".into(), "mm".into()));
+        let extra = self.controller.view_columns();
+        let extra_at = cols.len();
+        cols.extend(extra.iter().cloned());
+        let mut tape = Tape::with_columns(joints, &cols, steps + 1);
+        let mut row = vec![0.0; cols.len()];
+        let mut records = Vec::new();
+
+        let mut x = vec![0.0; 2 * n];
+        x[..n].copy_from_slice(&self.q0);
+        x[n..].copy_from_slice(&self.qd0);
+        let (mut qdd_true, mut qr, mut qdr, mut qddr) =
+            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let (mut tau_cmd, mut tau, mut dist) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let mut kin = KinematicsWs::new(&self.plant.model);
+        let tip = self.plant.model.tip_frame();
+        let mut stepper = match self.cfg.integrator {
+            IntegratorKind::Rk4 { substeps } => Stepper::Rk4(Rk4::new(2 * n), substeps.max(1)),
+            IntegratorKind::DormandPrince { rtol, atol } => {
+                Stepper::Dp(DormandPrince::new(2 * n, rtol, atol))
+            }
+        };
+        let mut order: Vec<usize> = (0..self.events.len()).collect();
+        order.sort_by(|&a, &b| self.events[a].t.total_cmp(&self.events[b].t));
+        let mut next_event = 0;
+        let mut drifts: Vec<Drift> = Vec::new();
+        let report_every = (steps / 100).max(1);
+        let mut stop = StopReason::Horizon;
+
+        for k in 0..=steps {
+            let t = k as f64 * t_ctl;
+            // Events due by now (within half a period of round-off).
+            while next_event < order.len()
+                && self.events[order[next_event]].t <= t + 0.5 * t_ctl * 1e-6
+            {
+                let ev = &self.events[order[next_event]];
+                match ev.apply(&mut self.plant.model) {
+                    Ok((detail, drift)) => {
+                        records.push(EventRecord {
+                            t,
+                            kind: event_kind_name(ev),
+                            detail,
+                        });
+                        drifts.extend(drift);
+                    }
+                    Err(e) => {
+                        stop = StopReason::Failed { t, error: e.into() };
+                        break;
+                    }
+                }
+                next_event += 1;
+            }
+            if !stop.is_horizon() {
+                break;
+            }
+            for d in &drifts {
+                if let Err(e) = d.apply(&mut self.plant.model, t) {
+                    stop = StopReason::Failed { t, error: e.into() };
+                }
+            }
+            if !stop.is_horizon() {
+                break;
+            }
+            let (q, qd) = x.split_at(n);
+            if self.sensors.has_acceleration() {
+                if let Err(e) = self.plant.acceleration(q, qd, &mut qdd_true) {
+                    stop = StopReason::Failed { t, error: e.into() };
+                    break;
+                }
+            }
+            self.sensors.measure(q, qd, &qdd_true);
+            if let Err(e) = self.trajectory.eval(t, &mut qr, &mut qdr, &mut qddr) {
+                stop = StopReason::Failed { t, error: e.into() };
+                break;
+            }
+            let meas = Measurement {
+                q: &self.sensors.q,
+                qd: &self.sensors.qd,
+                qdd: if self.sensors.has_acceleration() {
+                    Some(&self.sensors.qdd)
+                } else {
+                    None
+                },
+            };
+            let reference = Reference {
+                q: &qr,
+                qd: &qdr,
+                qdd: &qddr,
+            };
+            if let Err(e) = self.controller.step(t, &meas, &reference, &mut tau_cmd) {
+                stop = StopReason::Failed { t, error: e.into() };
+                break;
+            }
+            self.actuators.apply(&tau_cmd, &mut tau);
+            self.disturbance.sample(t, qd, &mut dist);
+            // Tip of the actual and of the desired configuration (kinematics are exact).
+            let _ = forward_kinematics(&self.plant.model, &mut kin, q);
+            let p = frame_pose(&self.plant.model, &kin, tip).trans;
+            let _ = forward_kinematics(&self.plant.model, &mut kin, &qr);
+            let pd = frame_pose(&self.plant.model, &kin, tip).trans;
+            row[0] = t;
+            for i in 0..n {
+                row[1 + i] = q[i];
+                row[1 + n + i] = qd[i];
+                row[1 + 2 * n + i] = qr[i];
+                row[1 + 3 * n + i] = qdr[i];
+                row[1 + 4 * n + i] = qr[i] - q[i];
+                row[1 + 5 * n + i] = tau[i];
+                row[1 + 6 * n + i] = tau_cmd[i];
+                row[1 + 7 * n + i] = dist[i];
+            }
+            let b = 1 + 8 * n;
+            row[b..b + 3].copy_from_slice(p.as_slice());
+            row[b + 3..b + 6].copy_from_slice(pd.as_slice());
+            row[b + 6] = (p - pd).norm() * 1e3;
+            self.controller.view(&mut row[extra_at..]);
+            tape.push_row(&row);
+            if k % report_every == 0 {
+                progress(t);
+            }
+            if k == steps {
+                break;
+            }
+            for i in 0..n {
+                self.plant.tau[i] = tau[i] + dist[i];
+            }
+            let res = match &mut stepper {
+                Stepper::Rk4(rk, sub) => {
+                    let h = t_ctl / *sub as f64;
+                    let mut r = Ok(());
+                    for s in 0..*sub {
+                        r = rk.step(&mut self.plant, t + s as f64 * h, &mut x, h);
+                        if r.is_err() {
+                            break;
+                        }
+                    }
+                    r
+                }
+                Stepper::Dp(dp) => dp.integrate(&mut self.plant, t, t + t_ctl, &mut x),
+            };
+            let t1 = t + t_ctl;
+            if let Err(e) = res {
+                stop = StopReason::Failed {
+                    t: t1,
+                    error: e.into(),
+                };
+                break;
+            }
+            if x.iter().any(|v| !v.is_finite()) {
+                stop = StopReason::Diverged {
+                    t: t1,
+                    why: Divergence::NonFinite {
+                        what: "plant state",
+                    },
+                };
+                break;
+            }
+            if let Some(j) = (0..n).find(|&j| x[n + j].abs() > self.cfg.max_velocity) {
+                stop = StopReason::Diverged {
+                    t: t1,
+                    why: Divergence::VelocityBound {
+                        joint: j + 1,
+                        value: x[n + j],
+                        bound: self.cfg.max_velocity,
+                    },
+                };
+                break;
+            }
+        }
+        if !stop.is_horizon() {
+            let t = match &stop {
+                StopReason::Diverged { t, .. } | StopReason::Failed { t, .. } => *t,
+                StopReason::Horizon => 0.0,
+            };
+            records.push(EventRecord {
+                t,
+                kind: "stop".into(),
+                detail: stop.describe(),
+            });
+        }
+        RunOutput {
+            stop,
+            tape,
+            events: records,
+            saturated_steps: self.actuators.saturated_steps.clone(),
+            control_period: t_ctl,
+        }
+    }
+}
+
+fn event_kind_name(e: &Event) -> String {
+    use super::events::EventKind::*;
+    match e.kind {
+        ThesisPayload { .. } => "payload-change",
+        Attach(_) => "payload-attach",
+        Detach { .. } => "payload-drop",
+        MassDrift { .. } => "mass-drift",
+        Friction { .. } => "friction-change",
+    }
+    .into()
+}

@@ -1,0 +1,76 @@
+//! The time series a run records: named columns of equal length, preallocated for the whole
+//! horizon so that recording a step allocates nothing.
+//!
+//! Column names (joints numbered from 1, as in the thesis): `t` (s); per joint `i`:
+//! `q{i}`, `qd{i}` (measured by the plant, rad or m), `q_d{i}`, `qd_d{i}` (desired),
+//! `e{i} = q_d{i} - q{i}` (servo error), `tau{i}` (applied, after saturation), `tau_cmd{i}`
+//! (commanded), `dist{i}` (disturbance torque); and `tip_x`, `tip_y`, `tip_z`, `tip_d_x`,
+//! `tip_d_y`, `tip_d_z` (m), `tip_error` (mm, distance between actual and desired tip).
+//! Controllers may add columns of their own (see `ControllerView`).
+
+/// One named column with its unit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Column {
+    pub name: String,
+    pub unit: String,
+    pub values: Vec<f64>,
+}
+
+/// Equal-length columns.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tape {
+    pub columns: Vec<Column>,
+    /// Joint names, in model order (for legends).
+    pub joints: Vec<String>,
+}
+
+/// Something that happened at a time (an event applied, a saturation onset, a stop).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EventRecord {
+    pub t: f64,
+    pub kind: String,
+    pub detail: String,
+}
+
+impl Tape {
+    /// An empty tape with the given columns, each with room for `capacity` rows.
+    pub fn with_columns(
+        joints: Vec<String>,
+        columns: &[(String, String)],
+        capacity: usize,
+    ) -> Self {
+        Self {
+            columns: columns
+                .iter()
+                .map(|(n, u)| Column {
+                    name: n.clone(),
+                    unit: u.clone(),
+                    values: Vec::with_capacity(capacity),
+                })
+                .collect(),
+            joints,
+        }
+    }
+    pub fn len(&self) -> usize {
+        self.columns.first().map_or(0, |c| c.values.len())
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.columns
+            .iter()
+            .find(|c| c.name == name)
+            .map(|c| c.values.as_slice())
+    }
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c.name == name)
+    }
+    /// Appends one row (values in column order); allocation-free while within capacity.
+    pub fn push_row(&mut self, row: &[f64]) {
+        debug_assert_eq!(row.len(), self.columns.len());
+        for (c, v) in self.columns.iter_mut().zip(row) {
+            c.values.push(*v);
+        }
+    }
+}
