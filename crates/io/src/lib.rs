@@ -5,6 +5,8 @@
 
 pub mod dh_toml;
 pub mod error;
+pub mod resolve;
+pub mod scenario;
 pub mod states;
 pub mod urdf;
 

@@ -1,0 +1,169 @@
+//! Scenario files: built-ins resolve and run; bad input names the field and value.
+
+use sacm_io::resolve::resolve;
+use sacm_io::scenario::{load_scenario, parse_scenario, BUILTIN_SCENARIOS};
+
+const BASE: &str = r#"
+name = "t"
+duration = 1.0
+[model]
+name = "thesis-arm-4.79"
+[controller]
+kind = "computed-torque"
+lambda = [10.0, 10.0, 10.0]
+[trajectory]
+kind = "harmonic"
+A = [0.0, 0.4, -0.9]
+B = [0.4, 0.2, 0.3]
+phi = [0.0, 1.0, 0.5]
+omega = 0.5
+"#;
+
+fn err(text: &str, sets: &[&str]) -> String {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    match parse_scenario(text, "s.toml", &sets) {
+        Err(e) => e.to_string(),
+        Ok(s) => match resolve(&s) {
+            Err(e) => e.to_string(),
+            Ok(_) => panic!("expected an error"),
+        },
+    }
+}
+
+#[test]
+fn every_builtin_resolves_and_the_resolved_form_parses_back_identically() {
+    for (name, _, _) in BUILTIN_SCENARIOS {
+        let s = load_scenario(name, &[]).unwrap();
+        let r = resolve(&s).unwrap();
+        let text = toml::to_string(&r.scenario).unwrap();
+        let back = parse_scenario(&text, "resolved", &[]).unwrap();
+        assert_eq!(back, r.scenario, "{name}");
+        // Resolving the resolved scenario changes nothing.
+        assert_eq!(resolve(&back).unwrap().scenario, r.scenario);
+    }
+}
+
+#[test]
+fn set_overrides_values_at_a_key_path() {
+    let s = parse_scenario(
+        BASE,
+        "s.toml",
+        &[
+            "controller.lambda=[12, 13, 14]".into(),
+            "rates.control_hz=500".into(),
+            "seed=9".into(),
+        ],
+    )
+    .unwrap();
+    match s.controller {
+        sacm_io::scenario::ControllerSpec::ComputedTorque { lambda, .. } => {
+            assert_eq!(lambda, vec![12.0, 13.0, 14.0])
+        }
+        _ => panic!(),
+    }
+    assert_eq!(s.rates.control_hz, 500.0);
+    assert_eq!(s.seed, 9);
+}
+
+#[test]
+fn bad_scenarios_are_clear_errors() {
+    let e = err(&BASE.replace("omega = 0.5", "omega = 0.5\ncolour = 1"), &[]);
+    assert!(
+        e.contains("colour") && e.contains("line"),
+        "unknown key with line and column: {e}"
+    );
+    let e = err(&BASE.replace("duration = 1.0", "duration = \"long\""), &[]);
+    assert!(
+        e.contains("duration") && e.contains("line"),
+        "wrong type: {e}"
+    );
+    let e = err(BASE, &["rates.control_hz=0"]);
+    assert!(e.contains("rates.control_hz") && e.contains("> 0"), "{e}");
+    let e = err(BASE, &["rates.integration_hz=1500"]);
+    assert!(
+        e.contains("rates.integration_hz") && e.contains("whole number of integration steps"),
+        "{e}"
+    );
+    let e = err(BASE, &["duration=-1"]);
+    assert!(e.contains("duration") && e.contains("-1"), "{e}");
+    let e = load_scenario("no-such-scenario", &[])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no-such-scenario") && e.contains("ct-tracking"),
+        "{e}"
+    );
+    let e = err(BASE, &["controller.lambda=[10, -1, 10]"]);
+    assert!(e.contains("lambda[1]") && e.contains("-1"), "{e}");
+    let e = err(BASE, &["trajectory.B=[0.1, 0.2]"]);
+    assert!(e.contains("trajectory.B") && e.contains("3 entries"), "{e}");
+    let far = BASE.replace(
+        "kind = \"harmonic\"\nA = [0.0, 0.4, -0.9]\nB = [0.4, 0.2, 0.3]\nphi = [0.0, 1.0, 0.5]\nomega = 0.5",
+        "kind = \"cartesian-line\"\nfrom = [1.0, 0.2, 0.3]\nto = [2.5, 0.2, 0.3]\nt0 = 0.0\nt1 = 1.0",
+    );
+    let e = err(&far, &[]);
+    assert!(
+        e.contains("out of reach") && e.contains("t = "),
+        "unreachable Cartesian target: {e}"
+    );
+    let e = err(
+        BASE,
+        &["event=[{kind = \"payload\", t = 5.0, m = 3.0, e = 0.2}]"],
+    );
+    assert!(e.contains("event[0].t") && e.contains("[0, 1]"), "{e}");
+    let e = err(BASE, &["sensors.kind=\"psychic\""]);
+    assert!(e.contains("sensors.kind") && e.contains("psychic"), "{e}");
+    let e = err(BASE, &["controller.kind=\"magic\""]);
+    assert!(e.contains("magic"), "{e}");
+}
+
+#[test]
+fn a_reachable_cartesian_circle_runs() {
+    let text = BASE.replace(
+        "kind = \"harmonic\"\nA = [0.0, 0.4, -0.9]\nB = [0.4, 0.2, 0.3]\nphi = [0.0, 1.0, 0.5]\nomega = 0.5",
+        "kind = \"cartesian-circle\"\ncenter = [0.9, 0.3, 0.2]\nradius = 0.2\nplane = \"xz\"\nomega = 2.0",
+    );
+    let mut worst = vec![];
+    for hz in ["1000", "2000"] {
+        let s = parse_scenario(&text, "c.toml", &[format!("rates.control_hz={hz}")]).unwrap();
+        let mut r = resolve(&s).unwrap();
+        let out = r.simulation.run(&mut |_| {});
+        assert!(out.stop.is_horizon(), "{:?}", out.stop);
+        let tip = out.tape.column("tip_error").unwrap();
+        worst.push(tip.iter().fold(0.0f64, |a, &v| a.max(v)));
+        // The desired tip really is on the circle.
+        let (x, z) = (
+            out.tape.column("tip_d_x").unwrap(),
+            out.tape.column("tip_d_z").unwrap(),
+        );
+        for k in (0..x.len()).step_by(50) {
+            let rad = ((x[k] - 0.9).powi(2) + (z[k] - 0.2).powi(2)).sqrt();
+            assert!((rad - 0.2).abs() < 1e-9, "radius {rad}");
+        }
+    }
+    // Computed torque on an exact model tracks the circle up to the zero-order hold, whose
+    // error is first order in the period.
+    println!("worst tip error at 1 and 2 kHz: {worst:?} mm");
+    assert!(
+        worst[0] < 0.2,
+        "{} mm is more than 0.1 % of the radius",
+        worst[0]
+    );
+    let ratio = worst[0] / worst[1];
+    assert!(
+        (1.6..2.4).contains(&ratio),
+        "halving the period should halve the error: ratio {ratio}"
+    );
+}
+
+#[test]
+fn the_disturbance_amplitude_is_a_percentage_of_the_nominal_peak_torque() {
+    let s = parse_scenario(BASE, "s.toml", &["disturbance.amplitude_percent=5".into()]).unwrap();
+    let r = resolve(&s).unwrap();
+    let reference = r.scenario.disturbance.reference_torque.clone().unwrap();
+    assert!(reference.iter().all(|&x| x > 0.0));
+    let amp = &r.simulation.disturbance.amplitude;
+    for i in 0..3 {
+        assert!((amp[i] - 0.05 * reference[i]).abs() < 1e-12 * reference[i]);
+    }
+}
