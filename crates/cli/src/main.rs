@@ -4,6 +4,7 @@
 mod bench;
 mod dynamics_cmd;
 mod model_cmd;
+mod run_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -11,7 +12,7 @@ use clap::{Parser, Subcommand};
 #[command(
     name = "sacm",
     version,
-    about = "Switching adaptive control of manipulators: models, dynamics and benchmarks"
+    about = "Switching adaptive control of manipulators: simulation, models, dynamics and benchmarks"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -20,6 +21,11 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run a scenario (a .toml file or a built-in name; default: the built-in default) and
+    /// write its results to a directory.
+    Run(run_cmd::RunArgs),
+    /// Name the built-in scenarios.
+    List,
     /// Inspect models (built-in names, .urdf files, DH .toml files).
     Model {
         #[command(subcommand)]
@@ -47,11 +53,25 @@ enum BenchCommand {
     /// ns per call of rnea, crba, aba, regressor, fk and jacobian (median over repetitions of
     /// one pass over N random states).
     Dynamics(bench::BenchArgs),
+    /// Simulated seconds per wall second of a scenario (`real-time factor N`).
+    Sim(run_cmd::BenchSimArgs),
 }
 
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Run(a) => match run_cmd::run(&a) {
+            Ok(0) => Ok(()),
+            Ok(code) => std::process::exit(code),
+            Err(e) => Err(e),
+        },
+        Command::List => {
+            run_cmd::list();
+            Ok(())
+        }
+        Command::Bench {
+            command: BenchCommand::Sim(a),
+        } => run_cmd::bench(&a),
         Command::Model {
             command: ModelCommand::Show(a),
         } => model_cmd::show(&a),
@@ -81,6 +101,8 @@ pub enum CliError {
     Model(#[from] sacm_core::ModelError),
     #[error(transparent)]
     Dynamics(#[from] sacm_core::dynamics::DynError),
+    #[error(transparent)]
+    Report(#[from] sacm_report::ReportError),
     #[error("cannot write '{path}': {source}")]
     Write {
         path: String,

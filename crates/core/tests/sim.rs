@@ -75,11 +75,11 @@ fn rk4_converges_at_fourth_order_on_a_free_motion() {
     dp.integrate(&mut Plant::new(model.clone()), 0.0, 1.7, &mut reference)
         .unwrap();
     let mut errs = vec![];
-    for h in [1.7e-2 / 4.0, 1.7e-2 / 8.0, 1.7e-2 / 16.0] {
+    for h in [1.7e-2f64 / 4.0, 1.7e-2 / 8.0, 1.7e-2 / 16.0] {
         let mut x = x0.to_vec();
         let mut rk = Rk4::new(6);
         let mut plant = Plant::new(model.clone());
-        let steps = (1.7 / h as f64).round() as usize;
+        let steps = (1.7 / h).round() as usize;
         for k in 0..steps {
             rk.step(&mut plant, k as f64 * h, &mut x, h).unwrap();
         }

@@ -198,7 +198,7 @@ pub fn trajectory(s: &Scenario, model: &Model) -> Result<Box<dyn Trajectory>, Lo
         }
         TrajectorySpec::CartesianLine { from, to, t0, t1 } => {
             let geo = thesis_geometry(model)?;
-            if !(t1 > t0) {
+            if t1.is_nan() || t0.is_nan() || t1 <= t0 {
                 return Err(field("trajectory.t1", t1, format!("> t0 = {t0}")));
             }
             let shape = CartesianShape::Line {
@@ -462,7 +462,7 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
                 rate, until, body, ..
             } => {
                 let b = body_index(&plant, body, &format!("event[{k}].body"))?;
-                if !(*until >= t) {
+                if until.is_nan() || *until < t {
                     return Err(field(
                         format!("event[{k}].until"),
                         until,

@@ -192,7 +192,7 @@ impl DormandPrince {
                 }
                 self.rejected += 1;
                 h *= factor.min(1.0);
-                if !(h > 1e-14 * t1.abs().max(1.0)) {
+                if h.is_nan() || h <= 1e-14 * t1.abs().max(1.0) {
                     // Step size underflow: accept what we have rather than loop forever.
                     x.copy_from_slice(&self.x5);
                     t += h;

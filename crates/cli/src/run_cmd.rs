@@ -1,0 +1,240 @@
+//! `sacm run`, `sacm list` and `sacm bench sim`.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::Args;
+use sacm_core::sim::metrics::{summarize, Summary};
+use sacm_core::sim::RunOutput;
+use sacm_io::resolve::resolve;
+use sacm_io::scenario::{load_scenario, Scenario, BUILTIN_SCENARIOS, DEFAULT_SCENARIO};
+use serde_json::{json, Value};
+
+use crate::CliError;
+
+#[derive(Args)]
+pub struct RunArgs {
+    /// A scenario file (.toml) or a built-in name (see `sacm list`); default: the built-in
+    /// default scenario.
+    pub scenario: Option<String>,
+    /// Output directory (default: out/<scenario name>).
+    #[arg(long)]
+    pub out: Option<String>,
+    /// Override a scenario value: key.path=value (TOML syntax), repeatable.
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub sets: Vec<String>,
+    /// Print the resolved scenario (every default spelled out) and exit without running.
+    #[arg(long)]
+    pub dump_scenario: bool,
+}
+
+pub fn list() {
+    for (name, what, _) in BUILTIN_SCENARIOS {
+        let mark = if name == DEFAULT_SCENARIO {
+            " (default)"
+        } else {
+            ""
+        };
+        println!("{name:<18} {what}{mark}");
+    }
+}
+
+fn write(path: &Path, text: &str) -> Result<(), CliError> {
+    std::fs::write(path, text).map_err(|e| CliError::Write {
+        path: path.display().to_string(),
+        source: e,
+    })
+}
+
+/// `summary.json`: the stop reason and every metric (deterministic: no wall-clock figures).
+pub fn summary_json(s: &Scenario, out: &RunOutput, m: &Summary) -> Value {
+    let (stopped_at, reason) = match &out.stop {
+        sacm_core::sim::StopReason::Horizon => (m.simulated_time, "horizon".to_string()),
+        sacm_core::sim::StopReason::Diverged { t, .. } => (*t, "diverged".into()),
+        sacm_core::sim::StopReason::Failed { t, .. } => (*t, "failed".into()),
+        _ => (m.simulated_time, "other".into()),
+    };
+    json!({
+        "scenario": s.name,
+        "controller": s.controller.kind(),
+        "stop": {"reason": reason, "t": stopped_at, "detail": out.stop.describe()},
+        "simulated_time_s": m.simulated_time,
+        "rows": m.rows,
+        "control_period_s": out.control_period,
+        "tip_error_mm": {"max": m.tip_error_max_mm, "rms": m.tip_error_rms_mm},
+        "joint_error_rad": {"max": m.joint_error_max, "rms": m.joint_error_rms},
+        "steady_state": {
+            "window_s": m.steady_window,
+            "tip_error_mean_mm": m.steady_tip_error_mean_mm,
+            "tip_error_max_mm": m.steady_tip_error_max_mm,
+            "joint_error_mean_abs_rad": m.steady_joint_error_mean_abs,
+            "joint_error_max_abs_rad": m.steady_joint_error_max_abs,
+        },
+        "torque_nm": {"peak": m.torque_peak, "rms": m.torque_rms},
+        "saturation_time_s": m.saturation_time,
+        "events": m.events.iter().map(|e| json!({
+            "t": e.t, "kind": e.kind,
+            "baseline_tip_error_mm": e.baseline_mm,
+            "max_deviation_mm": e.max_deviation_mm,
+            "band_mm": e.band_mm,
+            "reconverge_time_s": e.reconverge_time,
+            "joint_max_deviation_rad": e.joint_max_deviation,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// A progress bar on a terminal, shown once a run has taken a second; none in CI or a pipe.
+struct Progress {
+    start: Instant,
+    total: f64,
+    bar: Option<indicatif::ProgressBar>,
+    enabled: bool,
+}
+
+impl Progress {
+    fn new(total: f64) -> Self {
+        let enabled = std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
+        Self {
+            start: Instant::now(),
+            total,
+            bar: None,
+            enabled,
+        }
+    }
+    fn tick(&mut self, t: f64) {
+        if !self.enabled {
+            return;
+        }
+        if self.bar.is_none() && self.start.elapsed().as_secs_f64() > 1.0 {
+            let bar = indicatif::ProgressBar::new(1000);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% simulated {msg}")
+                    .expect("template"),
+            );
+            self.bar = Some(bar);
+        }
+        if let Some(b) = &self.bar {
+            b.set_position((1000.0 * t / self.total) as u64);
+            b.set_message(format!("{t:.2} s"));
+        }
+    }
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+pub fn run(a: &RunArgs) -> Result<i32, CliError> {
+    let name = a
+        .scenario
+        .clone()
+        .unwrap_or_else(|| DEFAULT_SCENARIO.to_string());
+    let scenario = load_scenario(&name, &a.sets)?;
+    let resolved = resolve(&scenario)?;
+    let resolved_text = toml::to_string(&resolved.scenario).expect("scenario serialises");
+    if a.dump_scenario {
+        print!("{resolved_text}");
+        return Ok(0);
+    }
+    let dir = PathBuf::from(
+        a.out
+            .clone()
+            .unwrap_or_else(|| format!("out/{}", resolved.scenario.name)),
+    );
+    std::fs::create_dir_all(&dir).map_err(|e| CliError::Write {
+        path: dir.display().to_string(),
+        source: e,
+    })?;
+    let mut sim = resolved.simulation;
+    let mut progress = Progress::new(resolved.scenario.duration);
+    let out = sim.run(&mut |t| progress.tick(t));
+    progress.finish();
+    let summary = summarize(
+        &out.tape,
+        &out.events,
+        &out.saturated_steps,
+        out.control_period,
+        &resolved.metrics,
+    );
+    let s = &resolved.scenario;
+    write(&dir.join("scenario.toml"), &resolved_text)?;
+    write(
+        &dir.join("summary.json"),
+        &(serde_json::to_string_pretty(&summary_json(s, &out, &summary)).expect("json") + "\n"),
+    )?;
+    sacm_report::write_events_json(&out.events, dir.join("events.json"))?;
+    if s.output.csv {
+        sacm_report::write_csv(&out.tape, dir.join("timeseries.csv"))?;
+    }
+    if s.output.parquet {
+        sacm_report::write_parquet(&out.tape, dir.join("timeseries.parquet"))?;
+    }
+    if s.output.plots {
+        sacm_report::plot_run(&out.tape, &out.events, &dir, &s.name)?;
+    }
+    println!(
+        "{}: {} ({} rows) -> {}",
+        s.name,
+        out.stop.describe(),
+        out.tape.len(),
+        dir.display()
+    );
+    println!(
+        "tip error max {:.4} mm, rms {:.4} mm; steady state {:.4} mm",
+        summary.tip_error_max_mm, summary.tip_error_rms_mm, summary.steady_tip_error_mean_mm
+    );
+    for e in &summary.events {
+        println!(
+            "event {} at {} s: max deviation {:.4} mm, re-converged {}",
+            e.kind,
+            e.t,
+            e.max_deviation_mm,
+            e.reconverge_time.map_or(
+                "never (outside the band at the window's end)".to_string(),
+                |r| format!("after {r:.3} s")
+            )
+        );
+    }
+    if out.stop.is_horizon() {
+        Ok(0)
+    } else {
+        eprintln!(
+            "error: the run {}; everything computed up to then is in {}",
+            out.stop.describe(),
+            dir.display()
+        );
+        Ok(3)
+    }
+}
+
+#[derive(Args)]
+pub struct BenchSimArgs {
+    /// A scenario file or built-in name (default: the default scenario).
+    pub scenario: Option<String>,
+    /// Timed repetitions; the median is reported.
+    #[arg(long, default_value_t = 5)]
+    pub reps: usize,
+}
+
+/// Simulated seconds per wall second of the whole loop (every control step recorded).
+pub fn bench(a: &BenchSimArgs) -> Result<(), CliError> {
+    let name = a
+        .scenario
+        .clone()
+        .unwrap_or_else(|| DEFAULT_SCENARIO.to_string());
+    let scenario = load_scenario(&name, &[])?;
+    let mut factors = vec![];
+    for _ in 0..a.reps.max(1) {
+        let mut sim = resolve(&scenario)?.simulation;
+        let start = Instant::now();
+        let out = sim.run(&mut |_| {});
+        let wall = start.elapsed().as_secs_f64();
+        std::hint::black_box(&out);
+        factors.push(scenario.duration / wall);
+    }
+    factors.sort_by(f64::total_cmp);
+    println!("real-time factor {:.1}", factors[factors.len() / 2]);
+    Ok(())
+}

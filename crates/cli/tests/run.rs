@@ -1,0 +1,197 @@
+//! `sacm run`, `sacm list`, `sacm bench sim`: outputs, determinism, divergence, bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::Value;
+
+fn sacm(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_sacm"))
+        .args(args)
+        .env("CI", "1")
+        .output()
+        .expect("sacm runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sacm-run-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn files(d: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn list_names_the_builtins() {
+    let (code, out, _) = sacm(&["list"]);
+    assert_eq!(code, 0);
+    for name in ["ct-tracking", "ct-payload-drop", "pd-regulation"] {
+        assert!(out.contains(name), "{out}");
+    }
+}
+
+#[test]
+fn a_run_writes_every_output_and_the_same_seed_gives_identical_bytes() {
+    let (a, b) = (dir("a"), dir("b"));
+    for d in [&a, &b] {
+        let (code, out, err) = sacm(&[
+            "run",
+            "ct-payload-drop",
+            "--out",
+            d.to_str().unwrap(),
+            "--set",
+            "duration=2.0",
+            "--set",
+            "disturbance.amplitude_percent=5",
+        ]);
+        assert_eq!(code, 0, "{out}{err}");
+        assert!(out.contains("payload-change"), "{out}");
+    }
+    let names = files(&a);
+    for f in [
+        "scenario.toml",
+        "summary.json",
+        "events.json",
+        "timeseries.csv",
+        "timeseries.parquet",
+        "joint_tracking.svg",
+        "joint_tracking.png",
+        "servo_errors.png",
+        "tip_path_error.png",
+        "torques.svg",
+    ] {
+        assert!(names.iter().any(|n| n == f), "{f} missing from {names:?}");
+    }
+    assert_eq!(names, files(&b));
+    for f in &names {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f} differs between identical runs"
+        );
+    }
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["stop"]["reason"], "horizon");
+    assert_eq!(summary["events"][0]["kind"], "payload-change");
+    assert!(summary["events"][0]["max_deviation_mm"].as_f64().unwrap() > 0.0);
+    let resolved = std::fs::read_to_string(a.join("scenario.toml")).unwrap();
+    assert!(
+        resolved.contains("reference_torque")
+            && resolved.contains("integration_hz")
+            && resolved.contains("seed"),
+        "{resolved}"
+    );
+    let csv = std::fs::read_to_string(a.join("timeseries.csv")).unwrap();
+    assert_eq!(
+        csv.lines().count(),
+        2002,
+        "header + 2001 rows at 1 kHz over 2 s"
+    );
+}
+
+#[test]
+fn a_diverging_run_stops_writes_what_it_has_and_exits_non_zero() {
+    let d = dir("div");
+    let (code, _, err) = sacm(&[
+        "run",
+        "pd-regulation",
+        "--out",
+        d.to_str().unwrap(),
+        "--set",
+        "controller.kp=[1e7, 1e7, 1e7]",
+        "--set",
+        "controller.kv=[1e5, 1e5, 1e5]",
+        "--set",
+        "rates.control_hz=100",
+        "--set",
+        "actuators={}",
+    ]);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("diverged at t = "), "{err}");
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["stop"]["reason"], "diverged");
+    let t = summary["stop"]["t"].as_f64().unwrap();
+    assert!(t > 0.0 && t < 5.0);
+    let rows = std::fs::read_to_string(d.join("timeseries.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    assert_eq!(
+        rows,
+        (t * 100.0).round() as usize,
+        "rows up to the stop are kept"
+    );
+    let events: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("events.json")).unwrap()).unwrap();
+    assert_eq!(events.as_array().unwrap().last().unwrap()["kind"], "stop");
+}
+
+#[test]
+fn dump_scenario_spells_out_every_default() {
+    let (code, out, err) = sacm(&["run", "--dump-scenario"]);
+    assert_eq!(code, 0, "{err}");
+    for key in [
+        "name = \"ct-tracking\"",
+        "seed = 1",
+        "control_hz = 1000.0",
+        "integration_hz = 1000.0",
+        "[sensors]",
+        "[metrics]",
+        "max_velocity",
+    ] {
+        assert!(out.contains(key), "{key} missing from\n{out}");
+    }
+}
+
+#[test]
+fn bad_scenarios_exit_non_zero_naming_the_problem() {
+    let f = std::env::temp_dir().join(format!("sacm-bad-{}.toml", std::process::id()));
+    std::fs::write(&f, "name = \"x\"\nduration = 1.0\nspeed = 3\n").unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["run", "no-such-scenario"], "no-such-scenario"),
+        (vec!["run", f.to_str().unwrap()], "line"),
+        (
+            vec!["run", "ct-tracking", "--set", "rates.control_hz=-5"],
+            "rates.control_hz",
+        ),
+        (
+            vec!["run", "ct-tracking", "--set", "rates.integration_hz=1500"],
+            "whole number of integration steps",
+        ),
+        (vec!["bench", "sim", "nope"], "nope"),
+    ];
+    for (args, needle) in cases {
+        let (code, _, err) = sacm(&args);
+        assert_ne!(code, 0, "{args:?}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn bench_sim_prints_the_real_time_factor() {
+    let (code, out, err) = sacm(&["bench", "sim", "pd-regulation", "--reps", "1"]);
+    assert_eq!(code, 0, "{err}");
+    let v: f64 = out
+        .trim()
+        .strip_prefix("real-time factor ")
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(v > 0.0);
+}

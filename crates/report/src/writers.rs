@@ -1,0 +1,181 @@
+//! Writing a [`Tape`] as CSV or Parquet, and [`EventRecord`]s as JSON.
+//!
+//! All three writers are deterministic: the same input gives byte-identical files.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+#[cfg(feature = "parquet")]
+pub use self::parquet_writer::{arrow_schema, write_parquet};
+use sacm_core::sim::tape::{EventRecord, Tape};
+use serde::Serialize;
+
+use crate::error::ReportError;
+
+#[cfg(feature = "parquet")]
+/// Key of the per-field Parquet/Arrow metadata entry holding the column's unit.
+pub const UNIT_METADATA_KEY: &str = "unit";
+#[cfg(feature = "parquet")]
+/// Key of the schema-level Parquet/Arrow metadata entry holding the joint names (a JSON array).
+pub const JOINTS_METADATA_KEY: &str = "joints";
+
+/// Checks that every column has the same number of rows, and returns it.
+pub(crate) fn checked_len(tape: &Tape, path: &Path) -> Result<usize, ReportError> {
+    let n = tape.len();
+    if let Some(c) = tape.columns.iter().find(|c| c.values.len() != n) {
+        return Err(ReportError::InvalidTape {
+            path: path.to_path_buf(),
+            reason: format!(
+                "column `{}` has {} rows, but `{}` has {n}",
+                c.name,
+                c.values.len(),
+                tape.columns[0].name
+            ),
+        });
+    }
+    Ok(n)
+}
+
+fn create(path: &Path) -> Result<BufWriter<File>, ReportError> {
+    File::create(path)
+        .map(BufWriter::new)
+        .map_err(|e| ReportError::io(path, e))
+}
+
+/// Quotes a CSV header field if it needs it (RFC 4180).
+fn csv_field(name: &str) -> std::borrow::Cow<'_, str> {
+    if name.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", name.replace('"', "\"\"")).into()
+    } else {
+        name.into()
+    }
+}
+
+/// Writes the tape as CSV: a header row of the plain column names (`t,q1,...`), then one row
+/// per sample. Values are written with `{:?}` of `f64`: the shortest text that parses back to
+/// the same bits, always with a `.` or an exponent (`0.0`, `1.5`, `1e-17`), so that readers
+/// such as polars infer a float column even when a column starts with whole numbers; `NaN`,
+/// `inf` and `-inf` for non-finite values. Lines end with `\n`.
+pub fn write_csv(tape: &Tape, path: impl AsRef<Path>) -> Result<(), ReportError> {
+    let path = path.as_ref();
+    let n = checked_len(tape, path)?;
+    let mut w = create(path)?;
+    let io = |e| ReportError::io(path, e);
+    let header: Vec<_> = tape.columns.iter().map(|c| csv_field(&c.name)).collect();
+    writeln!(w, "{}", header.join(",")).map_err(io)?;
+    for row in 0..n {
+        for (j, c) in tape.columns.iter().enumerate() {
+            if j > 0 {
+                w.write_all(b",").map_err(io)?;
+            }
+            write!(w, "{:?}", c.values[row]).map_err(io)?;
+        }
+        w.write_all(b"\n").map_err(io)?;
+    }
+    w.flush().map_err(io)
+}
+
+#[derive(Serialize)]
+struct EventJson<'a> {
+    t: f64,
+    kind: &'a str,
+    detail: &'a str,
+}
+
+/// Writes the events as a pretty-printed JSON array of `{"t", "kind", "detail"}` objects (in
+/// that key order), followed by a newline. A non-finite `t` is written as `null`.
+pub fn write_events_json(
+    events: &[EventRecord],
+    path: impl AsRef<Path>,
+) -> Result<(), ReportError> {
+    let path = path.as_ref();
+    let list: Vec<EventJson<'_>> = events
+        .iter()
+        .map(|e| EventJson {
+            t: e.t,
+            kind: &e.kind,
+            detail: &e.detail,
+        })
+        .collect();
+    let mut w = create(path)?;
+    serde_json::to_writer_pretty(&mut w, &list).map_err(|source| ReportError::Json {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    w.write_all(b"\n").map_err(|e| ReportError::io(path, e))?;
+    w.flush().map_err(|e| ReportError::io(path, e))
+}
+
+/// Parquet output (feature `parquet`, on by default).
+#[cfg(feature = "parquet")]
+mod parquet_writer {
+    use std::collections::HashMap;
+    use std::fs::File;
+    use std::path::Path;
+    use std::sync::Arc;
+
+    use arrow_array::{ArrayRef, Float64Array, RecordBatch};
+    use arrow_schema::{DataType, Field, Schema};
+    use parquet::arrow::ArrowWriter;
+    use parquet::basic::Compression;
+    use parquet::file::properties::WriterProperties;
+    use sacm_core::sim::tape::Tape;
+
+    use super::{checked_len, JOINTS_METADATA_KEY, UNIT_METADATA_KEY};
+    use crate::error::ReportError;
+
+    /// The Arrow schema of a tape: one non-nullable `Float64` field per column, in tape order,
+    /// each with field metadata `"unit"`; the joint names go in schema metadata `"joints"`.
+    pub fn arrow_schema(tape: &Tape) -> Schema {
+        let fields: Vec<Field> = tape
+            .columns
+            .iter()
+            .map(|c| {
+                Field::new(&c.name, DataType::Float64, false).with_metadata(HashMap::from([(
+                    UNIT_METADATA_KEY.to_string(),
+                    c.unit.clone(),
+                )]))
+            })
+            .collect();
+        // One entry per metadata map keeps the encoded schema independent of hash order.
+        let joints = serde_json::to_string(&tape.joints).expect("a Vec<String> always serialises");
+        Schema::new(fields)
+            .with_metadata(HashMap::from([(JOINTS_METADATA_KEY.to_string(), joints)]))
+    }
+
+    /// Writes the tape as an uncompressed Parquet file (one `Float64` column per tape column,
+    /// field metadata `"unit"`, one row group), readable by pyarrow, pandas and polars.
+    pub fn write_parquet(tape: &Tape, path: impl AsRef<Path>) -> Result<(), ReportError> {
+        let path = path.as_ref();
+        checked_len(tape, path)?;
+        let schema = Arc::new(arrow_schema(tape));
+        let arrays: Vec<ArrayRef> = tape
+            .columns
+            .iter()
+            .map(|c| Arc::new(Float64Array::from(c.values.clone())) as ArrayRef)
+            .collect();
+        let arrow_err = |source| ReportError::Arrow {
+            path: path.to_path_buf(),
+            source,
+        };
+        let batch = if arrays.is_empty() {
+            RecordBatch::new_empty(schema.clone())
+        } else {
+            RecordBatch::try_new(schema.clone(), arrays).map_err(arrow_err)?
+        };
+        let props = WriterProperties::builder()
+            .set_compression(Compression::UNCOMPRESSED)
+            .set_dictionary_enabled(false)
+            .build();
+        let pq_err = |source| ReportError::Parquet {
+            path: path.to_path_buf(),
+            source,
+        };
+        let file = File::create(path).map_err(|e| ReportError::io(path, e))?;
+        let mut writer = ArrowWriter::try_new(file, schema, Some(props)).map_err(pq_err)?;
+        writer.write(&batch).map_err(pq_err)?;
+        writer.close().map_err(pq_err)?;
+        Ok(())
+    }
+}

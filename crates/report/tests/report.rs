@@ -1,0 +1,350 @@
+//! Round trips, plot output and determinism on a synthetic tape (3 joints, 5 s at 1 kHz).
+
+use std::fs;
+use std::path::PathBuf;
+
+use sacm_core::sim::tape::{EventRecord, Tape};
+use sacm_report::{plot_run, write_csv, write_events_json, ReportError, FIGURES};
+
+const N_JOINTS: usize = 3;
+
+fn columns() -> Vec<(String, String)> {
+    let mut c = vec![("t".to_string(), "s".to_string())];
+    for i in 1..=N_JOINTS {
+        for (p, u) in [
+            ("q", "rad"),
+            ("qd", "rad/s"),
+            ("q_d", "rad"),
+            ("qd_d", "rad/s"),
+            ("e", "rad"),
+            ("tau", "N m"),
+            ("tau_cmd", "N m"),
+            ("dist", "N m"),
+        ] {
+            c.push((format!("{p}{i}"), u.to_string()));
+        }
+    }
+    for (n, u) in [
+        ("tip_x", "m"),
+        ("tip_y", "m"),
+        ("tip_z", "m"),
+        ("tip_d_x", "m"),
+        ("tip_d_y", "m"),
+        ("tip_d_z", "m"),
+        ("tip_error", "mm"),
+        ("mode", ""),
+    ] {
+        c.push((n.to_string(), u.to_string()));
+    }
+    c
+}
+
+/// Sinusoidal tracking with a disturbance from t = 1 s, plus awkward values for round trips.
+fn synthetic_tape() -> Tape {
+    let cols = columns();
+    let steps = 5000;
+    let mut tape = Tape::with_columns(
+        vec!["base".into(), "shoulder".into(), "elbow".into()],
+        &cols,
+        steps + 1,
+    );
+    let mut row = Vec::with_capacity(cols.len());
+    for k in 0..=steps {
+        let t = k as f64 * 1e-3;
+        row.clear();
+        row.push(t);
+        let kick = if t >= 1.0 {
+            (-(t - 1.0) * 3.0).exp()
+        } else {
+            0.0
+        };
+        for i in 1..=N_JOINTS {
+            let w = 0.8 * i as f64;
+            let a = 0.5 / i as f64;
+            let q_d = a * (w * t).sin();
+            let qd_d = a * w * (w * t).cos();
+            let e = 0.02 * kick * (9.0 * t).sin() + 1e-3 * (-t).exp() * (i as f64);
+            let q = q_d - e;
+            let tau_cmd = 4.0 * (w * t + 0.3).sin() + 6.0 * kick / i as f64;
+            let tau = tau_cmd.clamp(-4.5, 4.5);
+            row.extend_from_slice(&[q, qd_d * 0.99, q_d, qd_d, e, tau, tau_cmd, 2.0 * kick]);
+        }
+        let (x, y) = (0.4 + 0.1 * (0.8 * t).cos(), 0.1 * (0.8 * t).sin());
+        let err_mm = 1e3 * (0.004 * kick + 0.0005 * (-t).exp());
+        row.extend_from_slice(&[x, y, 0.3, x + err_mm * 1e-3, y, 0.3, err_mm]);
+        row.push(if t >= 1.0 { 1.0 } else { 0.0 });
+        tape.push_row(&row);
+    }
+    // Values whose text form is awkward: they must still round-trip bit for bit.
+    let e1 = tape.index("e1").unwrap();
+    let v = &mut tape.columns[e1].values;
+    v[10] = 1.0 / 3.0;
+    v[11] = -0.0;
+    v[12] = 1e-300;
+    v[13] = f64::MAX;
+    v[14] = f64::MIN_POSITIVE / 4.0; // subnormal
+    v[15] = 5e-324;
+    v[16] = f64::NAN;
+    v[17] = f64::INFINITY;
+    v[18] = f64::NEG_INFINITY;
+    v[19] = 0.1 + 0.2;
+    tape
+}
+
+fn events() -> Vec<EventRecord> {
+    vec![EventRecord {
+        t: 1.0,
+        kind: "payload".into(),
+        detail: "payload of 2 kg attached to the elbow".into(),
+    }]
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("sacm-report")
+        .join(name);
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn same_bits(a: f64, b: f64) -> bool {
+    // All NaNs written as "NaN" read back as the canonical NaN.
+    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+}
+
+#[test]
+fn csv_round_trip_is_bit_identical() {
+    let tape = synthetic_tape();
+    let path = out_dir("csv").join("tape.csv");
+    write_csv(&tape, &path).unwrap();
+    let text = fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let names: Vec<&str> = tape.columns.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(header, names);
+    assert!(text.starts_with("t,q1,qd1,q_d1,qd_d1,e1,tau1,tau_cmd1,dist1,q2,"));
+    let mut rows = 0;
+    for (r, line) in lines.enumerate() {
+        let fields: Vec<&str> = line.split(',').collect();
+        assert_eq!(fields.len(), tape.columns.len());
+        for (c, f) in tape.columns.iter().zip(fields) {
+            let back: f64 = f.parse().unwrap();
+            assert!(
+                same_bits(back, c.values[r]),
+                "{}[{r}]: {f} vs {:?}",
+                c.name,
+                c.values[r]
+            );
+        }
+        rows += 1;
+    }
+    assert_eq!(rows, tape.len());
+    assert!(text.ends_with('\n'));
+}
+
+#[cfg(feature = "parquet")]
+#[test]
+fn parquet_reads_back_with_same_names_units_and_values() {
+    use arrow_array::{Array, Float64Array};
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    use sacm_report::write_parquet;
+
+    let tape = synthetic_tape();
+    let path = out_dir("parquet").join("tape.parquet");
+    write_parquet(&tape, &path).unwrap();
+    let builder = ParquetRecordBatchReaderBuilder::try_new(fs::File::open(&path).unwrap()).unwrap();
+    let schema = builder.schema().clone();
+    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+    let expected: Vec<&str> = tape.columns.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, expected);
+    for (f, c) in schema.fields().iter().zip(&tape.columns) {
+        assert_eq!(
+            f.metadata().get("unit"),
+            Some(&c.unit),
+            "unit of {}",
+            c.name
+        );
+    }
+    assert_eq!(
+        schema.metadata().get("joints").map(String::as_str),
+        Some(r#"["base","shoulder","elbow"]"#)
+    );
+    let mut offset = 0;
+    for batch in builder.build().unwrap() {
+        let batch = batch.unwrap();
+        for (j, c) in tape.columns.iter().enumerate() {
+            let a = batch
+                .column(j)
+                .as_any()
+                .downcast_ref::<Float64Array>()
+                .unwrap();
+            assert_eq!(a.null_count(), 0);
+            for (r, v) in a.values().iter().enumerate() {
+                assert_eq!(
+                    v.to_bits(),
+                    c.values[offset + r].to_bits(),
+                    "{}[{}]",
+                    c.name,
+                    offset + r
+                );
+            }
+        }
+        offset += batch.num_rows();
+    }
+    assert_eq!(offset, tape.len());
+}
+
+#[test]
+fn events_json_is_an_array_of_t_kind_detail() {
+    let path = out_dir("events").join("events.json");
+    let mut ev = events();
+    ev.push(EventRecord {
+        t: 2.5,
+        kind: "saturation".into(),
+        detail: "tau1 \"saturated\"".into(),
+    });
+    write_events_json(&ev, &path).unwrap();
+    let text = fs::read_to_string(&path).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let arr = v.as_array().unwrap();
+    assert_eq!(arr.len(), 2);
+    assert_eq!(arr[0]["t"], 1.0);
+    assert_eq!(arr[0]["kind"], "payload");
+    assert_eq!(arr[1]["detail"], "tau1 \"saturated\"");
+    let first = text.find("\"t\"").unwrap();
+    assert!(
+        first < text.find("\"kind\"").unwrap()
+            && text.find("\"kind\"").unwrap() < text.find("\"detail\"").unwrap()
+    );
+    write_events_json(&[], &path).unwrap();
+    assert_eq!(fs::read_to_string(&path).unwrap(), "[]\n");
+}
+
+#[test]
+fn plots_are_written_and_non_empty() {
+    let tape = synthetic_tape();
+    let dir = out_dir("plots");
+    let paths = plot_run(&tape, &events(), &dir, "synthetic run").unwrap();
+    let mut expected = Vec::new();
+    for stem in FIGURES {
+        expected.push(dir.join(format!("{stem}.svg")));
+        expected.push(dir.join(format!("{stem}.png")));
+    }
+    assert_eq!(paths, expected);
+    for p in &paths {
+        let bytes = fs::read(p).unwrap();
+        assert!(
+            bytes.len() > 1000,
+            "{} is only {} bytes",
+            p.display(),
+            bytes.len()
+        );
+        if p.extension().unwrap() == "png" {
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        } else {
+            let text = String::from_utf8(bytes).unwrap();
+            assert!(text.starts_with("<svg"));
+            assert!(text.contains("time [s]"));
+            assert!(text.contains("payload"), "event label in {}", p.display());
+        }
+    }
+    let svg = fs::read_to_string(dir.join("torques.svg")).unwrap();
+    assert!(svg.contains("torque [N m]") && svg.contains("tau_cmd3 (commanded)"));
+    let svg = fs::read_to_string(dir.join("tip_path_error.svg")).unwrap();
+    assert!(svg.contains("tip error [mm]"));
+}
+
+#[test]
+fn plots_skip_missing_columns() {
+    let full = synthetic_tape();
+    let keep = |n: &str| n == "t" || n == "e1" || n == "e2" || n == "tau2";
+    let tape = Tape {
+        columns: full
+            .columns
+            .iter()
+            .filter(|c| keep(&c.name))
+            .cloned()
+            .collect(),
+        joints: vec![],
+    };
+    let dir = out_dir("partial");
+    let paths = plot_run(&tape, &[], &dir, "").unwrap();
+    let names: Vec<_> = paths
+        .iter()
+        .map(|p| p.file_name().unwrap().to_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "servo_errors.svg",
+            "servo_errors.png",
+            "torques.svg",
+            "torques.png"
+        ]
+    );
+
+    let no_t = Tape {
+        columns: full
+            .columns
+            .iter()
+            .filter(|c| c.name == "e1")
+            .cloned()
+            .collect(),
+        joints: vec![],
+    };
+    let err = plot_run(&no_t, &[], &dir, "").unwrap_err();
+    assert!(matches!(err, ReportError::InvalidTape { .. }), "{err}");
+    assert!(
+        plot_run(&Tape::with_columns(vec![], &columns(), 0), &[], &dir, "")
+            .unwrap()
+            .is_empty()
+    );
+}
+
+#[test]
+fn ragged_tape_is_rejected_with_its_path() {
+    let mut tape = synthetic_tape();
+    tape.columns[3].values.pop();
+    let path = out_dir("ragged").join("tape.csv");
+    let err = write_csv(&tape, &path).unwrap_err();
+    assert!(matches!(err, ReportError::InvalidTape { .. }));
+    assert_eq!(err.path(), path);
+    assert!(err.to_string().contains("q_d1"), "{err}");
+}
+
+#[test]
+fn io_error_names_the_path() {
+    let path = out_dir("io").join("missing-dir").join("tape.csv");
+    let err = write_csv(&synthetic_tape(), &path).unwrap_err();
+    assert!(matches!(err, ReportError::Io { .. }));
+    assert_eq!(err.path(), path);
+    assert!(std::error::Error::source(&err).is_some());
+}
+
+#[test]
+fn writing_twice_gives_identical_bytes() {
+    let tape = synthetic_tape();
+    let ev = events();
+    let (a, b) = (out_dir("det-a"), out_dir("det-b"));
+    for d in [&a, &b] {
+        write_csv(&tape, d.join("tape.csv")).unwrap();
+        #[cfg(feature = "parquet")]
+        sacm_report::write_parquet(&tape, d.join("tape.parquet")).unwrap();
+        write_events_json(&ev, d.join("events.json")).unwrap();
+        plot_run(&tape, &ev, d, "synthetic run").unwrap();
+    }
+    let mut files: Vec<_> = fs::read_dir(&a)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    files.sort();
+    let parquet = usize::from(cfg!(feature = "parquet"));
+    assert_eq!(files.len(), 2 + parquet + 2 * FIGURES.len());
+    for f in files {
+        assert!(
+            fs::read(a.join(&f)).unwrap() == fs::read(b.join(&f)).unwrap(),
+            "{f:?} differs"
+        );
+    }
+}
