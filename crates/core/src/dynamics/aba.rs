@@ -7,24 +7,71 @@
 //! through `pXi* Ia iXp`. Pass 3: `a_i = iXp a_p + c_i`, `qdd_i = (u - U^T a_i) / D`,
 //! `a_i += S qdd_i`, with the base accelerating at `-g`.
 
-use nalgebra::{Matrix6, Vector6};
+use nalgebra::{Matrix3, Matrix6, Vector3};
 
 use super::{base_acceleration, check_len, check_ws, joint_axis, joint_pose, DynError};
 use crate::model::{Inertia, Model, BASE};
-use crate::spatial::{skew, Motion, Se3};
+use crate::spatial::{skew, Force, Motion, Se3};
+
+/// An articulated-body inertia in blocks, acting on `(v, w)`: `f = A v + B w`,
+/// `n = B^T v + C w` (`A`, `C` symmetric).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArticulatedInertia {
+    pub a: Matrix3<f64>,
+    pub b: Matrix3<f64>,
+    pub c: Matrix3<f64>,
+}
+
+impl ArticulatedInertia {
+    pub fn zero() -> Self {
+        Self {
+            a: Matrix3::zeros(),
+            b: Matrix3::zeros(),
+            c: Matrix3::zeros(),
+        }
+    }
+    /// A rigid body: `A = m 1`, `B = -[h]x`, `C = I_O`.
+    #[inline]
+    pub fn from_inertia(i: &Inertia) -> Self {
+        Self {
+            a: Matrix3::from_diagonal_element(i.mass),
+            b: -skew(&i.h),
+            c: i.i_o,
+        }
+    }
+    #[inline]
+    pub fn mul_motion(&self, m: &Motion) -> Force {
+        Force {
+            f: self.a * m.v + self.b * m.w,
+            n: self.b.tr_mul(&m.v) + self.c * m.w,
+        }
+    }
+    /// As a 6x6 matrix on `(v, w)`.
+    pub fn to_matrix(&self) -> Matrix6<f64> {
+        let mut m = Matrix6::zeros();
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.a);
+        m.fixed_view_mut::<3, 3>(0, 3).copy_from(&self.b);
+        m.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&self.b.transpose());
+        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.c);
+        m
+    }
+}
 
 /// Workspace of the articulated-body family.
 #[derive(Clone, Debug)]
 pub struct AbaWs {
     pub li: Vec<Se3>,
     pub v: Vec<Motion>,
-    pub c: Vec<Vector6<f64>>,
-    pub ia: Vec<Matrix6<f64>>,
-    pub pa: Vec<Vector6<f64>>,
-    pub u_vec: Vec<Vector6<f64>>,
+    /// Bias accelerations `v_i x S_i qd_i`.
+    pub c: Vec<Motion>,
+    pub ia: Vec<ArticulatedInertia>,
+    pub pa: Vec<Force>,
+    /// `U_i = IA_i S_i`.
+    pub u_vec: Vec<Force>,
     pub d: Vec<f64>,
     pub u: Vec<f64>,
-    pub a: Vec<Vector6<f64>>,
+    pub a: Vec<Motion>,
 }
 
 impl AbaWs {
@@ -33,71 +80,38 @@ impl AbaWs {
         Self {
             li: vec![Se3::identity(); n],
             v: vec![Motion::zero(); n],
-            c: vec![Vector6::zeros(); n],
-            ia: vec![Matrix6::zeros(); n],
-            pa: vec![Vector6::zeros(); n],
-            u_vec: vec![Vector6::zeros(); n],
+            c: vec![Motion::zero(); n],
+            ia: vec![ArticulatedInertia::zero(); n],
+            pa: vec![Force::zero(); n],
+            u_vec: vec![Force::zero(); n],
             d: vec![0.0; n],
             u: vec![0.0; n],
-            a: vec![Vector6::zeros(); n],
+            a: vec![Motion::zero(); n],
         }
     }
 }
 
 /// 6x6 spatial inertia `[[m 1, -[h]x], [[h]x, I_O]]` acting on `(v, w)`.
-#[inline]
 pub fn spatial_matrix(i: &Inertia) -> Matrix6<f64> {
-    let mut m = Matrix6::zeros();
-    let sh = skew(&i.h);
-    m[(0, 0)] = i.mass;
-    m[(1, 1)] = i.mass;
-    m[(2, 2)] = i.mass;
-    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-sh));
-    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&sh);
-    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&i.i_o);
-    m
+    ArticulatedInertia::from_inertia(i).to_matrix()
 }
 
 /// `pXi* Ia iXp`: an articulated inertia of body `i` expressed in its parent, where `x` is the
-/// pose of `i` in the parent. With `X = [[R, [p]R], [0, R]]` (motion, child to parent) this is
-/// `X^-T Ia X^-1`, computed blockwise.
+/// pose of `i` in the parent: rotate the blocks to parent axes, then shift the reference point
+/// by `p` (moments `n' = n + p x f`, velocities `v = v' - p x w'`):
+/// `A' = A`, `B' = B - A [p]`, `C' = C + [p] B - B^T [p] - [p] A [p]`.
 #[inline]
-fn inertia_to_parent(x: &Se3, ia: &Matrix6<f64>) -> Matrix6<f64> {
+fn inertia_to_parent(x: &Se3, ia: &ArticulatedInertia) -> ArticulatedInertia {
     let r = &x.rot;
     let rt = r.transpose();
     let sp = skew(&x.trans);
-    // Rotate: blocks A, B, C of [[A, B], [B^T, C]] to parent axes.
-    let a = r * ia.fixed_view::<3, 3>(0, 0) * rt;
-    let b = r * ia.fixed_view::<3, 3>(0, 3) * rt;
-    let c = r * ia.fixed_view::<3, 3>(3, 3) * rt;
-    // Shift the reference point by p: force moment n' = n + p x f, motion v = v' - p x w'.
-    // Ia' = [[A, B - A[p]], [B^T + [p]A, C + [p]B - B^T[p] - [p]A[p]]] (with [p]^T = -[p]).
+    let a = r * ia.a * rt;
+    let b = r * ia.b * rt;
+    let c = r * ia.c * rt;
     let a_sp = a * sp;
     let b2 = b - a_sp;
     let c2 = c + sp * b - b.transpose() * sp - sp * a_sp;
-    let mut out = Matrix6::zeros();
-    out.fixed_view_mut::<3, 3>(0, 0).copy_from(&a);
-    out.fixed_view_mut::<3, 3>(0, 3).copy_from(&b2);
-    out.fixed_view_mut::<3, 3>(3, 0).copy_from(&b2.transpose());
-    out.fixed_view_mut::<3, 3>(3, 3).copy_from(&c2);
-    out
-}
-
-#[inline]
-fn force_to_parent(x: &Se3, f: &Vector6<f64>) -> Vector6<f64> {
-    let lin = x.rot * f.fixed_rows::<3>(0);
-    let n = x.rot * f.fixed_rows::<3>(3) + x.trans.cross(&lin);
-    Vector6::new(lin.x, lin.y, lin.z, n.x, n.y, n.z)
-}
-
-#[inline]
-fn motion_from_parent(x: &Se3, m: &Vector6<f64>) -> Vector6<f64> {
-    let w = m.fixed_rows::<3>(3).into_owned();
-    let v = m.fixed_rows::<3>(0).into_owned();
-    let rt = x.rot.transpose();
-    let w2 = rt * w;
-    let v2 = rt * (v - x.trans.cross(&w));
-    Vector6::new(v2.x, v2.y, v2.z, w2.x, w2.y, w2.z)
+    ArticulatedInertia { a, b: b2, c: c2 }
 }
 
 /// Forward dynamics: joint accelerations `qdd` produced by torques `tau` at `(q, qd)`.
@@ -124,17 +138,38 @@ pub fn aba(
         } else {
             li.inv_act_motion(&ws.v[p]).add(&vj)
         };
-        ws.c[i] = v.cross_motion(&vj).to_vector();
+        ws.c[i] = v.cross_motion(&vj);
         let inertia = &model.inertias[i];
-        ws.ia[i] = spatial_matrix(inertia);
-        ws.pa[i] = v.cross_force(&inertia.mul_motion(&v)).to_vector();
+        ws.ia[i] = ArticulatedInertia::from_inertia(inertia);
+        ws.pa[i] = v.cross_force(&inertia.mul_motion(&v));
         ws.li[i] = li;
         ws.v[i] = v;
     }
     for i in (0..n).rev() {
-        let s = joint_axis(model, i).to_vector();
-        let u_vec = ws.ia[i] * s;
-        let d = s.dot(&u_vec);
+        let axis = &model.axes[i];
+        let ia = &ws.ia[i];
+        // U = IA S with S = (0, u) (revolute) or (u, 0) (prismatic).
+        let (u_vec, d, s_dot_pa) = if model.prismatic[i] {
+            let ul = ia.a * axis;
+            (
+                Force {
+                    f: ul,
+                    n: ia.b.tr_mul(axis),
+                },
+                axis.dot(&ul),
+                axis.dot(&ws.pa[i].f),
+            )
+        } else {
+            let ua = ia.c * axis;
+            (
+                Force {
+                    f: ia.b * axis,
+                    n: ua,
+                },
+                axis.dot(&ua),
+                axis.dot(&ws.pa[i].n),
+            )
+        };
         if d.is_nan() || d <= 0.0 {
             return Err(DynError::Singular {
                 what: "forward dynamics",
@@ -142,28 +177,43 @@ pub fn aba(
                 value: d,
             });
         }
-        let u = tau[i] - s.dot(&ws.pa[i]);
+        let u = tau[i] - s_dot_pa;
         ws.u_vec[i] = u_vec;
         ws.d[i] = d;
         ws.u[i] = u;
         let p = model.parents[i];
         if p != BASE {
-            let ia = ws.ia[i] - u_vec * (u_vec.transpose() / d);
-            let pa = ws.pa[i] + ia * ws.c[i] + u_vec * (u / d);
-            let ia_p = inertia_to_parent(&ws.li[i], &ia);
-            let pa_p = force_to_parent(&ws.li[i], &pa);
-            ws.ia[p] += ia_p;
-            ws.pa[p] += pa_p;
+            let inv_d = 1.0 / d;
+            let (ul, ua): (Vector3<f64>, Vector3<f64>) = (u_vec.f, u_vec.n);
+            let ul_s = ul * inv_d;
+            let ua_s = ua * inv_d;
+            let art = ArticulatedInertia {
+                a: ia.a - ul_s * ul.transpose(),
+                b: ia.b - ul_s * ua.transpose(),
+                c: ia.c - ua_s * ua.transpose(),
+            };
+            let pa = ws.pa[i].add(&art.mul_motion(&ws.c[i])).add(&Force {
+                f: ul * (u * inv_d),
+                n: ua * (u * inv_d),
+            });
+            let li = ws.li[i];
+            let ia_p = inertia_to_parent(&li, &art);
+            let pa_p = li.act_force(&pa);
+            let parent = &mut ws.ia[p];
+            parent.a += ia_p.a;
+            parent.b += ia_p.b;
+            parent.c += ia_p.c;
+            ws.pa[p] = ws.pa[p].add(&pa_p);
         }
     }
-    let a0 = base_acceleration(model).to_vector();
+    let a0 = base_acceleration(model);
     for i in 0..n {
         let p = model.parents[i];
         let ap = if p == BASE { a0 } else { ws.a[p] };
-        let a = motion_from_parent(&ws.li[i], &ap) + ws.c[i];
-        let qddi = (ws.u[i] - ws.u_vec[i].dot(&a)) / ws.d[i];
+        let a = ws.li[i].inv_act_motion(&ap).add(&ws.c[i]);
+        let qddi = (ws.u[i] - a.dot(&ws.u_vec[i])) / ws.d[i];
         qdd[i] = qddi;
-        ws.a[i] = a + joint_axis(model, i).to_vector() * qddi;
+        ws.a[i] = a.add(&joint_axis(model, i).scale(qddi));
     }
     Ok(())
 }
