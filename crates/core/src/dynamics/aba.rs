@@ -7,7 +7,7 @@
 //! through `pXi* Ia iXp`. Pass 3: `a_i = iXp a_p + c_i`, `qdd_i = (u - U^T a_i) / D`,
 //! `a_i += S qdd_i`, with the base accelerating at `-g`.
 
-use nalgebra::{Matrix3, Matrix6, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 use super::{base_acceleration, check_len, check_ws, joint_axis, joint_pose, DynError};
 use crate::model::{Inertia, Model, BASE};
@@ -46,16 +46,6 @@ impl ArticulatedInertia {
             n: self.b.tr_mul(&m.v) + self.c * m.w,
         }
     }
-    /// As a 6x6 matrix on `(v, w)`.
-    pub fn to_matrix(&self) -> Matrix6<f64> {
-        let mut m = Matrix6::zeros();
-        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.a);
-        m.fixed_view_mut::<3, 3>(0, 3).copy_from(&self.b);
-        m.fixed_view_mut::<3, 3>(3, 0)
-            .copy_from(&self.b.transpose());
-        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.c);
-        m
-    }
 }
 
 /// Workspace of the articulated-body family.
@@ -89,11 +79,6 @@ impl AbaWs {
             a: vec![Motion::zero(); n],
         }
     }
-}
-
-/// 6x6 spatial inertia `[[m 1, -[h]x], [[h]x, I_O]]` acting on `(v, w)`.
-pub fn spatial_matrix(i: &Inertia) -> Matrix6<f64> {
-    ArticulatedInertia::from_inertia(i).to_matrix()
 }
 
 /// `pXi* Ia iXp`: an articulated inertia of body `i` expressed in its parent, where `x` is the

@@ -201,10 +201,8 @@ impl Simulation {
 
         for k in 0..=steps {
             let t = k as f64 * t_ctl;
-            // Events due by now (within half a period of round-off).
-            while next_event < order.len()
-                && self.events[order[next_event]].t <= t + 0.5 * t_ctl * 1e-6
-            {
+            // Events due by now (allowing for round-off of a millionth of a period).
+            while next_event < order.len() && self.events[order[next_event]].t <= t + 1e-6 * t_ctl {
                 let ev = &self.events[order[next_event]];
                 match ev.apply(&mut self.plant.model) {
                     Ok((detail, drift)) => {
