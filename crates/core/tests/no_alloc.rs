@@ -130,11 +130,21 @@ fn controller_steps_do_not_allocate() {
     };
     let mut tau = [0.0; 3];
     let mut view = vec![0.0; pd.view_columns().len()];
+    // A mass drift is applied to the plant every control step while it lasts.
+    let mut plant = builtin("thesis-arm").unwrap();
+    let drift = sacm_core::sim::events::Drift {
+        t0: 0.0,
+        body: 2,
+        start: *plant.own_inertia(2),
+        rate: -0.5,
+        until: 1.0,
+    };
     let before = allocs();
     for k in 0..100 {
         ct.step(k as f64 * 1e-3, &y, &r, &mut tau).unwrap();
         pd.step(k as f64 * 1e-3, &y, &r, &mut tau).unwrap();
         pd.view(&mut view);
+        drift.apply(&mut plant, k as f64 * 1e-3).unwrap();
     }
     assert_eq!(allocs() - before, 0, "allocations in a control step");
 }

@@ -50,7 +50,8 @@ impl Drift {
         }
         let tt = t.min(self.until) - self.t0;
         let k = ((m0 + self.rate * tt) / m0).max(0.0);
-        let p: Vec<f64> = self.start.parameters().iter().map(|x| x * k).collect();
+        // Applied every control step of the drift: scale in place, no allocation.
+        let p = self.start.parameters().map(|x| x * k);
         model.set_body_inertia(self.body, Inertia::from_parameters(&p))
     }
 }

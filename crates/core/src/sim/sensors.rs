@@ -36,11 +36,22 @@ pub struct Sensors {
     prev_q: Vec<f64>,
     /// The velocity filter's state (before noise).
     vel: Vec<f64>,
+    /// Noise distributions of `q` and `qd` (built once).
+    noise: Option<(Normal<f64>, Normal<f64>)>,
     started: bool,
 }
 
 impl Sensors {
     pub fn new(kind: SensorKind, n: usize, period: f64, seed: u64) -> Self {
+        let noise = match &kind {
+            SensorKind::Realistic {
+                noise_q, noise_qd, ..
+            } => Some((
+                Normal::new(0.0, noise_q.max(0.0)).expect("finite noise"),
+                Normal::new(0.0, noise_qd.max(0.0)).expect("finite noise"),
+            )),
+            SensorKind::Ideal { .. } => None,
+        };
         Self {
             kind,
             period,
@@ -50,6 +61,7 @@ impl Sensors {
             qdd: vec![0.0; n],
             prev_q: vec![0.0; n],
             vel: vec![0.0; n],
+            noise,
             started: false,
         }
     }
@@ -73,8 +85,9 @@ impl Sensors {
             } => {
                 let step = std::f64::consts::TAU / counts_per_rev;
                 let a = (-std::f64::consts::TAU * velocity_cutoff_hz * self.period).exp();
-                let nq = Normal::new(0.0, noise_q.max(0.0)).expect("finite noise");
-                let nv = Normal::new(0.0, noise_qd.max(0.0)).expect("finite noise");
+                let (nq, nv) = self
+                    .noise
+                    .expect("realistic sensors have noise distributions");
                 for i in 0..q.len() {
                     let qm = (q[i] / step).round() * step;
                     let v = if self.started {
