@@ -31,6 +31,8 @@
 
 pub mod control;
 pub mod dynamics;
+pub mod estimation;
+pub mod linalg;
 pub mod model;
 pub mod sim;
 pub mod spatial;

@@ -122,6 +122,7 @@ fn controller_steps_do_not_allocate() {
         q: &q,
         qd: &qd,
         qdd: None,
+        tau: None,
     };
     let r = Reference {
         q: &qr,
@@ -147,4 +148,162 @@ fn controller_steps_do_not_allocate() {
         drift.apply(&mut plant, k as f64 * 1e-3).unwrap();
     }
     assert_eq!(allocs() - before, 0, "allocations in a control step");
+}
+
+/// Issue 4: a control step of every adaptive law and an update of each estimator, on the
+/// thesis arm and on the 6-dof PUMA with every body estimated.
+#[test]
+fn adaptive_steps_and_estimator_updates_do_not_allocate() {
+    use sacm_core::control::*;
+    use sacm_core::estimation::*;
+    for (name, unknowns) in [
+        ("thesis-arm-5.40", Unknowns::LastBody),
+        ("puma560", Unknowns::AllBodies),
+    ] {
+        let model = builtin(name).unwrap();
+        let n = model.dof();
+        let friction = FrictionColumns {
+            viscous: true,
+            coulomb: true,
+        };
+        let par = Parameterization::new(&model, &unknowns, friction).unwrap();
+        let p = par.count();
+        let est_cfg = EstimatorConfig {
+            filter_bandwidth: 20.0,
+            gain: LsGainConfig {
+                initial: 1.0,
+                forgetting: Forgetting::BoundedGain {
+                    rate: 1.0,
+                    max_norm: 1e6,
+                },
+            },
+            period: 1e-3,
+            bounds: Bounds::unbounded(p),
+        };
+        let adaptive = |signal: AdaptationSignal, acceleration: AccelerationSource, every| {
+            AdaptiveComputedTorque::new(
+                AdaptiveConfig {
+                    lambda: vec![10.0; n],
+                    signal,
+                    gamma: vec![0.1; p],
+                    acceleration,
+                    period: 1e-3,
+                    adapt_every: every,
+                    bounds: Bounds::unbounded(p),
+                },
+                par.clone(),
+                model.clone(),
+            )
+            .unwrap()
+        };
+        let sl = |composite: bool| {
+            SlotineLi::new(
+                SlotineLiConfig {
+                    lambda: vec![10.0; n],
+                    kd: vec![10.0; n],
+                    gamma: vec![0.1; p],
+                    period: 1e-3,
+                    adapt_every: 1,
+                    bounds: Bounds::unbounded(p),
+                    composite: composite.then(|| CompositeConfig {
+                        estimator: est_cfg.clone(),
+                        weight: 1.0,
+                    }),
+                },
+                par.clone(),
+                model.clone(),
+            )
+            .unwrap()
+        };
+        let pd = Pd::new(
+            PdConfig {
+                kp: vec![100.0; n],
+                kv: vec![20.0; n],
+                ki: vec![0.0; n],
+                integral_limit: vec![0.0; n],
+                period: 1e-3,
+            },
+            n,
+            None,
+        )
+        .unwrap();
+        let energy = EnergyLs::new(
+            est_cfg.clone(),
+            EnergyDiscretisation::Increments,
+            par.clone(),
+            model.clone(),
+        )
+        .unwrap();
+        let thesis_energy = EnergyLs::new(
+            est_cfg.clone(),
+            EnergyDiscretisation::Thesis,
+            par.clone(),
+            model.clone(),
+        )
+        .unwrap();
+        let torque = TorqueLs::new(est_cfg.clone(), par.clone(), model.clone()).unwrap();
+        let mut controllers: Vec<Box<dyn Controller>> = vec![
+            Box::new(adaptive(
+                AdaptationSignal::Thesis {
+                    p_a: vec![1.0; n],
+                    p_b: vec![0.01; n],
+                },
+                AccelerationSource::Measured,
+                1,
+            )),
+            Box::new(adaptive(
+                AdaptationSignal::CraigHsuSastry { psi: vec![5.0; n] },
+                AccelerationSource::Filtered { bandwidth: 50.0 },
+                3,
+            )),
+            Box::new(sl(false)),
+            Box::new(sl(true)),
+            Box::new(WithEstimator::new(Box::new(pd), Box::new(energy), n)),
+        ];
+        let mut estimators: Vec<Box<dyn Estimator>> =
+            vec![Box::new(thesis_energy), Box::new(torque)];
+        let mut views: Vec<Vec<f64>> = controllers
+            .iter()
+            .map(|c| vec![0.0; c.view_columns().len()])
+            .collect();
+        let (mut q, mut qd, qdd) = (vec![0.1; n], vec![0.2; n], vec![0.3; n]);
+        let (qr, qdr, qddr) = (vec![0.12; n], vec![0.1; n], vec![1.0; n]);
+        let mut tau = vec![0.0; n];
+        let applied = vec![0.5; n];
+        // Warm up (first samples form no equation), then count.
+        let mut before = 0;
+        for k in 0..50 {
+            if k == 5 {
+                before = allocs();
+            }
+            for i in 0..n {
+                q[i] += 1e-3 * qd[i];
+                qd[i] += 1e-3 * qdd[i];
+            }
+            let y = Measurement {
+                q: &q,
+                qd: &qd,
+                qdd: Some(&qdd),
+                tau: Some(&applied),
+            };
+            let r = Reference {
+                q: &qr,
+                qd: &qdr,
+                qdd: &qddr,
+            };
+            for (c, v) in controllers.iter_mut().zip(views.iter_mut()) {
+                c.step(k as f64 * 1e-3, &y, &r, &mut tau).unwrap();
+                c.view(v);
+                let _ = c.poll_event();
+            }
+            for e in estimators.iter_mut() {
+                e.update(&y, &applied).unwrap();
+            }
+        }
+        assert_eq!(
+            allocs() - before,
+            0,
+            "{name}: allocations in adaptive steps"
+        );
+    }
 }

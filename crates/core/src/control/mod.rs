@@ -4,15 +4,42 @@
 //! passes a [`Measurement`] and a [`Reference`] and receives the torque. Nothing allocates
 //! inside [`Controller::step`].
 
+mod adaptive_computed_torque;
 mod computed_torque;
 mod pd;
+mod slotine_li;
+mod with_estimator;
 
+pub use adaptive_computed_torque::{
+    parameter_unit, AccelerationSource, AdaptationSignal, AdaptiveComputedTorque, AdaptiveConfig,
+};
 pub use computed_torque::{ComputedTorque, ComputedTorqueConfig};
 pub use pd::{Pd, PdConfig};
+pub use slotine_li::{CompositeConfig, SlotineLi, SlotineLiConfig};
+pub use with_estimator::WithEstimator;
 
 use thiserror::Error;
 
 use crate::dynamics::DynError;
+use crate::estimation::Parameterization;
+
+/// Something a controller wants logged (a mode switch, a guard that acted).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControllerEvent {
+    pub kind: &'static str,
+    pub detail: String,
+}
+
+/// Running counts a controller keeps for the summary.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControllerCounters {
+    /// Times the positive-definiteness guard of `H_hat` reverted the estimate.
+    pub guard_actions: u64,
+    /// Estimate components reset or projected by the bounds.
+    pub bound_actions: u64,
+    /// Estimator updates skipped (innovation not positive definite).
+    pub skipped_updates: u64,
+}
 
 /// What the sensors deliver at a control instant.
 #[derive(Clone, Copy, Debug)]
@@ -21,6 +48,9 @@ pub struct Measurement<'a> {
     pub qd: &'a [f64],
     /// Joint accelerations, when the scenario grants them (the thesis assumes so).
     pub qdd: Option<&'a [f64]>,
+    /// The torque the actuators applied over the control period that just ended (motor
+    /// currents), when known; `None` at the first instant.
+    pub tau: Option<&'a [f64]>,
 }
 
 /// The desired motion at a control instant.
@@ -65,6 +95,21 @@ pub trait Controller: Send {
     }
     /// Writes the current values of [`Controller::view_columns`] into `out`.
     fn view(&self, _out: &mut [f64]) {}
+    /// The parameterization of the estimate, for controllers that estimate parameters.
+    fn parameterization(&self) -> Option<&Parameterization> {
+        None
+    }
+    /// The current estimate (see [`Parameterization::names`]).
+    fn estimate(&self) -> Option<&[f64]> {
+        None
+    }
+    /// An event that happened in the last step, if any (polled after every step).
+    fn poll_event(&mut self) -> Option<ControllerEvent> {
+        None
+    }
+    fn counters(&self) -> ControllerCounters {
+        ControllerCounters::default()
+    }
 }
 
 /// Checks a per-joint gain vector: length `n`, every entry finite and `> 0` (or `>= 0` when

@@ -317,6 +317,19 @@ impl Model {
         self.refresh_inertias();
         Ok(())
     }
+    /// Sets the effective parameters of body `i` to `p` (10 entries) without any
+    /// consistency check and without allocating: for controllers whose model holds
+    /// *estimates*, which may leave the physical set during adaptation. The body's own
+    /// inertia absorbs the difference from its payloads.
+    pub fn set_body_parameters_unchecked(&mut self, i: usize, p: &[f64]) {
+        let eff = Inertia::from_parameters(p);
+        let mut own = eff;
+        for pl in self.payloads.iter().filter(|pl| pl.body == i) {
+            own = own.sub(&pl.inertia);
+        }
+        self.own[i] = own;
+        self.inertias[i] = eff;
+    }
     /// Sets body `i`'s own inertia (payloads stay attached).
     pub fn set_body_inertia(&mut self, i: usize, inertia: Inertia) -> Result<(), ModelError> {
         self.check_body(i)?;

@@ -246,6 +246,7 @@ impl Simulation {
             let meas = Measurement {
                 q: &self.sensors.q,
                 qd: &self.sensors.qd,
+                tau: if k > 0 { Some(&tau) } else { None },
                 qdd: if self.sensors.has_acceleration() {
                     Some(&self.sensors.qdd)
                 } else {

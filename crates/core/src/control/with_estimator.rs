@@ -1,0 +1,105 @@
+//! A controller that runs an on-line estimator beside it (the PD mode of Chapter 5: the
+//! regulator keeps the arm on its path while the estimator identifies the new payload).
+//!
+//! Each control period the estimator gets the measurement and the torque applied over the
+//! period that just ended (measured when the caller provides it, else the last command),
+//! then the inner controller computes the torque. The estimate does not feed back into the
+//! inner controller: that is the supervisor's hand-over.
+
+use super::adaptive_computed_torque::estimate_columns;
+use super::{ControlError, Controller, ControllerCounters, Measurement, Reference};
+use crate::estimation::{Estimator, Parameterization};
+
+/// Inner controller + estimator.
+pub struct WithEstimator {
+    inner: Box<dyn Controller>,
+    estimator: Box<dyn Estimator>,
+    last_tau: Vec<f64>,
+    have_tau: bool,
+    name: String,
+    inner_columns: usize,
+}
+
+impl WithEstimator {
+    pub fn new(inner: Box<dyn Controller>, estimator: Box<dyn Estimator>, n: usize) -> Self {
+        let name = format!("{}+{}", inner.name(), estimator.name());
+        let inner_columns = inner.view_columns().len();
+        Self {
+            inner_columns,
+            inner,
+            estimator,
+            last_tau: vec![0.0; n],
+            have_tau: false,
+            name,
+        }
+    }
+    pub fn estimator(&self) -> &dyn Estimator {
+        self.estimator.as_ref()
+    }
+    pub fn estimator_mut(&mut self) -> &mut dyn Estimator {
+        self.estimator.as_mut()
+    }
+    pub fn inner(&self) -> &dyn Controller {
+        self.inner.as_ref()
+    }
+}
+
+impl Controller for WithEstimator {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn step(
+        &mut self,
+        t: f64,
+        y: &Measurement,
+        r: &Reference,
+        tau: &mut [f64],
+    ) -> Result<(), ControlError> {
+        let applied = y.tau.or(if self.have_tau {
+            Some(&self.last_tau[..])
+        } else {
+            None
+        });
+        if let Some(a) = applied {
+            self.estimator.update(y, a)?;
+        }
+        self.inner.step(t, y, r, tau)?;
+        self.last_tau.copy_from_slice(tau);
+        self.have_tau = true;
+        Ok(())
+    }
+    fn reset(&mut self) {
+        self.inner.reset();
+        self.estimator.reset();
+        self.have_tau = false;
+    }
+    fn view_columns(&self) -> Vec<(String, String)> {
+        let mut c = self.inner.view_columns();
+        c.extend(estimate_columns(self.estimator.parameterization()));
+        c.push(("gain_norm".into(), "1".into()));
+        c.push(("forgetting".into(), "1/s".into()));
+        c.push(("prediction_error".into(), "1".into()));
+        c
+    }
+    fn view(&self, out: &mut [f64]) {
+        let k = self.inner_columns;
+        self.inner.view(&mut out[..k]);
+        let th = self.estimator.estimate();
+        out[k..k + th.len()].copy_from_slice(th);
+        let b = k + th.len();
+        out[b] = self.estimator.gain_norm();
+        out[b + 1] = self.estimator.forgetting_rate();
+        out[b + 2] = self.estimator.prediction_error();
+    }
+    fn parameterization(&self) -> Option<&Parameterization> {
+        Some(self.estimator.parameterization())
+    }
+    fn estimate(&self) -> Option<&[f64]> {
+        Some(self.estimator.estimate())
+    }
+    fn counters(&self) -> ControllerCounters {
+        let mut c = self.inner.counters();
+        c.bound_actions += self.estimator.bound_actions();
+        c
+    }
+}

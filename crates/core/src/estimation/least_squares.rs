@@ -1,0 +1,345 @@
+//! Recursive least squares with exponential and bounded-gain forgetting (Eqs. 5.19, 5.36-5.38).
+//!
+//! Continuous form (the thesis, ERRATA-corrected):
+//! `d/dt theta = -Gamma W^T (W theta - y)`, `d/dt Gamma = lambda(t) Gamma - Gamma W^T W Gamma`,
+//! with `lambda(t) = lambda0 (1 - ||Gamma|| / k0)` for bounded-gain forgetting.
+//!
+//! Discretisation (exact for the discrete cost): with `R = Gamma^-1`, one sample of `m` rows
+//! `W` over a period `h` gives `R+ = a R + h W^T W` with `a = exp(-lambda_k h)`, i.e. `theta+`
+//! minimises `sum_j a^(k-j) h |y_j - W_j theta|^2` plus the forgotten prior. In covariance
+//! form (Woodbury): `G = Gamma W^T`, `S = (a / h) I + W G`,
+//! `Gamma+ = (Gamma - G S^-1 G^T) / a`, `theta+ = theta - G S^-1 (W theta - y)`.
+//! `S` is `m x m` (`m = 1` for the energy model, `n` for the torque model) and is solved by
+//! Cholesky. `Gamma` is kept symmetric (only the lower triangle is computed, then mirrored).
+//!
+//! The norm in `lambda(t)` is the Frobenius norm, an upper bound of the spectral norm, so
+//! `||Gamma||_2 <= ||Gamma||_F <= k0` whenever `lambda0 h <= 1` (checked at construction):
+//! from `||Gamma||_F = k0 (1 - eps)` one step grows it by at most `exp(lambda0 eps h)`, and
+//! `(1 - eps) exp(eps) <= 1`.
+
+use nalgebra::DMatrix;
+
+use crate::control::ControlError;
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, mirror_lower};
+
+/// How old data is forgotten.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Forgetting {
+    /// Plain least squares: the gain only shrinks (no tracking of changes).
+    None,
+    /// Constant rate `lambda0` (1/s): winds up without excitation.
+    Exponential { rate: f64 },
+    /// `lambda(t) = lambda0 (1 - ||Gamma|| / k0)` (Eq. 5.38): forgets only while the gain is
+    /// small, so `||Gamma|| <= k0`.
+    BoundedGain { rate: f64, max_norm: f64 },
+}
+
+/// Gain configuration, fixed at construction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LsGainConfig {
+    /// `Gamma(0) = initial I`.
+    pub initial: f64,
+    pub forgetting: Forgetting,
+}
+
+/// The evolving gain of a least-squares estimator and its per-sample update.
+#[derive(Clone, Debug)]
+pub struct LeastSquares {
+    cfg: LsGainConfig,
+    gamma: DMatrix<f64>,
+    /// `G = Gamma W^T` (p x m).
+    g: DMatrix<f64>,
+    /// `S` (m x m), factored in place.
+    s: DMatrix<f64>,
+    /// `S^-1 e` (m).
+    z: Vec<f64>,
+    /// `Gamma(0)` diagonal (all `cfg.initial` unless set).
+    initial: Vec<f64>,
+    /// Forgetting rate used in the last update.
+    lambda: f64,
+    norm: f64,
+    /// Updates skipped because `S` was not positive definite.
+    skipped: u64,
+}
+
+impl LeastSquares {
+    /// `p` parameters, `m` rows per sample.
+    pub fn new(cfg: LsGainConfig, p: usize, m: usize) -> Result<Self, ControlError> {
+        let bad = |field: &str, value: f64, expected: &str| {
+            Err(ControlError::Config {
+                field: field.into(),
+                value: value.to_string(),
+                expected: expected.into(),
+            })
+        };
+        if !(cfg.initial.is_finite() && cfg.initial > 0.0) {
+            return bad("estimator.gamma0", cfg.initial, "a finite number > 0");
+        }
+        match cfg.forgetting {
+            Forgetting::None => {}
+            Forgetting::Exponential { rate } => {
+                if !(rate.is_finite() && rate > 0.0) {
+                    return bad("estimator.lambda0", rate, "a forgetting rate > 0 (1/s)");
+                }
+            }
+            Forgetting::BoundedGain { rate, max_norm } => {
+                if !(rate.is_finite() && rate > 0.0) {
+                    return bad("estimator.lambda0", rate, "a forgetting rate > 0 (1/s)");
+                }
+                if !(max_norm.is_finite() && max_norm > 0.0) {
+                    return bad("estimator.k0", max_norm, "a gain bound > 0");
+                }
+                let f0 = cfg.initial * (p as f64).sqrt();
+                if f0 > max_norm {
+                    return bad(
+                        "estimator.gamma0",
+                        cfg.initial,
+                        &format!(
+                            "at most k0 / sqrt(p) = {} so that ||Gamma(0)||_F <= k0",
+                            max_norm / (p as f64).sqrt()
+                        ),
+                    );
+                }
+            }
+        }
+        let mut s = Self {
+            cfg,
+            gamma: DMatrix::zeros(p, p),
+            g: DMatrix::zeros(p, m),
+            s: DMatrix::zeros(m, m),
+            z: vec![0.0; m],
+            initial: vec![cfg.initial; p],
+            lambda: 0.0,
+            norm: 0.0,
+            skipped: 0,
+        };
+        s.reset();
+        Ok(s)
+    }
+
+    /// Checks that one forgetting step cannot overshoot the bound: `lambda0 h <= 1`.
+    pub fn check_period(&self, h: f64) -> Result<(), ControlError> {
+        let rate = match self.cfg.forgetting {
+            Forgetting::None => return Ok(()),
+            Forgetting::Exponential { rate } | Forgetting::BoundedGain { rate, .. } => rate,
+        };
+        if rate * h > 1.0 {
+            return Err(ControlError::Config {
+                field: "estimator.lambda0".into(),
+                value: rate.to_string(),
+                expected: format!("<= 1 / period = {}", 1.0 / h),
+            });
+        }
+        Ok(())
+    }
+
+    /// Sets a diagonal `Gamma(0)` (e.g. scaled to the parameters' sizes) and resets to it.
+    pub fn set_initial_diagonal(&mut self, d: &[f64]) -> Result<(), ControlError> {
+        let bad = d.iter().position(|x| !(x.is_finite() && *x > 0.0));
+        if d.len() != self.initial.len() || bad.is_some() {
+            return Err(ControlError::Config {
+                field: format!("estimator initial gain[{}]", bad.unwrap_or(0)),
+                value: format!("{d:?}"),
+                expected: format!("{} finite entries > 0", self.initial.len()),
+            });
+        }
+        if let Forgetting::BoundedGain { max_norm, .. } = self.cfg.forgetting {
+            let f0 = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if f0 > max_norm {
+                return Err(ControlError::Config {
+                    field: "estimator initial gain".into(),
+                    value: format!("||Gamma(0)||_F = {f0}"),
+                    expected: format!("<= k0 = {max_norm}"),
+                });
+            }
+        }
+        self.initial.copy_from_slice(d);
+        self.reset();
+        Ok(())
+    }
+
+    /// `Gamma = Gamma(0)`.
+    pub fn reset(&mut self) {
+        self.gamma.fill(0.0);
+        for i in 0..self.initial.len() {
+            self.gamma[(i, i)] = self.initial[i];
+        }
+        self.norm = frobenius(&self.gamma);
+        self.lambda = 0.0;
+        self.skipped = 0;
+    }
+    /// Restarts the gain at `initial I` (e.g. when a change is detected).
+    pub fn restart(&mut self) {
+        let skipped = self.skipped;
+        self.reset();
+        self.skipped = skipped;
+    }
+
+    pub fn gamma(&self) -> &DMatrix<f64> {
+        &self.gamma
+    }
+    /// `||Gamma||_F`.
+    pub fn norm(&self) -> f64 {
+        self.norm
+    }
+    /// Forgetting rate of the last update, 1/s.
+    pub fn forgetting_rate(&self) -> f64 {
+        self.lambda
+    }
+    pub fn skipped(&self) -> u64 {
+        self.skipped
+    }
+
+    /// One sample: rows `w` (m x p, only the first `m` rows used), targets `y` (m), period
+    /// `h`. Updates `theta` and the gain. Returns `false` (and changes nothing) when the
+    /// innovation matrix is not positive definite.
+    pub fn update(&mut self, w: &DMatrix<f64>, y: &[f64], h: f64, theta: &mut [f64]) -> bool {
+        let p = self.gamma.nrows();
+        let m = self.s.nrows();
+        self.lambda = match self.cfg.forgetting {
+            Forgetting::None => 0.0,
+            Forgetting::Exponential { rate } => rate,
+            Forgetting::BoundedGain { rate, max_norm } => {
+                (rate * (1.0 - self.norm / max_norm)).max(0.0)
+            }
+        };
+        let a = (-self.lambda * h).exp();
+        // G = Gamma W^T.
+        for r in 0..p {
+            for c in 0..m {
+                let mut s = 0.0;
+                for k in 0..p {
+                    s += self.gamma[(r, k)] * w[(c, k)];
+                }
+                self.g[(r, c)] = s;
+            }
+        }
+        // S = (a / h) I + W G (lower triangle), innovation z = W theta - y.
+        for i in 0..m {
+            for j in 0..=i {
+                let mut s = if i == j { a / h } else { 0.0 };
+                for k in 0..p {
+                    s += w[(i, k)] * self.g[(k, j)];
+                }
+                self.s[(i, j)] = s;
+            }
+            let mut e = -y[i];
+            for k in 0..p {
+                e += w[(i, k)] * theta[k];
+            }
+            self.z[i] = e;
+        }
+        if cholesky_in_place(&mut self.s, 1e-300).is_err() {
+            self.skipped += 1;
+            return false;
+        }
+        cholesky_solve_in_place(&self.s, &mut self.z);
+        // theta -= G S^-1 e.
+        for r in 0..p {
+            let mut s = 0.0;
+            for c in 0..m {
+                s += self.g[(r, c)] * self.z[c];
+            }
+            theta[r] -= s;
+        }
+        // Gamma = (Gamma - G S^-1 G^T) / a, with S^-1 G^T = L^-T L^-1 G^T column by column:
+        // use H = L^-1 G^T (m x p), then G S^-1 G^T = H^T H.
+        for r in 0..p {
+            // Forward substitution for column r of G^T: solve L h = G[r, :]^T, stored in g row.
+            for i in 0..m {
+                let mut s = self.g[(r, i)];
+                for k in 0..i {
+                    s -= self.s[(i, k)] * self.g[(r, k)];
+                }
+                self.g[(r, i)] = s / self.s[(i, i)];
+            }
+        }
+        let inv_a = 1.0 / a;
+        let mut sq = 0.0;
+        for c in 0..p {
+            for r in c..p {
+                let mut s = 0.0;
+                for k in 0..m {
+                    s += self.g[(r, k)] * self.g[(c, k)];
+                }
+                let v = (self.gamma[(r, c)] - s) * inv_a;
+                self.gamma[(r, c)] = v;
+                sq += if r == c { v * v } else { 2.0 * v * v };
+            }
+        }
+        mirror_lower(&mut self.gamma);
+        self.norm = sq.sqrt();
+        true
+    }
+}
+
+fn frobenius(a: &DMatrix<f64>) -> f64 {
+    a.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Without forgetting, the recursion equals the batch least-squares solution with the
+    /// prior `(theta0, Gamma0^-1)`.
+    #[test]
+    fn recursion_equals_batch_solution() {
+        let (p, m, samples, h) = (4, 2, 30, 0.01);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let cfg = LsGainConfig {
+            initial: 10.0,
+            forgetting: Forgetting::None,
+        };
+        let mut ls = LeastSquares::new(cfg, p, m).unwrap();
+        let mut theta = vec![0.0; p];
+        let mut normal = DMatrix::identity(p, p) / 10.0;
+        let mut rhs = nalgebra::DVector::zeros(p);
+        for _ in 0..samples {
+            let w = DMatrix::from_fn(m, p, |_, _| rng.random_range(-1.0..1.0));
+            let y: Vec<f64> = (0..m).map(|_| rng.random_range(-1.0..1.0)).collect();
+            assert!(ls.update(&w, &y, h, &mut theta));
+            normal += h * w.transpose() * &w;
+            rhs += h * w.transpose() * nalgebra::DVector::from_row_slice(&y);
+        }
+        let want = normal.clone().cholesky().unwrap().solve(&rhs);
+        let gamma_want = normal.try_inverse().unwrap();
+        for i in 0..p {
+            assert!(
+                (theta[i] - want[i]).abs() < 1e-10,
+                "{} vs {}",
+                theta[i],
+                want[i]
+            );
+            for j in 0..p {
+                assert!((ls.gamma()[(i, j)] - gamma_want[(i, j)]).abs() < 1e-10);
+            }
+        }
+    }
+
+    /// Bounded-gain forgetting with no excitation: the gain grows to the bound and stays.
+    #[test]
+    fn bounded_gain_does_not_wind_up() {
+        let p = 3;
+        let cfg = LsGainConfig {
+            initial: 0.1,
+            forgetting: Forgetting::BoundedGain {
+                rate: 50.0,
+                max_norm: 10.0,
+            },
+        };
+        let mut ls = LeastSquares::new(cfg, p, 1).unwrap();
+        ls.check_period(0.001).unwrap();
+        let w = DMatrix::zeros(1, p);
+        let mut theta = vec![1.0; p];
+        let mut peak: f64 = 0.0;
+        for _ in 0..200_000 {
+            ls.update(&w, &[0.0], 0.001, &mut theta);
+            peak = peak.max(ls.norm());
+        }
+        assert!(peak <= 10.0, "peak {peak}");
+        assert!(ls.norm() > 9.9, "grew to {}", ls.norm());
+    }
+}

@@ -1,0 +1,97 @@
+//! On-line estimators of the PD mode (Chapter 5) and what they share: the parameterization
+//! (which parameters, their base combinations), the least-squares gain with forgetting, and
+//! the bounds.
+//!
+//! - [`EnergyLs`]: the thesis's estimator, one scalar power equation per sample
+//!   (Eqs. 5.1-5.22, 5.36-5.38).
+//! - [`TorqueLs`]: the filtered torque-regressor estimator, `n` equations per sample.
+//!
+//! Both are driven by the caller: each control period, [`Estimator::update`] with the
+//! measurement and the torque applied over the period that just ended. Nothing allocates.
+
+mod bounds;
+mod energy_ls;
+mod least_squares;
+mod parameterization;
+mod torque_ls;
+
+pub use bounds::{Bounds, BoundsMode};
+pub use energy_ls::{EnergyDiscretisation, EnergyLs};
+pub use least_squares::{Forgetting, LeastSquares, LsGainConfig};
+pub use parameterization::{FrictionColumns, Parameterization, Unknowns};
+pub use torque_ls::TorqueLs;
+
+use crate::control::{ControlError, Measurement};
+
+/// Configuration shared by the estimators, fixed at construction.
+#[derive(Clone, Debug)]
+pub struct EstimatorConfig {
+    /// Bandwidth `lambda_f` of the first-order filter `1 / (s + lambda_f)`, rad/s.
+    pub filter_bandwidth: f64,
+    pub gain: LsGainConfig,
+    /// Sample period, s.
+    pub period: f64,
+    pub bounds: Bounds,
+}
+
+impl EstimatorConfig {
+    pub(crate) fn check(&self, p: usize) -> Result<(), ControlError> {
+        let pos = |field: &str, v: f64, what: &str| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(ControlError::Config {
+                    field: field.into(),
+                    value: v.to_string(),
+                    expected: what.into(),
+                })
+            }
+        };
+        pos(
+            "estimator.filter_hz",
+            self.filter_bandwidth,
+            "a filter bandwidth > 0",
+        )?;
+        pos("estimator period", self.period, "> 0 s")?;
+        if self.bounds.lower.len() != p {
+            return Err(ControlError::Config {
+                field: "estimator.bounds".into(),
+                value: format!("{} entries", self.bounds.lower.len()),
+                expected: format!("{p} (one per estimated parameter)"),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// An on-line parameter estimator.
+pub trait Estimator: Send {
+    fn name(&self) -> &str;
+    /// One sample: the measurement at this instant and the torque applied over the control
+    /// period that just ended. No allocation.
+    fn update(&mut self, y: &Measurement, tau_applied: &[f64]) -> Result<(), ControlError>;
+    /// `theta`: base parameters, then friction coefficients (see
+    /// [`Parameterization::names`]).
+    fn estimate(&self) -> &[f64];
+    /// Sets the estimate (hand-over from another controller); it becomes the reset value of
+    /// the bounds.
+    fn set_estimate(&mut self, theta: &[f64]);
+    fn parameterization(&self) -> &Parameterization;
+    /// `||Gamma||_F`.
+    fn gain_norm(&self) -> f64;
+    /// Forgetting rate of the last update, 1/s.
+    fn forgetting_rate(&self) -> f64;
+    /// Last prediction error `W theta - y` (before the update), per row, root mean square.
+    fn prediction_error(&self) -> f64;
+    /// How many times the bounds acted so far.
+    fn bound_actions(&self) -> u64;
+    /// Forgets the data (filters, gain) but keeps the estimate: a new identification.
+    fn restart(&mut self);
+    /// Back to the initial estimate and gain.
+    fn reset(&mut self);
+}
+
+/// Exact discretisation of the filter `1 / (s + lambda)` over a period `h`: `a = exp(-lambda h)`.
+pub(crate) fn filter_pole(lambda: f64, h: f64) -> f64 {
+    (-lambda * h).exp()
+}

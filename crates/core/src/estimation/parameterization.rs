@@ -1,0 +1,282 @@
+//! Which parameters are estimated, and how estimates map to and from model parameters.
+//!
+//! The unknowns are a chosen set of bodies' 10 inertial parameters (Pinocchio order); the rest
+//! of the model is a priori knowledge (Section 4.4.4). Not every unknown column is
+//! identifiable: the torque regressor `Y` restricted to the unknown columns has rank `r`, and
+//! [`BaseParameters`] picks `r` independent columns with `Y_dep = Y_ind beta`. The estimate
+//! `theta` (length `r`, plus optional friction coefficients) is in base coordinates:
+//! `theta = pi_ind + beta pi_dep`, so `Y pi = Y_known pi_known + Y_ind theta` for every state.
+//! The same `theta` serves the energy model: `E(q, qd) = V pi` and `Y` describe one Lagrangian,
+//! so `V_dep - V_ind beta` is constant and drops out of every energy increment.
+//!
+//! "A priori knowledge" of the thesis is `Unknowns::LastBody` (the payload body: m, e, delta
+//! of Eqs. 4.41-4.45 live in its mass, first and second moments); "no a priori knowledge" is
+//! `Unknowns::AllBodies`.
+
+use crate::control::ControlError;
+use crate::dynamics::base_parameters::{BaseParameters, DEFAULT_TOLERANCE};
+use crate::model::{Model, PARAMETER_NAMES, PARAMS_PER_BODY};
+
+/// The estimated bodies.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Unknowns {
+    /// The last body (the one carrying the payload).
+    LastBody,
+    /// Every body.
+    AllBodies,
+    /// Bodies by name (URDF link names).
+    Bodies(Vec<String>),
+}
+
+/// Friction coefficients appended to the estimate, per joint.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrictionColumns {
+    /// Viscous `b_i qd_i`.
+    pub viscous: bool,
+    /// Coulomb `c_i sign(qd_i)`; also absorbs the mean of a disturbance opposing the motion.
+    pub coulomb: bool,
+}
+
+/// Samples and seed for the numerical base-parameter analysis (deterministic).
+const BASE_SAMPLES: usize = 200;
+const BASE_SEED: u64 = 0x5ac_0001;
+
+/// Unknown columns, their base combinations and the a priori rest of the model.
+#[derive(Clone, Debug)]
+pub struct Parameterization {
+    n: usize,
+    columns: Vec<usize>,
+    base: BaseParameters,
+    /// Full parameter vector of the a priori model with the unknown columns zeroed.
+    pi_known: Vec<f64>,
+    /// Bodies that hold unknown columns.
+    bodies: Vec<usize>,
+    friction: FrictionColumns,
+    names: Vec<String>,
+    /// Index in `theta` of each estimated body's mass, when it is an independent column.
+    mass_index: Vec<(usize, Option<usize>)>,
+}
+
+impl Parameterization {
+    /// Analyses `model` (the a priori model: its unknown bodies' current values serve as the
+    /// initial estimate) for the chosen unknowns.
+    pub fn new(
+        model: &Model,
+        unknowns: &Unknowns,
+        friction: FrictionColumns,
+    ) -> Result<Self, ControlError> {
+        let n = model.dof();
+        let bodies: Vec<usize> = match unknowns {
+            Unknowns::LastBody => vec![n - 1],
+            Unknowns::AllBodies => (0..n).collect(),
+            Unknowns::Bodies(names) => {
+                if names.is_empty() {
+                    return Err(ControlError::Config {
+                        field: "estimate".into(),
+                        value: "[]".into(),
+                        expected: "at least one body name".into(),
+                    });
+                }
+                let mut b = Vec::new();
+                for name in names {
+                    let i = model.body_index(name).map_err(|_| ControlError::Config {
+                        field: "estimate".into(),
+                        value: format!("'{name}'"),
+                        expected: format!(
+                            "a body of model '{}' ({})",
+                            model.name(),
+                            model
+                                .joints()
+                                .iter()
+                                .map(|j| j.body.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    })?;
+                    if !b.contains(&i) {
+                        b.push(i);
+                    }
+                }
+                b.sort_unstable();
+                b
+            }
+        };
+        let columns: Vec<usize> = bodies
+            .iter()
+            .flat_map(|&b| (0..PARAMS_PER_BODY).map(move |k| PARAMS_PER_BODY * b + k))
+            .collect();
+        let base = BaseParameters::compute(
+            model,
+            Some(&columns),
+            BASE_SAMPLES,
+            BASE_SEED,
+            DEFAULT_TOLERANCE,
+        )?;
+        let mut pi_known = model.parameters();
+        for &c in &columns {
+            pi_known[c] = 0.0;
+        }
+        let body_name = |c: usize| model.joints()[c / PARAMS_PER_BODY].body.clone();
+        let mut names: Vec<String> = base
+            .independent
+            .iter()
+            .map(|&c| format!("{}.{}", body_name(c), PARAMETER_NAMES[c % PARAMS_PER_BODY]))
+            .collect();
+        if friction.viscous {
+            names.extend(model.joints().iter().map(|j| format!("{}.viscous", j.name)));
+        }
+        if friction.coulomb {
+            names.extend(model.joints().iter().map(|j| format!("{}.coulomb", j.name)));
+        }
+        let mass_index = bodies
+            .iter()
+            .map(|&b| {
+                let c = PARAMS_PER_BODY * b;
+                (b, base.independent.iter().position(|&x| x == c))
+            })
+            .collect();
+        Ok(Self {
+            n,
+            columns,
+            base,
+            pi_known,
+            bodies,
+            friction,
+            names,
+            mass_index,
+        })
+    }
+
+    pub fn dof(&self) -> usize {
+        self.n
+    }
+    /// Number of rigid-body base parameters `r`.
+    pub fn rigid_count(&self) -> usize {
+        self.base.count()
+    }
+    /// Length of `theta`: `r` plus the friction columns.
+    pub fn count(&self) -> usize {
+        self.rigid_count()
+            + self.n * (self.friction.viscous as usize + self.friction.coulomb as usize)
+    }
+    /// `theta`'s entries: `body.param` for base parameters (named after their independent
+    /// column; see [`Parameterization::combination`]), `joint.viscous`, `joint.coulomb`.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+    pub fn friction(&self) -> FrictionColumns {
+        self.friction
+    }
+    /// Full-vector indices of the independent (estimated) columns, in `theta` order.
+    pub fn independent(&self) -> &[usize] {
+        &self.base.independent
+    }
+    /// The unknown columns (full-vector indices) considered.
+    pub fn columns(&self) -> &[usize] {
+        &self.columns
+    }
+    /// Estimated bodies.
+    pub fn bodies(&self) -> &[usize] {
+        &self.bodies
+    }
+    /// For each estimated body, the index of its mass in `theta` when the mass is a base
+    /// parameter on its own.
+    pub fn mass_indices(&self) -> &[(usize, Option<usize>)] {
+        &self.mass_index
+    }
+    /// The a priori full parameter vector with the unknown columns zeroed.
+    pub fn known(&self) -> &[f64] {
+        &self.pi_known
+    }
+    pub fn base(&self) -> &BaseParameters {
+        &self.base
+    }
+
+    /// A readable form of base parameter `i`: `c0 + sum beta c_d`.
+    pub fn combination(&self, model: &Model, i: usize) -> String {
+        let col = |c: usize| {
+            format!(
+                "{}.{}",
+                model.joints()[c / PARAMS_PER_BODY].body,
+                PARAMETER_NAMES[c % PARAMS_PER_BODY]
+            )
+        };
+        let mut s = col(self.base.independent[i]);
+        for (j, &d) in self.base.dependent.iter().enumerate() {
+            let b = self.base.beta[(i, j)];
+            if b.abs() > 1e-12 {
+                s.push_str(&format!(
+                    " {} {:.6} {}",
+                    if b < 0.0 { "-" } else { "+" },
+                    b.abs(),
+                    col(d)
+                ));
+            }
+        }
+        s
+    }
+
+    /// The true `theta` of `model` (its effective parameters and joint friction). No
+    /// allocation.
+    pub fn theta_of(&self, model: &Model, out: &mut [f64]) {
+        let param = |c: usize| model.inertia(c / PARAMS_PER_BODY).parameters()[c % PARAMS_PER_BODY];
+        for (i, &c) in self.base.independent.iter().enumerate() {
+            let mut s = param(c);
+            for (j, &d) in self.base.dependent.iter().enumerate() {
+                s += self.base.beta[(i, j)] * param(d);
+            }
+            out[i] = s;
+        }
+        let mut k = self.rigid_count();
+        if self.friction.viscous {
+            for j in model.joints() {
+                out[k] = j.friction.viscous;
+                k += 1;
+            }
+        }
+        if self.friction.coulomb {
+            for j in model.joints() {
+                out[k] = j.friction.coulomb;
+                k += 1;
+            }
+        }
+    }
+
+    /// Writes the model parameters that `theta` stands for into `model`'s estimated bodies:
+    /// a priori values on known columns, `theta` on independent columns, zero on dependent
+    /// ones (one representative of the equivalence class). No check, no allocation.
+    pub fn apply(&self, theta: &[f64], model: &mut Model) {
+        for &b in &self.bodies {
+            let mut p = [0.0; PARAMS_PER_BODY];
+            p.copy_from_slice(&self.pi_known[PARAMS_PER_BODY * b..PARAMS_PER_BODY * (b + 1)]);
+            for (i, &c) in self.base.independent.iter().enumerate() {
+                if c / PARAMS_PER_BODY == b {
+                    p[c % PARAMS_PER_BODY] = theta[i];
+                }
+            }
+            model.set_body_parameters_unchecked(b, &p);
+        }
+    }
+
+    /// `out = Y_known pi_known` row by row and `y_ind` = the independent columns of a full
+    /// regressor `y` (n x 10n) — the split every estimator and adaptive law uses.
+    pub fn split_regressor(
+        &self,
+        y: &nalgebra::DMatrix<f64>,
+        known: &mut [f64],
+        y_ind: &mut nalgebra::DMatrix<f64>,
+    ) {
+        for r in 0..y.nrows() {
+            let mut s = 0.0;
+            for (c, &p) in self.pi_known.iter().enumerate() {
+                if p != 0.0 {
+                    s += y[(r, c)] * p;
+                }
+            }
+            known[r] = s;
+            for (k, &c) in self.base.independent.iter().enumerate() {
+                y_ind[(r, k)] = y[(r, c)];
+            }
+        }
+    }
+}

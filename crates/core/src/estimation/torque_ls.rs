@@ -1,0 +1,251 @@
+//! Filtered torque-regressor least squares: `n` equations per sample, no acceleration.
+//!
+//! Lagrange's equations in momentum form, `T = d/dt (H qd) + (g - dK/dq)`, are linear in the
+//! parameters through the momentum regressor: `H qd = Y_p(q, qd) pi`, `g - dK/dq =
+//! Y_r(q, qd) pi`. With the torque held over each period, integrating over period `k`:
+//!
+//! `h T_k = Delta(Y_p pi) + int Y_r pi dt`,
+//!
+//! the first term exact, the integral by the trapezoidal rule (`O(h^3)` per period). Friction
+//! adds `b_i qd_i + c_i sign(qd_i)` to row `i` (trapezoidal as well). The rows are filtered by
+//! `1 / (s + lambda_f)` on increments, as in [`super::EnergyLs`]:
+//! `W_k = a W_k-1 + [Delta Y_p + h/2 (Y_r,k-1 + Y_r,k)]`, `y_k = a y_k-1 + h T_k - (known)`,
+//! and each sample's `n` rows go to [`LeastSquares`] at once (Woodbury update with an `n x n`
+//! Cholesky solve).
+
+use nalgebra::DMatrix;
+
+use super::{filter_pole, Estimator, EstimatorConfig, LeastSquares, Parameterization};
+use crate::control::{ControlError, Measurement};
+use crate::dynamics::momentum_regressor::{momentum_regressor, MomentumRegressorWs};
+use crate::model::Model;
+
+/// Torque least-squares estimator.
+pub struct TorqueLs {
+    cfg: EstimatorConfig,
+    par: Parameterization,
+    model: Model,
+    ws: MomentumRegressorWs,
+    yp: DMatrix<f64>,
+    yr: DMatrix<f64>,
+    /// Estimated columns of `Y_p`, `Y_r` now and at the previous sample.
+    p_ind: DMatrix<f64>,
+    r_ind: DMatrix<f64>,
+    p_prev: DMatrix<f64>,
+    r_prev: DMatrix<f64>,
+    p_known: Vec<f64>,
+    r_known: Vec<f64>,
+    p_known_prev: Vec<f64>,
+    r_known_prev: Vec<f64>,
+    qd_prev: Vec<f64>,
+    have_prev: bool,
+    wf: DMatrix<f64>,
+    yf: Vec<f64>,
+    a: f64,
+    theta: Vec<f64>,
+    theta0: Vec<f64>,
+    reset_to: Vec<f64>,
+    ls: LeastSquares,
+    last_error: f64,
+    bound_actions: u64,
+}
+
+impl TorqueLs {
+    pub fn new(
+        cfg: EstimatorConfig,
+        par: Parameterization,
+        model: Model,
+    ) -> Result<Self, ControlError> {
+        let p = par.count();
+        let r = par.rigid_count();
+        cfg.check(p)?;
+        let n = model.dof();
+        let ls = LeastSquares::new(cfg.gain, p, n)?;
+        ls.check_period(cfg.period)?;
+        let np = model.n_parameters();
+        let mut theta = vec![0.0; p];
+        par.theta_of(&model, &mut theta);
+        Ok(Self {
+            ws: MomentumRegressorWs::new(&model),
+            yp: DMatrix::zeros(n, np),
+            yr: DMatrix::zeros(n, np),
+            p_ind: DMatrix::zeros(n, r),
+            r_ind: DMatrix::zeros(n, r),
+            p_prev: DMatrix::zeros(n, r),
+            r_prev: DMatrix::zeros(n, r),
+            p_known: vec![0.0; n],
+            r_known: vec![0.0; n],
+            p_known_prev: vec![0.0; n],
+            r_known_prev: vec![0.0; n],
+            qd_prev: vec![0.0; n],
+            have_prev: false,
+            wf: DMatrix::zeros(n, p),
+            yf: vec![0.0; n],
+            a: filter_pole(cfg.filter_bandwidth, cfg.period),
+            theta0: theta.clone(),
+            reset_to: theta.clone(),
+            theta,
+            ls,
+            last_error: 0.0,
+            bound_actions: 0,
+            cfg,
+            par,
+            model,
+        })
+    }
+
+    /// The filtered rows `W` and targets `y` of the last sample (for composite adaptation).
+    pub fn rows(&self) -> (&DMatrix<f64>, &[f64]) {
+        (&self.wf, &self.yf)
+    }
+    pub fn gain(&self) -> &LeastSquares {
+        &self.ls
+    }
+    /// Whether the last [`Estimator::update`] produced a sample (not the first call).
+    pub fn has_sample(&self) -> bool {
+        self.have_prev
+    }
+
+    /// Updates the filtered rows only (no least-squares step); composite adaptation uses
+    /// this and does its own parameter update. Returns whether a sample was formed.
+    pub fn filter(&mut self, y: &Measurement, tau: &[f64]) -> Result<bool, ControlError> {
+        let n = self.model.dof();
+        let r = self.par.rigid_count();
+        let h = self.cfg.period;
+        momentum_regressor(
+            &self.model,
+            &mut self.ws,
+            y.q,
+            y.qd,
+            &mut self.yp,
+            &mut self.yr,
+        )?;
+        self.par
+            .split_regressor(&self.yp, &mut self.p_known, &mut self.p_ind);
+        self.par
+            .split_regressor(&self.yr, &mut self.r_known, &mut self.r_ind);
+        let formed = self.have_prev;
+        if formed {
+            let a = self.a;
+            let fr = self.par.friction();
+            for i in 0..n {
+                for k in 0..r {
+                    let d = self.p_ind[(i, k)] - self.p_prev[(i, k)]
+                        + 0.5 * h * (self.r_ind[(i, k)] + self.r_prev[(i, k)]);
+                    self.wf[(i, k)] = a * self.wf[(i, k)] + d;
+                }
+                let mut k = r;
+                if fr.viscous {
+                    for j in 0..n {
+                        let d = if i == j {
+                            0.5 * h * (y.qd[i] + self.qd_prev[i])
+                        } else {
+                            0.0
+                        };
+                        self.wf[(i, k)] = a * self.wf[(i, k)] + d;
+                        k += 1;
+                    }
+                }
+                if fr.coulomb {
+                    for j in 0..n {
+                        let d = if i == j {
+                            0.5 * h * (sign(y.qd[i]) + sign(self.qd_prev[i]))
+                        } else {
+                            0.0
+                        };
+                        self.wf[(i, k)] = a * self.wf[(i, k)] + d;
+                        k += 1;
+                    }
+                }
+                let known = self.p_known[i] - self.p_known_prev[i]
+                    + 0.5 * h * (self.r_known[i] + self.r_known_prev[i]);
+                self.yf[i] = a * self.yf[i] + h * tau[i] - known;
+            }
+        }
+        self.p_prev.copy_from(&self.p_ind);
+        self.r_prev.copy_from(&self.r_ind);
+        self.p_known_prev.copy_from_slice(&self.p_known);
+        self.r_known_prev.copy_from_slice(&self.r_known);
+        self.qd_prev.copy_from_slice(y.qd);
+        self.have_prev = true;
+        Ok(formed)
+    }
+
+    /// Root-mean-square prediction error `W theta - y` of the current rows at `theta`.
+    pub fn residual(&self, theta: &[f64]) -> f64 {
+        let (n, p) = self.wf.shape();
+        let mut s2 = 0.0;
+        for i in 0..n {
+            let mut e = -self.yf[i];
+            for k in 0..p {
+                e += self.wf[(i, k)] * theta[k];
+            }
+            s2 += e * e;
+        }
+        (s2 / n as f64).sqrt()
+    }
+}
+
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+impl Estimator for TorqueLs {
+    fn name(&self) -> &str {
+        "torque-ls"
+    }
+    fn update(&mut self, y: &Measurement, tau: &[f64]) -> Result<(), ControlError> {
+        if self.filter(y, tau)? {
+            self.last_error = self.residual(&self.theta);
+            if self
+                .ls
+                .update(&self.wf, &self.yf, self.cfg.period, &mut self.theta)
+            {
+                self.bound_actions +=
+                    self.cfg.bounds.enforce(&mut self.theta, &self.reset_to) as u64;
+            }
+        }
+        Ok(())
+    }
+    fn estimate(&self) -> &[f64] {
+        &self.theta
+    }
+    fn set_estimate(&mut self, theta: &[f64]) {
+        self.theta.copy_from_slice(theta);
+        self.reset_to.copy_from_slice(theta);
+    }
+    fn parameterization(&self) -> &Parameterization {
+        &self.par
+    }
+    fn gain_norm(&self) -> f64 {
+        self.ls.norm()
+    }
+    fn forgetting_rate(&self) -> f64 {
+        self.ls.forgetting_rate()
+    }
+    fn prediction_error(&self) -> f64 {
+        self.last_error
+    }
+    fn bound_actions(&self) -> u64 {
+        self.bound_actions
+    }
+    fn restart(&mut self) {
+        self.ls.restart();
+        self.wf.fill(0.0);
+        self.yf.fill(0.0);
+        self.have_prev = false;
+    }
+    fn reset(&mut self) {
+        self.restart();
+        self.theta.copy_from_slice(&self.theta0);
+        self.reset_to.copy_from_slice(&self.theta0);
+        self.last_error = 0.0;
+        self.bound_actions = 0;
+    }
+}
