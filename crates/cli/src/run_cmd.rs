@@ -81,6 +81,19 @@ pub fn summary_json(s: &Scenario, out: &RunOutput, m: &Summary) -> Value {
             "reconverge_time_s": e.reconverge_time,
             "joint_max_deviation_rad": e.joint_max_deviation,
         })).collect::<Vec<_>>(),
+        "identification": m.identification.iter().map(|i| json!({
+            "param": i.param, "unit": i.unit,
+            "truth": i.truth, "estimate": i.estimate, "band": i.band,
+            "truth_changed_at_s": i.truth_changed_at,
+            "identification_time_s": i.time,
+            "steady_error_mean": i.steady_error_mean,
+            "steady_error_spread": i.steady_error_spread,
+        })).collect::<Vec<_>>(),
+        "controller_counters": {
+            "guard_actions": out.counters.guard_actions,
+            "bound_actions": out.counters.bound_actions,
+            "skipped_updates": out.counters.skipped_updates,
+        },
     })
 }
 
@@ -195,6 +208,22 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
                 "never (outside the band at the window's end)".to_string(),
                 |r| format!("after {r:.3} s")
             )
+        );
+    }
+    for i in summary.identification.iter().filter(|i| i.unit == "kg") {
+        println!(
+            "{}: estimate {:.4} {} (truth {:.4}), identified {} (band {:.3}), steady error {:.4} +- {:.4}",
+            i.param,
+            i.estimate,
+            i.unit,
+            i.truth,
+            i.time.map_or("never".to_string(), |t| format!(
+                "after {t:.3} s from t = {}",
+                i.truth_changed_at
+            )),
+            i.band,
+            i.steady_error_mean,
+            i.steady_error_spread
         );
     }
     if out.stop.is_horizon() {

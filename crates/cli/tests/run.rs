@@ -195,3 +195,50 @@ fn bench_sim_prints_the_real_time_factor() {
         .unwrap();
     assert!(v > 0.0);
 }
+
+/// Issue 4: a PD + estimator run reports identification time, steady-state estimate error
+/// and its spread, and the controller's counters; the estimate and the truth are recorded.
+#[test]
+fn summary_reports_identification_of_the_payload() {
+    let d = dir("ident");
+    let (code, out, err) = sacm(&[
+        "run",
+        "pd-ls-large",
+        "--out",
+        d.to_str().unwrap(),
+        "--set",
+        "duration=3.0",
+        "--set",
+        "controller.estimator.kind=\"torque\"",
+        "--set",
+        "controller.estimator.friction=\"coulomb\"",
+        "--set",
+        "controller.estimator.discretisation=\"increments\"",
+        "--set",
+        "output.plots=false",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("link3.m: estimate"), "{out}");
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    let ids = s["identification"].as_array().unwrap();
+    assert_eq!(ids.len(), 10 + 3, "10 base parameters + 3 Coulomb columns");
+    let m = ids.iter().find(|i| i["param"] == "link3.m").unwrap();
+    assert_eq!(m["truth"].as_f64().unwrap(), 25.0);
+    assert_eq!(m["unit"], "kg");
+    let t = m["identification_time_s"]
+        .as_f64()
+        .expect("identified within 3 s");
+    assert!(t > 0.0 && t < 3.0, "{t}");
+    assert!(m["steady_error_spread"].as_f64().unwrap() >= 0.0);
+    assert!(s["controller_counters"]["guard_actions"].is_u64());
+    let csv = std::fs::read_to_string(d.join("timeseries.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.contains("hat_link3.m") && header.contains("true_link3.m"),
+        "{header}"
+    );
+    let (code, out, _) = sacm(&["list"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("adaptive-identification-medium") && out.contains("pd-ls-very-large"));
+}

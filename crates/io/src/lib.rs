@@ -6,6 +6,7 @@
 pub mod dh_toml;
 pub mod error;
 pub mod resolve;
+mod resolve_controller;
 pub mod scenario;
 pub mod states;
 pub mod urdf;

@@ -2,7 +2,7 @@
 //! every default (the resolved scenario is written next to the results).
 
 use nalgebra::Vector3;
-use sacm_core::control::{ComputedTorque, ComputedTorqueConfig, Controller, Pd, PdConfig};
+use sacm_core::control::{ComputedTorque, ComputedTorqueConfig};
 use sacm_core::dynamics::thesis_kinematics::ThesisGeometry;
 use sacm_core::model::{Friction, Model, Payload};
 use sacm_core::sim::actuators::Actuators;
@@ -20,7 +20,7 @@ use sacm_core::sim::{SimConfig, Simulation};
 use crate::scenario::*;
 use crate::LoadError;
 
-fn field(
+pub(crate) fn field(
     field: impl Into<String>,
     value: impl std::fmt::Display,
     expected: impl Into<String>,
@@ -32,7 +32,7 @@ fn field(
     }
 }
 
-fn positive(name: &str, v: f64) -> Result<(), LoadError> {
+pub(crate) fn positive(name: &str, v: f64) -> Result<(), LoadError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
@@ -40,7 +40,7 @@ fn positive(name: &str, v: f64) -> Result<(), LoadError> {
     }
 }
 
-fn per_joint(name: &str, v: &[f64], n: usize) -> Result<(), LoadError> {
+pub(crate) fn per_joint(name: &str, v: &[f64], n: usize) -> Result<(), LoadError> {
     if v.len() != n {
         return Err(field(
             name,
@@ -54,7 +54,7 @@ fn per_joint(name: &str, v: &[f64], n: usize) -> Result<(), LoadError> {
     Ok(())
 }
 
-fn thesis_payload(model: &Model, p: &PayloadSpec) -> sacm_core::model::Inertia {
+pub(crate) fn thesis_payload(model: &Model, p: &PayloadSpec) -> sacm_core::model::Inertia {
     Payload::thesis("payload", model.dof() - 1, p.m, p.e, p.delta).inertia
 }
 
@@ -211,58 +211,6 @@ pub fn trajectory(s: &Scenario, model: &Model) -> Result<Box<dyn Trajectory>, Lo
                 CartesianPath::new(geo, shape, [0.0, 0.4, -0.9], s.duration, 1e-3).map_err(terr)?,
             )
         }
-    })
-}
-
-fn controller(s: &Scenario, plant: &Model, period: f64) -> Result<Box<dyn Controller>, LoadError> {
-    let n = plant.dof();
-    let cerr = |e: sacm_core::control::ControlError| {
-        field(
-            "controller",
-            e.to_string(),
-            "a valid controller configuration",
-        )
-    };
-    let own_model = |m: &ControllerModelSpec| -> Result<Model, LoadError> {
-        let mut model = plant.clone();
-        if let Some(p) = &m.payload {
-            positive("controller.model.payload.m", p.m)?;
-            model.set_body_inertia(n - 1, thesis_payload(&model, p))?;
-        }
-        Ok(model)
-    };
-    Ok(match &s.controller {
-        ControllerSpec::Pd {
-            kp,
-            kv,
-            ki,
-            integral_limit,
-            gravity_compensation,
-            model,
-        } => {
-            let cfg = PdConfig {
-                kp: kp.clone(),
-                kv: kv.clone(),
-                ki: ki.clone().unwrap_or_else(|| vec![0.0; n]),
-                integral_limit: integral_limit.clone().unwrap_or_else(|| vec![0.0; n]),
-                period,
-            };
-            let g = if *gravity_compensation {
-                Some(own_model(model)?)
-            } else {
-                None
-            };
-            Box::new(Pd::new(cfg, n, g).map_err(cerr)?)
-        }
-        ControllerSpec::ComputedTorque { lambda, model } => Box::new(
-            ComputedTorque::new(
-                ComputedTorqueConfig {
-                    lambda: lambda.clone(),
-                },
-                own_model(model)?,
-            )
-            .map_err(cerr)?,
-        ),
     })
 }
 
@@ -509,11 +457,21 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
     ] {
         positive(k, v)?;
     }
+    positive("metrics.identification_band", m.identification_band)?;
+    if !(m.identification_floor.is_finite() && m.identification_floor >= 0.0) {
+        return Err(field(
+            "metrics.identification_floor",
+            m.identification_floor,
+            "a fraction >= 0",
+        ));
+    }
     let metrics = MetricsConfig {
         pre_window: m.pre_window,
         band_factor: m.band_factor,
         band_floor_mm: m.band_floor_mm,
         steady_window: m.steady_window,
+        identification_band: m.identification_band,
+        identification_floor: m.identification_floor,
     };
 
     // The typical maximum control signal, when the disturbance is given in percent of it.
@@ -536,7 +494,13 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
     let seed = s.seed;
     let simulation = Simulation {
         cfg,
-        controller: controller(&s, &plant, period)?,
+        controller: crate::resolve_controller::controller(
+            &mut s.controller,
+            &plant,
+            period,
+            &q0,
+            s.sensors.acceleration,
+        )?,
         trajectory: traj,
         sensors: Sensors::new(sensors, n, period, seed.wrapping_mul(2).wrapping_add(1)),
         actuators: Actuators::new(n, s.actuators.torque_limit.clone()),

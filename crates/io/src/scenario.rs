@@ -113,6 +113,9 @@ pub struct PlantSpec {
 #[serde(deny_unknown_fields)]
 pub struct ControllerModelSpec {
     pub payload: Option<PayloadSpec>,
+    /// Scales every body's inertial parameters (after `payload`): a model with no a priori
+    /// knowledge to speak of (Section 4.6.4).
+    pub scale: Option<f64>,
 }
 
 /// The controller and its gains.
@@ -132,13 +135,20 @@ pub enum ControllerSpec {
         gravity_compensation: bool,
         #[serde(default)]
         model: ControllerModelSpec,
+        /// An on-line estimator running beside the regulator (Chapter 5).
+        #[serde(default)]
+        estimator: Option<EstimatorSpec>,
     },
     /// Eqs. 4.20-4.26 with `Kp = lambda^2`, `Kv = 2 lambda`.
     ComputedTorque {
         lambda: Vec<f64>,
         #[serde(default)]
         model: ControllerModelSpec,
+        #[serde(default)]
+        estimator: Option<EstimatorSpec>,
     },
+    /// Adaptive control (Chapter 4 and the proven baselines).
+    Adaptive(Box<AdaptiveSpec>),
 }
 
 impl ControllerSpec {
@@ -146,8 +156,209 @@ impl ControllerSpec {
         match self {
             ControllerSpec::Pd { .. } => "pd",
             ControllerSpec::ComputedTorque { .. } => "computed-torque",
+            ControllerSpec::Adaptive(_) => "adaptive",
         }
     }
+}
+
+fn default_law() -> String {
+    "composite".into()
+}
+fn default_estimate() -> EstimateSpec {
+    EstimateSpec::Named("last-body".into())
+}
+fn default_bounds_mode() -> String {
+    "project".into()
+}
+fn default_acceleration() -> String {
+    "measured".into()
+}
+fn one() -> usize {
+    1
+}
+fn default_friction_none() -> String {
+    "none".into()
+}
+fn default_friction_estimator() -> String {
+    "coulomb".into()
+}
+fn default_estimator_kind() -> String {
+    "torque".into()
+}
+fn default_discretisation() -> String {
+    "increments".into()
+}
+fn default_filter_hz() -> f64 {
+    5.0
+}
+fn default_forgetting() -> String {
+    "bounded-gain".into()
+}
+fn default_lambda0() -> f64 {
+    1.0
+}
+fn default_weight() -> f64 {
+    1.0
+}
+
+/// Which bodies are estimated: `"last-body"`, `"all"`, or a list of body names.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum EstimateSpec {
+    Named(String),
+    Bodies(Vec<String>),
+}
+
+/// A gain per estimated parameter: one number for all, a list (in the order of the
+/// parameter names), or one number per kind of parameter.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum GainSpec {
+    Scalar(f64),
+    List(Vec<f64>),
+    ByUnit(GainByUnit),
+}
+
+/// Gains by the unit of the parameter (mass kg, first moments kg m, second moments kg m^2,
+/// friction coefficients).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GainByUnit {
+    pub kg: f64,
+    pub kg_m: f64,
+    pub kg_m2: f64,
+    #[serde(default)]
+    pub friction: Option<f64>,
+}
+
+/// A priori bounds on one estimated parameter (named as in `sacm model show`'s list:
+/// `body.m`, `body.mc_x`, ..., `joint.coulomb`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BoundSpec {
+    pub param: String,
+    pub lower: f64,
+    pub upper: f64,
+}
+
+/// The adaptive controller: the law and its gains. Fields a law does not use are ignored
+/// (so `--set controller.law=...` switches laws on one scenario); the resolved scenario
+/// spells out every default.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptiveSpec {
+    /// `"thesis"` (Eq. 4.77), `"craig-hsu-sastry"`, `"slotine-li"` or `"composite"`.
+    #[serde(default = "default_law")]
+    pub law: String,
+    /// Servo natural frequencies (computed-torque laws) or `Lambda` (Slotine-Li), rad/s.
+    pub lambda: Vec<f64>,
+    /// Thesis: diagonals of `P_A`, `P_B` (default 1 and 0.01).
+    #[serde(default)]
+    pub p_a: Option<Vec<f64>>,
+    #[serde(default)]
+    pub p_b: Option<Vec<f64>>,
+    /// Craig-Hsu-Sastry: `psi` (default `lambda / 2`, must be `< 2 lambda`).
+    #[serde(default)]
+    pub psi: Option<Vec<f64>>,
+    /// Slotine-Li / composite: `K_D` (default `2 lambda_i H_ii(q0)` of the controller's model).
+    #[serde(default)]
+    pub kd: Option<Vec<f64>>,
+    /// Adaptation gain (composite: the initial least-squares gain `P(0)`).
+    pub gamma: GainSpec,
+    /// `"measured"` (needs `sensors.acceleration = true`) or `"filtered"`.
+    #[serde(default = "default_acceleration")]
+    pub acceleration: String,
+    /// Bandwidth of the velocity filter that gives the acceleration, Hz.
+    #[serde(default)]
+    pub acceleration_filter_hz: Option<f64>,
+    /// Model and adaptation every this many servo periods.
+    #[serde(default = "one")]
+    pub adapt_every: usize,
+    #[serde(default = "default_estimate")]
+    pub estimate: EstimateSpec,
+    /// `"none"`, `"viscous"`, `"coulomb"` or `"viscous+coulomb"` columns.
+    #[serde(default = "default_friction_none")]
+    pub friction: String,
+    /// `"project"`, `"reset"` (the thesis) or `"none"`.
+    #[serde(default = "default_bounds_mode")]
+    pub bounds_mode: String,
+    #[serde(default)]
+    pub bounds: Vec<BoundSpec>,
+    /// Composite adaptation's prediction-error part.
+    #[serde(default)]
+    pub composite: Option<CompositeSpec>,
+    #[serde(default)]
+    pub model: ControllerModelSpec,
+}
+
+/// Composite adaptation: weight of the prediction error and the torque estimator's filter
+/// and forgetting.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CompositeSpec {
+    #[serde(default = "default_weight")]
+    pub weight: f64,
+    #[serde(default = "default_filter_hz")]
+    pub filter_hz: f64,
+    #[serde(default = "default_forgetting")]
+    pub forgetting: String,
+    #[serde(default = "default_lambda0")]
+    pub lambda0: f64,
+    /// Gain bound (default `10 ||P(0)||`).
+    #[serde(default)]
+    pub k0: Option<f64>,
+}
+
+impl Default for CompositeSpec {
+    fn default() -> Self {
+        Self {
+            weight: default_weight(),
+            filter_hz: default_filter_hz(),
+            forgetting: default_forgetting(),
+            lambda0: default_lambda0(),
+            k0: None,
+        }
+    }
+}
+
+/// An on-line least-squares estimator (Chapter 5).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct EstimatorSpec {
+    /// `"torque"` (filtered torque regressor, n equations per sample; the default: it
+    /// identifies faster and with less bias, see docs/ESTIMATION.md) or `"energy"` (the
+    /// thesis's, one power equation per sample).
+    #[serde(default = "default_estimator_kind")]
+    pub kind: String,
+    /// Energy estimator: `"increments"` (exact) or `"thesis"` (as written).
+    #[serde(default = "default_discretisation")]
+    pub discretisation: String,
+    /// Bandwidth of the filter `1 / (s + lambda_f)`, `lambda_f = 2 pi filter_hz`.
+    #[serde(default = "default_filter_hz")]
+    pub filter_hz: f64,
+    /// `Gamma(0)`: one number (times the identity) or per parameter.
+    pub gamma0: GainSpec,
+    /// `"bounded-gain"` (Eq. 5.38), `"exponential"` or `"none"`.
+    #[serde(default = "default_forgetting")]
+    pub forgetting: String,
+    /// Forgetting rate, 1/s.
+    #[serde(default = "default_lambda0")]
+    pub lambda0: f64,
+    /// Gain bound `k0` (default `100 ||Gamma(0)||_F`).
+    #[serde(default)]
+    pub k0: Option<f64>,
+    #[serde(default = "default_estimate")]
+    pub estimate: EstimateSpec,
+    /// Friction columns: `"none"` (the thesis), `"viscous"`, `"coulomb"`, `"viscous+coulomb"`.
+    #[serde(default = "default_friction_estimator")]
+    pub friction: String,
+    #[serde(default = "default_bounds_mode")]
+    pub bounds_mode: String,
+    #[serde(default)]
+    pub bounds: Vec<BoundSpec>,
+    /// The a priori model the estimator starts from (default: the controller's).
+    #[serde(default)]
+    pub model: ControllerModelSpec,
 }
 
 /// The desired motion.
@@ -374,12 +585,16 @@ impl EventSpec {
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct MetricsSpec {
     pub pre_window: f64,
     pub band_factor: f64,
     pub band_floor_mm: f64,
     pub steady_window: f64,
+    /// Relative band of the identification time.
+    pub identification_band: f64,
+    /// Floor of that band, as a fraction of the largest true value of the same unit.
+    pub identification_floor: f64,
 }
 
 impl Default for MetricsSpec {
@@ -390,6 +605,8 @@ impl Default for MetricsSpec {
             band_factor: d.band_factor,
             band_floor_mm: d.band_floor_mm,
             steady_window: d.steady_window,
+            identification_band: d.identification_band,
+            identification_floor: d.identification_floor,
         }
     }
 }
@@ -432,14 +649,97 @@ impl Default for OutputSpec {
 }
 
 /// Built-in scenarios: name, one line, TOML text.
-pub const BUILTIN_SCENARIOS: [(&str, &str, &str); 3] = [
-    ("ct-tracking", "thesis arm (set 4.79) tracking Eq. 4.80 under computed torque with the exact model", include_str!("../scenarios/ct-tracking.toml")),
+pub const BUILTIN_SCENARIOS: [(&str, &str, &str); 18] = [
+    (
+        "ct-tracking",
+        "thesis arm (set 4.79) tracking Eq. 4.80 under computed torque with the exact model",
+        include_str!("../scenarios/ct-tracking.toml"),
+    ),
     (
         "ct-payload-drop",
         "the same after the payload drops 10 -> 5 kg at t = 1 s, the model left at 10 kg (the failure of Figure 3.1)",
         include_str!("../scenarios/ct-payload-drop.toml"),
     ),
-    ("pd-regulation", "PD (Eq. 5.23) with gravity compensation regulating the thesis arm to a set point", include_str!("../scenarios/pd-regulation.toml")),
+    (
+        "pd-regulation",
+        "PD (Eq. 5.23) with gravity compensation regulating the thesis arm to a set point",
+        include_str!("../scenarios/pd-regulation.toml"),
+    ),
+    (
+        "adaptive-tracking-small",
+        "thesis law tracking through a small payload drop 10 -> 7.5 kg at t = 1 s (Section 4.6.2, Figures 4.9-4.10)",
+        include_str!("../scenarios/adaptive-tracking-small.toml"),
+    ),
+    (
+        "adaptive-tracking-medium",
+        "thesis law tracking through a medium payload drop 10 -> 5 kg at t = 1 s (Section 4.6.2, Figures 4.7-4.8)",
+        include_str!("../scenarios/adaptive-tracking-medium.toml"),
+    ),
+    (
+        "adaptive-tracking-large",
+        "thesis law tracking through a large payload drop 10 -> 2.5 kg at t = 1 s (Section 4.6.2, Figures 4.11-4.12)",
+        include_str!("../scenarios/adaptive-tracking-large.toml"),
+    ),
+    (
+        "adaptive-identification-small",
+        "thesis law identifying a small step 5 -> 3.75 kg at t = 2 s (Section 4.6.3.1, Figures 4.15-4.16)",
+        include_str!("../scenarios/adaptive-identification-small.toml"),
+    ),
+    (
+        "adaptive-identification-medium",
+        "thesis law identifying a medium step 10 -> 5 kg at t = 2 s (Section 4.6.3.1, Figures 4.13-4.14)",
+        include_str!("../scenarios/adaptive-identification-medium.toml"),
+    ),
+    (
+        "adaptive-identification-large",
+        "thesis law identifying a large step 5 -> 10 kg at t = 2 s (Section 4.6.3.1, Figures 4.17-4.18)",
+        include_str!("../scenarios/adaptive-identification-large.toml"),
+    ),
+    (
+        "adaptive-disturbance-small",
+        "thesis law identifying 10 -> 5 kg with a small (1 %) disturbance (Section 4.6.3.2, Figures 4.19-4.20)",
+        include_str!("../scenarios/adaptive-disturbance-small.toml"),
+    ),
+    (
+        "adaptive-disturbance-large",
+        "thesis law identifying 10 -> 5 kg with a large (50 %) disturbance (Section 4.6.3.2, Figures 4.21-4.22)",
+        include_str!("../scenarios/adaptive-disturbance-large.toml"),
+    ),
+    (
+        "adaptive-no-prior",
+        "thesis law identifying every parameter with no a priori knowledge (Section 4.6.4, Figures 4.23-4.24)",
+        include_str!("../scenarios/adaptive-no-prior.toml"),
+    ),
+    (
+        "adaptive-no-prior-disturbance",
+        "the same with a 50 % disturbance (Section 4.6.4, Figures 4.25-4.26)",
+        include_str!("../scenarios/adaptive-no-prior-disturbance.toml"),
+    ),
+    (
+        "adaptive-set-4.81",
+        "thesis law on the larger arm of set 4.81, 15 -> 7 kg at t = 2 s (Section 4.6.5, Figures 4.27-4.28)",
+        include_str!("../scenarios/adaptive-set-4.81.toml"),
+    ),
+    (
+        "pd-ls-large",
+        "PD + thesis estimator after a large change, 15 -> 25 kg (Section 5.7.2, Figures 5.2-5.4)",
+        include_str!("../scenarios/pd-ls-large.toml"),
+    ),
+    (
+        "pd-ls-very-large",
+        "PD + thesis estimator after a very large change, 15 -> 30 kg from an 18 kg estimate (Section 5.7.3, Figures 5.5-5.7)",
+        include_str!("../scenarios/pd-ls-very-large.toml"),
+    ),
+    (
+        "pd-ls-disturbance-medium",
+        "PD + thesis estimator, 15 -> 25 kg with a 25 % disturbance (Section 5.7.4.2, Figures 5.8-5.10)",
+        include_str!("../scenarios/pd-ls-disturbance-medium.toml"),
+    ),
+    (
+        "pd-ls-disturbance-large",
+        "PD + thesis estimator, 15 -> 25 kg with a 50 % disturbance (Section 5.7.4.3, Figures 5.11-5.13)",
+        include_str!("../scenarios/pd-ls-disturbance-large.toml"),
+    ),
 ];
 
 /// The default of `sacm run`.

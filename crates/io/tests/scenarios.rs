@@ -167,3 +167,183 @@ fn the_disturbance_amplitude_is_a_percentage_of_the_nominal_peak_torque() {
         assert!((amp[i] - 0.05 * reference[i]).abs() < 1e-12 * reference[i]);
     }
 }
+
+/// Issue 4: every adaptive built-in runs to its horizon with each law, and every PD + LS
+/// built-in with each estimator form; the resolved scenario spells out the law's defaults.
+#[test]
+fn adaptive_builtins_run_with_each_law_and_pd_ls_with_each_estimator() {
+    use sacm_core::sim::StopReason;
+    let mut runs = 0;
+    for (name, _, _) in BUILTIN_SCENARIOS {
+        let variants: Vec<Vec<String>> = if name.starts_with("adaptive-") {
+            ["thesis", "craig-hsu-sastry", "slotine-li", "composite"]
+                .iter()
+                .map(|l| vec![format!("controller.law=\"{l}\"")])
+                .collect()
+        } else if name.starts_with("pd-ls-") {
+            [
+                ("energy", "thesis", "none"),
+                ("energy", "increments", "coulomb"),
+                ("torque", "increments", "coulomb"),
+            ]
+            .iter()
+            .map(|(k, d, f)| {
+                vec![
+                    format!("controller.estimator.kind=\"{k}\""),
+                    format!("controller.estimator.discretisation=\"{d}\""),
+                    format!("controller.estimator.friction=\"{f}\""),
+                ]
+            })
+            .collect()
+        } else {
+            continue;
+        };
+        for sets in variants {
+            let s = load_scenario(name, &sets).unwrap();
+            let r = resolve(&s).unwrap();
+            if let sacm_io::scenario::ControllerSpec::Adaptive(a) = &r.scenario.controller {
+                match a.law.as_str() {
+                    "thesis" => assert!(a.p_a.is_some() && a.p_b.is_some()),
+                    "craig-hsu-sastry" => assert!(a.psi.is_some()),
+                    _ => assert!(a.kd.is_some()),
+                }
+            }
+            let mut sim = r.simulation;
+            let out = sim.run(&mut |_| {});
+            assert!(
+                matches!(out.stop, StopReason::Horizon),
+                "{name} {sets:?}: {}",
+                out.stop.describe()
+            );
+            assert!(
+                out.tape.column("hat_link3.m").is_some() || name.contains("no-prior"),
+                "{name}: no estimate recorded"
+            );
+            runs += 1;
+        }
+    }
+    assert_eq!(runs, 11 * 4 + 4 * 3);
+}
+
+const ADAPTIVE: &str = r#"
+name = "a"
+duration = 0.2
+[model]
+name = "thesis-arm-4.79"
+[controller]
+kind = "adaptive"
+law = "thesis"
+lambda = [10.0, 10.0, 10.0]
+gamma = 0.1
+[trajectory]
+kind = "harmonic"
+A = [0.0, 0.4, -0.9]
+B = [0.4, 0.2, 0.3]
+phi = [0.0, 1.0, 0.5]
+omega = 0.5
+[sensors]
+acceleration = true
+"#;
+
+#[test]
+fn bad_adaptive_and_estimator_settings_are_clear_errors() {
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &["controller.law=\"mrac\""],
+            &["controller.law", "mrac", "slotine-li"],
+        ),
+        (
+            &["controller.estimate=[\"link9\"]"],
+            &["estimate", "link9", "link3"],
+        ),
+        (
+            &["controller.estimate=\"some\""],
+            &["controller.estimate", "some", "last-body"],
+        ),
+        (
+            &["controller.gamma=[1.0, 2.0]"],
+            &["controller.gamma", "2 entries", "10 entries"],
+        ),
+        (&["controller.gamma=-1.0"], &["controller.gamma[0]", "-1"]),
+        (
+            &["controller.lambda=[10.0, 0.0, 10.0]"],
+            &["controller.lambda[1]", "0"],
+        ),
+        (
+            &["controller.p_b=[0.01, -0.01, 0.01]"],
+            &["controller.p_b[1]", "-0.01"],
+        ),
+        (
+            &[
+                "controller.law=\"craig-hsu-sastry\"",
+                "controller.psi=[5.0, 30.0, 5.0]",
+            ],
+            &["controller.psi[1]", "30", "< 2 lambda"],
+        ),
+        (
+            &["sensors.acceleration=false"],
+            &["controller.acceleration", "measured"],
+        ),
+        (
+            &["controller.bounds=[{param = \"link3.m\", lower = 5.0, upper = 1.0}]"],
+            &["bounds[0]", "link3.m", "lower <= upper"],
+        ),
+        (
+            &["controller.bounds=[{param = \"link3.mass\", lower = 0.0, upper = 1.0}]"],
+            &["bounds[0].param", "link3.mass", "link3.m"],
+        ),
+        (
+            &["controller.bounds_mode=\"clip\""],
+            &["bounds_mode", "clip", "project"],
+        ),
+        (&["controller.adapt_every=0"], &["adapt_every", "0"]),
+        (
+            &["controller.friction=\"dry\""],
+            &["controller.friction", "dry"],
+        ),
+        (
+            &["controller.model.scale=-1.0"],
+            &["controller.model.scale", "-1"],
+        ),
+    ];
+    for (sets, want) in cases {
+        let e = err(ADAPTIVE, sets);
+        for w in *want {
+            assert!(e.contains(w), "{sets:?}: '{w}' not in: {e}");
+        }
+    }
+    // Estimators.
+    let pd = load_scenario("pd-ls-large", &[]).unwrap();
+    let text = toml::to_string(&pd).unwrap();
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &["controller.estimator.kind=\"kalman\""],
+            &["estimator.kind", "kalman"],
+        ),
+        (
+            &["controller.estimator.filter_hz=0.0"],
+            &["estimator.filter_hz", "0"],
+        ),
+        (&["controller.estimator.k0=-1.0"], &["k0", "-1"]),
+        (&["controller.estimator.lambda0=-2.0"], &["lambda0", "-2"]),
+        (&["controller.estimator.gamma0=0.0"], &["gamma0", "0"]),
+        (
+            &["controller.estimator.forgetting=\"window\""],
+            &["forgetting", "window"],
+        ),
+        (
+            &["controller.estimator.discretisation=\"euler\""],
+            &["discretisation", "euler"],
+        ),
+        (
+            &["controller.estimator.lambda0=5000.0"],
+            &["lambda0", "<= 1 / period"],
+        ),
+    ];
+    for (sets, want) in cases {
+        let e = err(&text, sets);
+        for w in *want {
+            assert!(e.contains(w), "{sets:?}: '{w}' not in: {e}");
+        }
+    }
+}

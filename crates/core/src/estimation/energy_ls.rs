@@ -120,6 +120,10 @@ impl EnergyLs {
         })
     }
 
+    /// A diagonal `Gamma(0)` (per parameter) instead of `gamma0 I`.
+    pub fn set_initial_gain(&mut self, d: &[f64]) -> Result<(), ControlError> {
+        self.ls.set_initial_diagonal(d)
+    }
     pub fn bounds(&self) -> &Bounds {
         &self.cfg.bounds
     }

@@ -94,6 +94,10 @@ impl TorqueLs {
         })
     }
 
+    /// A diagonal `Gamma(0)` (per parameter) instead of `gamma0 I`.
+    pub fn set_initial_gain(&mut self, d: &[f64]) -> Result<(), ControlError> {
+        self.ls.set_initial_diagonal(d)
+    }
     /// The filtered rows `W` and targets `y` of the last sample (for composite adaptation).
     pub fn rows(&self) -> (&DMatrix<f64>, &[f64]) {
         (&self.wf, &self.yf)

@@ -13,6 +13,13 @@
 //!   the end of the event window (`0` if `E` never leaves the band, `None` if it is outside
 //!   at the window's end).
 //! - peak and RMS applied torque, and saturation time (`T` times the saturated periods).
+//! - identification, for every estimated parameter `x` (tape columns `hat_x`, `true_x`): the
+//!   error `d = hat_x - true_x`; band `b = max(identification_band |true_x(end)|,
+//!   identification_floor max_y |true_y(end)|)` over the parameters `y` of the same unit;
+//!   identification time `t_i - t_c`, with `t_c` the last instant the truth changed (an event;
+//!   `0` if never) and `t_i` the first instant after which `|d| <= b` until the end (`0` if it
+//!   never leaves, `None` if outside at the end); steady-state error mean and spread
+//!   (standard deviation) of `d` over the last `steady_window` s.
 
 use super::tape::{EventRecord, Tape};
 
@@ -23,6 +30,10 @@ pub struct MetricsConfig {
     pub band_factor: f64,
     pub band_floor_mm: f64,
     pub steady_window: f64,
+    /// Relative identification band.
+    pub identification_band: f64,
+    /// Floor of the band, as a fraction of the largest true value of the same unit.
+    pub identification_floor: f64,
 }
 
 impl Default for MetricsConfig {
@@ -32,6 +43,8 @@ impl Default for MetricsConfig {
             band_factor: 1.5,
             band_floor_mm: 0.05,
             steady_window: 1.0,
+            identification_band: 0.05,
+            identification_floor: 0.01,
         }
     }
 }
@@ -46,6 +59,21 @@ pub struct EventMetrics {
     pub band_mm: f64,
     pub reconverge_time: Option<f64>,
     pub joint_max_deviation: Vec<f64>,
+}
+
+/// Identification of one estimated parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IdentificationMetrics {
+    pub param: String,
+    pub unit: String,
+    pub truth: f64,
+    pub estimate: f64,
+    pub band: f64,
+    /// Since the last change of the truth (see the module doc).
+    pub truth_changed_at: f64,
+    pub time: Option<f64>,
+    pub steady_error_mean: f64,
+    pub steady_error_spread: f64,
 }
 
 /// Metrics of a run.
@@ -66,6 +94,7 @@ pub struct Summary {
     pub torque_rms: Vec<f64>,
     pub saturation_time: Vec<f64>,
     pub events: Vec<EventMetrics>,
+    pub identification: Vec<IdentificationMetrics>,
 }
 
 fn rms(x: &[f64]) -> f64 {
@@ -87,7 +116,8 @@ fn mean(x: &[f64]) -> f64 {
     }
 }
 
-/// Computes the metrics of a tape. `events` are the applied events (kind `stop` is ignored).
+/// Computes the metrics of a tape. `events` are the applied events (kinds `stop` and
+/// `controller:*` are ignored).
 pub fn summarize(
     tape: &Tape,
     events: &[EventRecord],
@@ -106,7 +136,11 @@ pub fn summarize(
         lo..hi
     };
     let steady = range(end - cfg.steady_window + 0.5 * period, end + period);
-    let evs: Vec<&EventRecord> = events.iter().filter(|e| e.kind != "stop").collect();
+    // Plant events only (not the stop, not what controllers report).
+    let evs: Vec<&EventRecord> = events
+        .iter()
+        .filter(|e| e.kind != "stop" && !e.kind.starts_with("controller:"))
+        .collect();
     let mut ems = Vec::new();
     for (k, ev) in evs.iter().enumerate() {
         let t_next = evs.get(k + 1).map_or(end + period, |e| e.t);
@@ -170,5 +204,68 @@ pub fn summarize(
         torque_rms: (0..n).map(|i| rms(col("tau", i))).collect(),
         saturation_time: saturated_steps.iter().map(|&s| s as f64 * period).collect(),
         events: ems,
+        identification: identification(tape, t, steady, cfg),
     }
+}
+
+fn identification(
+    tape: &Tape,
+    t: &[f64],
+    steady: std::ops::Range<usize>,
+    cfg: &MetricsConfig,
+) -> Vec<IdentificationMetrics> {
+    let pairs: Vec<(&str, &[f64], &[f64], &str)> = tape
+        .columns
+        .iter()
+        .filter_map(|c| {
+            let name = c.name.strip_prefix("hat_")?;
+            let truth = tape.column(&format!("true_{name}"))?;
+            Some((name, c.values.as_slice(), truth, c.unit.as_str()))
+        })
+        .collect();
+    let last = t.len().saturating_sub(1);
+    if t.is_empty() {
+        return Vec::new();
+    }
+    pairs
+        .iter()
+        .map(|&(name, hat, truth, unit)| {
+            let scale = pairs
+                .iter()
+                .filter(|p| p.3 == unit)
+                .fold(0.0f64, |a, p| a.max(p.2[last].abs()));
+            let band =
+                (cfg.identification_band * truth[last].abs()).max(cfg.identification_floor * scale);
+            let changed = (1..t.len())
+                .rev()
+                .find(|&k| truth[k] != truth[k - 1])
+                .unwrap_or(0);
+            let outside = (changed..t.len())
+                .rev()
+                .find(|&k| (hat[k] - truth[k]).abs() > band || hat[k].is_nan());
+            let time = match outside {
+                None => Some(0.0),
+                Some(k) if k == last => None,
+                Some(k) => Some(t[k + 1] - t[changed]),
+            };
+            let d: Vec<f64> = steady.clone().map(|k| hat[k] - truth[k]).collect();
+            let m = mean(&d);
+            let spread = if d.is_empty() {
+                0.0
+            } else {
+                (d.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / d.len() as f64).sqrt()
+            };
+            IdentificationMetrics {
+                param: name.to_string(),
+                unit: unit.to_string(),
+                truth: truth[last],
+                estimate: hat[last],
+                band,
+                truth_changed_at: t[changed],
+                time,
+                steady_error_mean: m,
+                steady_error_spread: spread,
+            }
+        })
+        .collect()
 }

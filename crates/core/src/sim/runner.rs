@@ -13,7 +13,9 @@ use super::plant::Plant;
 use super::sensors::Sensors;
 use super::tape::{EventRecord, Tape};
 use super::trajectory::{Trajectory, TrajectoryError};
-use crate::control::{ControlError, Controller, Measurement, Reference};
+use crate::control::{
+    parameter_unit, ControlError, Controller, ControllerCounters, Measurement, Reference,
+};
 use crate::dynamics::kinematics::{forward_kinematics, frame_pose, KinematicsWs};
 use crate::dynamics::DynError;
 use crate::model::ModelError;
@@ -102,6 +104,8 @@ pub struct RunOutput {
     /// Control periods with saturation, per joint.
     pub saturated_steps: Vec<u64>,
     pub control_period: f64,
+    /// The controller's guard and bound counts at the end.
+    pub counters: ControllerCounters,
 }
 
 /// A configured closed loop.
@@ -174,6 +178,14 @@ impl Simulation {
         let extra = self.controller.view_columns();
         let extra_at = cols.len();
         cols.extend(extra.iter().cloned());
+        // The true values of what the controller estimates, from the plant (events included).
+        let truth = self.controller.parameterization().cloned();
+        let truth_at = cols.len();
+        if let Some(p) = &truth {
+            for name in p.names() {
+                cols.push((format!("true_{name}"), parameter_unit(name).into()));
+            }
+        }
         let mut tape = Tape::with_columns(joints, &cols, steps + 1);
         let mut row = vec![0.0; cols.len()];
         let mut records = Vec::new();
@@ -262,6 +274,13 @@ impl Simulation {
                 stop = StopReason::Failed { t, error: e.into() };
                 break;
             }
+            while let Some(ev) = self.controller.poll_event() {
+                records.push(EventRecord {
+                    t,
+                    kind: format!("controller:{}", ev.kind),
+                    detail: ev.detail,
+                });
+            }
             self.actuators.apply(&tau_cmd, &mut tau);
             self.disturbance.sample(t, qd, &mut dist);
             // Tip of the actual and of the desired configuration (kinematics are exact).
@@ -284,7 +303,10 @@ impl Simulation {
             row[b..b + 3].copy_from_slice(p.as_slice());
             row[b + 3..b + 6].copy_from_slice(pd.as_slice());
             row[b + 6] = (p - pd).norm() * 1e3;
-            self.controller.view(&mut row[extra_at..]);
+            self.controller.view(&mut row[extra_at..truth_at]);
+            if let Some(p) = &truth {
+                p.theta_of(&self.plant.model, &mut row[truth_at..]);
+            }
             tape.push_row(&row);
             if k % report_every == 0 {
                 progress(t);
@@ -355,6 +377,7 @@ impl Simulation {
             events: records,
             saturated_steps: self.actuators.saturated_steps.clone(),
             control_period: t_ctl,
+            counters: self.controller.counters(),
         }
     }
 }

@@ -6,7 +6,9 @@
 //! `e{i} = q_d{i} - q{i}` (servo error), `tau{i}` (applied, after saturation), `tau_cmd{i}`
 //! (commanded), `dist{i}` (disturbance torque); and `tip_x`, `tip_y`, `tip_z`, `tip_d_x`,
 //! `tip_d_y`, `tip_d_z` (m), `tip_error` (mm, distance between actual and desired tip).
-//! Controllers may add columns of their own (see `ControllerView`).
+//! Controllers may add columns of their own (`Controller::view_columns`): estimators and
+//! adaptive laws add `hat_<param>` (the estimate), and the runner then adds `true_<param>`
+//! (the plant's true value in the same base coordinates, events included).
 
 /// One named column with its unit.
 #[derive(Clone, Debug, PartialEq)]
