@@ -114,3 +114,126 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
     println!("jacobian {jac_ns:.1} ns");
     Ok(())
 }
+
+/// `sacm bench control`.
+#[derive(Args)]
+pub struct ControlBenchArgs {
+    /// Models (built-in, .urdf or DH .toml); default: the thesis arm (last body estimated)
+    /// and the 7-dof Panda with locked fingers (every body estimated).
+    #[arg(long = "model")]
+    pub models: Vec<String>,
+    /// Lock a URDF joint at a position: JOINT=VALUE (repeatable, for every --model).
+    #[arg(long = "lock", value_name = "JOINT=VALUE")]
+    pub locks: Vec<String>,
+    /// "last-body" or "all" (default: last-body for the thesis arm, all otherwise).
+    #[arg(long)]
+    pub estimate: Option<String>,
+    /// Only the cases whose name contains this.
+    #[arg(long)]
+    pub only: Option<String>,
+    /// States per pass.
+    #[arg(long, default_value_t = 1000)]
+    pub states: usize,
+    /// Timed passes; the median is reported.
+    #[arg(long, default_value_t = 21)]
+    pub reps: usize,
+}
+
+const PANDA: &str = "models/urdf/panda/panda.urdf";
+
+pub fn run_control(a: &ControlBenchArgs) -> Result<(), CliError> {
+    use sacm_core::control::{Measurement, Reference};
+    use sacm_core::estimation::Unknowns;
+    if a.states == 0 || a.reps == 0 {
+        return Err(CliError::Arg {
+            field: "--states / --reps".into(),
+            value: format!("{} / {}", a.states, a.reps),
+            expected: "positive counts".into(),
+        });
+    }
+    let targets: Vec<(String, Vec<String>)> = if a.models.is_empty() {
+        let mut t = vec![("thesis-arm".to_string(), vec![])];
+        if std::path::Path::new(PANDA).exists() {
+            t.push((
+                PANDA.to_string(),
+                vec![
+                    "panda_finger_joint1=0.02".to_string(),
+                    "panda_finger_joint2=0.02".to_string(),
+                ],
+            ));
+        }
+        t
+    } else {
+        a.models
+            .iter()
+            .map(|m| (m.clone(), a.locks.clone()))
+            .collect()
+    };
+    for (name, locks) in targets {
+        let model = load(&name, &locks)?;
+        let n = model.dof();
+        let estimate = a.estimate.clone().unwrap_or_else(|| {
+            if name.starts_with("thesis-arm") {
+                "last-body".into()
+            } else {
+                "all".into()
+            }
+        });
+        let unknowns = match estimate.as_str() {
+            "last-body" => Unknowns::LastBody,
+            "all" => Unknowns::AllBodies,
+            other => {
+                return Err(CliError::Arg {
+                    field: "--estimate".into(),
+                    value: other.into(),
+                    expected: "last-body or all".into(),
+                })
+            }
+        };
+        let label = std::path::Path::new(&name)
+            .file_stem()
+            .map_or(name.clone(), |s| s.to_string_lossy().into_owned());
+        let label = if n == 7 && label == "panda" {
+            "panda-7dof".to_string()
+        } else {
+            label
+        };
+        // A smooth path of states (estimators see consecutive samples), with the
+        // accelerations as measurements and a reference nearby.
+        let states = random_states(&model, a.states, 7);
+        let mut cases =
+            sacm_io::control_bench::cases(&model, &unknowns).map_err(|e| CliError::Arg {
+                field: "controller".into(),
+                value: e.to_string(),
+                expected: "a benchable model".into(),
+            })?;
+        let mut tau = vec![0.0; n];
+        let applied = vec![0.0; n];
+        let zeros = vec![0.0; n];
+        let p = cases.len();
+        for (case_name, case) in cases.iter_mut() {
+            if a.only
+                .as_ref()
+                .is_some_and(|o| !case_name.contains(o.as_str()))
+            {
+                continue;
+            }
+            let ns = median_ns(a.reps, a.states, || {
+                for (q, qd, qdd) in &states {
+                    let y = Measurement {
+                        q,
+                        qd,
+                        qdd: Some(qdd),
+                        tau: Some(&applied),
+                    };
+                    let r = Reference { q, qd: &zeros, qdd };
+                    case.step(&y, &r, &mut tau).unwrap();
+                    black_box(&tau);
+                }
+            });
+            println!("{label} {case_name} {ns:.1} ns");
+        }
+        let _ = p;
+    }
+    Ok(())
+}

@@ -55,6 +55,9 @@ enum BenchCommand {
     Dynamics(bench::BenchArgs),
     /// Simulated seconds per wall second of a scenario (`real-time factor N`).
     Sim(run_cmd::BenchSimArgs),
+    /// ns per control step of each adaptive law and per update of each estimator
+    /// (`MODEL CASE N ns`).
+    Control(bench::ControlBenchArgs),
 }
 
 fn main() {
@@ -85,6 +88,9 @@ fn main() {
         Command::Bench {
             command: BenchCommand::Dynamics(a),
         } => bench::run(&a),
+        Command::Bench {
+            command: BenchCommand::Control(a),
+        } => bench::run_control(&a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

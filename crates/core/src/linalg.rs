@@ -8,26 +8,29 @@ use nalgebra::DMatrix;
 /// pivot when `A` is not (numerically) positive definite: `pivot <= tol * max(diag)`.
 pub fn cholesky_in_place(a: &mut DMatrix<f64>, tol: f64) -> Result<(), usize> {
     let n = a.nrows();
+    let d = a.as_mut_slice(); // column-major: (i, j) at i + j n
     let mut dmax = 0.0f64;
     for i in 0..n {
-        dmax = dmax.max(a[(i, i)].abs());
+        dmax = dmax.max(d[i + i * n].abs());
     }
     for j in 0..n {
-        let mut d = a[(j, j)];
+        let mut p = d[j + j * n];
         for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
+            let l = d[j + k * n];
+            p -= l * l;
         }
-        if d.is_nan() || d <= tol * dmax || !d.is_finite() {
+        if p.is_nan() || p <= tol * dmax || !p.is_finite() {
             return Err(j);
         }
-        let l = d.sqrt();
-        a[(j, j)] = l;
+        let l = p.sqrt();
+        d[j + j * n] = l;
+        let inv = 1.0 / l;
         for i in j + 1..n {
-            let mut s = a[(i, j)];
+            let mut s = d[i + j * n];
             for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
+                s -= d[i + k * n] * d[j + k * n];
             }
-            a[(i, j)] = s / l;
+            d[i + j * n] = s * inv;
         }
     }
     Ok(())
@@ -36,19 +39,21 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>, tol: f64) -> Result<(), usize> {
 /// Solves `L L^T x = b` in place (`b` becomes `x`) with the factor of [`cholesky_in_place`].
 pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
+    let d = l.as_slice();
+    let b = &mut b[..n];
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
-            s -= l[(i, k)] * b[k];
+            s -= d[i + k * n] * b[k];
         }
-        b[i] = s / l[(i, i)];
+        b[i] = s / d[i + i * n];
     }
     for i in (0..n).rev() {
         let mut s = b[i];
         for k in i + 1..n {
-            s -= l[(k, i)] * b[k];
+            s -= d[k + i * n] * b[k];
         }
-        b[i] = s / l[(i, i)];
+        b[i] = s / d[i + i * n];
     }
 }
 

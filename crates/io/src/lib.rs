@@ -3,6 +3,7 @@
 //! Loading models (URDF through `urdf-rs`, DH tables in TOML, built-ins by name) and reading
 //! state files. Every error names the file, the field, the value and what was expected.
 
+pub mod control_bench;
 pub mod dh_toml;
 pub mod error;
 pub mod resolve;

@@ -36,9 +36,7 @@
 use nalgebra::DMatrix;
 
 use super::{check_gains, ControlError, Controller, ControllerEvent, Measurement, Reference};
-use crate::dynamics::crba::{crba, CrbaWs};
-use crate::dynamics::regressor::{joint_torque_regressor, RegressorWs};
-use crate::dynamics::rnea::{nonlinear_effects, RneaWs};
+use crate::dynamics::all_terms::{all_terms, nonlinear_effects_at_poses, AllTermsWs, Terms};
 use crate::estimation::{Bounds, Parameterization};
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use crate::model::Model;
@@ -116,9 +114,7 @@ pub struct AdaptiveComputedTorque {
     cfg: AdaptiveConfig,
     par: Parameterization,
     model: Model,
-    crba_ws: CrbaWs,
-    rnea_ws: RneaWs,
-    reg_ws: RegressorWs,
+    ws: AllTermsWs,
     kp: Vec<f64>,
     kv: Vec<f64>,
     /// `sigma_i = ce_i e_i + ced_i edot_i`.
@@ -133,7 +129,6 @@ pub struct AdaptiveComputedTorque {
     u: Vec<f64>,
     y_full: DMatrix<f64>,
     k_ind: DMatrix<f64>,
-    known: Vec<f64>,
     z: Vec<f64>,
     qdd: Vec<f64>,
     qd_f: Vec<f64>,
@@ -209,9 +204,7 @@ impl AdaptiveComputedTorque {
         let r = par.rigid_count();
         let np = model.n_parameters();
         let mut s = Self {
-            crba_ws: CrbaWs::new(&model),
-            rnea_ws: RneaWs::new(&model),
-            reg_ws: RegressorWs::new(&model),
+            ws: AllTermsWs::new(&model),
             kp: cfg.lambda.iter().map(|l| l * l).collect(),
             kv: cfg.lambda.iter().map(|l| 2.0 * l).collect(),
             ce,
@@ -225,7 +218,6 @@ impl AdaptiveComputedTorque {
             u: vec![0.0; n],
             y_full: DMatrix::zeros(n, np),
             k_ind: DMatrix::zeros(n, r),
-            known: vec![0.0; n],
             z: vec![0.0; n],
             qdd: vec![0.0; n],
             qd_f: vec![0.0; n],
@@ -281,9 +273,22 @@ impl AdaptiveComputedTorque {
     /// last one that gave a positive definite `H_hat`; if that one fails too at this
     /// configuration, the last positive definite `H_hat` (and its factor) is kept for this
     /// period. Each action is counted; the first is reported as an event.
-    fn refresh_model(&mut self, q: &[f64], qd: &[f64]) -> Result<(), ControlError> {
+    fn refresh_model(&mut self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Result<(), ControlError> {
         self.par.apply(&self.theta, &mut self.model);
-        crba(&self.model, &mut self.crba_ws, q, &mut self.scratch)?;
+        // H_hat and the regressor K(q, qd, qdd) of the estimated bodies, sharing the joint
+        // transforms; K does not depend on the estimate.
+        all_terms(
+            &self.model,
+            &mut self.ws,
+            q,
+            qd,
+            Terms {
+                mass_matrix: Some(&mut self.scratch),
+                nonlinear: None,
+                regressor: Some((qdd, self.par.body_mask(), &mut self.y_full)),
+            },
+        )?;
+        self.par.independent_columns(&self.y_full, &mut self.k_ind);
         self.factor.copy_from(&self.scratch);
         let mut ok = cholesky_in_place(&mut self.factor, 1e-12).is_ok();
         if ok {
@@ -298,7 +303,17 @@ impl AdaptiveComputedTorque {
             }
             self.theta.copy_from_slice(&self.theta_valid);
             self.par.apply(&self.theta, &mut self.model);
-            crba(&self.model, &mut self.crba_ws, q, &mut self.scratch)?;
+            all_terms(
+                &self.model,
+                &mut self.ws,
+                q,
+                qd,
+                Terms {
+                    mass_matrix: Some(&mut self.scratch),
+                    nonlinear: None,
+                    regressor: None,
+                },
+            )?;
             self.factor.copy_from(&self.scratch);
             ok = cholesky_in_place(&mut self.factor, 1e-12).is_ok();
         }
@@ -313,7 +328,7 @@ impl AdaptiveComputedTorque {
             });
         }
         self.have_model = true;
-        nonlinear_effects(&self.model, &mut self.rnea_ws, q, qd, &mut self.bias)?;
+        nonlinear_effects_at_poses(&self.model, &mut self.ws, qd, &mut self.bias)?;
         Ok(())
     }
 
@@ -367,7 +382,19 @@ impl Controller for AdaptiveComputedTorque {
         let slow = self.step_count.is_multiple_of(self.cfg.adapt_every as u64);
         self.step_count += 1;
         if slow {
-            self.refresh_model(y.q, y.qd)?;
+            // The acceleration in K: measured, or the filtered estimate already in self.qdd.
+            if self.cfg.acceleration == AccelerationSource::Measured {
+                let m = y.qdd.ok_or_else(|| ControlError::Config {
+                    field: "controller.acceleration".into(),
+                    value: "\"measured\"".into(),
+                    expected: "sensors that measure acceleration (sensors.acceleration = true), or \"filtered\"".into(),
+                })?;
+                self.qdd.copy_from_slice(m);
+            }
+            let qdd = std::mem::take(&mut self.qdd);
+            let r0 = self.refresh_model(y.q, y.qd, &qdd);
+            self.qdd = qdd;
+            r0?;
         }
         for i in 0..n {
             self.u[i] =
@@ -385,24 +412,6 @@ impl Controller for AdaptiveComputedTorque {
             return Ok(());
         }
         // Adaptation: theta += h_a Gamma K^T H_hat^-1 sigma.
-        let qdd: &[f64] = match self.cfg.acceleration {
-            AccelerationSource::Measured => y.qdd.ok_or_else(|| ControlError::Config {
-                field: "controller.acceleration".into(),
-                value: "\"measured\"".into(),
-                expected: "sensors that measure acceleration (sensors.acceleration = true), or \"filtered\"".into(),
-            })?,
-            AccelerationSource::Filtered { .. } => &self.qdd,
-        };
-        joint_torque_regressor(
-            &self.model,
-            &mut self.reg_ws,
-            y.q,
-            y.qd,
-            qdd,
-            &mut self.y_full,
-        )?;
-        self.par
-            .split_regressor(&self.y_full, &mut self.known, &mut self.k_ind);
         for i in 0..n {
             self.z[i] = self.ce[i] * (r.q[i] - y.q[i]) + self.ced[i] * (r.qd[i] - y.qd[i]);
         }

@@ -7,7 +7,7 @@
 
 use nalgebra::DMatrix;
 
-use super::{check_len, check_mat, check_ws, joint_axis, joint_pose, DynError};
+use super::{check_len, check_mat, check_ws, joint_axis, DynError, Poses};
 use crate::model::{Inertia, Model, BASE};
 use crate::spatial::{Motion, Se3};
 
@@ -40,12 +40,21 @@ pub fn crba(
     q: &[f64],
     m: &mut DMatrix<f64>,
 ) -> Result<(), DynError> {
+    check_len("q", q, model.dof())?;
+    crba_poses(model, ws, Poses::At(q), m)
+}
+
+pub(crate) fn crba_poses(
+    model: &Model,
+    ws: &mut CrbaWs,
+    poses: Poses,
+    m: &mut DMatrix<f64>,
+) -> Result<(), DynError> {
     let n = model.dof();
     check_ws(ws.o.len(), model)?;
-    check_len("q", q, n)?;
     check_mat("mass matrix", m, n, n)?;
     for i in 0..n {
-        let li = joint_pose(model, i, q[i]);
+        let li = poses.get(model, i);
         let p = model.parents[i];
         let o = if p == BASE { li } else { ws.o[p].compose(&li) };
         ws.s[i] = o.act_motion(&joint_axis(model, i));

@@ -20,6 +20,44 @@ pub fn energy_regressor(
     kinetic: &mut [f64],
     potential: &mut [f64],
 ) -> Result<(), DynError> {
+    energy_impl(model, kin, rnea, q, qd, None, kinetic, potential).map(|_| ())
+}
+
+/// The rows of the bodies with `bodies[i]` only (the others' entries are left as they are);
+/// returns the energy `K + P` of the other bodies with the model's parameters, the a priori
+/// part of an estimator's energy equation.
+#[allow(clippy::too_many_arguments)]
+pub fn energy_regressor_of_bodies(
+    model: &Model,
+    kin: &mut KinematicsWs,
+    rnea: &mut RneaWs,
+    q: &[f64],
+    qd: &[f64],
+    bodies: &[bool],
+    kinetic: &mut [f64],
+    potential: &mut [f64],
+) -> Result<f64, DynError> {
+    if bodies.len() != model.dof() {
+        return Err(DynError::Dimension {
+            what: "body mask",
+            got: bodies.len().to_string(),
+            expected: model.dof().to_string(),
+        });
+    }
+    energy_impl(model, kin, rnea, q, qd, Some(bodies), kinetic, potential)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn energy_impl(
+    model: &Model,
+    kin: &mut KinematicsWs,
+    rnea: &mut RneaWs,
+    q: &[f64],
+    qd: &[f64],
+    bodies: Option<&[bool]>,
+    kinetic: &mut [f64],
+    potential: &mut [f64],
+) -> Result<f64, DynError> {
     let n = model.dof();
     check_ws(rnea.v.len(), model)?;
     check_len("qd", qd, n)?;
@@ -27,6 +65,7 @@ pub fn energy_regressor(
     check_len("potential energy regressor", potential, PARAMS_PER_BODY * n)?;
     forward_kinematics(model, kin, q)?;
     let g = model.gravity();
+    let mut other = 0.0;
     for i in 0..n {
         let li = &kin.li[i];
         let p = model.parents[i];
@@ -39,6 +78,14 @@ pub fn energy_regressor(
         rnea.v[i] = v;
         let (vl, w) = (v.v, v.w);
         let vxw = vl.cross(&w);
+        let o = &kin.o[i];
+        let gb = o.rot.transpose() * g;
+        if bodies.is_some_and(|b| !b[i]) {
+            let inertia = model.inertia(i);
+            other +=
+                inertia.kinetic_energy(&v) - inertia.mass * g.dot(&o.trans) - inertia.h.dot(&gb);
+            continue;
+        }
         let k = &mut kinetic[PARAMS_PER_BODY * i..PARAMS_PER_BODY * (i + 1)];
         k.copy_from_slice(&[
             0.5 * vl.norm_squared(),
@@ -52,8 +99,6 @@ pub fn energy_regressor(
             w.y * w.z,
             0.5 * w.z * w.z,
         ]);
-        let o = &kin.o[i];
-        let gb = o.rot.transpose() * g;
         let pp = &mut potential[PARAMS_PER_BODY * i..PARAMS_PER_BODY * (i + 1)];
         pp.copy_from_slice(&[
             -g.dot(&o.trans),
@@ -68,5 +113,5 @@ pub fn energy_regressor(
             0.0,
         ]);
     }
-    Ok(())
+    Ok(other)
 }

@@ -9,6 +9,7 @@
 //! vectors ordered `(linear, angular)` as in Pinocchio.
 
 pub mod aba;
+pub mod all_terms;
 pub mod base_parameters;
 pub mod coriolis;
 pub mod crba;
@@ -140,6 +141,41 @@ pub(crate) fn joint_pose(model: &Model, i: usize, q: f64) -> Se3 {
         rot,
         trans: p.trans,
     }
+}
+
+/// Where a recursive algorithm takes the joint transforms from: computed from `q`, or
+/// computed once by the caller and shared between algorithms at the same `q`.
+#[derive(Clone, Copy)]
+pub(crate) enum Poses<'a> {
+    At(&'a [f64]),
+    Given(&'a [Se3]),
+}
+
+impl Poses<'_> {
+    #[inline(always)]
+    pub(crate) fn get(&self, model: &Model, i: usize) -> Se3 {
+        match self {
+            Poses::At(q) => joint_pose(model, i, q[i]),
+            Poses::Given(p) => p[i],
+        }
+    }
+}
+
+/// The transforms `parent <- body` of every joint at `q` (to share between algorithms).
+pub fn joint_poses(model: &Model, q: &[f64], out: &mut [Se3]) -> Result<(), DynError> {
+    let n = model.dof();
+    check_len("q", q, n)?;
+    if out.len() != n {
+        return Err(DynError::Dimension {
+            what: "joint poses",
+            got: out.len().to_string(),
+            expected: n.to_string(),
+        });
+    }
+    for i in 0..n {
+        out[i] = joint_pose(model, i, q[i]);
+    }
+    Ok(())
 }
 
 /// Motion subspace of joint `i` (a unit twist in body `i`'s frame).

@@ -10,7 +10,7 @@
 
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
-use super::{base_acceleration, check_len, check_mat, check_ws, joint_axis, joint_pose, DynError};
+use super::{base_acceleration, check_len, check_mat, check_ws, joint_axis, DynError, Poses};
 use crate::model::{Model, BASE, PARAMS_PER_BODY};
 use crate::spatial::{Motion, Se3};
 
@@ -83,15 +83,60 @@ pub fn joint_torque_regressor(
     qdd: &[f64],
     y: &mut DMatrix<f64>,
 ) -> Result<(), DynError> {
+    regressor_impl(model, ws, q, qd, qdd, None, y)
+}
+
+/// The columns of the bodies with `bodies[i]` only (the others are left as they are): what an
+/// adaptive law needs when only some bodies are estimated.
+pub fn joint_torque_regressor_of_bodies(
+    model: &Model,
+    ws: &mut RegressorWs,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    bodies: &[bool],
+    y: &mut DMatrix<f64>,
+) -> Result<(), DynError> {
+    if bodies.len() != model.dof() {
+        return Err(DynError::Dimension {
+            what: "body mask",
+            got: bodies.len().to_string(),
+            expected: model.dof().to_string(),
+        });
+    }
+    regressor_impl(model, ws, q, qd, qdd, Some(bodies), y)
+}
+
+fn regressor_impl(
+    model: &Model,
+    ws: &mut RegressorWs,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    bodies: Option<&[bool]>,
+    y: &mut DMatrix<f64>,
+) -> Result<(), DynError> {
+    check_len("q", q, model.dof())?;
+    regressor_poses(model, ws, Poses::At(q), qd, qdd, bodies, y)
+}
+
+pub(crate) fn regressor_poses(
+    model: &Model,
+    ws: &mut RegressorWs,
+    poses: Poses,
+    qd: &[f64],
+    qdd: &[f64],
+    bodies: Option<&[bool]>,
+    y: &mut DMatrix<f64>,
+) -> Result<(), DynError> {
     let n = model.dof();
     check_ws(ws.v.len(), model)?;
-    check_len("q", q, n)?;
     check_len("qd", qd, n)?;
     check_len("qdd", qdd, n)?;
     check_mat("regressor", y, n, PARAMS_PER_BODY * n)?;
     let a0 = base_acceleration(model);
     for i in 0..n {
-        let li = joint_pose(model, i, q[i]);
+        let li = poses.get(model, i);
         let s = joint_axis(model, i);
         let p = model.parents[i];
         let (vp, ap) = if p == BASE {
@@ -114,6 +159,9 @@ pub fn joint_torque_regressor(
         while j != BASE {
             ws.axes[i * n + j] = li.inv_act_motion(&ws.axes[p * n + j]);
             j = model.parents[j];
+        }
+        if bodies.is_some_and(|b| !b[i]) {
+            continue;
         }
         let basis = wrench_basis(&v, &a);
         for row in 0..n {

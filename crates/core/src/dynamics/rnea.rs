@@ -5,7 +5,7 @@
 //! gravity enters every body. Body wrench `f_i = I_i a_i + v_i x* I_i v_i`. Backward pass:
 //! `tau_i = S_i^T f_i`, `f_p += pXi* f_i`.
 
-use super::{base_acceleration, check_len, check_ws, joint_axis, joint_pose, DynError};
+use super::{base_acceleration, check_len, check_ws, joint_axis, DynError, Poses};
 use crate::model::{Model, BASE};
 use crate::spatial::{Force, Motion, Se3};
 
@@ -41,9 +41,22 @@ fn rnea_impl(
     gravity: bool,
     tau: &mut [f64],
 ) -> Result<(), DynError> {
+    check_len("q", q, model.dof())?;
+    rnea_poses(model, ws, Poses::At(q), qd, qdd, gravity, tau)
+}
+
+#[inline]
+pub(crate) fn rnea_poses(
+    model: &Model,
+    ws: &mut RneaWs,
+    poses: Poses,
+    qd: Option<&[f64]>,
+    qdd: Option<&[f64]>,
+    gravity: bool,
+    tau: &mut [f64],
+) -> Result<(), DynError> {
     let n = model.dof();
     check_ws(ws.v.len(), model)?;
-    check_len("q", q, n)?;
     if let Some(qd) = qd {
         check_len("qd", qd, n)?;
     }
@@ -57,7 +70,7 @@ fn rnea_impl(
         Motion::zero()
     };
     for i in 0..n {
-        let li = joint_pose(model, i, q[i]);
+        let li = poses.get(model, i);
         let s = joint_axis(model, i);
         let p = model.parents[i];
         let (vp, ap) = if p == BASE {

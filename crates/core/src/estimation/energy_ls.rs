@@ -27,7 +27,7 @@ use nalgebra::DMatrix;
 
 use super::{filter_pole, Bounds, Estimator, EstimatorConfig, LeastSquares, Parameterization};
 use crate::control::{ControlError, Measurement};
-use crate::dynamics::energy_regressor::energy_regressor;
+use crate::dynamics::energy_regressor::energy_regressor_of_bodies;
 use crate::dynamics::kinematics::KinematicsWs;
 use crate::dynamics::rnea::RneaWs;
 use crate::model::Model;
@@ -131,25 +131,18 @@ impl EnergyLs {
         &self.ls
     }
 
-    /// `V` on the estimated columns and `E_known` at `(q, qd)`.
+    /// `V` on the estimated columns and `E_known` (the other bodies' energy) at `(q, qd)`.
     fn regress(&mut self, q: &[f64], qd: &[f64]) -> Result<(), ControlError> {
-        energy_regressor(
+        self.e_known = energy_regressor_of_bodies(
             &self.model,
             &mut self.kin,
             &mut self.rnea,
             q,
             qd,
+            self.par.body_mask(),
             &mut self.kinetic,
             &mut self.potential,
         )?;
-        let known = self.par.known();
-        let mut e = 0.0;
-        for c in 0..known.len() {
-            if known[c] != 0.0 {
-                e += (self.kinetic[c] + self.potential[c]) * known[c];
-            }
-        }
-        self.e_known = e;
         for (k, &c) in self.par.independent().iter().enumerate() {
             self.v[k] = self.kinetic[c] + self.potential[c];
         }

@@ -204,6 +204,9 @@ impl LeastSquares {
             }
         };
         let a = (-self.lambda * h).exp();
+        if m == 1 {
+            return self.update_scalar(w, y[0], h, a, theta);
+        }
         // G = Gamma W^T.
         for r in 0..p {
             for c in 0..m {
@@ -242,10 +245,9 @@ impl LeastSquares {
             }
             theta[r] -= s;
         }
-        // Gamma = (Gamma - G S^-1 G^T) / a, with S^-1 G^T = L^-T L^-1 G^T column by column:
-        // use H = L^-1 G^T (m x p), then G S^-1 G^T = H^T H.
+        // Gamma = (Gamma - G S^-1 G^T) / a, with S = L L^T: H = L^-1 G^T (stored row-wise
+        // in g), then G S^-1 G^T = H^T H.
         for r in 0..p {
-            // Forward substitution for column r of G^T: solve L h = G[r, :]^T, stored in g row.
             for i in 0..m {
                 let mut s = self.g[(r, i)];
                 for k in 0..i {
@@ -268,6 +270,56 @@ impl LeastSquares {
             }
         }
         mirror_lower(&mut self.gamma);
+        self.norm = sq.sqrt();
+        true
+    }
+
+    /// The one-row case (the energy model): `g = Gamma w`, `s = a / h + w . g`,
+    /// `theta -= g e / s`, `Gamma = (Gamma - u u^T) / a` with `u = g / sqrt(s)`, on contiguous
+    /// slices.
+    fn update_scalar(
+        &mut self,
+        w: &DMatrix<f64>,
+        y: f64,
+        h: f64,
+        a: f64,
+        theta: &mut [f64],
+    ) -> bool {
+        let p = self.gamma.nrows();
+        let w = &w.as_slice()[..p]; // 1 x p, column-major: contiguous
+        let gamma = self.gamma.as_mut_slice();
+        let g = &mut self.g.as_mut_slice()[..p];
+        for r in 0..p {
+            let col = &gamma[r * p..(r + 1) * p]; // column r = row r (symmetric)
+            g[r] = col.iter().zip(w).map(|(x, y)| x * y).sum();
+        }
+        let s = a / h + w.iter().zip(g.iter()).map(|(x, y)| x * y).sum::<f64>();
+        if !(s.is_finite() && s > 0.0) {
+            self.skipped += 1;
+            return false;
+        }
+        let e = w.iter().zip(theta.iter()).map(|(x, y)| x * y).sum::<f64>() - y;
+        let f = e / s;
+        for r in 0..p {
+            theta[r] -= g[r] * f;
+        }
+        // From here on g holds u = g / sqrt(s).
+        // u = g / sqrt(s): u_r u_c == u_c u_r bit for bit, so Gamma stays exactly symmetric.
+        let k = 1.0 / s.sqrt();
+        for x in g.iter_mut() {
+            *x *= k;
+        }
+        let inv_a = 1.0 / a;
+        let mut sq = 0.0;
+        for c in 0..p {
+            let gc = g[c];
+            let col = &mut gamma[c * p..(c + 1) * p];
+            for r in 0..p {
+                let v = (col[r] - g[r] * gc) * inv_a;
+                col[r] = v;
+                sq += v * v;
+            }
+        }
         self.norm = sq.sqrt();
         true
     }

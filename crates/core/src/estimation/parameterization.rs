@@ -55,6 +55,10 @@ pub struct Parameterization {
     names: Vec<String>,
     /// Index in `theta` of each estimated body's mass, when it is an independent column.
     mass_index: Vec<(usize, Option<usize>)>,
+    /// `mask[i]`: body `i` is estimated.
+    mask: Vec<bool>,
+    /// Non-zero entries of `pi_known`: `(column, value)`.
+    known_nz: Vec<(usize, f64)>,
 }
 
 impl Parameterization {
@@ -135,8 +139,20 @@ impl Parameterization {
                 (b, base.independent.iter().position(|&x| x == c))
             })
             .collect();
+        let mut mask = vec![false; n];
+        for &b in &bodies {
+            mask[b] = true;
+        }
+        let known_nz = pi_known
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| **p != 0.0)
+            .map(|(c, p)| (c, *p))
+            .collect();
         Ok(Self {
             n,
+            mask,
+            known_nz,
             columns,
             base,
             pi_known,
@@ -174,6 +190,10 @@ impl Parameterization {
     /// The unknown columns (full-vector indices) considered.
     pub fn columns(&self) -> &[usize] {
         &self.columns
+    }
+    /// `body_mask()[i]`: body `i` is estimated.
+    pub fn body_mask(&self) -> &[bool] {
+        &self.mask
     }
     /// Estimated bodies.
     pub fn bodies(&self) -> &[usize] {
@@ -268,15 +288,24 @@ impl Parameterization {
     ) {
         for r in 0..y.nrows() {
             let mut s = 0.0;
-            for (c, &p) in self.pi_known.iter().enumerate() {
-                if p != 0.0 {
-                    s += y[(r, c)] * p;
-                }
+            for &(c, p) in &self.known_nz {
+                s += y[(r, c)] * p;
             }
             known[r] = s;
-            for (k, &c) in self.base.independent.iter().enumerate() {
-                y_ind[(r, k)] = y[(r, c)];
-            }
+        }
+        self.independent_columns(y, y_ind);
+    }
+
+    /// `y_ind` = the independent columns of a full regressor (no known part).
+    pub fn independent_columns(
+        &self,
+        y: &nalgebra::DMatrix<f64>,
+        y_ind: &mut nalgebra::DMatrix<f64>,
+    ) {
+        let rows = y.nrows();
+        for (k, &c) in self.base.independent.iter().enumerate() {
+            y_ind.column_mut(k).copy_from(&y.column(c));
+            debug_assert_eq!(y_ind.nrows(), rows);
         }
     }
 }

@@ -1,0 +1,152 @@
+//! The cases of `sacm bench control` and of the criterion bench `control`: one step of each
+//! adaptive law and one update of each estimator, on a model with the chosen bodies
+//! estimated. Gains are small so that the estimates stay near the truth over the random
+//! states (the cost of a step does not depend on them).
+
+use sacm_core::control::{
+    AccelerationSource, AdaptationSignal, AdaptiveComputedTorque, AdaptiveConfig, CompositeConfig,
+    ComputedTorque, ComputedTorqueConfig, ControlError, Controller, Measurement, Reference,
+    SlotineLi, SlotineLiConfig,
+};
+use sacm_core::estimation::{
+    Bounds, EnergyDiscretisation, EnergyLs, Estimator, EstimatorConfig, Forgetting,
+    FrictionColumns, LsGainConfig, Parameterization, TorqueLs, Unknowns,
+};
+use sacm_core::model::Model;
+
+const PERIOD: f64 = 1e-3;
+
+/// A benchmark case: a controller step, an estimator update, or both (the thesis's
+/// adaptive mode with its PD-mode estimator running beside it).
+pub enum Case {
+    Controller(Box<dyn Controller>),
+    Estimator(Box<dyn Estimator>),
+    Pair(Box<dyn Controller>, Box<dyn Estimator>),
+}
+
+impl Case {
+    /// One control period at the state `(q, qd, qdd)`.
+    pub fn step(
+        &mut self,
+        y: &Measurement,
+        r: &Reference,
+        tau: &mut [f64],
+    ) -> Result<(), ControlError> {
+        match self {
+            Case::Controller(c) => c.step(0.0, y, r, tau),
+            Case::Estimator(e) => e.update(y, y.tau.unwrap_or(tau)),
+            Case::Pair(c, e) => {
+                c.step(0.0, y, r, tau)?;
+                e.update(y, y.tau.unwrap_or(tau))
+            }
+        }
+    }
+}
+
+fn est_config(p: usize) -> EstimatorConfig {
+    EstimatorConfig {
+        filter_bandwidth: 30.0,
+        gain: LsGainConfig {
+            initial: 1e-6,
+            forgetting: Forgetting::BoundedGain {
+                rate: 1.0,
+                max_norm: 1e-3,
+            },
+        },
+        period: PERIOD,
+        bounds: Bounds::unbounded(p),
+    }
+}
+
+/// The named cases for `model` with `unknowns` estimated (no friction columns).
+pub fn cases(model: &Model, unknowns: &Unknowns) -> Result<Vec<(String, Case)>, ControlError> {
+    let n = model.dof();
+    let par = Parameterization::new(model, unknowns, FrictionColumns::default())?;
+    let p = par.count();
+    let adaptive = |signal: AdaptationSignal| -> Result<AdaptiveComputedTorque, ControlError> {
+        AdaptiveComputedTorque::new(
+            AdaptiveConfig {
+                lambda: vec![10.0; n],
+                signal,
+                gamma: vec![1e-9; p],
+                acceleration: AccelerationSource::Measured,
+                period: PERIOD,
+                adapt_every: 1,
+                bounds: Bounds::unbounded(p),
+            },
+            par.clone(),
+            model.clone(),
+        )
+    };
+    let thesis = || {
+        adaptive(AdaptationSignal::Thesis {
+            p_a: vec![1.0; n],
+            p_b: vec![0.01; n],
+        })
+    };
+    let sl = |composite: bool| {
+        SlotineLi::new(
+            SlotineLiConfig {
+                lambda: vec![10.0; n],
+                kd: vec![10.0; n],
+                gamma: vec![1e-9; p],
+                period: PERIOD,
+                adapt_every: 1,
+                bounds: Bounds::unbounded(p),
+                composite: composite.then(|| CompositeConfig {
+                    estimator: est_config(p),
+                    weight: 1.0,
+                }),
+            },
+            par.clone(),
+            model.clone(),
+        )
+    };
+    let energy = |d| EnergyLs::new(est_config(p), d, par.clone(), model.clone());
+    Ok(vec![
+        (
+            "computed-torque".into(),
+            Case::Controller(Box::new(ComputedTorque::new(
+                ComputedTorqueConfig {
+                    lambda: vec![10.0; n],
+                },
+                model.clone(),
+            )?)),
+        ),
+        (
+            "adaptive-thesis".into(),
+            Case::Controller(Box::new(thesis()?)),
+        ),
+        (
+            "craig-hsu-sastry".into(),
+            Case::Controller(Box::new(adaptive(AdaptationSignal::CraigHsuSastry {
+                psi: vec![5.0; n],
+            })?)),
+        ),
+        ("slotine-li".into(), Case::Controller(Box::new(sl(false)?))),
+        ("composite".into(), Case::Controller(Box::new(sl(true)?))),
+        (
+            "energy-ls".into(),
+            Case::Estimator(Box::new(energy(EnergyDiscretisation::Increments)?)),
+        ),
+        (
+            "energy-ls-thesis".into(),
+            Case::Estimator(Box::new(energy(EnergyDiscretisation::Thesis)?)),
+        ),
+        (
+            "torque-ls".into(),
+            Case::Estimator(Box::new(TorqueLs::new(
+                est_config(p),
+                par.clone(),
+                model.clone(),
+            )?)),
+        ),
+        (
+            "thesis-law+energy-ls".into(),
+            Case::Pair(
+                Box::new(thesis()?),
+                Box::new(energy(EnergyDiscretisation::Increments)?),
+            ),
+        ),
+    ])
+}
