@@ -60,5 +60,13 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(control, bench);
+criterion_group! {
+    name = control;
+    // No plots: criterion's plot backend needs system fonts, which a fresh machine lacks.
+    config = Criterion::default()
+        .without_plots()
+        .warm_up_time(std::time::Duration::from_millis(500))
+        .measurement_time(std::time::Duration::from_secs(2));
+    targets = bench
+}
 criterion_main!(control);

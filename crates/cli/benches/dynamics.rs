@@ -208,7 +208,7 @@ fn benches(c: &mut Criterion) {
 
 criterion_group! {
     name = dynamics;
-    config = Criterion::default().sample_size(30).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
+    config = Criterion::default().without_plots().sample_size(30).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
     targets = benches
 }
 criterion_main!(dynamics);

@@ -25,5 +25,10 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(sim, bench);
+criterion_group! {
+    name = sim;
+    // No plots: criterion's plot backend needs system fonts, which a fresh machine lacks.
+    config = Criterion::default().without_plots();
+    targets = bench
+}
 criterion_main!(sim);

@@ -326,7 +326,7 @@ impl Default for CompositeSpec {
 #[serde(deny_unknown_fields)]
 pub struct EstimatorSpec {
     /// `"torque"` (filtered torque regressor, n equations per sample; the default: it
-    /// identifies faster and with less bias, see docs/ESTIMATION.md) or `"energy"` (the
+    /// identifies faster and with less bias, see docs/ADAPTATION.md) or `"energy"` (the
     /// thesis's, one power equation per sample).
     #[serde(default = "default_estimator_kind")]
     pub kind: String,
