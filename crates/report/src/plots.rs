@@ -19,11 +19,12 @@ static FONT_BYTES: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
 pub const FONT_FAMILY: &str = "sans-serif";
 
 /// The figures [`plot_run`] draws, by file stem.
-pub const FIGURES: [&str; 4] = [
+pub const FIGURES: [&str; 5] = [
     "joint_tracking",
     "servo_errors",
     "tip_path_error",
     "torques",
+    "estimates",
 ];
 
 /// Width of a figure in SVG pixels (the PNG is rendered at [`PNG_SCALE`] times this).
@@ -311,7 +312,42 @@ fn figures(tape: &Tape, t: &[f64], t_range: (f64, f64), title: &str) -> Vec<Figu
             .into_iter()
             .collect(),
     };
-    [tracking, errors, tip, torques]
+    // The thesis's identification figures: estimated masses (and first moments) against the
+    // plant's true values, when the controller estimates (columns hat_x, true_x).
+    let mut est_panels: Vec<Panel> = Vec::new();
+    for wanted in ["kg", "kg m"] {
+        for c in &tape.columns {
+            let Some(name) = c.name.strip_prefix("hat_") else {
+                continue;
+            };
+            if c.unit != wanted || est_panels.len() >= 4 {
+                continue;
+            }
+            let s: Vec<Series> = [
+                series(&c.name, format!("{name} (estimate)"), MEASURED, false),
+                series(
+                    &format!("true_{name}"),
+                    format!("{name} (true)"),
+                    DESIRED,
+                    true,
+                ),
+            ]
+            .into_iter()
+            .flatten()
+            .collect();
+            est_panels.push(Panel {
+                caption: name.to_string(),
+                y_desc: format!("{name} [{}]", c.unit),
+                series: s,
+            });
+        }
+    }
+    let estimates = Figure {
+        stem: "estimates",
+        title: with_title("parameter estimates"),
+        panels: est_panels,
+    };
+    [tracking, errors, tip, torques, estimates]
         .into_iter()
         .filter(|f| !f.panels.is_empty())
         .collect()

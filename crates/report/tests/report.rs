@@ -33,6 +33,8 @@ fn columns() -> Vec<(String, String)> {
         ("tip_d_z", "m"),
         ("tip_error", "mm"),
         ("mode", ""),
+        ("hat_link3.m", "kg"),
+        ("true_link3.m", "kg"),
     ] {
         c.push((n.to_string(), u.to_string()));
     }
@@ -73,6 +75,10 @@ fn synthetic_tape() -> Tape {
         let err_mm = 1e3 * (0.004 * kick + 0.0005 * (-t).exp());
         row.extend_from_slice(&[x, y, 0.3, x + err_mm * 1e-3, y, 0.3, err_mm]);
         row.push(if t >= 1.0 { 1.0 } else { 0.0 });
+        // A payload estimate converging to a step of the truth at t = 1 s.
+        let truth = if t >= 1.0 { 5.0 } else { 10.0 };
+        row.push(truth + 5.0 * kick);
+        row.push(truth);
         tape.push_row(&row);
     }
     // Values whose text form is awkward: they must still round-trip bit for bit.
