@@ -60,6 +60,7 @@ pub struct LeastSquares {
     norm: f64,
     /// Updates skipped because `S` was not positive definite.
     skipped: u64,
+    restarts: u64,
 }
 
 impl LeastSquares {
@@ -112,6 +113,7 @@ impl LeastSquares {
             lambda: 0.0,
             norm: 0.0,
             skipped: 0,
+            restarts: 0,
         };
         s.reset();
         Ok(s)
@@ -158,6 +160,28 @@ impl LeastSquares {
         Ok(())
     }
 
+    /// Round-off can only make `Gamma` lose definiteness through its diagonal first; if a
+    /// diagonal entry is no longer positive (or not finite), the gain restarts at `Gamma(0)`
+    /// and the event is counted in [`LeastSquares::restarts`].
+    fn guard_definiteness(&mut self) {
+        let p = self.gamma.nrows();
+        let bad = (0..p).any(|i| {
+            let d = self.gamma[(i, i)];
+            !(d.is_finite() && d > 0.0)
+        });
+        if bad {
+            let (skipped, restarts) = (self.skipped, self.restarts);
+            self.reset();
+            self.skipped = skipped;
+            self.restarts = restarts + 1;
+        }
+    }
+
+    /// Times the gain restarted because round-off broke its definiteness.
+    pub fn restarts(&self) -> u64 {
+        self.restarts
+    }
+
     /// `Gamma = Gamma(0)`.
     pub fn reset(&mut self) {
         self.gamma.fill(0.0);
@@ -167,12 +191,14 @@ impl LeastSquares {
         self.norm = frobenius(&self.gamma);
         self.lambda = 0.0;
         self.skipped = 0;
+        self.restarts = 0;
     }
     /// Restarts the gain at `initial I` (e.g. when a change is detected).
     pub fn restart(&mut self) {
-        let skipped = self.skipped;
+        let (skipped, restarts) = (self.skipped, self.restarts);
         self.reset();
         self.skipped = skipped;
+        self.restarts = restarts;
     }
 
     pub fn gamma(&self) -> &DMatrix<f64> {
@@ -271,6 +297,7 @@ impl LeastSquares {
         }
         mirror_lower(&mut self.gamma);
         self.norm = sq.sqrt();
+        self.guard_definiteness();
         true
     }
 
@@ -321,6 +348,7 @@ impl LeastSquares {
             }
         }
         self.norm = sq.sqrt();
+        self.guard_definiteness();
         true
     }
 }
