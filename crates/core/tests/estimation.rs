@@ -156,6 +156,19 @@ fn with_bounds(mut c: EstimatorConfig, p: usize) -> EstimatorConfig {
     c
 }
 
+/// Computed torque with the exact model (lambda = 10) and an estimator beside it.
+fn exact_ct_with(plant: &Model, estimator: Box<dyn Estimator>) -> WithEstimator {
+    let n = plant.dof();
+    let ct = ComputedTorque::new(
+        ComputedTorqueConfig {
+            lambda: vec![10.0; n],
+        },
+        plant.clone(),
+    )
+    .unwrap();
+    WithEstimator::new(Box::new(ct), estimator, n)
+}
+
 /// Exact-model computed torque + an estimator, on a persistently exciting path.
 fn identify(
     plant: Model,
@@ -165,10 +178,7 @@ fn identify(
     duration: f64,
     period: f64,
 ) -> (Vec<f64>, Vec<f64>, Box<dyn Controller>) {
-    let n = plant.dof();
-    let lambda = vec![10.0; n];
-    let ct = ComputedTorque::new(ComputedTorqueConfig { lambda }, plant.clone()).unwrap();
-    let ctl = WithEstimator::new(Box::new(ct), estimator, n);
+    let ctl = exact_ct_with(&plant, estimator);
     let mut sim = simulation(
         plant.clone(),
         Box::new(ctl),
@@ -640,7 +650,6 @@ fn bounded_gain_forgetting_stops_wind_up_and_tracks_a_step_change() {
     use sacm_core::sim::events::EventKind;
     use sacm_core::sim::trajectory::Quintic;
     let plant = frictionless(builtin("thesis-arm-5.40").unwrap());
-    let n = plant.dof();
     let par =
         Parameterization::new(&plant, &Unknowns::LastBody, FrictionColumns::default()).unwrap();
     let k0 = 1e5;
@@ -658,14 +667,7 @@ fn bounded_gain_forgetting_stops_wind_up_and_tracks_a_step_change() {
             plant.clone(),
         )
         .unwrap();
-        let ct = ComputedTorque::new(
-            ComputedTorqueConfig {
-                lambda: vec![10.0; n],
-            },
-            plant.clone(),
-        )
-        .unwrap();
-        let ctl = WithEstimator::new(Box::new(ct), Box::new(est), n);
+        let ctl = exact_ct_with(&plant, Box::new(est));
         let mut sim = simulation(
             plant.clone(),
             Box::new(ctl),
@@ -707,14 +709,7 @@ fn bounded_gain_forgetting_stops_wind_up_and_tracks_a_step_change() {
         plant.clone(),
     )
     .unwrap();
-    let ct = ComputedTorque::new(
-        ComputedTorqueConfig {
-            lambda: vec![10.0; n],
-        },
-        plant.clone(),
-    )
-    .unwrap();
-    let ctl = WithEstimator::new(Box::new(ct), Box::new(est), n);
+    let ctl = exact_ct_with(&plant, Box::new(est));
     let ev = Event {
         t: 10.0,
         kind: EventKind::ThesisPayload {

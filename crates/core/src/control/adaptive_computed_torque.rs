@@ -37,7 +37,7 @@ use nalgebra::DMatrix;
 
 use super::{check_gains, ControlError, Controller, ControllerEvent, Measurement, Reference};
 use crate::dynamics::all_terms::{all_terms, nonlinear_effects_at_poses, AllTermsWs, Terms};
-use crate::estimation::{Bounds, Parameterization};
+use crate::estimation::{sign, Bounds, Parameterization};
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use crate::model::Model;
 
@@ -344,7 +344,7 @@ impl AdaptiveComputedTorque {
         }
         if fr.coulomb {
             for i in 0..n {
-                tau[i] += self.theta[k] * qd[i].signum() * (qd[i] != 0.0) as u8 as f64;
+                tau[i] += self.theta[k] * sign(qd[i]);
                 k += 1;
             }
         }
@@ -435,14 +435,7 @@ impl Controller for AdaptiveComputedTorque {
         }
         if fr.coulomb {
             for i in 0..n {
-                let sg = if y.qd[i] > 0.0 {
-                    1.0
-                } else if y.qd[i] < 0.0 {
-                    -1.0
-                } else {
-                    0.0
-                };
-                self.theta[k] += ha * self.cfg.gamma[k] * sg * self.z[i];
+                self.theta[k] += ha * self.cfg.gamma[k] * sign(y.qd[i]) * self.z[i];
                 k += 1;
             }
         }

@@ -27,7 +27,7 @@ use super::{
 };
 use crate::dynamics::slotine_li_regressor::{slotine_li_regressor, SlotineLiWs};
 use crate::estimation::{
-    Bounds, Estimator, EstimatorConfig, LeastSquares, Parameterization, TorqueLs,
+    sign, Bounds, Estimator, EstimatorConfig, LeastSquares, Parameterization, TorqueLs,
 };
 use crate::model::Model;
 
@@ -172,16 +172,6 @@ impl SlotineLi {
     /// The current sliding variable `s = qd - qd_r`.
     pub fn sliding(&self) -> &[f64] {
         &self.s
-    }
-}
-
-fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
     }
 }
 

@@ -25,6 +25,7 @@
 
 use nalgebra::DMatrix;
 
+use super::ls_state::{ls_estimator_accessors, LsState};
 use super::{filter_pole, Bounds, Estimator, EstimatorConfig, LeastSquares, Parameterization};
 use crate::control::{ControlError, Measurement};
 use crate::dynamics::energy_regressor::energy_regressor_of_bodies;
@@ -64,12 +65,7 @@ pub struct EnergyLs {
     ekf: f64,
     w: DMatrix<f64>,
     a: f64,
-    theta: Vec<f64>,
-    theta0: Vec<f64>,
-    reset_to: Vec<f64>,
-    ls: LeastSquares,
-    last_error: f64,
-    bound_actions: u64,
+    st: LsState,
 }
 
 impl EnergyLs {
@@ -108,12 +104,7 @@ impl EnergyLs {
             ekf: 0.0,
             w: DMatrix::zeros(1, p),
             a,
-            theta0: theta.clone(),
-            reset_to: theta.clone(),
-            theta,
-            ls,
-            last_error: 0.0,
-            bound_actions: 0,
+            st: LsState::new(ls, theta),
             cfg,
             par,
             model,
@@ -122,13 +113,13 @@ impl EnergyLs {
 
     /// A diagonal `Gamma(0)` (per parameter) instead of `gamma0 I`.
     pub fn set_initial_gain(&mut self, d: &[f64]) -> Result<(), ControlError> {
-        self.ls.set_initial_diagonal(d)
+        self.st.ls.set_initial_diagonal(d)
     }
     pub fn bounds(&self) -> &Bounds {
         &self.cfg.bounds
     }
     pub fn gain(&self) -> &LeastSquares {
-        &self.ls
+        &self.st.ls
     }
 
     /// `V` on the estimated columns and `E_known` (the other bodies' energy) at `(q, qd)`.
@@ -232,15 +223,7 @@ impl Estimator for EnergyLs {
                 EnergyDiscretisation::Increments => self.yf,
                 EnergyDiscretisation::Thesis => self.yf - (self.e_known - lam * self.ekf),
             };
-            let mut pred = -target;
-            for k in 0..p {
-                pred += self.w[(0, k)] * self.theta[k];
-            }
-            self.last_error = pred.abs();
-            if self.ls.update(&self.w, &[target], h, &mut self.theta) {
-                self.bound_actions +=
-                    self.cfg.bounds.enforce(&mut self.theta, &self.reset_to) as u64;
-            }
+            self.st.step(&self.w, &[target], h, &self.cfg.bounds);
         } else if self.disc == EnergyDiscretisation::Thesis {
             // Start the filters in steady state (`V_f = V / lambda_f`), so that `W(0) = 0`
             // and no initial transient `exp(-lambda_f t) E(0)` enters the equation.
@@ -258,30 +241,10 @@ impl Estimator for EnergyLs {
         Ok(())
     }
 
-    fn estimate(&self) -> &[f64] {
-        &self.theta
-    }
-    fn set_estimate(&mut self, theta: &[f64]) {
-        self.theta.copy_from_slice(theta);
-        self.reset_to.copy_from_slice(theta);
-    }
-    fn parameterization(&self) -> &Parameterization {
-        &self.par
-    }
-    fn gain_norm(&self) -> f64 {
-        self.ls.norm()
-    }
-    fn forgetting_rate(&self) -> f64 {
-        self.ls.forgetting_rate()
-    }
-    fn prediction_error(&self) -> f64 {
-        self.last_error
-    }
-    fn bound_actions(&self) -> u64 {
-        self.bound_actions
-    }
+    ls_estimator_accessors!();
+
     fn restart(&mut self) {
-        self.ls.restart();
+        self.st.ls.restart();
         self.wf.fill(0.0);
         self.yf = 0.0;
         self.ekf = 0.0;
@@ -289,9 +252,6 @@ impl Estimator for EnergyLs {
     }
     fn reset(&mut self) {
         self.restart();
-        self.theta.copy_from_slice(&self.theta0);
-        self.reset_to.copy_from_slice(&self.theta0);
-        self.last_error = 0.0;
-        self.bound_actions = 0;
+        self.st.reset();
     }
 }

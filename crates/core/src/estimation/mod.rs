@@ -12,6 +12,7 @@
 mod bounds;
 mod energy_ls;
 mod least_squares;
+mod ls_state;
 mod parameterization;
 mod torque_ls;
 
@@ -89,6 +90,18 @@ pub trait Estimator: Send {
     fn restart(&mut self);
     /// Back to the initial estimate and gain.
     fn reset(&mut self);
+}
+
+/// `sign(x)` with `sign(0) = 0` (Coulomb friction columns).
+#[inline]
+pub(crate) fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
 }
 
 /// Exact discretisation of the filter `1 / (s + lambda)` over a period `h`: `a = exp(-lambda h)`.

@@ -15,7 +15,8 @@
 
 use nalgebra::DMatrix;
 
-use super::{filter_pole, Estimator, EstimatorConfig, LeastSquares, Parameterization};
+use super::ls_state::{ls_estimator_accessors, LsState};
+use super::{filter_pole, sign, Estimator, EstimatorConfig, LeastSquares, Parameterization};
 use crate::control::{ControlError, Measurement};
 use crate::dynamics::momentum_regressor::{momentum_regressor, MomentumRegressorWs};
 use crate::model::Model;
@@ -42,12 +43,7 @@ pub struct TorqueLs {
     wf: DMatrix<f64>,
     yf: Vec<f64>,
     a: f64,
-    theta: Vec<f64>,
-    theta0: Vec<f64>,
-    reset_to: Vec<f64>,
-    ls: LeastSquares,
-    last_error: f64,
-    bound_actions: u64,
+    st: LsState,
 }
 
 impl TorqueLs {
@@ -82,12 +78,7 @@ impl TorqueLs {
             wf: DMatrix::zeros(n, p),
             yf: vec![0.0; n],
             a: filter_pole(cfg.filter_bandwidth, cfg.period),
-            theta0: theta.clone(),
-            reset_to: theta.clone(),
-            theta,
-            ls,
-            last_error: 0.0,
-            bound_actions: 0,
+            st: LsState::new(ls, theta),
             cfg,
             par,
             model,
@@ -96,14 +87,14 @@ impl TorqueLs {
 
     /// A diagonal `Gamma(0)` (per parameter) instead of `gamma0 I`.
     pub fn set_initial_gain(&mut self, d: &[f64]) -> Result<(), ControlError> {
-        self.ls.set_initial_diagonal(d)
+        self.st.ls.set_initial_diagonal(d)
     }
     /// The filtered rows `W` and targets `y` of the last sample (for composite adaptation).
     pub fn rows(&self) -> (&DMatrix<f64>, &[f64]) {
         (&self.wf, &self.yf)
     }
     pub fn gain(&self) -> &LeastSquares {
-        &self.ls
+        &self.st.ls
     }
     /// Whether the last [`Estimator::update`] produced a sample (not the first call).
     pub fn has_sample(&self) -> bool {
@@ -174,30 +165,6 @@ impl TorqueLs {
         self.have_prev = true;
         Ok(formed)
     }
-
-    /// Root-mean-square prediction error `W theta - y` of the current rows at `theta`.
-    pub fn residual(&self, theta: &[f64]) -> f64 {
-        let (n, p) = self.wf.shape();
-        let mut s2 = 0.0;
-        for i in 0..n {
-            let mut e = -self.yf[i];
-            for k in 0..p {
-                e += self.wf[(i, k)] * theta[k];
-            }
-            s2 += e * e;
-        }
-        (s2 / n as f64).sqrt()
-    }
-}
-
-fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
 }
 
 impl Estimator for TorqueLs {
@@ -206,50 +173,21 @@ impl Estimator for TorqueLs {
     }
     fn update(&mut self, y: &Measurement, tau: &[f64]) -> Result<(), ControlError> {
         if self.filter(y, tau)? {
-            self.last_error = self.residual(&self.theta);
-            if self
-                .ls
-                .update(&self.wf, &self.yf, self.cfg.period, &mut self.theta)
-            {
-                self.bound_actions +=
-                    self.cfg.bounds.enforce(&mut self.theta, &self.reset_to) as u64;
-            }
+            self.st
+                .step(&self.wf, &self.yf, self.cfg.period, &self.cfg.bounds);
         }
         Ok(())
     }
-    fn estimate(&self) -> &[f64] {
-        &self.theta
-    }
-    fn set_estimate(&mut self, theta: &[f64]) {
-        self.theta.copy_from_slice(theta);
-        self.reset_to.copy_from_slice(theta);
-    }
-    fn parameterization(&self) -> &Parameterization {
-        &self.par
-    }
-    fn gain_norm(&self) -> f64 {
-        self.ls.norm()
-    }
-    fn forgetting_rate(&self) -> f64 {
-        self.ls.forgetting_rate()
-    }
-    fn prediction_error(&self) -> f64 {
-        self.last_error
-    }
-    fn bound_actions(&self) -> u64 {
-        self.bound_actions
-    }
+    ls_estimator_accessors!();
+
     fn restart(&mut self) {
-        self.ls.restart();
+        self.st.ls.restart();
         self.wf.fill(0.0);
         self.yf.fill(0.0);
         self.have_prev = false;
     }
     fn reset(&mut self) {
         self.restart();
-        self.theta.copy_from_slice(&self.theta0);
-        self.reset_to.copy_from_slice(&self.theta0);
-        self.last_error = 0.0;
-        self.bound_actions = 0;
+        self.st.reset();
     }
 }
