@@ -524,7 +524,8 @@ fn closed_loop(
 /// Each law, from a wrong payload model, on a persistently exciting path without
 /// disturbance: the tracking error falls to what the same law reaches with the exact model
 /// and no adaptation (the zero-order-hold floor of a 1 kHz loop), measured over the same last
-/// second. The computed-torque laws start 10 % off (they are the fragile ones, see the
+/// path period; with the filtered acceleration of Section 4.5 (a lagging derivative) CHS
+/// only gets part of the way. The computed-torque laws start 10 % off (they are the fragile ones, see the
 /// docs), Slotine-Li and composite 40 % off.
 #[test]
 fn adaptive_laws_drive_the_thesis_arm_tracking_error_to_the_exact_model_floor() {
@@ -538,7 +539,26 @@ fn adaptive_laws_drive_the_thesis_arm_tracking_error_to_the_exact_model_floor() 
     type Make = Box<dyn Fn(Model, bool) -> Box<dyn Controller>>;
     let (pa, pr) = (par.clone(), par.clone());
     let (pb, pc) = (par.clone(), par.clone());
+    let pf = par.clone();
     let cases: Vec<(&str, Make, Model, bool, f64)> = vec![
+        (
+            "craig-hsu-sastry, filtered acceleration (20 Hz)",
+            Box::new(move |m, adapt| {
+                Box::new(adaptive(
+                    m,
+                    pf.clone(),
+                    chs(),
+                    if adapt { 0.15 } else { 0.0 },
+                    AccelerationSource::Filtered {
+                        bandwidth: 2.0 * std::f64::consts::PI * 20.0,
+                    },
+                    1,
+                ))
+            }),
+            near.clone(),
+            false,
+            300.0,
+        ),
         (
             "craig-hsu-sastry",
             Box::new(move |m, adapt| {
@@ -629,12 +649,28 @@ fn adaptive_laws_drive_the_thesis_arm_tracking_error_to_the_exact_model_floor() 
             "{name}: RMS e over the last path period: adaptive {:.3e}, exact model {:.3e}, wrong model without adaptation {:.3e}, first period {:.3e}; parameter rel. error {perr:.3e} after {dur} s",
             run.late, floor.late, fixed.late, run.early
         );
-        assert!(
-            run.late <= 1.5 * floor.late,
-            "{name}: {} vs floor {}",
-            run.late,
-            floor.late
-        );
+        if name.contains("filtered") {
+            // The filtered derivative lags the true acceleration on this path (harmonics up
+            // to 10 rad/s against a 126 rad/s filter), which biases K and so the estimate:
+            // better than no adaptation, short of the floor (see docs/ADAPTATION.md).
+            assert!(
+                run.late < fixed.late / 3.0,
+                "{name}: {} vs {}",
+                run.late,
+                fixed.late
+            );
+            assert!(
+                run.late > 3.0 * floor.late,
+                "{name}: the bias is gone: update the docs"
+            );
+        } else {
+            assert!(
+                run.late <= 1.5 * floor.late,
+                "{name}: {} vs floor {}",
+                run.late,
+                floor.late
+            );
+        }
         assert!(
             fixed.late >= 3.0 * floor.late,
             "{name}: the wrong model is not wrong enough"
