@@ -107,6 +107,25 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
         model.joints()[n - 1].body,
         base_last.count()
     );
+    // The names an adaptive law or estimator uses for its estimate (and its bounds).
+    use sacm_core::estimation::{FrictionColumns, Parameterization, Unknowns};
+    for (label, unknowns) in [
+        ("\"last-body\"", Unknowns::LastBody),
+        ("\"all\"", Unknowns::AllBodies),
+    ] {
+        let par =
+            Parameterization::new(&model, &unknowns, FrictionColumns::default()).map_err(|e| {
+                CliError::Arg {
+                    field: "model".into(),
+                    value: e.to_string(),
+                    expected: "a model whose base parameters can be computed".into(),
+                }
+            })?;
+        println!("estimate = {label}: theta =");
+        for i in 0..par.rigid_count() {
+            println!("  {:<16} = {}", par.names()[i], par.combination(&model, i));
+        }
+    }
     for w in model.warnings() {
         println!("warning: {w}");
     }

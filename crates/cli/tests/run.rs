@@ -242,3 +242,33 @@ fn summary_reports_identification_of_the_payload() {
     assert_eq!(code, 0);
     assert!(out.contains("adaptive-identification-medium") && out.contains("pd-ls-very-large"));
 }
+
+/// Determinism with adaptation: the same adaptive scenario and seed (composite law, 5 %
+/// disturbance) give byte-identical summaries and time series.
+#[test]
+fn an_adaptive_run_is_deterministic() {
+    let mut outputs = Vec::new();
+    for k in 0..2 {
+        let d = dir(&format!("adaptive-det-{k}"));
+        let (code, _, err) = sacm(&[
+            "run",
+            "adaptive-identification-medium",
+            "--out",
+            d.to_str().unwrap(),
+            "--set",
+            "duration=2.5",
+            "--set",
+            "controller.law=\"composite\"",
+            "--set",
+            "output.plots=false",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        outputs.push((
+            std::fs::read(d.join("summary.json")).unwrap(),
+            std::fs::read(d.join("timeseries.csv")).unwrap(),
+        ));
+    }
+    assert!(outputs[0] == outputs[1], "two runs differ");
+    let csv = String::from_utf8(outputs[0].1.clone()).unwrap();
+    assert!(csv.lines().next().unwrap().contains("hat_link3.m"));
+}
