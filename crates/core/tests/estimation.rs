@@ -992,3 +992,57 @@ fn bad_configuration_is_a_clear_error() {
     let e = ctl.step(0.0, &y, &r, &mut tau).unwrap_err().to_string();
     assert!(e.contains("acceleration"), "{e}");
 }
+
+/// A subset of one body's parameters: the thesis's planar point-mass payload (m, first
+/// moments in the plane, the planar second moments and I_zz), the rest of link 3 known.
+#[test]
+fn a_subset_of_a_bodys_parameters_is_identified() {
+    let plant = frictionless(builtin("thesis-arm-5.40").unwrap());
+    let names: Vec<String> = ["m", "mc_x", "mc_y", "I_xx", "I_xy", "I_yy", "I_zz"]
+        .iter()
+        .map(|p| format!("link3.{p}"))
+        .collect();
+    let par = Parameterization::new(
+        &plant,
+        &Unknowns::Bodies(names.clone()),
+        FrictionColumns::default(),
+    )
+    .unwrap();
+    assert_eq!(par.names(), &names[..], "all seven are identifiable");
+    let prior = wrong_model(&plant);
+    for kind in ["energy", "torque"] {
+        let cfg = with_bounds(est_config(20.0, 1e4, 0.5, 1e6, 2.5e-4), par.count());
+        let est: Box<dyn Estimator> = if kind == "energy" {
+            Box::new(
+                EnergyLs::new(
+                    cfg,
+                    EnergyDiscretisation::Increments,
+                    par.clone(),
+                    prior.clone(),
+                )
+                .unwrap(),
+            )
+        } else {
+            Box::new(TorqueLs::new(cfg, par.clone(), prior.clone()).unwrap())
+        };
+        let (est, truth, _) = identify(
+            plant.clone(),
+            &par,
+            est,
+            thesis_trajectory(1.0),
+            20.0,
+            2.5e-4,
+        );
+        let err = relative_error(&est, &truth);
+        println!("{kind} LS, 7 of link 3's parameters: rel. error {err:.3e}");
+        assert!(err < 1e-6, "{kind}: {err:e}");
+    }
+    let e = Parameterization::new(
+        &plant,
+        &Unknowns::Bodies(vec!["link3.mass".into()]),
+        FrictionColumns::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("link3.mass") && e.contains("mc_x"), "{e}");
+}

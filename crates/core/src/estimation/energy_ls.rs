@@ -134,6 +134,9 @@ impl EnergyLs {
             &mut self.kinetic,
             &mut self.potential,
         )?;
+        for &(c, p) in self.par.known_in_estimated_bodies() {
+            self.e_known += (self.kinetic[c] + self.potential[c]) * p;
+        }
         for (k, &c) in self.par.independent().iter().enumerate() {
             self.v[k] = self.kinetic[c] + self.potential[c];
         }

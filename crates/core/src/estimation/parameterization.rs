@@ -17,14 +17,15 @@ use crate::control::ControlError;
 use crate::dynamics::base_parameters::{BaseParameters, DEFAULT_TOLERANCE};
 use crate::model::{Model, PARAMETER_NAMES, PARAMS_PER_BODY};
 
-/// The estimated bodies.
+/// What is estimated.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Unknowns {
     /// The last body (the one carrying the payload).
     LastBody,
     /// Every body.
     AllBodies,
-    /// Bodies by name (URDF link names).
+    /// Bodies by name (URDF link names: all ten parameters) and single parameters as
+    /// `body.param` (`link3.m`, `link3.mc_x`, ...; the rest of that body stays a priori).
     Bodies(Vec<String>),
 }
 
@@ -59,6 +60,9 @@ pub struct Parameterization {
     mask: Vec<bool>,
     /// Non-zero entries of `pi_known`: `(column, value)`.
     known_nz: Vec<(usize, f64)>,
+    /// The non-zero known entries that belong to estimated bodies (when only some of a
+    /// body's parameters are estimated).
+    known_in_estimated: Vec<(usize, f64)>,
 }
 
 impl Parameterization {
@@ -70,45 +74,67 @@ impl Parameterization {
         friction: FrictionColumns,
     ) -> Result<Self, ControlError> {
         let n = model.dof();
-        let bodies: Vec<usize> = match unknowns {
-            Unknowns::LastBody => vec![n - 1],
-            Unknowns::AllBodies => (0..n).collect(),
-            Unknowns::Bodies(names) => {
-                if names.is_empty() {
-                    return Err(ControlError::Config {
-                        field: "estimate".into(),
-                        value: "[]".into(),
-                        expected: "at least one body name".into(),
-                    });
-                }
-                let mut b = Vec::new();
-                for name in names {
-                    let i = model.body_index(name).map_err(|_| ControlError::Config {
-                        field: "estimate".into(),
-                        value: format!("'{name}'"),
-                        expected: format!(
-                            "a body of model '{}' ({})",
-                            model.name(),
-                            model
-                                .joints()
-                                .iter()
-                                .map(|j| j.body.as_str())
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        ),
-                    })?;
-                    if !b.contains(&i) {
-                        b.push(i);
-                    }
-                }
-                b.sort_unstable();
-                b
-            }
+        let body_list = || {
+            model
+                .joints()
+                .iter()
+                .map(|j| j.body.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
         };
-        let columns: Vec<usize> = bodies
-            .iter()
-            .flat_map(|&b| (0..PARAMS_PER_BODY).map(move |k| PARAMS_PER_BODY * b + k))
-            .collect();
+        let all_of = |b: usize| (0..PARAMS_PER_BODY).map(move |k| PARAMS_PER_BODY * b + k);
+        let mut columns: Vec<usize> =
+            match unknowns {
+                Unknowns::LastBody => all_of(n - 1).collect(),
+                Unknowns::AllBodies => (0..n).flat_map(all_of).collect(),
+                Unknowns::Bodies(names) => {
+                    if names.is_empty() {
+                        return Err(ControlError::Config {
+                            field: "estimate".into(),
+                            value: "[]".into(),
+                            expected: "at least one body or parameter name".into(),
+                        });
+                    }
+                    let mut cols = Vec::new();
+                    for name in names {
+                        // "body" (its ten parameters) or "body.param" (one of them).
+                        let (body, param) = match name.split_once('.') {
+                            Some((b, p)) => (b, Some(p)),
+                            None => (name.as_str(), None),
+                        };
+                        let i = model.body_index(body).map_err(|_| ControlError::Config {
+                            field: "estimate".into(),
+                            value: format!("'{name}'"),
+                            expected: format!(
+                                "a body of model '{}' ({}), or body.param",
+                                model.name(),
+                                body_list()
+                            ),
+                        })?;
+                        match param {
+                            None => cols.extend(all_of(i)),
+                            Some(p) => {
+                                let k = PARAMETER_NAMES.iter().position(|x| *x == p).ok_or_else(
+                                    || ControlError::Config {
+                                        field: "estimate".into(),
+                                        value: format!("'{name}'"),
+                                        expected: format!(
+                                            "body.param with param one of {}",
+                                            PARAMETER_NAMES.join(", ")
+                                        ),
+                                    },
+                                )?;
+                                cols.push(PARAMS_PER_BODY * i + k);
+                            }
+                        }
+                    }
+                    cols
+                }
+            };
+        columns.sort_unstable();
+        columns.dedup();
+        let mut bodies: Vec<usize> = columns.iter().map(|c| c / PARAMS_PER_BODY).collect();
+        bodies.dedup();
         let base = BaseParameters::compute(
             model,
             Some(&columns),
@@ -143,16 +169,22 @@ impl Parameterization {
         for &b in &bodies {
             mask[b] = true;
         }
-        let known_nz = pi_known
+        let known_nz: Vec<(usize, f64)> = pi_known
             .iter()
             .enumerate()
             .filter(|(_, p)| **p != 0.0)
             .map(|(c, p)| (c, *p))
             .collect();
+        let known_in_estimated = known_nz
+            .iter()
+            .filter(|(c, _)| mask[c / PARAMS_PER_BODY])
+            .cloned()
+            .collect();
         Ok(Self {
             n,
             mask,
             known_nz,
+            known_in_estimated,
             columns,
             base,
             pi_known,
@@ -203,6 +235,11 @@ impl Parameterization {
     /// parameter on its own.
     pub fn mass_indices(&self) -> &[(usize, Option<usize>)] {
         &self.mass_index
+    }
+    /// Known (a priori, non-zero) entries of the estimated bodies: `(column, value)`. Empty
+    /// when whole bodies are estimated.
+    pub fn known_in_estimated_bodies(&self) -> &[(usize, f64)] {
+        &self.known_in_estimated
     }
     /// The a priori full parameter vector with the unknown columns zeroed.
     pub fn known(&self) -> &[f64] {
