@@ -306,14 +306,14 @@ impl Controller for SlotineLi {
                     c.samples = 0;
                 }
             }
+            let acted = self.cfg.bounds.enforce(&mut self.theta, &self.reset_to);
+            self.bound_actions += acted as u64;
         }
         for i in 0..n {
             tau[i] = self.feedforward[i] - self.cfg.kd[i] * self.s[i];
         }
         self.last_tau.copy_from_slice(tau);
         self.have_tau = true;
-        let acted = self.cfg.bounds.enforce(&mut self.theta, &self.reset_to);
-        self.bound_actions += acted as u64;
         Ok(())
     }
 

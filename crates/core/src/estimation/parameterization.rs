@@ -54,8 +54,6 @@ pub struct Parameterization {
     bodies: Vec<usize>,
     friction: FrictionColumns,
     names: Vec<String>,
-    /// Index in `theta` of each estimated body's mass, when it is an independent column.
-    mass_index: Vec<(usize, Option<usize>)>,
     /// `mask[i]`: body `i` is estimated.
     mask: Vec<bool>,
     /// Non-zero entries of `pi_known`: `(column, value)`.
@@ -158,13 +156,6 @@ impl Parameterization {
         if friction.coulomb {
             names.extend(model.joints().iter().map(|j| format!("{}.coulomb", j.name)));
         }
-        let mass_index = bodies
-            .iter()
-            .map(|&b| {
-                let c = PARAMS_PER_BODY * b;
-                (b, base.independent.iter().position(|&x| x == c))
-            })
-            .collect();
         let mut mask = vec![false; n];
         for &b in &bodies {
             mask[b] = true;
@@ -191,7 +182,6 @@ impl Parameterization {
             bodies,
             friction,
             names,
-            mass_index,
         })
     }
 
@@ -230,11 +220,6 @@ impl Parameterization {
     /// Estimated bodies.
     pub fn bodies(&self) -> &[usize] {
         &self.bodies
-    }
-    /// For each estimated body, the index of its mass in `theta` when the mass is a base
-    /// parameter on its own.
-    pub fn mass_indices(&self) -> &[(usize, Option<usize>)] {
-        &self.mass_index
     }
     /// Known (a priori, non-zero) entries of the estimated bodies: `(column, value)`. Empty
     /// when whole bodies are estimated.

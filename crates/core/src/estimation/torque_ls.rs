@@ -96,10 +96,6 @@ impl TorqueLs {
     pub fn gain(&self) -> &LeastSquares {
         &self.st.ls
     }
-    /// Whether the last [`Estimator::update`] produced a sample (not the first call).
-    pub fn has_sample(&self) -> bool {
-        self.have_prev
-    }
 
     /// Updates the filtered rows only (no least-squares step); composite adaptation uses
     /// this and does its own parameter update. Returns whether a sample was formed.
