@@ -47,8 +47,12 @@ pub struct LsGainConfig {
 pub struct LeastSquares {
     cfg: LsGainConfig,
     gamma: DMatrix<f64>,
-    /// `G = Gamma W^T` (p x m).
+    /// `G = Gamma W^T` (p x m), then `H = G L^-T`.
     g: DMatrix<f64>,
+    /// `W^T` (p x m, column-major).
+    wt: Vec<f64>,
+    /// RMS of the innovation `W theta - y` of the last sample, before its update.
+    innovation: f64,
     /// `S` (m x m), factored in place.
     s: DMatrix<f64>,
     /// `S^-1 e` (m).
@@ -107,6 +111,8 @@ impl LeastSquares {
             cfg,
             gamma: DMatrix::zeros(p, p),
             g: DMatrix::zeros(p, m),
+            wt: vec![0.0; p * m],
+            innovation: 0.0,
             s: DMatrix::zeros(m, m),
             z: vec![0.0; m],
             initial: vec![cfg.initial; p],
@@ -165,8 +171,9 @@ impl LeastSquares {
     /// and the event is counted in [`LeastSquares::restarts`].
     fn guard_definiteness(&mut self) {
         let p = self.gamma.nrows();
+        let g = self.gamma.as_slice();
         let bad = (0..p).any(|i| {
-            let d = self.gamma[(i, i)];
+            let d = g[i * (p + 1)];
             !(d.is_finite() && d > 0.0)
         });
         if bad {
@@ -175,6 +182,11 @@ impl LeastSquares {
             self.skipped = skipped;
             self.restarts = restarts + 1;
         }
+    }
+
+    /// RMS of the innovation `W theta - y` of the last sample (before its update).
+    pub fn innovation(&self) -> f64 {
+        self.innovation
     }
 
     /// Times the gain restarted because round-off broke its definiteness.
@@ -220,7 +232,6 @@ impl LeastSquares {
     /// `h`. Updates `theta` and the gain. Returns `false` (and changes nothing) when the
     /// innovation matrix is not positive definite.
     pub fn update(&mut self, w: &DMatrix<f64>, y: &[f64], h: f64, theta: &mut [f64]) -> bool {
-        let p = self.gamma.nrows();
         let m = self.s.nrows();
         self.lambda = match self.cfg.forgetting {
             Forgetting::None => 0.0,
@@ -233,65 +244,100 @@ impl LeastSquares {
         if m == 1 {
             return self.update_scalar(w, y[0], h, a, theta);
         }
-        // G = Gamma W^T.
-        for r in 0..p {
-            for c in 0..m {
-                let mut s = 0.0;
-                for k in 0..p {
-                    s += self.gamma[(r, k)] * w[(c, k)];
+        self.update_rows(w, y, h, a, theta)
+    }
+
+    /// The `m`-row case on contiguous columns: `W^T` is copied once, then every product is
+    /// an axpy or a dot over a column (the covariance is symmetric: its column `r` is its
+    /// row `r`).
+    fn update_rows(
+        &mut self,
+        w: &DMatrix<f64>,
+        y: &[f64],
+        h: f64,
+        a: f64,
+        theta: &mut [f64],
+    ) -> bool {
+        let p = self.gamma.nrows();
+        let m = self.s.nrows();
+        let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+        // wt = W^T (p x m, column c = row c of W).
+        let ws = w.as_slice();
+        let wrows = w.nrows();
+        for c in 0..m {
+            for k in 0..p {
+                self.wt[k + c * p] = ws[c + k * wrows];
+            }
+        }
+        // G = Gamma W^T, column by column: sum_k Gamma[:, k] wt[k, c].
+        let gamma = self.gamma.as_slice();
+        let g = self.g.as_mut_slice();
+        g.fill(0.0);
+        for c in 0..m {
+            let gc = &mut g[c * p..(c + 1) * p];
+            for k in 0..p {
+                let f = self.wt[k + c * p];
+                if f != 0.0 {
+                    for (x, gk) in gc.iter_mut().zip(&gamma[k * p..(k + 1) * p]) {
+                        *x += gk * f;
+                    }
                 }
-                self.g[(r, c)] = s;
             }
         }
         // S = (a / h) I + W G (lower triangle), innovation z = W theta - y.
         for i in 0..m {
+            let wi = &self.wt[i * p..(i + 1) * p];
             for j in 0..=i {
-                let mut s = if i == j { a / h } else { 0.0 };
-                for k in 0..p {
-                    s += w[(i, k)] * self.g[(k, j)];
-                }
-                self.s[(i, j)] = s;
+                let d = dot(wi, &g[j * p..(j + 1) * p]);
+                self.s[(i, j)] = if i == j { a / h + d } else { d };
             }
-            let mut e = -y[i];
-            for k in 0..p {
-                e += w[(i, k)] * theta[k];
-            }
-            self.z[i] = e;
+            self.z[i] = dot(wi, theta) - y[i];
         }
+        self.innovation = (self.z.iter().map(|e| e * e).sum::<f64>() / m as f64).sqrt();
         if cholesky_in_place(&mut self.s, 1e-300).is_err() {
             self.skipped += 1;
             return false;
         }
         cholesky_solve_in_place(&self.s, &mut self.z);
         // theta -= G S^-1 e.
-        for r in 0..p {
-            let mut s = 0.0;
-            for c in 0..m {
-                s += self.g[(r, c)] * self.z[c];
+        for c in 0..m {
+            let zc = self.z[c];
+            for (t, gc) in theta.iter_mut().zip(&g[c * p..(c + 1) * p]) {
+                *t -= gc * zc;
             }
-            theta[r] -= s;
         }
-        // Gamma = (Gamma - G S^-1 G^T) / a, with S = L L^T: H = L^-1 G^T (stored row-wise
-        // in g), then G S^-1 G^T = H^T H.
-        for r in 0..p {
-            for i in 0..m {
-                let mut s = self.g[(r, i)];
-                for k in 0..i {
-                    s -= self.s[(i, k)] * self.g[(r, k)];
+        // H = G L^-T (columns: forward substitution over columns), so G S^-1 G^T = H H^T.
+        for i in 0..m {
+            for k in 0..i {
+                let l = self.s[(i, k)];
+                let (head, tail) = g.split_at_mut(i * p);
+                for (x, gk) in tail[..p].iter_mut().zip(&head[k * p..(k + 1) * p]) {
+                    *x -= l * gk;
                 }
-                self.g[(r, i)] = s / self.s[(i, i)];
+            }
+            let inv = 1.0 / self.s[(i, i)];
+            for x in &mut g[i * p..(i + 1) * p] {
+                *x *= inv;
             }
         }
+        // Gamma = (Gamma - H H^T) / a on the lower triangle, column by column.
         let inv_a = 1.0 / a;
+        let gamma = self.gamma.as_mut_slice();
         let mut sq = 0.0;
         for c in 0..p {
-            for r in c..p {
-                let mut s = 0.0;
-                for k in 0..m {
-                    s += self.g[(r, k)] * self.g[(c, k)];
+            let col = &mut gamma[c * p..(c + 1) * p];
+            for k in 0..m {
+                let hk = &g[k * p..(k + 1) * p];
+                let hc = hk[c];
+                if hc != 0.0 {
+                    for r in c..p {
+                        col[r] -= hk[r] * hc;
+                    }
                 }
-                let v = (self.gamma[(r, c)] - s) * inv_a;
-                self.gamma[(r, c)] = v;
+            }
+            for r in c..p {
+                let v = col[r] * inv_a;
+                col[r] = v;
                 sq += if r == c { v * v } else { 2.0 * v * v };
             }
         }
@@ -321,11 +367,12 @@ impl LeastSquares {
             g[r] = col.iter().zip(w).map(|(x, y)| x * y).sum();
         }
         let s = a / h + w.iter().zip(g.iter()).map(|(x, y)| x * y).sum::<f64>();
+        let e = w.iter().zip(theta.iter()).map(|(x, y)| x * y).sum::<f64>() - y;
+        self.innovation = e.abs();
         if !(s.is_finite() && s > 0.0) {
             self.skipped += 1;
             return false;
         }
-        let e = w.iter().zip(theta.iter()).map(|(x, y)| x * y).sum::<f64>() - y;
         let f = e / s;
         for r in 0..p {
             theta[r] -= g[r] * f;

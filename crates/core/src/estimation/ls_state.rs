@@ -32,19 +32,10 @@ impl LsState {
 
     /// One sample of rows `w` (the first `y.len()` rows) and targets `y` over a period `h`.
     pub fn step(&mut self, w: &DMatrix<f64>, y: &[f64], h: f64, bounds: &Bounds) {
-        let (m, p) = (y.len(), self.theta.len());
-        let mut s2 = 0.0;
-        for i in 0..m {
-            let mut e = -y[i];
-            for k in 0..p {
-                e += w[(i, k)] * self.theta[k];
-            }
-            s2 += e * e;
-        }
-        self.last_error = (s2 / m as f64).sqrt();
         if self.ls.update(w, y, h, &mut self.theta) {
             self.bound_actions += bounds.enforce(&mut self.theta, &self.reset_to) as u64;
         }
+        self.last_error = self.ls.innovation();
     }
 
     pub fn set_estimate(&mut self, theta: &[f64]) {
