@@ -240,7 +240,7 @@ impl LeastSquares {
                 (rate * (1.0 - self.norm / max_norm)).max(0.0)
             }
         };
-        let a = (-self.lambda * h).exp();
+        let a = exp_neg(self.lambda * h);
         if m == 1 {
             return self.update_scalar(w, y[0], h, a, theta);
         }
@@ -385,6 +385,7 @@ impl LeastSquares {
         }
         let inv_a = 1.0 / a;
         let mut sq = 0.0;
+        let mut min_diag = f64::INFINITY;
         for c in 0..p {
             let gc = g[c];
             let col = &mut gamma[c * p..(c + 1) * p];
@@ -393,10 +394,27 @@ impl LeastSquares {
                 col[r] = v;
                 sq += v * v;
             }
+            min_diag = min_diag.min(col[c]);
         }
         self.norm = sq.sqrt();
-        self.guard_definiteness();
+        // A NaN anywhere reaches sq; min ignores NaN, so both are checked.
+        if !(min_diag > 0.0 && sq.is_finite()) {
+            self.guard_definiteness();
+        }
         true
+    }
+}
+
+/// `exp(-x)` for `x >= 0`: below 1e-2 by its Taylor series to `x^6` (truncation below
+/// `x^7 / 5040 < 2e-18`, under the rounding of the result), else `f64::exp`. The forgetting
+/// pole `exp(-lambda h)` is evaluated every sample with `lambda h` typically ~1e-3.
+#[inline]
+fn exp_neg(x: f64) -> f64 {
+    if (0.0..1e-2).contains(&x) {
+        1.0 - x
+            * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x * (1.0 / 120.0 - x / 720.0)))))
+    } else {
+        (-x).exp()
     }
 }
 
@@ -468,5 +486,18 @@ mod tests {
         }
         assert!(peak <= 10.0, "peak {peak}");
         assert!(ls.norm() > 9.9, "grew to {}", ls.norm());
+    }
+}
+
+#[cfg(test)]
+mod exp_tests {
+    #[test]
+    fn series_matches_exp() {
+        for k in 0..2000 {
+            let x = k as f64 * 1e-5;
+            let (a, b) = (super::exp_neg(x), (-x).exp());
+            assert!((a - b).abs() <= 2.0 * f64::EPSILON * b, "{x}: {a} vs {b}");
+        }
+        assert_eq!(super::exp_neg(0.5), (-0.5f64).exp());
     }
 }
