@@ -620,30 +620,14 @@ fn adaptive_laws_drive_the_thesis_arm_tracking_error_to_the_exact_model_floor() 
         ),
     ];
     for (name, make, prior, acc, dur) in cases {
-        let floor = closed_loop(
-            plant.clone(),
-            &par,
-            make(plant.clone(), false),
-            thesis_trajectory(1.0),
-            dur,
-            acc,
-        );
-        let fixed = closed_loop(
-            plant.clone(),
-            &par,
-            make(prior.clone(), false),
-            thesis_trajectory(1.0),
-            dur,
-            acc,
-        );
-        let run = closed_loop(
-            plant.clone(),
-            &par,
-            make(prior.clone(), true),
-            thesis_trajectory(1.0),
-            dur,
-            acc,
-        );
+        // The law with `model`, adapting or not, on the plant.
+        let with = |model: &Model, adapt: bool| {
+            let ctl = make(model.clone(), adapt);
+            closed_loop(plant.clone(), &par, ctl, thesis_trajectory(1.0), dur, acc)
+        };
+        let floor = with(&plant, false);
+        let fixed = with(&prior, false);
+        let run = with(&prior, true);
         let perr = relative_error(&run.est, &run.truth);
         println!(
             "{name}: RMS e over the last path period: adaptive {:.3e}, exact model {:.3e}, wrong model without adaptation {:.3e}, first period {:.3e}; parameter rel. error {perr:.3e} after {dur} s",

@@ -456,18 +456,7 @@ impl Controller for AdaptiveComputedTorque {
         self.event = None;
     }
 
-    fn view_columns(&self) -> Vec<(String, String)> {
-        estimate_columns(&self.par)
-    }
-    fn view(&self, out: &mut [f64]) {
-        out[..self.theta.len()].copy_from_slice(&self.theta);
-    }
-    fn parameterization(&self) -> Option<&Parameterization> {
-        Some(&self.par)
-    }
-    fn estimate(&self) -> Option<&[f64]> {
-        Some(&self.theta)
-    }
+    estimate_accessors!();
     fn poll_event(&mut self) -> Option<ControllerEvent> {
         self.event.take()
     }
@@ -479,6 +468,26 @@ impl Controller for AdaptiveComputedTorque {
         }
     }
 }
+
+/// The [`Controller`] methods of an adaptive law that only expose its estimate (`self.par`,
+/// `self.theta`): the `hat_*` view columns, the parameterization and the estimate.
+macro_rules! estimate_accessors {
+    () => {
+        fn view_columns(&self) -> Vec<(String, String)> {
+            estimate_columns(&self.par)
+        }
+        fn view(&self, out: &mut [f64]) {
+            out[..self.theta.len()].copy_from_slice(&self.theta);
+        }
+        fn parameterization(&self) -> Option<&Parameterization> {
+            Some(&self.par)
+        }
+        fn estimate(&self) -> Option<&[f64]> {
+            Some(&self.theta)
+        }
+    };
+}
+pub(crate) use estimate_accessors;
 
 /// The `hat_<name>` columns of an estimate, with units guessed from the parameter kind.
 pub(crate) fn estimate_columns(par: &Parameterization) -> Vec<(String, String)> {

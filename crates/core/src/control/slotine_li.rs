@@ -20,7 +20,7 @@
 
 use nalgebra::DMatrix;
 
-use super::adaptive_computed_torque::{check_common, estimate_columns};
+use super::adaptive_computed_torque::{check_common, estimate_accessors, estimate_columns};
 use super::{
     check_gains, ControlError, Controller, ControllerCounters, ControllerEvent, Measurement,
     Reference,
@@ -329,18 +329,7 @@ impl Controller for SlotineLi {
             c.samples = 0;
         }
     }
-    fn view_columns(&self) -> Vec<(String, String)> {
-        estimate_columns(&self.par)
-    }
-    fn view(&self, out: &mut [f64]) {
-        out[..self.theta.len()].copy_from_slice(&self.theta);
-    }
-    fn parameterization(&self) -> Option<&Parameterization> {
-        Some(&self.par)
-    }
-    fn estimate(&self) -> Option<&[f64]> {
-        Some(&self.theta)
-    }
+    estimate_accessors!();
     fn poll_event(&mut self) -> Option<ControllerEvent> {
         None
     }
