@@ -156,6 +156,28 @@ fn with_bounds(mut c: EstimatorConfig, p: usize) -> EstimatorConfig {
     c
 }
 
+/// The energy (exact increments) or torque estimator starting from `prior`.
+fn estimator(
+    kind: &str,
+    cfg: EstimatorConfig,
+    par: &Parameterization,
+    prior: &Model,
+) -> Box<dyn Estimator> {
+    if kind == "energy" {
+        Box::new(
+            EnergyLs::new(
+                cfg,
+                EnergyDiscretisation::Increments,
+                par.clone(),
+                prior.clone(),
+            )
+            .unwrap(),
+        )
+    } else {
+        Box::new(TorqueLs::new(cfg, par.clone(), prior.clone()).unwrap())
+    }
+}
+
 /// Computed torque with the exact model (lambda = 10) and an estimator beside it.
 fn exact_ct_with(plant: &Model, estimator: Box<dyn Estimator>) -> WithEstimator {
     let n = plant.dof();
@@ -790,19 +812,7 @@ fn puma560_unknown_payload_is_identified_and_tracked() {
     );
     for kind in ["energy", "torque"] {
         let cfg = with_bounds(est_config(20.0, 1e3, 0.5, 1e8, 2.5e-4), par.count());
-        let est: Box<dyn Estimator> = if kind == "energy" {
-            Box::new(
-                EnergyLs::new(
-                    cfg,
-                    EnergyDiscretisation::Increments,
-                    par.clone(),
-                    prior.clone(),
-                )
-                .unwrap(),
-            )
-        } else {
-            Box::new(TorqueLs::new(cfg, par.clone(), prior.clone()).unwrap())
-        };
+        let est = estimator(kind, cfg, &par, &prior);
         let (est, truth, _) =
             identify(plant.clone(), &par, est, puma_trajectory(0.5), 60.0, 2.5e-4);
         let err = relative_error(&est, &truth);
@@ -996,19 +1006,7 @@ fn a_subset_of_a_bodys_parameters_is_identified() {
     let prior = wrong_model(&plant);
     for kind in ["energy", "torque"] {
         let cfg = with_bounds(est_config(20.0, 1e4, 0.5, 1e6, 2.5e-4), par.count());
-        let est: Box<dyn Estimator> = if kind == "energy" {
-            Box::new(
-                EnergyLs::new(
-                    cfg,
-                    EnergyDiscretisation::Increments,
-                    par.clone(),
-                    prior.clone(),
-                )
-                .unwrap(),
-            )
-        } else {
-            Box::new(TorqueLs::new(cfg, par.clone(), prior.clone()).unwrap())
-        };
+        let est = estimator(kind, cfg, &par, &prior);
         let (est, truth, _) = identify(
             plant.clone(),
             &par,
