@@ -6,8 +6,9 @@ use std::f64::consts::PI;
 use nalgebra::DMatrix;
 use sacm_core::control::{
     parameter_unit, AccelerationSource, AdaptationSignal, AdaptiveComputedTorque, AdaptiveConfig,
-    CompositeConfig, ComputedTorque, ComputedTorqueConfig, ControlError, Controller, Pd, PdConfig,
-    SlotineLi, SlotineLiConfig, WithEstimator,
+    AdaptiveLaw, CompositeConfig, ComputedTorque, ComputedTorqueConfig, ControlError, Controller,
+    DetectionSignal, DetectorConfig, HandBack, IdentificationPhase, Mode, Pd, PdConfig, SlotineLi,
+    SlotineLiConfig, Supervisor, SupervisorConfig, SwitchCriterion, WithEstimator,
 };
 use sacm_core::dynamics::crba::{crba, CrbaWs};
 use sacm_core::estimation::{
@@ -334,7 +335,193 @@ pub(crate) fn controller(
             }
         }
         ControllerSpec::Adaptive(a) => adaptive(a, plant, period, q0, acceleration_measured)?,
+        ControllerSpec::Supervisor(sv) => supervisor(sv, plant, period, q0, acceleration_measured)?,
     })
+}
+
+/// Moves a field error of `controller.X` to `controller.adaptive.X`.
+fn nested(e: LoadError, ctx: &str) -> LoadError {
+    match e {
+        LoadError::Field {
+            field,
+            value,
+            expected,
+        } => LoadError::Field {
+            field: match field.strip_prefix("controller.") {
+                Some(rest) if !rest.starts_with("estimator") => format!("{ctx}.{rest}"),
+                _ => field,
+            },
+            value,
+            expected,
+        },
+        other => other,
+    }
+}
+
+fn supervisor(
+    sv: &mut SupervisorSpec,
+    plant: &Model,
+    period: f64,
+    q0: &[f64],
+    acceleration_measured: bool,
+) -> Result<Box<dyn Controller>, LoadError> {
+    let n = plant.dof();
+    let w = "controller";
+    let own = own_model(plant, &sv.model, "controller.model")?;
+    // PD mode.
+    let pd_spec = &mut sv.pd;
+    let cfg = PdConfig {
+        kp: pd_spec.kp.clone(),
+        kv: pd_spec.kv.clone(),
+        ki: pd_spec.ki.get_or_insert_with(|| vec![0.0; n]).clone(),
+        integral_limit: pd_spec
+            .integral_limit
+            .get_or_insert_with(|| vec![0.0; n])
+            .clone(),
+        period,
+    };
+    let g = pd_spec.gravity_compensation.then(|| own.clone());
+    let pd = Pd::new(cfg, n, g).map_err(|e| cerr_at(e, "controller.pd"))?;
+    let est = estimator(&mut sv.estimator, &own, period)?;
+    // The adaptive law estimates what the estimator estimates (the hand-over passes the
+    // whole vector), and believes the same a priori model unless it says otherwise.
+    sv.adaptive.estimate = sv.estimator.estimate.clone();
+    sv.adaptive.friction = sv.estimator.friction.clone();
+    if sv.adaptive.model == ControllerModelSpec::default() {
+        sv.adaptive.model = sv.model.clone();
+    }
+    let ad = adaptive_law(&mut sv.adaptive, plant, period, q0, acceleration_measured)
+        .map_err(|e| nested(e, "controller.adaptive"))?;
+    let par = est.parameterization().clone();
+    // Detection.
+    let d = &mut sv.detection;
+    let signal = match d.signal.get_or_insert_with(|| "tracking".into()).as_str() {
+        "tracking" => DetectionSignal::Tracking,
+        "residual" => DetectionSignal::Residual,
+        other => {
+            return Err(field(
+                "controller.detection.signal",
+                format!("'{other}'"),
+                "\"tracking\" or \"residual\"",
+            ))
+        }
+    };
+    let lambda = d
+        .lambda
+        .get_or_insert_with(|| sv.adaptive.lambda.clone())
+        .clone();
+    per_joint("controller.detection.lambda", &lambda, n)?;
+    let lmax = lambda.iter().cloned().fold(0.0, f64::max);
+    let detector = DetectorConfig {
+        window: *d.window.get_or_insert(0.05),
+        factor: *d.factor.get_or_insert(4.0),
+        floor: *d.floor.get_or_insert(match signal {
+            DetectionSignal::Tracking => 1.5e-3 * lmax,
+            DetectionSignal::Residual => 0.0,
+        }),
+        baseline_time: *d.baseline_time.get_or_insert(1.0),
+    };
+    let dwell_adaptive = *d.dwell.get_or_insert(1.0);
+    // Switch back.
+    let b = &mut sv.switch_back;
+    let tol = b.tolerance.get_or_insert(GainSpec::ByUnit(GainByUnit {
+        kg: 0.3,
+        kg_m: 0.1,
+        kg_m2: 0.5,
+        friction: Some(2.0),
+    }));
+    let tolerance = gains(tol, &par, "controller.switch_back.tolerance")?;
+    let disturbance_bound = b
+        .disturbance_bound
+        .get_or_insert_with(|| vec![0.0; n])
+        .clone();
+    per_joint(
+        "controller.switch_back.disturbance_bound",
+        &disturbance_bound,
+        n,
+    )?;
+    let criterion = match b
+        .criterion
+        .get_or_insert_with(|| "ultimate-bound".into())
+        .as_str()
+    {
+        "none" => SwitchCriterion::None,
+        "ultimate-bound" => SwitchCriterion::UltimateBound {
+            servo_tolerance: *b.servo_tolerance.get_or_insert(0.05),
+        },
+        "thesis" => {
+            let (pa0, pb0) = (sv.adaptive.p_a.clone(), sv.adaptive.p_b.clone());
+            let p_a = b
+                .p_a
+                .get_or_insert_with(|| pa0.unwrap_or_else(|| vec![1.0; n]))
+                .clone();
+            let p_b = b
+                .p_b
+                .get_or_insert_with(|| pb0.unwrap_or_else(|| vec![0.01; n]))
+                .clone();
+            SwitchCriterion::Thesis {
+                lambda: sv.adaptive.lambda.clone(),
+                p_a,
+                p_b,
+                vdot_max: *b.vdot_max.get_or_insert(0.0),
+            }
+        }
+        other => {
+            return Err(field(
+                "controller.switch_back.criterion",
+                format!("'{other}'"),
+                "\"ultimate-bound\", \"thesis\" or \"none\"",
+            ))
+        }
+    };
+    let start = match sv.start.as_str() {
+        "pd" => Mode::Pd,
+        "adaptive" => Mode::Adaptive,
+        other => {
+            return Err(field(
+                "controller.start",
+                format!("'{other}'"),
+                "\"pd\" or \"adaptive\"",
+            ))
+        }
+    };
+    let hand_back = match sv.hand_back.as_str() {
+        "estimator" => HandBack::Estimator,
+        "adaptive" => HandBack::Adaptive,
+        other => {
+            return Err(field(
+                "controller.hand_back",
+                format!("'{other}'"),
+                "\"estimator\" or \"adaptive\"",
+            ))
+        }
+    };
+    let cfg = SupervisorConfig {
+        period,
+        lambda,
+        signal,
+        detector,
+        dwell_adaptive,
+        dwell_pd: *b.dwell.get_or_insert(2.0),
+        stationarity_window: *b.window.get_or_insert(1.0),
+        check_period: *b.check_period.get_or_insert(0.01),
+        tolerance,
+        residual_factor: *b.residual_factor.get_or_insert(3.0),
+        hold: *b.hold.get_or_insert(0.1),
+        criterion,
+        disturbance_bound,
+        blend: sv.blend,
+        identification: sv.identification.as_ref().map(|i| IdentificationPhase {
+            duration: i.duration,
+            gain_scale: i.gain_scale,
+        }),
+        start,
+        hand_back,
+    };
+    let _ = w;
+    Ok(Box::new(
+        Supervisor::new(cfg, pd, est, ad, own).map_err(cerr)?,
+    ))
 }
 
 fn adaptive(
@@ -344,6 +531,16 @@ fn adaptive(
     q0: &[f64],
     acceleration_measured: bool,
 ) -> Result<Box<dyn Controller>, LoadError> {
+    Ok(adaptive_law(a, plant, period, q0, acceleration_measured)?)
+}
+
+fn adaptive_law(
+    a: &mut AdaptiveSpec,
+    plant: &Model,
+    period: f64,
+    q0: &[f64],
+    acceleration_measured: bool,
+) -> Result<Box<dyn AdaptiveLaw>, LoadError> {
     let n = plant.dof();
     let w = "controller";
     per_joint("controller.lambda", &a.lambda, n)?;
@@ -358,7 +555,7 @@ fn adaptive(
     let b = bounds(&par, &a.bounds_mode, &a.bounds, w)?;
     let ct_law = |signal: AdaptationSignal,
                   a: &mut AdaptiveSpec|
-     -> Result<Box<dyn Controller>, LoadError> {
+     -> Result<Box<dyn AdaptiveLaw>, LoadError> {
         let acceleration = match a.acceleration.as_str() {
             "measured" => {
                 if !acceleration_measured {

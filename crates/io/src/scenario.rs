@@ -149,6 +149,8 @@ pub enum ControllerSpec {
     },
     /// Adaptive control (Chapter 4 and the proven baselines).
     Adaptive(Box<AdaptiveSpec>),
+    /// The switching supervisor (Chapters 3 and 5): PD + estimator, adaptive law, monitor.
+    Supervisor(Box<SupervisorSpec>),
 }
 
 impl ControllerSpec {
@@ -157,6 +159,7 @@ impl ControllerSpec {
             ControllerSpec::Pd { .. } => "pd",
             ControllerSpec::ComputedTorque { .. } => "computed-torque",
             ControllerSpec::Adaptive(_) => "adaptive",
+            ControllerSpec::Supervisor(_) => "supervisor",
         }
     }
 }
@@ -207,6 +210,118 @@ fn default_weight() -> f64 {
 pub enum EstimateSpec {
     Named(String),
     Bodies(Vec<String>),
+}
+
+/// The PD regulator of the supervisor's PD mode (Eq. 5.23).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PdSpec {
+    pub kp: Vec<f64>,
+    pub kv: Vec<f64>,
+    #[serde(default)]
+    pub ki: Option<Vec<f64>>,
+    #[serde(default)]
+    pub integral_limit: Option<Vec<f64>>,
+    #[serde(default)]
+    pub gravity_compensation: bool,
+}
+
+fn default_start() -> String {
+    "pd".into()
+}
+fn default_blend() -> f64 {
+    0.05
+}
+fn default_hand_back() -> String {
+    "estimator".into()
+}
+
+/// The switching supervisor. Every default is written back when the scenario is resolved.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SupervisorSpec {
+    /// `"pd"` (Section 3.4) or `"adaptive"`.
+    #[serde(default = "default_start")]
+    pub start: String,
+    /// Torque blending window after a switch, s.
+    #[serde(default = "default_blend")]
+    pub blend: f64,
+    /// Which estimate the estimator continues from after adaptive -> PD: `"estimator"`
+    /// (its own) or `"adaptive"`.
+    #[serde(default = "default_hand_back")]
+    pub hand_back: String,
+    /// The a priori model (PD gravity compensation, estimator, adaptive law, criterion).
+    #[serde(default)]
+    pub model: ControllerModelSpec,
+    pub pd: PdSpec,
+    pub estimator: EstimatorSpec,
+    pub adaptive: AdaptiveSpec,
+    #[serde(default)]
+    pub detection: DetectionSpec,
+    #[serde(default)]
+    pub switch_back: SwitchBackSpec,
+    /// Identification phase after PD -> adaptive (Section 6.1.3), when given.
+    #[serde(default)]
+    pub identification: Option<IdentificationSpec>,
+}
+
+/// Abrupt-change detection (adaptive -> PD).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DetectionSpec {
+    /// `"tracking"` (`|edot + Lambda e|`) or `"residual"` (the estimator's prediction error).
+    pub signal: Option<String>,
+    /// Moving-average window, s (default 0.05).
+    pub window: Option<f64>,
+    /// Alarm above `factor` x baseline (default 4)...
+    pub factor: Option<f64>,
+    /// ...and above this floor (default `1.5e-3 max(lambda)` for `"tracking"`, 0 else).
+    pub floor: Option<f64>,
+    /// Baseline time constant, s (default 1).
+    pub baseline_time: Option<f64>,
+    /// Minimum time in adaptive mode before detection is armed, s (default 1).
+    pub dwell: Option<f64>,
+    /// `Lambda` of the tracking residual (default: the adaptive law's `lambda`).
+    pub lambda: Option<Vec<f64>>,
+}
+
+/// Switch back (PD -> adaptive).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SwitchBackSpec {
+    /// `"ultimate-bound"` (sound, default), `"thesis"` (Eq. 5.34 as written) or `"none"`.
+    pub criterion: Option<String>,
+    /// Minimum time in PD mode, s (default 2).
+    pub dwell: Option<f64>,
+    /// Stationarity window, s (default 1).
+    pub window: Option<f64>,
+    /// Largest movement of each parameter over the window (default kg 0.3, kg m 0.1,
+    /// kg m^2 0.5, friction 2 N m or N m s/rad).
+    pub tolerance: Option<GainSpec>,
+    /// Mean prediction error at most this many times its quiet level (default 3; "inf" to
+    /// ignore the residual).
+    pub residual_factor: Option<f64>,
+    /// Check period, s (default 0.01).
+    pub check_period: Option<f64>,
+    /// The conditions must hold this long, s (default 0.1).
+    pub hold: Option<f64>,
+    /// Disturbance torque bound per joint, N m (default 0).
+    pub disturbance_bound: Option<Vec<f64>>,
+    /// Ultimate bound: largest predicted servo error, rad (default 0.05).
+    pub servo_tolerance: Option<f64>,
+    /// Thesis: switch when `Vdot <= vdot_max` (default 0).
+    pub vdot_max: Option<f64>,
+    /// Thesis: `P_A`, `P_B` (default: the adaptive law's, or 1 and 0.01).
+    pub p_a: Option<Vec<f64>>,
+    pub p_b: Option<Vec<f64>>,
+}
+
+/// The identification phase: adaptation gain x `gain_scale` for `duration` s.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct IdentificationSpec {
+    pub duration: f64,
+    pub gain_scale: f64,
 }
 
 /// A gain per estimated parameter: one number for all, a list (in the order of the
@@ -649,7 +764,12 @@ impl Default for OutputSpec {
 }
 
 /// Built-in scenarios: name, one line, TOML text.
-pub const BUILTIN_SCENARIOS: [(&str, &str, &str); 18] = [
+pub const BUILTIN_SCENARIOS: [(&str, &str, &str); 19] = [
+    (
+        "switching-cycle",
+        "the full switching cycle of Figure 3.2: PD -> adaptive, grasp 15 -> 25 kg, back to PD and to adaptive, then a drop",
+        include_str!("../scenarios/switching-cycle.toml"),
+    ),
     (
         "ct-tracking",
         "thesis arm (set 4.79) tracking Eq. 4.80 under computed torque with the exact model",
@@ -743,7 +863,7 @@ pub const BUILTIN_SCENARIOS: [(&str, &str, &str); 18] = [
 ];
 
 /// The default of `sacm run`.
-pub const DEFAULT_SCENARIO: &str = "ct-tracking";
+pub const DEFAULT_SCENARIO: &str = "switching-cycle";
 
 /// Parses scenario TOML (errors carry line and column), then applies `--set key.path=value`
 /// overrides.

@@ -141,6 +141,7 @@ pub struct AdaptiveComputedTorque {
     guard_actions: u64,
     bound_actions: u64,
     event: Option<ControllerEvent>,
+    gain_scale: f64,
 }
 
 impl AdaptiveComputedTorque {
@@ -230,6 +231,7 @@ impl AdaptiveComputedTorque {
             guard_actions: 0,
             bound_actions: 0,
             event: None,
+            gain_scale: 1.0,
             cfg,
             par,
             model,
@@ -416,7 +418,7 @@ impl Controller for AdaptiveComputedTorque {
             self.z[i] = self.ce[i] * (r.q[i] - y.q[i]) + self.ced[i] * (r.qd[i] - y.qd[i]);
         }
         cholesky_solve_in_place(&self.chol, &mut self.z);
-        let ha = self.cfg.period * self.cfg.adapt_every as f64;
+        let ha = self.gain_scale * self.cfg.period * self.cfg.adapt_every as f64;
         let rr = self.par.rigid_count();
         for k in 0..rr {
             let mut s = 0.0;
@@ -509,3 +511,25 @@ pub fn parameter_unit(name: &str) -> &'static str {
 }
 
 use super::ControllerCounters;
+
+impl AdaptiveLaw for AdaptiveComputedTorque {
+    fn theta(&self) -> &[f64] {
+        &self.theta
+    }
+    fn restart_from(&mut self, theta: &[f64]) {
+        self.set_estimate(theta);
+        self.filter_started = false;
+        self.have_model = false;
+    }
+    fn set_gain_scale(&mut self, scale: f64) {
+        self.gain_scale = scale;
+    }
+    fn structure(&self) -> LawStructure<'_> {
+        LawStructure::ComputedTorque {
+            lambda: &self.cfg.lambda,
+            gamma: &self.cfg.gamma,
+        }
+    }
+}
+
+use super::{AdaptiveLaw, LawStructure};

@@ -5,17 +5,29 @@
 //! inside [`Controller::step`].
 
 mod adaptive_computed_torque;
+mod adaptive_law;
+mod change_detector;
 mod computed_torque;
 mod pd;
 mod slotine_li;
+mod supervisor;
+mod switch_criterion;
 mod with_estimator;
 
 pub use adaptive_computed_torque::{
     parameter_unit, AccelerationSource, AdaptationSignal, AdaptiveComputedTorque, AdaptiveConfig,
 };
+pub use adaptive_law::{AdaptiveLaw, LawStructure};
+pub use change_detector::{ChangeDetector, DetectorConfig};
 pub use computed_torque::{ComputedTorque, ComputedTorqueConfig};
 pub use pd::{Pd, PdConfig};
 pub use slotine_li::{CompositeConfig, SlotineLi, SlotineLiConfig};
+pub use supervisor::{
+    DetectionSignal, HandBack, IdentificationPhase, Mode, Supervisor, SupervisorConfig,
+};
+pub use switch_criterion::{
+    evaluate as evaluate_criterion, CriterionInput, CriterionValue, CriterionWs, SwitchCriterion,
+};
 pub use with_estimator::WithEstimator;
 
 use thiserror::Error;

@@ -74,6 +74,39 @@ impl Pd {
     pub fn set_integral(&mut self, z: &[f64]) {
         self.z.copy_from_slice(z);
     }
+    /// Bumpless transfer: sets the integral so that this regulator's torque at `(y, r)`
+    /// equals `tau` (`z_i = (tau_i - Kp e_i - Kv edot_i - g_i) / Ki_i`, within the
+    /// anti-windup limit; joints without integral action are left alone). Returns the
+    /// largest remaining torque difference, N m (0 when the transfer is exact).
+    pub fn match_torque(
+        &mut self,
+        y: &Measurement,
+        r: &Reference,
+        tau: &[f64],
+    ) -> Result<f64, ControlError> {
+        if let Some((m, ws)) = &mut self.model {
+            gravity_torque(m, ws, y.q, &mut self.g)?;
+        }
+        let mut gap = 0.0f64;
+        for i in 0..tau.len() {
+            let e = r.q[i] - y.q[i];
+            let ed = r.qd[i] - y.qd[i];
+            let ki = self.cfg.ki[i];
+            let rest = tau[i] - self.cfg.kp[i] * e - self.cfg.kv[i] * ed - self.g[i];
+            if ki > 0.0 {
+                let zmax = self.cfg.integral_limit[i] / ki;
+                // The step integrates once more before it applies z: pre-compensate.
+                self.z[i] = (rest / ki - e * self.cfg.period).clamp(-zmax, zmax);
+                gap = gap.max((rest - ki * (self.z[i] + e * self.cfg.period)).abs());
+            } else {
+                gap = gap.max(rest.abs());
+            }
+        }
+        Ok(gap)
+    }
+    pub fn config(&self) -> &PdConfig {
+        &self.cfg
+    }
 }
 
 impl Controller for Pd {

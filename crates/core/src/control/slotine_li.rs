@@ -22,8 +22,8 @@ use nalgebra::DMatrix;
 
 use super::adaptive_computed_torque::{check_common, estimate_accessors, estimate_columns};
 use super::{
-    check_gains, ControlError, Controller, ControllerCounters, ControllerEvent, Measurement,
-    Reference,
+    check_gains, AdaptiveLaw, ControlError, Controller, ControllerCounters, ControllerEvent,
+    LawStructure, Measurement, Reference,
 };
 use crate::dynamics::slotine_li_regressor::{slotine_li_regressor, SlotineLiWs};
 use crate::estimation::{
@@ -90,6 +90,7 @@ pub struct SlotineLi {
     have_tau: bool,
     step_count: u64,
     bound_actions: u64,
+    gain_scale: f64,
 }
 
 impl SlotineLi {
@@ -155,6 +156,7 @@ impl SlotineLi {
             have_tau: false,
             step_count: 0,
             bound_actions: 0,
+            gain_scale: 1.0,
             cfg,
             par,
             model,
@@ -270,7 +272,7 @@ impl Controller for SlotineLi {
             match &mut self.composite {
                 None => {
                     for k in 0..p {
-                        self.theta[k] -= ha * self.cfg.gamma[k] * self.ys[k];
+                        self.theta[k] -= self.gain_scale * ha * self.cfg.gamma[k] * self.ys[k];
                     }
                 }
                 Some(c) => {
@@ -281,7 +283,7 @@ impl Controller for SlotineLi {
                         for k in 0..p {
                             acc += pm[(r, k)] * self.ys[k];
                         }
-                        self.theta[r] -= ha * acc;
+                        self.theta[r] -= self.gain_scale * ha * acc;
                     }
                     // Prediction term: the filtered torque rows of the period that ended,
                     // with the mean torque applied over it.
@@ -337,6 +339,32 @@ impl Controller for SlotineLi {
         ControllerCounters {
             bound_actions: self.bound_actions,
             ..Default::default()
+        }
+    }
+}
+
+impl AdaptiveLaw for SlotineLi {
+    fn theta(&self) -> &[f64] {
+        &self.theta
+    }
+    fn restart_from(&mut self, theta: &[f64]) {
+        self.set_estimate(theta);
+        self.have_tau = false;
+        if let Some(c) = &mut self.composite {
+            c.est.restart();
+            c.ls.restart();
+            c.impulse.fill(0.0);
+            c.samples = 0;
+        }
+    }
+    fn set_gain_scale(&mut self, scale: f64) {
+        self.gain_scale = scale;
+    }
+    fn structure(&self) -> LawStructure<'_> {
+        LawStructure::Sliding {
+            lambda: &self.cfg.lambda,
+            kd: &self.cfg.kd,
+            gamma: &self.cfg.gamma,
         }
     }
 }

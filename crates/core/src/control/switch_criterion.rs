@@ -1,0 +1,265 @@
+//! When is it safe to hand the arm back from the PD regulator to the adaptive law?
+//!
+//! Notation: `e = q_d - q`, `theta_tilde` the parameter mismatch the adaptive law will start
+//! with (estimated by the supervisor from how much the estimate still moves), `D` the bound
+//! on the disturbance torque per joint (a design assumption), `H_hat` the inertia matrix of
+//! the estimated model at the current configuration and `K` the torque regressor of the
+//! estimated parameters at the current state.
+//!
+//! - [`SwitchCriterion::Thesis`]: Eq. 5.34 as written,
+//!   `Vdot = alpha^T gamma alpha + beta^T gamma beta + v^T gamma v + 2 f^T gamma v` with
+//!   `alpha = A x`, `beta = B H_hat^-1 K theta_tilde`, `v = B H_hat^-1 D_tilde`
+//!   (`D_tilde = D sign(qd)`, the disturbance opposing the motion), `f = alpha + beta + v`,
+//!   `gamma = A^T P + P A`, `P = diag(P_A, P_B)`, `A = [[0, I], [-Lambda^2, -2 Lambda]]`; it
+//!   holds when `Vdot <= vdot_max`. Per joint `gamma_i = [[0, c_i], [c_i, -4 lambda_i p_Bi]]`
+//!   with `c_i = p_Ai - lambda_i^2 p_Bi`: indefinite unless `p_A = lambda^2 p_B`, so the sign
+//!   of `alpha^T gamma alpha` says nothing about stability (see docs/SUPERVISOR.md).
+//! - [`SwitchCriterion::UltimateBound`]: a bound on the servo error after the switch, from
+//!   the error dynamics of the law that will run ([`LawStructure`]), with the estimate held
+//!   at the hand-over value so that the mismatch acts as the bounded torque
+//!   `|K theta_tilde|` added to `D` (per joint, `d_i = D_i + sum_k |K_ik theta_tilde_k|`);
+//!   it holds when every joint's bound is within `servo_tolerance`. For the Slotine-Li family,
+//!   `H sdot + C s + K_D s = d`, and `V_s = 1/2 s^T H s` has
+//!   `Vdot_s = -s^T K_D s + s^T d <= -|s|_KD^2 + |s|_KD |d|_KD^-1` (`Hdot - 2C` skew), so
+//!   `V_s` decreases outside `s^T K_D s <= d^T K_D^-1 d` and
+//!   `V_s(t) <= V* = max(V_s(0), 1/2 mu d^T K_D^-1 d)` with
+//!   `mu >= lambda_max(K_D^-1/2 H K_D^-1/2)` (Gershgorin), hence
+//!   `|s_i(t)| <= S_i = sqrt(2 V* (H^-1)_ii)` and, since `edot_i = -lambda_i e_i + s_i`,
+//!   `|e_i(t)| <= max(|e_i(0)|, S_i / lambda_i)`. For the computed-torque family each joint is a
+//!   critically damped second-order system driven by `w = H_hat^-1 d`, whose impulse
+//!   response `t exp(-lambda t)` has L1 norm `1 / lambda^2`:
+//!   `|e_i(t)| <= |e_i(0)| + |edot_i(0) + lambda_i e_i(0)| / (e lambda_i) + |w_i|_max / lambda_i^2`.
+//!   Adaptation (when the bound on `D` holds, `V` of the law does not increase) moves the
+//!   estimate towards the truth; the held-estimate bound is the one the supervisor can
+//!   evaluate before the switch. `K` is taken at the current state.
+//!
+//! Evaluation allocates nothing (workspace [`CriterionWs`]).
+
+use nalgebra::DMatrix;
+
+use super::LawStructure;
+use crate::linalg::cholesky_solve_in_place;
+
+/// The switch-back robustness test.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SwitchCriterion {
+    /// No robustness test (convergence of the estimator alone decides).
+    None,
+    /// Eq. 5.34 as written (see the module doc).
+    Thesis {
+        lambda: Vec<f64>,
+        p_a: Vec<f64>,
+        p_b: Vec<f64>,
+        /// The "reasonable negative value" of `Vdot` below which the switch is allowed.
+        vdot_max: f64,
+    },
+    /// The servo-error bound of the law that will run (see the module doc).
+    UltimateBound {
+        /// Largest predicted servo error allowed, rad (or m for prismatic joints).
+        servo_tolerance: f64,
+    },
+}
+
+impl SwitchCriterion {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Thesis { .. } => "thesis-5.34",
+            Self::UltimateBound { .. } => "ultimate-bound",
+        }
+    }
+}
+
+/// The state the criterion is evaluated at.
+pub struct CriterionInput<'a> {
+    pub e: &'a [f64],
+    pub ed: &'a [f64],
+    pub qd: &'a [f64],
+    /// `H_hat` and its Cholesky factor.
+    pub h_hat: &'a DMatrix<f64>,
+    pub chol: &'a DMatrix<f64>,
+    /// Torque regressor of the estimated parameters, `n x p`.
+    pub k: &'a DMatrix<f64>,
+    /// Estimated mismatch `theta_tilde` (signed), `p` entries.
+    pub mismatch: &'a [f64],
+    /// Disturbance bound per joint, N m.
+    pub disturbance: &'a [f64],
+}
+
+/// Preallocated scratch of [`evaluate`].
+#[derive(Clone, Debug)]
+pub struct CriterionWs {
+    hinv: DMatrix<f64>,
+    col: Vec<f64>,
+    a: Vec<f64>,
+    b: Vec<f64>,
+}
+
+impl CriterionWs {
+    pub fn new(n: usize) -> Self {
+        Self {
+            hinv: DMatrix::zeros(n, n),
+            col: vec![0.0; n],
+            a: vec![0.0; n],
+            b: vec![0.0; n],
+        }
+    }
+}
+
+/// The criterion's value and whether it allows the switch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CriterionValue {
+    /// `Vdot` (thesis) or the largest predicted servo error (ultimate bound).
+    pub value: f64,
+    pub limit: f64,
+    pub holds: bool,
+}
+
+fn inverse(chol: &DMatrix<f64>, ws: &mut CriterionWs) {
+    let n = chol.nrows();
+    for j in 0..n {
+        ws.col.fill(0.0);
+        ws.col[j] = 1.0;
+        cholesky_solve_in_place(chol, &mut ws.col);
+        for i in 0..n {
+            ws.hinv[(i, j)] = ws.col[i];
+        }
+    }
+}
+
+/// `out = H_hat^-1 v`.
+fn hinv_times(hinv: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
+    let n = v.len();
+    for i in 0..n {
+        let mut s = 0.0;
+        for j in 0..n {
+            s += hinv[(i, j)] * v[j];
+        }
+        out[i] = s;
+    }
+}
+
+/// Evaluates `criterion` for the law `law` at `x`.
+pub fn evaluate(
+    criterion: &SwitchCriterion,
+    law: LawStructure,
+    x: &CriterionInput,
+    ws: &mut CriterionWs,
+) -> CriterionValue {
+    let n = x.e.len();
+    let p = x.mismatch.len();
+    match criterion {
+        SwitchCriterion::None => CriterionValue {
+            value: 0.0,
+            limit: 0.0,
+            holds: true,
+        },
+        SwitchCriterion::Thesis {
+            lambda,
+            p_a,
+            p_b,
+            vdot_max,
+        } => {
+            inverse(x.chol, ws);
+            // w_beta = H^-1 K theta_tilde into ws.b; w_v = H^-1 D_tilde into ws.col.
+            for i in 0..n {
+                let mut s = 0.0;
+                for k in 0..p {
+                    s += x.k[(i, k)] * x.mismatch[k];
+                }
+                ws.a[i] = s;
+            }
+            hinv_times(&ws.hinv, &ws.a, &mut ws.b);
+            for i in 0..n {
+                ws.a[i] = x.disturbance[i] * crate::estimation::sign(x.qd[i]);
+            }
+            hinv_times(&ws.hinv, &ws.a, &mut ws.col);
+            let mut vdot = 0.0;
+            for i in 0..n {
+                let l = lambda[i];
+                let (kp, kv) = (l * l, 2.0 * l);
+                let c = p_a[i] - kp * p_b[i];
+                let d = -2.0 * kv * p_b[i];
+                // (x1, x2)^T gamma_i (y1, y2)
+                let form =
+                    |x: (f64, f64), y: (f64, f64)| c * (x.0 * y.1 + x.1 * y.0) + d * x.1 * y.1;
+                let al = (x.ed[i], -kp * x.e[i] - kv * x.ed[i]);
+                let be = (0.0, ws.b[i]);
+                let v = (0.0, ws.col[i]);
+                let f = (al.0 + be.0 + v.0, al.1 + be.1 + v.1);
+                vdot += form(al, al) + form(be, be) + form(v, v) + 2.0 * form(f, v);
+            }
+            CriterionValue {
+                value: vdot,
+                limit: *vdot_max,
+                holds: vdot <= *vdot_max,
+            }
+        }
+        SwitchCriterion::UltimateBound { servo_tolerance } => {
+            inverse(x.chol, ws);
+            let bound = match law {
+                LawStructure::Sliding { lambda, kd, .. } => {
+                    // s = edot + Lambda e (its sign does not matter here).
+                    let mut shs = 0.0;
+                    for i in 0..n {
+                        ws.a[i] = x.ed[i] + lambda[i] * x.e[i];
+                    }
+                    for i in 0..n {
+                        for j in 0..n {
+                            shs += ws.a[i] * x.h_hat[(i, j)] * ws.a[j];
+                        }
+                    }
+                    // The mismatch acts as the torque K theta_tilde, added to the bound D.
+                    for i in 0..n {
+                        let mut d = x.disturbance[i];
+                        for k in 0..p {
+                            d += (x.k[(i, k)] * x.mismatch[k]).abs();
+                        }
+                        ws.b[i] = d;
+                    }
+                    // K_D-weighted: s^T d <= |s|_KD |d|_KD^-1, so V_s decreases outside
+                    // s^T K_D s <= d^T K_D^-1 d, where 1/2 s^T H s <= 1/2 mu d^T K_D^-1 d with
+                    // mu >= lambda_max(K_D^-1/2 H K_D^-1/2) (Gershgorin).
+                    let dkd: f64 = (0..n).map(|i| ws.b[i] * ws.b[i] / kd[i]).sum();
+                    let mu = (0..n)
+                        .map(|i| {
+                            (0..n)
+                                .map(|j| x.h_hat[(i, j)].abs() / (kd[i] * kd[j]).sqrt())
+                                .sum::<f64>()
+                        })
+                        .fold(0.0, f64::max);
+                    let vstar = (0.5 * shs).max(0.5 * mu * dkd);
+                    (0..n)
+                        .map(|i| {
+                            let s_i = (2.0 * vstar * ws.hinv[(i, i)]).sqrt();
+                            x.e[i].abs().max(s_i / lambda[i])
+                        })
+                        .fold(0.0, f64::max)
+                }
+                LawStructure::ComputedTorque { lambda, .. } => {
+                    for i in 0..n {
+                        let mut s = x.disturbance[i];
+                        for k in 0..p {
+                            s += (x.k[(i, k)] * x.mismatch[k]).abs();
+                        }
+                        ws.a[i] = s;
+                    }
+                    (0..n)
+                        .map(|i| {
+                            let w: f64 = (0..n).map(|j| ws.hinv[(i, j)].abs() * ws.a[j]).sum();
+                            let l = lambda[i];
+                            x.e[i].abs()
+                                + (x.ed[i] + l * x.e[i]).abs() / (std::f64::consts::E * l)
+                                + w / (l * l)
+                        })
+                        .fold(0.0, f64::max)
+                }
+            };
+            CriterionValue {
+                value: bound,
+                limit: *servo_tolerance,
+                holds: bound <= *servo_tolerance,
+            }
+        }
+    }
+}
