@@ -89,6 +89,17 @@ pub fn summary_json(s: &Scenario, out: &RunOutput, m: &Summary) -> Value {
             "steady_error_mean": i.steady_error_mean,
             "steady_error_spread": i.steady_error_spread,
         })).collect::<Vec<_>>(),
+        "switching": m.switching.as_ref().map(|s| json!({
+            "to_pd": s.to_pd, "to_adaptive": s.to_adaptive,
+            "false_alarms": s.false_alarms,
+            "first_adaptive_at_s": s.first_adaptive_at,
+            "time_in_pd_s": s.time_in_pd,
+            "changes": s.changes.iter().map(|c| json!({
+                "t": c.t, "kind": c.kind,
+                "detection_delay_s": c.detection_delay,
+                "back_to_adaptive_after_s": c.back_to_adaptive_after,
+            })).collect::<Vec<_>>(),
+        })),
         "controller_counters": {
             "guard_actions": out.counters.guard_actions,
             "bound_actions": out.counters.bound_actions,
@@ -225,6 +236,28 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
             i.steady_error_mean,
             i.steady_error_spread
         );
+    }
+    if let Some(sw) = &summary.switching {
+        println!(
+            "supervisor: {} switches to PD, {} to adaptive (first at {}), {} false alarms, {:.2} s in PD",
+            sw.to_pd,
+            sw.to_adaptive,
+            sw.first_adaptive_at
+                .map_or("never".to_string(), |t| format!("{t:.3} s")),
+            sw.false_alarms,
+            sw.time_in_pd
+        );
+        for c in &sw.changes {
+            println!(
+                "  {} at {} s: detected {}, back to adaptive {}",
+                c.kind,
+                c.t,
+                c.detection_delay
+                    .map_or("never".to_string(), |d| format!("after {:.0} ms", 1e3 * d)),
+                c.back_to_adaptive_after
+                    .map_or("never".to_string(), |d| format!("after {d:.3} s"))
+            );
+        }
     }
     if out.stop.is_horizon() {
         Ok(0)

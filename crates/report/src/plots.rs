@@ -347,7 +347,37 @@ fn figures(tape: &Tape, t: &[f64], t_range: (f64, f64), title: &str) -> Vec<Figu
         title: with_title("parameter estimates"),
         panels: est_panels,
     };
-    [tracking, errors, tip, torques, estimates]
+    // The supervisor's mode timeline and its monitor (columns mode, detect_*).
+    let mut mode_panels: Vec<Panel> = Vec::new();
+    if let Some(m) = series("mode", "mode (0 PD, 1 adaptive)".into(), MEASURED, false) {
+        let mut v = vec![m];
+        v.extend(series("blend", "blend weight".into(), DESIRED, true));
+        mode_panels.push(Panel {
+            caption: "mode".into(),
+            y_desc: "mode [0 PD, 1 adaptive]".into(),
+            series: v,
+        });
+        let d: Vec<Series> = [
+            series("detect_signal", "monitor residual".into(), MEASURED, false),
+            series("detect_threshold", "alarm threshold".into(), DESIRED, true),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        if !d.is_empty() {
+            mode_panels.push(Panel {
+                caption: "change detector".into(),
+                y_desc: "|edot + lambda e| [rad/s]".into(),
+                series: d,
+            });
+        }
+    }
+    let modes = Figure {
+        stem: "mode_timeline",
+        title: with_title("supervisor mode"),
+        panels: mode_panels,
+    };
+    [tracking, errors, tip, torques, estimates, modes]
         .into_iter()
         .filter(|f| !f.panels.is_empty())
         .collect()

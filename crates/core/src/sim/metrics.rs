@@ -95,6 +95,88 @@ pub struct Summary {
     pub saturation_time: Vec<f64>,
     pub events: Vec<EventMetrics>,
     pub identification: Vec<IdentificationMetrics>,
+    /// Mode switches of a supervisor (`None` for other controllers).
+    pub switching: Option<SwitchingMetrics>,
+}
+
+/// A plant change and what the supervisor did about it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChangeResponse {
+    pub t: f64,
+    pub kind: String,
+    /// From the change to the switch to PD (`None`: not detected before the next change).
+    pub detection_delay: Option<f64>,
+    /// From the change to the return to adaptive mode (`None`: not back before the next
+    /// change or the end).
+    pub back_to_adaptive_after: Option<f64>,
+}
+
+/// Supervisor switches. A switch to PD *detects* the latest plant change before it if no
+/// switch to adaptive happened between the two (the first such switch per change); every
+/// other switch to PD is a false alarm.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SwitchingMetrics {
+    pub to_pd: usize,
+    pub to_adaptive: usize,
+    pub false_alarms: usize,
+    /// Time of the first switch to adaptive (the end of the initial PD phase).
+    pub first_adaptive_at: Option<f64>,
+    pub time_in_pd: f64,
+    pub changes: Vec<ChangeResponse>,
+}
+
+fn switching(tape: &Tape, events: &[EventRecord], period: f64) -> Option<SwitchingMetrics> {
+    let mode = tape.column("mode")?;
+    let time_in_pd = mode.iter().filter(|m| **m == 0.0).count() as f64 * period;
+    let sw: Vec<(f64, bool)> = events
+        .iter()
+        .filter(|e| e.kind == "controller:switch")
+        .map(|e| (e.t, e.detail.contains("to=pd")))
+        .collect();
+    let changes: Vec<&EventRecord> = events
+        .iter()
+        .filter(|e| e.kind != "stop" && !e.kind.starts_with("controller:"))
+        .collect();
+    let mut responses: Vec<ChangeResponse> = changes
+        .iter()
+        .map(|c| ChangeResponse {
+            t: c.t,
+            kind: c.kind.clone(),
+            detection_delay: None,
+            back_to_adaptive_after: None,
+        })
+        .collect();
+    let mut false_alarms = 0;
+    for &(ts, _) in sw.iter().filter(|s| s.1) {
+        // The latest change at or before the switch, with no return to adaptive in between.
+        let k = changes.iter().rposition(|c| c.t <= ts);
+        let detected = k.filter(|&k| {
+            !sw.iter()
+                .any(|&(ta, pd)| !pd && ta > changes[k].t && ta < ts)
+                && responses[k].detection_delay.is_none()
+        });
+        match detected {
+            Some(k) => responses[k].detection_delay = Some(ts - changes[k].t),
+            None => false_alarms += 1,
+        }
+    }
+    for (k, r) in responses.iter_mut().enumerate() {
+        if let Some(d) = r.detection_delay {
+            let t_next = changes.get(k + 1).map_or(f64::INFINITY, |c| c.t);
+            r.back_to_adaptive_after = sw
+                .iter()
+                .find(|&&(ta, pd)| !pd && ta > r.t + d && ta < t_next)
+                .map(|&(ta, _)| ta - r.t);
+        }
+    }
+    Some(SwitchingMetrics {
+        to_pd: sw.iter().filter(|s| s.1).count(),
+        to_adaptive: sw.iter().filter(|s| !s.1).count(),
+        false_alarms,
+        first_adaptive_at: sw.iter().find(|s| !s.1).map(|s| s.0),
+        time_in_pd,
+        changes: responses,
+    })
 }
 
 fn rms(x: &[f64]) -> f64 {
@@ -205,6 +287,7 @@ pub fn summarize(
         saturation_time: saturated_steps.iter().map(|&s| s as f64 * period).collect(),
         events: ems,
         identification: identification(tape, t, steady, cfg),
+        switching: switching(tape, events, period),
     }
 }
 
