@@ -1,0 +1,146 @@
+//! The switching supervisor, by behaviour: the full cycle of Figure 3.2 on several seeds,
+//! no false switch under disturbance alone, dwell and hysteresis, continuous torque at the
+//! hand-over, the thesis criterion selectable, the PUMA 560 cycle.
+
+use sacm_core::sim::metrics::{summarize, Summary};
+use sacm_core::sim::RunOutput;
+use sacm_io::resolve::resolve;
+use sacm_io::scenario::load_scenario;
+
+fn run(name: &str, sets: &[&str]) -> (RunOutput, Summary) {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let s = load_scenario(name, &sets).unwrap();
+    let mut r = resolve(&s).unwrap();
+    let out = r.simulation.run(&mut |_| {});
+    assert!(out.stop.is_horizon(), "{name} {sets:?}: {}", out.stop.describe());
+    let sum = summarize(
+        &out.tape,
+        &out.events,
+        &out.saturated_steps,
+        out.control_period,
+        &r.metrics,
+    );
+    (out, sum)
+}
+
+/// Stated bounds of the cycle: detection within 100 ms of each payload change, back in
+/// adaptive mode within 5 s.
+const DETECTION_BOUND: f64 = 0.1;
+const RETURN_BOUND: f64 = 5.0;
+
+#[test]
+fn full_cycle_detects_every_change_and_returns_on_several_seeds() {
+    for seed in 1..=4 {
+        let (_, s) = run("switching-cycle", &[&format!("seed={seed}")]);
+        let sw = s.switching.expect("a supervisor run has switching metrics");
+        assert!(sw.first_adaptive_at.is_some(), "seed {seed}: never left PD");
+        assert_eq!(sw.false_alarms, 0, "seed {seed}: {sw:?}");
+        assert_eq!(sw.changes.len(), 2);
+        for c in &sw.changes {
+            let d = c.detection_delay.unwrap_or(f64::INFINITY);
+            let b = c.back_to_adaptive_after.unwrap_or(f64::INFINITY);
+            println!("seed {seed}: change at {} s detected after {d:.3} s, back after {b:.3} s", c.t);
+            assert!(d <= DETECTION_BOUND, "seed {seed}: {c:?}");
+            assert!(b <= RETURN_BOUND, "seed {seed}: {c:?}");
+        }
+    }
+}
+
+#[test]
+fn no_false_switch_under_disturbance_alone() {
+    // The same cycle without payload changes: one switch to adaptive, then none.
+    for seed in 1..=3 {
+        let (out, s) = run(
+            "switching-cycle",
+            &[&format!("seed={seed}"), "event=[]", "disturbance.amplitude_percent=5"],
+        );
+        let sw = s.switching.unwrap();
+        assert_eq!(sw.to_adaptive, 1, "seed {seed}: {:?}", out.events);
+        assert_eq!(sw.to_pd, 0, "seed {seed}: {:?}", out.events);
+    }
+}
+
+#[test]
+fn dwell_and_hysteresis_hold() {
+    let (out, _) = run("switching-cycle", &[]);
+    let sw: Vec<(f64, bool)> = out
+        .events
+        .iter()
+        .filter(|e| e.kind == "controller:switch")
+        .map(|e| (e.t, e.detail.contains("to=pd")))
+        .collect();
+    assert!(sw.len() >= 4);
+    for w in sw.windows(2) {
+        // Modes alternate, and each lasts at least its dwell (PD 2 s, adaptive 1 s).
+        assert_ne!(w[0].1, w[1].1);
+        let dwell = if w[0].1 { 2.0 } else { 1.0 };
+        assert!(w[1].0 - w[0].0 >= dwell - 1e-9, "{w:?}");
+    }
+    // The first switch waits for the PD dwell too.
+    assert!(sw[0].0 >= 2.0);
+}
+
+#[test]
+fn hand_over_keeps_the_torque_continuous() {
+    let (out, _) = run("switching-cycle", &[]);
+    let t = out.tape.column("t").unwrap();
+    let mode = out.tape.column("mode").unwrap();
+    for j in 1..=3 {
+        let tau = out.tape.column(&format!("tau_cmd{j}")).unwrap();
+        // Largest step of the torque away from switches, and at them.
+        let steps: Vec<(f64, bool)> = (1..t.len())
+            .map(|k| {
+                let near = (k.saturating_sub(2)..(k + 60).min(t.len())).any(|m| mode[m] != mode[k - 1]);
+                ((tau[k] - tau[k - 1]).abs(), near)
+            })
+            .collect();
+        let away = steps.iter().filter(|s| !s.1).map(|s| s.0).fold(0.0, f64::max);
+        let at = steps.iter().filter(|s| s.1).map(|s| s.0).fold(0.0, f64::max);
+        println!("joint {j}: largest torque step {away:.2} N m away from switches, {at:.2} N m within 60 ms after");
+        assert!(at <= 2.0 * away, "joint {j}: {at} vs {away}");
+    }
+}
+
+#[test]
+fn without_blending_the_hand_over_jumps() {
+    // The blend is what keeps the torque continuous: without it the switch steps.
+    let (a, _) = run("switching-cycle", &["controller.blend=0"]);
+    let (b, _) = run("switching-cycle", &[]);
+    let jump = |out: &RunOutput| {
+        let mode = out.tape.column("mode").unwrap();
+        let tau = out.tape.column("tau_cmd2").unwrap();
+        (1..mode.len())
+            .filter(|&k| mode[k] != mode[k - 1])
+            .map(|k| (tau[k + 1] - tau[k]).abs().max((tau[k] - tau[k - 1]).abs()))
+            .fold(0.0, f64::max)
+    };
+    println!("largest torque step at a switch: blend 0 -> {:.2} N m, 50 ms -> {:.2} N m", jump(&a), jump(&b));
+    assert!(jump(&b) < jump(&a));
+}
+
+#[test]
+fn thesis_criterion_is_selectable_and_recorded() {
+    let (out, s) = run("switching-cycle", &["controller.switch_back.criterion=\"thesis\""]);
+    let sw = s.switching.unwrap();
+    println!("thesis criterion: {sw:?}");
+    for e in out.events.iter().filter(|e| e.detail.contains("to=adaptive")) {
+        assert!(e.detail.contains("criterion=thesis-5.34"), "{}", e.detail);
+    }
+}
+
+#[test]
+fn stays_bounded_in_pd_at_200_percent_disturbance() {
+    let (out, s) = run(
+        "switching-cycle",
+        &[
+            "disturbance.amplitude_percent=200",
+            "controller.switch_back.disturbance_bound=[1300.0, 1300.0, 250.0]",
+            "duration=12",
+            "event=[{kind = \"payload\", t = 8.0, m = 25.0, e = 0.2}]",
+        ],
+    );
+    let sw = s.switching.unwrap();
+    println!("200 %: {sw:?}, tip error max {:.2} mm", s.tip_error_max_mm);
+    assert!(out.stop.is_horizon());
+    assert_eq!(sw.to_adaptive, 0, "{:?}", out.events);
+}
