@@ -4,6 +4,7 @@
 mod bench;
 mod dynamics_cmd;
 mod model_cmd;
+mod reproduce;
 mod run_cmd;
 
 use clap::{Parser, Subcommand};
@@ -24,6 +25,9 @@ enum Command {
     /// Run a scenario (a .toml file or a built-in name; default: the built-in default) and
     /// write its results to a directory.
     Run(run_cmd::RunArgs),
+    /// Run every experiment of Sections 4.6 and 5.7 and the switching cycle, faithful and
+    /// default, and write reproduction.json and REPRODUCTION.md.
+    Reproduce(reproduce::ReproduceArgs),
     /// Name the built-in scenarios.
     List,
     /// Inspect models (built-in names, .urdf files, DH .toml files).
@@ -68,6 +72,7 @@ fn main() {
             Ok(code) => std::process::exit(code),
             Err(e) => Err(e),
         },
+        Command::Reproduce(a) => reproduce::run(&a),
         Command::List => {
             run_cmd::list();
             Ok(())

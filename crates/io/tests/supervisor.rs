@@ -12,7 +12,11 @@ fn run(name: &str, sets: &[&str]) -> (RunOutput, Summary) {
     let s = load_scenario(name, &sets).unwrap();
     let mut r = resolve(&s).unwrap();
     let out = r.simulation.run(&mut |_| {});
-    assert!(out.stop.is_horizon(), "{name} {sets:?}: {}", out.stop.describe());
+    assert!(
+        out.stop.is_horizon(),
+        "{name} {sets:?}: {}",
+        out.stop.describe()
+    );
     let sum = summarize(
         &out.tape,
         &out.events,
@@ -39,7 +43,10 @@ fn full_cycle_detects_every_change_and_returns_on_several_seeds() {
         for c in &sw.changes {
             let d = c.detection_delay.unwrap_or(f64::INFINITY);
             let b = c.back_to_adaptive_after.unwrap_or(f64::INFINITY);
-            println!("seed {seed}: change at {} s detected after {d:.3} s, back after {b:.3} s", c.t);
+            println!(
+                "seed {seed}: change at {} s detected after {d:.3} s, back after {b:.3} s",
+                c.t
+            );
             assert!(d <= DETECTION_BOUND, "seed {seed}: {c:?}");
             assert!(b <= RETURN_BOUND, "seed {seed}: {c:?}");
         }
@@ -52,7 +59,11 @@ fn no_false_switch_under_disturbance_alone() {
     for seed in 1..=3 {
         let (out, s) = run(
             "switching-cycle",
-            &[&format!("seed={seed}"), "event=[]", "disturbance.amplitude_percent=5"],
+            &[
+                &format!("seed={seed}"),
+                "event=[]",
+                "disturbance.amplitude_percent=5",
+            ],
         );
         let sw = s.switching.unwrap();
         assert_eq!(sw.to_adaptive, 1, "seed {seed}: {:?}", out.events);
@@ -90,12 +101,21 @@ fn hand_over_keeps_the_torque_continuous() {
         // Largest step of the torque away from switches, and at them.
         let steps: Vec<(f64, bool)> = (1..t.len())
             .map(|k| {
-                let near = (k.saturating_sub(2)..(k + 60).min(t.len())).any(|m| mode[m] != mode[k - 1]);
+                let near =
+                    (k.saturating_sub(2)..(k + 60).min(t.len())).any(|m| mode[m] != mode[k - 1]);
                 ((tau[k] - tau[k - 1]).abs(), near)
             })
             .collect();
-        let away = steps.iter().filter(|s| !s.1).map(|s| s.0).fold(0.0, f64::max);
-        let at = steps.iter().filter(|s| s.1).map(|s| s.0).fold(0.0, f64::max);
+        let away = steps
+            .iter()
+            .filter(|s| !s.1)
+            .map(|s| s.0)
+            .fold(0.0, f64::max);
+        let at = steps
+            .iter()
+            .filter(|s| s.1)
+            .map(|s| s.0)
+            .fold(0.0, f64::max);
         println!("joint {j}: largest torque step {away:.2} N m away from switches, {at:.2} N m within 60 ms after");
         assert!(at <= 2.0 * away, "joint {j}: {at} vs {away}");
     }
@@ -114,16 +134,27 @@ fn without_blending_the_hand_over_jumps() {
             .map(|k| (tau[k + 1] - tau[k]).abs().max((tau[k] - tau[k - 1]).abs()))
             .fold(0.0, f64::max)
     };
-    println!("largest torque step at a switch: blend 0 -> {:.2} N m, 50 ms -> {:.2} N m", jump(&a), jump(&b));
+    println!(
+        "largest torque step at a switch: blend 0 -> {:.2} N m, 50 ms -> {:.2} N m",
+        jump(&a),
+        jump(&b)
+    );
     assert!(jump(&b) < jump(&a));
 }
 
 #[test]
 fn thesis_criterion_is_selectable_and_recorded() {
-    let (out, s) = run("switching-cycle", &["controller.switch_back.criterion=\"thesis\""]);
+    let (out, s) = run(
+        "switching-cycle",
+        &["controller.switch_back.criterion=\"thesis\""],
+    );
     let sw = s.switching.unwrap();
     println!("thesis criterion: {sw:?}");
-    for e in out.events.iter().filter(|e| e.detail.contains("to=adaptive")) {
+    for e in out
+        .events
+        .iter()
+        .filter(|e| e.detail.contains("to=adaptive"))
+    {
         assert!(e.detail.contains("criterion=thesis-5.34"), "{}", e.detail);
     }
 }

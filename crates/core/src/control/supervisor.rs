@@ -257,7 +257,7 @@ impl Supervisor {
         pos("switch_back.check_period", cfg.check_period, false)?;
         pos("switch_back.hold", cfg.hold, true)?;
         pos("blend", cfg.blend, true)?;
-        if !(cfg.residual_factor > 0.0) {
+        if cfg.residual_factor.is_nan() || cfg.residual_factor <= 0.0 {
             return Err(bad(
                 "switch_back.residual_factor",
                 cfg.residual_factor.to_string(),
@@ -407,7 +407,7 @@ impl Supervisor {
         }
     }
 
-    fn to_pd(
+    fn enter_pd(
         &mut self,
         t: f64,
         y: &Measurement,
@@ -433,7 +433,7 @@ impl Supervisor {
         Ok(())
     }
 
-    fn to_adaptive(&mut self, t: f64, limit: f64) {
+    fn enter_adaptive(&mut self, t: f64, limit: f64) {
         let rec = self.record(t, Mode::Pd, Mode::Adaptive, Reason::Converged, limit);
         self.adaptive.restart_from(self.estimator.estimate());
         if let Some(ph) = self.cfg.identification {
@@ -580,7 +580,7 @@ impl Supervisor {
                         self.residual_quiet = Some(self.residual_avg.mean());
                     }
                 } else if self.detector.check() {
-                    self.to_pd(t, y, r, tau)?;
+                    self.enter_pd(t, y, r, tau)?;
                 } else if let Some(q) = &mut self.residual_quiet {
                     let a = (self.cfg.period / self.cfg.detector.baseline_time).min(1.0);
                     *q += a * (self.residual_avg.mean() - *q);
@@ -618,7 +618,7 @@ impl Supervisor {
                     self.hold_count = 0;
                 }
                 if self.hold_count >= self.hold_checks {
-                    self.to_adaptive(t, limit);
+                    self.enter_adaptive(t, limit);
                 }
             }
         }
