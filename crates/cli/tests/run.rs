@@ -146,7 +146,9 @@ fn dump_scenario_spells_out_every_default() {
     let (code, out, err) = sacm(&["run", "--dump-scenario"]);
     assert_eq!(code, 0, "{err}");
     for key in [
-        "name = \"ct-tracking\"",
+        "name = \"switching-cycle\"",
+        "servo_tolerance = 0.15",
+        "residual_factor = 3.0",
         "seed = 1",
         "control_hz = 1000.0",
         "integration_hz = 1000.0",
