@@ -19,12 +19,13 @@ static FONT_BYTES: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
 pub const FONT_FAMILY: &str = "sans-serif";
 
 /// The figures [`plot_run`] draws, by file stem.
-pub const FIGURES: [&str; 5] = [
+pub const FIGURES: [&str; 6] = [
     "joint_tracking",
     "servo_errors",
     "tip_path_error",
     "torques",
     "estimates",
+    "mode_timeline",
 ];
 
 /// Width of a figure in SVG pixels (the PNG is rendered at [`PNG_SCALE`] times this).
