@@ -361,6 +361,24 @@ const EXPERIMENTS: &[Exp] = &[
         plot: "mode_timeline",
         quick: false,
     },
+    Exp {
+        section: "beyond: PUMA 560",
+        id: "cycle-puma",
+        scenario: "switching-cycle-puma",
+        both: &[],
+        faithful: CYCLE_FAITHFUL,
+        default: &[],
+        figures: &[
+            (Q::Detection(0), None),
+            (Q::Back(0), None),
+            (Q::Detection(1), None),
+            (Q::Back(1), None),
+            (Q::FalseAlarms, None),
+            (Q::TipRms, None),
+        ],
+        plot: "mode_timeline",
+        quick: false,
+    },
 ];
 
 struct RunResult {

@@ -5,8 +5,9 @@
 
 use sacm_core::control::{
     AccelerationSource, AdaptationSignal, AdaptiveComputedTorque, AdaptiveConfig, CompositeConfig,
-    ComputedTorque, ComputedTorqueConfig, ControlError, Controller, Measurement, Reference,
-    SlotineLi, SlotineLiConfig,
+    ComputedTorque, ComputedTorqueConfig, ControlError, Controller, DetectionSignal,
+    DetectorConfig, HandBack, Measurement, Mode, Pd, PdConfig, Reference, SlotineLi,
+    SlotineLiConfig, Supervisor, SupervisorConfig, SwitchCriterion,
 };
 use sacm_core::estimation::{
     Bounds, EnergyDiscretisation, EnergyLs, Estimator, EstimatorConfig, Forgetting,
@@ -103,6 +104,58 @@ pub fn cases(model: &Model, unknowns: &Unknowns) -> Result<Vec<(String, Case)>, 
         )
     };
     let energy = |d| EnergyLs::new(est_config(p), d, par.clone(), model.clone());
+    // The supervisor with everything running: in adaptive mode the composite law (which
+    // identifies with its own filtered torque rows; the separate estimator paused, the
+    // default, or running) and the change detector (its threshold out of reach, so the mode
+    // stays); in PD mode the regulator with gravity compensation, the estimator, the
+    // stationarity test and the ultimate-bound criterion at every check instant.
+    let supervisor = |start: Mode, pause_estimator: bool| -> Result<Supervisor, ControlError> {
+        let pd = Pd::new(
+            PdConfig {
+                kp: vec![100.0; n],
+                kv: vec![20.0; n],
+                ki: vec![1.0; n],
+                integral_limit: vec![10.0; n],
+                period: PERIOD,
+            },
+            n,
+            Some(model.clone()),
+        )?;
+        let cfg = SupervisorConfig {
+            period: PERIOD,
+            lambda: vec![10.0; n],
+            signal: DetectionSignal::Tracking,
+            detector: DetectorConfig {
+                window: 0.05,
+                factor: 4.0,
+                floor: f64::MAX,
+                baseline_time: 1.0,
+            },
+            dwell_adaptive: 0.0,
+            dwell_pd: 0.0,
+            stationarity_window: 0.02,
+            check_period: PERIOD,
+            tolerance: vec![1e300; p],
+            residual_factor: f64::INFINITY,
+            hold: 1e9,
+            criterion: SwitchCriterion::UltimateBound {
+                servo_tolerance: -1.0,
+            },
+            disturbance_bound: vec![1.0; n],
+            blend: 0.0,
+            identification: None,
+            start,
+            hand_back: HandBack::Estimator,
+            pause_estimator,
+        };
+        Supervisor::new(
+            cfg,
+            pd,
+            Box::new(TorqueLs::new(est_config(p), par.clone(), model.clone())?),
+            Box::new(sl(true)?),
+            model.clone(),
+        )
+    };
     Ok(vec![
         (
             "computed-torque".into(),
@@ -140,6 +193,18 @@ pub fn cases(model: &Model, unknowns: &Unknowns) -> Result<Vec<(String, Case)>, 
                 par.clone(),
                 model.clone(),
             )?)),
+        ),
+        (
+            "supervisor".into(),
+            Case::Controller(Box::new(supervisor(Mode::Adaptive, true)?)),
+        ),
+        (
+            "supervisor-estimator-running".into(),
+            Case::Controller(Box::new(supervisor(Mode::Adaptive, false)?)),
+        ),
+        (
+            "supervisor-pd-mode".into(),
+            Case::Controller(Box::new(supervisor(Mode::Pd, true)?)),
         ),
         (
             "thesis-law+energy-ls".into(),

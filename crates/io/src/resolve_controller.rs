@@ -395,7 +395,7 @@ fn supervisor(
     let par = est.parameterization().clone();
     // Detection.
     let d = &mut sv.detection;
-    let signal = match d.signal.get_or_insert_with(|| "tracking".into()).as_str() {
+    let signal = match d.signal.get_or_insert_with(|| "residual".into()).as_str() {
         "tracking" => DetectionSignal::Tracking,
         "residual" => DetectionSignal::Residual,
         other => {
@@ -517,6 +517,7 @@ fn supervisor(
         }),
         start,
         hand_back,
+        pause_estimator: sv.pause_estimator,
     };
     let _ = w;
     Ok(Box::new(

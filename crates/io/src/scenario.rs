@@ -232,6 +232,9 @@ fn default_start() -> String {
 fn default_blend() -> f64 {
     0.05
 }
+fn default_true() -> bool {
+    true
+}
 fn default_hand_back() -> String {
     "estimator".into()
 }
@@ -250,6 +253,10 @@ pub struct SupervisorSpec {
     /// (its own) or `"adaptive"`.
     #[serde(default = "default_hand_back")]
     pub hand_back: String,
+    /// In adaptive mode, pause the estimator when the law identifies by itself (composite):
+    /// the law's prediction error feeds the detector and its estimate is handed back.
+    #[serde(default = "default_true")]
+    pub pause_estimator: bool,
     /// The a priori model (PD gravity compensation, estimator, adaptive law, criterion).
     #[serde(default)]
     pub model: ControllerModelSpec,
@@ -269,7 +276,8 @@ pub struct SupervisorSpec {
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct DetectionSpec {
-    /// `"tracking"` (`|edot + Lambda e|`) or `"residual"` (the estimator's prediction error).
+    /// `"residual"` (the estimator's prediction error, the default: faster and independent of
+    /// the adaptive law, docs/SUPERVISOR.md) or `"tracking"` (`|edot + Lambda e|`).
     pub signal: Option<String>,
     /// Moving-average window, s (default 0.05).
     pub window: Option<f64>,
@@ -764,11 +772,16 @@ impl Default for OutputSpec {
 }
 
 /// Built-in scenarios: name, one line, TOML text.
-pub const BUILTIN_SCENARIOS: [(&str, &str, &str); 19] = [
+pub const BUILTIN_SCENARIOS: [(&str, &str, &str); 20] = [
     (
         "switching-cycle",
         "the full switching cycle of Figure 3.2: PD -> adaptive, grasp 15 -> 25 kg, back to PD and to adaptive, then a drop",
         include_str!("../scenarios/switching-cycle.toml"),
+    ),
+    (
+        "switching-cycle-puma",
+        "the switching cycle on the PUMA 560: 3 kg payload, drop to 0.5 kg at t = 8 s, grasp 3 kg at t = 16 s",
+        include_str!("../scenarios/switching-cycle-puma.toml"),
     ),
     (
         "ct-tracking",

@@ -368,7 +368,7 @@ fn figures(tape: &Tape, t: &[f64], t_range: (f64, f64), title: &str) -> Vec<Figu
         if !d.is_empty() {
             mode_panels.push(Panel {
                 caption: "change detector".into(),
-                y_desc: "|edot + lambda e| [rad/s]".into(),
+                y_desc: "monitor residual".into(),
                 series: d,
             });
         }

@@ -30,4 +30,10 @@ pub trait AdaptiveLaw: Controller {
     /// Multiplies the adaptation gain (1 = as configured; the identification phase uses more).
     fn set_gain_scale(&mut self, scale: f64);
     fn structure(&self) -> LawStructure<'_>;
+    /// The law's own prediction error, when it has one (composite adaptation: the filtered
+    /// torque rows' innovation, the same quantity as [`crate::estimation::Estimator::prediction_error`]
+    /// of the torque estimator).
+    fn prediction_error(&self) -> Option<f64> {
+        None
+    }
 }

@@ -360,6 +360,11 @@ impl AdaptiveLaw for SlotineLi {
     fn set_gain_scale(&mut self, scale: f64) {
         self.gain_scale = scale;
     }
+    fn prediction_error(&self) -> Option<f64> {
+        self.composite
+            .as_ref()
+            .map(|c| c.ls.innovation() / c.sqrt_weight)
+    }
     fn structure(&self) -> LawStructure<'_> {
         LawStructure::Sliding {
             lambda: &self.cfg.lambda,

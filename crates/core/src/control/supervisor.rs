@@ -8,8 +8,8 @@
 //! It starts in PD (Section 3.4). The estimator runs in both modes (its prediction error is
 //! one of the residuals the monitor can watch, and its estimate stays current).
 //!
-//! - **adaptive -> PD** when the [`ChangeDetector`] alarms: the moving average of
-//!   `|edot + Lambda e|` (or of the estimator's prediction error) exceeds
+//! - **adaptive -> PD** when the [`ChangeDetector`] alarms: the moving average of the
+//!   estimator's prediction error (or of `|edot + Lambda e|`) exceeds
 //!   `max(factor x baseline, floor)`. The detector is armed `dwell_adaptive` seconds after
 //!   the switch into adaptive mode (minimum dwell; the baseline is learnt then).
 //! - **PD -> adaptive** after at least `dwell_pd` seconds in PD, once, at check instants
@@ -118,6 +118,10 @@ pub struct SupervisorConfig {
     pub identification: Option<IdentificationPhase>,
     pub start: Mode,
     pub hand_back: HandBack,
+    /// In adaptive mode, pause the estimator when the adaptive law has its own prediction
+    /// error (composite adaptation identifies with the same filtered rows): the law's
+    /// residual feeds the detector and its estimate is handed back (whatever `hand_back`).
+    pub pause_estimator: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -159,6 +163,8 @@ pub struct Supervisor {
     k_rigid: DMatrix<f64>,
     k_full: DMatrix<f64>,
     cws: CriterionWs,
+    /// The a priori estimate (the model's own parameters).
+    theta_prior: Vec<f64>,
     // Monitor state.
     detector: ChangeDetector,
     residual_avg: ChangeDetector,
@@ -342,6 +348,11 @@ impl Supervisor {
             k_rigid: DMatrix::zeros(n, par.rigid_count()),
             k_full: DMatrix::zeros(n, p),
             cws: CriterionWs::new(n),
+            theta_prior: {
+                let mut t = vec![0.0; p];
+                par.theta_of(&model, &mut t);
+                t
+            },
             par,
             model,
             name,
@@ -368,6 +379,14 @@ impl Supervisor {
     /// The blending weight of the current mode's torque (1 outside a blend).
     pub fn blend_weight(&self) -> f64 {
         self.blend_w
+    }
+
+    /// The estimator is paused (adaptive mode, outside a blend, with a law that identifies).
+    fn paused(&self) -> bool {
+        self.cfg.pause_estimator
+            && self.mode == Mode::Adaptive
+            && self.blend_from.is_none()
+            && self.adaptive.prediction_error().is_some()
     }
 
     fn push_record(&mut self, r: Record) {
@@ -422,7 +441,7 @@ impl Supervisor {
             f64::NAN,
         );
         self.pd.match_torque(y, r, tau)?;
-        if self.cfg.hand_back == HandBack::Adaptive {
+        if self.cfg.hand_back == HandBack::Adaptive || self.paused() {
             self.estimator.set_estimate(self.adaptive.theta());
         }
         self.estimator.restart();
@@ -503,7 +522,25 @@ impl Supervisor {
         )?;
         self.chol.copy_from(&self.h);
         if cholesky_in_place(&mut self.chol, 1e-12).is_err() {
-            return Ok((f64::INFINITY, false, f64::NAN));
+            // The estimate is not physically consistent here: bound with the a priori
+            // model's inertia matrix instead (the plant's H is positive definite; the
+            // regressor K does not depend on the estimate).
+            self.par.apply(&self.theta_prior, &mut self.model);
+            all_terms(
+                &self.model,
+                &mut self.ws,
+                y.q,
+                y.qd,
+                Terms {
+                    mass_matrix: Some(&mut self.h),
+                    nonlinear: None,
+                    regressor: None,
+                },
+            )?;
+            self.chol.copy_from(&self.h);
+            if cholesky_in_place(&mut self.chol, 1e-12).is_err() {
+                return Ok((f64::INFINITY, false, f64::NAN));
+            }
         }
         self.par
             .independent_columns(&self.y_full, &mut self.k_rigid);
@@ -644,8 +681,11 @@ impl Controller for Supervisor {
         } else {
             None
         });
+        let paused = self.paused();
         if let Some(a) = applied {
-            self.estimator.update(y, a)?;
+            if !paused {
+                self.estimator.update(y, a)?;
+            }
         }
         let mut s2 = 0.0;
         for i in 0..n {
@@ -654,11 +694,6 @@ impl Controller for Supervisor {
             let s = self.ed[i] + self.cfg.lambda[i] * self.e[i];
             s2 += s * s;
         }
-        let resid = self.estimator.prediction_error();
-        self.signal = match self.cfg.signal {
-            DetectionSignal::Tracking => s2.sqrt(),
-            DetectionSignal::Residual => resid,
-        };
         match self.mode {
             Mode::Pd => self.pd.step(t, y, r, tau)?,
             Mode::Adaptive => self.adaptive.step(t, y, r, tau)?,
@@ -680,6 +715,14 @@ impl Controller for Supervisor {
                 self.blend_w = w;
             }
         }
+        let resid = match (paused, self.adaptive.prediction_error()) {
+            (true, Some(pe)) => pe,
+            _ => self.estimator.prediction_error(),
+        };
+        self.signal = match self.cfg.signal {
+            DetectionSignal::Tracking => s2.sqrt(),
+            DetectionSignal::Residual => resid,
+        };
         self.supervise(t, y, r, tau, resid)?;
         self.step_index += 1;
         self.last_tau.copy_from_slice(tau);
