@@ -511,10 +511,18 @@ fn supervisor(
         criterion,
         disturbance_bound,
         blend: sv.blend,
-        identification: sv.identification.as_ref().map(|i| IdentificationPhase {
-            duration: i.duration,
-            gain_scale: i.gain_scale,
-        }),
+        // The identification phase is on by default (measured better than the direct
+        // switch, docs/SUPERVISOR.md); duration 0 turns it off.
+        identification: {
+            let i = sv.identification.get_or_insert(IdentificationSpec {
+                duration: 2.0,
+                gain_scale: 3.0,
+            });
+            Some(IdentificationPhase {
+                duration: i.duration,
+                gain_scale: i.gain_scale,
+            })
+        },
         start,
         hand_back,
         pause_estimator: sv.pause_estimator,

@@ -267,7 +267,8 @@ pub struct SupervisorSpec {
     pub detection: DetectionSpec,
     #[serde(default)]
     pub switch_back: SwitchBackSpec,
-    /// Identification phase after PD -> adaptive (Section 6.1.3), when given.
+    /// Identification phase after PD -> adaptive (Section 6.1.3; default 2 s at 3x the
+    /// adaptation gain; `duration = 0` switches straight to the tracking gain).
     #[serde(default)]
     pub identification: Option<IdentificationSpec>,
 }

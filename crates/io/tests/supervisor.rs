@@ -175,3 +175,68 @@ fn stays_bounded_in_pd_at_200_percent_disturbance() {
     assert!(out.stop.is_horizon());
     assert_eq!(sw.to_adaptive, 0, "{:?}", out.events);
 }
+
+#[test]
+fn at_200_percent_the_thesis_criterion_allows_the_switch_and_the_bound_refuses_it() {
+    // With the estimator's gates opened, only the criterion decides.
+    let sets = |c: &str| {
+        vec![
+            "disturbance.amplitude_percent=200".to_string(),
+            "controller.switch_back.disturbance_bound=[1200.0, 800.0, 120.0]".to_string(),
+            "controller.switch_back.tolerance=1e6".to_string(),
+            "controller.switch_back.residual_factor=1e9".to_string(),
+            format!("controller.switch_back.criterion=\"{c}\""),
+            "duration=12".to_string(),
+            "event=[]".to_string(),
+        ]
+    };
+    let mut tip = Vec::new();
+    for c in ["thesis", "ultimate-bound"] {
+        let owned = sets(c);
+        let refs: Vec<&str> = owned.iter().map(String::as_str).collect();
+        let (_, sum) = run("switching-cycle", &refs);
+        let sw = sum.switching.unwrap();
+        println!(
+            "{c}: {} switches to adaptive, tip error RMS {:.1} mm",
+            sw.to_adaptive, sum.tip_error_rms_mm
+        );
+        tip.push((sw.to_adaptive, sum.tip_error_rms_mm));
+    }
+    assert_eq!(tip[0].0, 1, "Eq. 5.34 lets the arm switch");
+    assert_eq!(tip[1].0, 0, "the ultimate bound keeps it in PD");
+    assert!(tip[0].1 > 3.0 * tip[1].1, "{tip:?}");
+}
+
+/// Tip error RMS over the 2 s after each switch to adaptive mode, mm.
+fn rms_after_switches(out: &RunOutput) -> f64 {
+    let mode = out.tape.column("mode").unwrap();
+    let tip = out.tape.column("tip_error").unwrap();
+    let mut acc = (0.0, 0usize);
+    for k in (1..mode.len()).filter(|&k| mode[k] == 1.0 && mode[k - 1] == 0.0) {
+        for j in k..(k + 2000).min(mode.len()) {
+            if mode[j] == 1.0 {
+                acc.0 += tip[j] * tip[j];
+                acc.1 += 1;
+            }
+        }
+    }
+    (acc.0 / acc.1 as f64).sqrt()
+}
+
+#[test]
+fn identification_phase_tracks_better_after_the_switch_than_the_direct_switch() {
+    for seed in 1..=3 {
+        let s = format!("seed={seed}");
+        let (direct, _) = run(
+            "switching-cycle",
+            &[
+                &s,
+                "controller.identification={duration = 0.0, gain_scale = 1.0}",
+            ],
+        );
+        let (phase, _) = run("switching-cycle", &[&s]);
+        let (a, b) = (rms_after_switches(&direct), rms_after_switches(&phase));
+        println!("seed {seed}: 2 s after each switch, tip RMS {a:.3} mm direct, {b:.3} mm with the identification phase");
+        assert!(b < a, "seed {seed}");
+    }
+}
