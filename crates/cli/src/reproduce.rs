@@ -11,6 +11,7 @@ use sacm_core::sim::metrics::{summarize, Summary};
 use sacm_core::sim::RunOutput;
 use sacm_io::resolve::resolve;
 use sacm_io::scenario::load_scenario;
+use sacm_io::thesis_experiments::{find, ThesisExperiment};
 use serde_json::{json, Value};
 
 use crate::CliError;
@@ -48,6 +49,8 @@ enum Q {
     Back(usize),
     /// Switches to PD without a change.
     FalseAlarms,
+    /// Mean tip-path error over the steady-state window, mm.
+    SteadyTip,
 }
 
 impl Q {
@@ -63,11 +66,12 @@ impl Q {
             Q::Detection(k) => format!("detection delay, change {}", k + 1),
             Q::Back(k) => format!("back to adaptive after change {}", k + 1),
             Q::FalseAlarms => "false alarms".into(),
+            Q::SteadyTip => "steady-state tip-path error".into(),
         }
     }
     fn unit(self) -> &'static str {
         match self {
-            Q::MaxDeviation | Q::TipRms => "mm",
+            Q::MaxDeviation | Q::TipRms | Q::SteadyTip => "mm",
             Q::IdTime | Q::Back(_) => "s",
             Q::SteadyError | Q::MassRange => "kg",
             Q::RelError => "%",
@@ -110,232 +114,143 @@ impl Q {
                 .map(|d| 1e3 * d),
             Q::Back(k) => s.switching.as_ref()?.changes.get(k)?.back_to_adaptive_after,
             Q::FalseAlarms => s.switching.as_ref().map(|w| w.false_alarms as f64),
+            Q::SteadyTip => Some(s.steady_tip_error_mean_mm),
         }
     }
 }
 
 /// One experiment: a built-in, settings for both variants, and what the thesis reports.
 struct Exp {
-    section: &'static str,
+    /// A [`THESIS_EXPERIMENTS`] id.
     id: &'static str,
-    scenario: &'static str,
-    both: &'static [&'static str],
-    faithful: &'static [&'static str],
-    default: &'static [&'static str],
     figures: &'static [(Q, Option<f64>)],
     plot: &'static str,
     quick: bool,
 }
 
-const ADAPTIVE_DEFAULT: &[&str] = &["controller.law=\"composite\""];
-const PD_DEFAULT: &[&str] = &[
-    "controller.estimator.kind=\"torque\"",
-    "controller.estimator.friction=\"coulomb\"",
-    "controller.estimator.discretisation=\"increments\"",
-];
-const CYCLE_FAITHFUL: &[&str] = &[
-    "controller.adaptive.law=\"thesis\"",
-    "controller.switch_back.criterion=\"thesis\"",
-    "controller.estimator.kind=\"energy\"",
-    "controller.estimator.discretisation=\"thesis\"",
-    "controller.estimator.friction=\"none\"",
-];
+impl Exp {
+    fn def(&self) -> &'static ThesisExperiment {
+        find(self.id)
+            .expect("every reproduced experiment is defined")
+            .0
+    }
+}
 
 const EXPERIMENTS: &[Exp] = &[
     Exp {
-        section: "4.6.2",
         id: "4.6.2-small",
-        scenario: "adaptive-tracking-small",
-        both: &[],
-        faithful: &[],
-        default: ADAPTIVE_DEFAULT,
         figures: &[(Q::MaxDeviation, Some(0.58))],
         plot: "tip_path_error",
         quick: false,
     },
     Exp {
-        section: "4.6.2",
         id: "4.6.2-medium",
-        scenario: "adaptive-tracking-medium",
-        both: &[],
-        faithful: &[],
-        default: ADAPTIVE_DEFAULT,
         figures: &[(Q::MaxDeviation, Some(2.31))],
         plot: "tip_path_error",
         quick: true,
     },
     Exp {
-        section: "4.6.2",
         id: "4.6.2-large",
-        scenario: "adaptive-tracking-large",
-        both: &[],
-        faithful: &[],
-        default: ADAPTIVE_DEFAULT,
         figures: &[(Q::MaxDeviation, Some(3.73))],
         plot: "tip_path_error",
         quick: false,
     },
     Exp {
-        section: "4.6.3.1",
         id: "4.6.3.1-small",
-        scenario: "adaptive-identification-small",
-        both: &[],
-        faithful: &[],
-        default: ADAPTIVE_DEFAULT,
         figures: &[(Q::IdTime, Some(0.3))],
         plot: "estimates",
         quick: false,
     },
     Exp {
-        section: "4.6.3.1",
         id: "4.6.3.1-medium",
-        scenario: "adaptive-identification-medium",
-        both: &[],
-        faithful: &[],
-        default: ADAPTIVE_DEFAULT,
         figures: &[(Q::IdTime, Some(0.3))],
         plot: "estimates",
         quick: false,
     },
     Exp {
-        section: "4.6.3.1",
         id: "4.6.3.1-large",
-        scenario: "adaptive-identification-large",
-        both: &[],
-        faithful: &[],
-        default: ADAPTIVE_DEFAULT,
         figures: &[(Q::IdTime, Some(1.0))],
         plot: "estimates",
         quick: false,
     },
     Exp {
-        section: "4.6.3.2",
         id: "4.6.3.2-1pct",
-        scenario: "adaptive-disturbance-small",
-        both: &["disturbance.amplitude_percent=1"],
-        faithful: &[],
-        default: ADAPTIVE_DEFAULT,
         figures: &[(Q::MassRange, None)],
         plot: "estimates",
         quick: false,
     },
     Exp {
-        section: "4.6.3.2",
         id: "4.6.3.2-5pct",
-        scenario: "adaptive-disturbance-small",
-        both: &[],
-        faithful: &[],
-        default: ADAPTIVE_DEFAULT,
         figures: &[(Q::MassRange, Some(0.23))],
         plot: "estimates",
         quick: false,
     },
     Exp {
-        section: "4.6.3.2",
         id: "4.6.3.2-50pct",
-        scenario: "adaptive-disturbance-large",
-        both: &[],
-        faithful: &[],
-        default: ADAPTIVE_DEFAULT,
         figures: &[(Q::MassRange, Some(18.8))],
         plot: "estimates",
         quick: false,
     },
     Exp {
-        section: "4.6.3.2",
         id: "4.6.3.2-200pct",
-        scenario: "adaptive-disturbance-large",
-        both: &["disturbance.amplitude_percent=200"],
-        faithful: &[],
-        default: ADAPTIVE_DEFAULT,
         figures: &[(Q::Bounded, Some(0.0)), (Q::TipRms, None)],
         plot: "tip_path_error",
         quick: false,
     },
     Exp {
-        section: "4.6.4",
         id: "4.6.4",
-        scenario: "adaptive-no-prior",
-        both: &[],
-        faithful: &[],
-        default: ADAPTIVE_DEFAULT,
         figures: &[(Q::IdTime, Some(6.5)), (Q::RelError, Some(3.0))],
         plot: "estimates",
         quick: false,
     },
     Exp {
-        section: "4.6.5",
         id: "4.6.5",
-        scenario: "adaptive-set-4.81",
-        both: &[],
-        faithful: &[],
-        default: ADAPTIVE_DEFAULT,
         figures: &[(Q::TipRms, None), (Q::IdTime, None)],
         plot: "tip_path_error",
         quick: false,
     },
     Exp {
-        section: "5.7.2",
         id: "5.7.2",
-        scenario: "pd-ls-large",
-        both: &[],
-        faithful: &[],
-        default: PD_DEFAULT,
-        figures: &[(Q::IdTime, Some(2.54)), (Q::SteadyError, Some(0.68))],
+        figures: &[
+            (Q::IdTime, Some(2.54)),
+            (Q::SteadyError, Some(0.68)),
+            (Q::SteadyTip, Some(0.015)),
+        ],
         plot: "estimates",
         quick: true,
     },
     Exp {
-        section: "5.7.3",
+        id: "5.7.2-torque-limits",
+        figures: &[(Q::SteadyTip, Some(0.015)), (Q::SteadyError, Some(0.68))],
+        plot: "tip_path_error",
+        quick: false,
+    },
+    Exp {
         id: "5.7.3",
-        scenario: "pd-ls-very-large",
-        both: &[],
-        faithful: &[],
-        default: PD_DEFAULT,
         figures: &[(Q::IdTime, Some(2.67)), (Q::SteadyError, Some(1.2))],
         plot: "estimates",
         quick: false,
     },
     Exp {
-        section: "5.7.4",
         id: "5.7.4-5pct",
-        scenario: "pd-ls-large",
-        both: &[],
-        faithful: &[],
-        default: PD_DEFAULT,
         figures: &[(Q::SteadyError, None)],
         plot: "estimates",
         quick: false,
     },
     Exp {
-        section: "5.7.4",
         id: "5.7.4-25pct",
-        scenario: "pd-ls-disturbance-medium",
-        both: &[],
-        faithful: &[],
-        default: PD_DEFAULT,
         figures: &[(Q::SteadyError, Some(1.4))],
         plot: "estimates",
         quick: false,
     },
     Exp {
-        section: "5.7.4",
         id: "5.7.4-50pct",
-        scenario: "pd-ls-disturbance-large",
-        both: &[],
-        faithful: &[],
-        default: PD_DEFAULT,
         figures: &[(Q::SteadyError, Some(2.7))],
         plot: "estimates",
         quick: false,
     },
     Exp {
-        section: "3.5 / Figure 3.2",
         id: "cycle",
-        scenario: "switching-cycle",
-        both: &[],
-        faithful: CYCLE_FAITHFUL,
-        default: &[],
         figures: &[
             (Q::Detection(0), None),
             (Q::Back(0), None),
@@ -348,26 +263,13 @@ const EXPERIMENTS: &[Exp] = &[
         quick: true,
     },
     Exp {
-        section: "beyond: 200 % disturbance",
         id: "cycle-200pct",
-        scenario: "switching-cycle",
-        both: &[
-            "disturbance.amplitude_percent=200",
-            "controller.switch_back.disturbance_bound=[1200.0, 800.0, 120.0]",
-        ],
-        faithful: CYCLE_FAITHFUL,
-        default: &[],
         figures: &[(Q::Bounded, None), (Q::TipRms, None)],
         plot: "mode_timeline",
         quick: false,
     },
     Exp {
-        section: "beyond: PUMA 560",
         id: "cycle-puma",
-        scenario: "switching-cycle-puma",
-        both: &[],
-        faithful: CYCLE_FAITHFUL,
-        default: &[],
         figures: &[
             (Q::Detection(0), None),
             (Q::Back(0), None),
@@ -387,14 +289,7 @@ struct RunResult {
 }
 
 fn run_one(e: &Exp, variant: &str, dir: &Path, plots: bool) -> Result<RunResult, CliError> {
-    let mut sets: Vec<String> = e.both.iter().map(|s| s.to_string()).collect();
-    let extra = if variant == "faithful" {
-        e.faithful
-    } else {
-        e.default
-    };
-    sets.extend(extra.iter().map(|s| s.to_string()));
-    let s = load_scenario(e.scenario, &sets)?;
+    let s = load_scenario(&format!("{}/{variant}", e.id), &[])?;
     let mut r = resolve(&s)?;
     let out = r.simulation.run(&mut |_| {});
     let sum = summarize(
@@ -506,13 +401,13 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
             let dv = d.as_ref().ok().and_then(|r| r.values[j]);
             let b = better(*q, dv, thesis.or(fv));
             rows.push(json!({
-                "section": e.section, "experiment": e.id, "scenario": e.scenario,
+                "section": e.def().section, "experiment": e.id, "scenario": e.def().scenario,
                 "quantity": q.name(), "unit": q.unit(),
                 "thesis": thesis, "faithful": fv, "default": dv, "better": b,
             }));
             md.push_str(&format!(
                 "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
-                e.section,
+                e.def().section,
                 e.id,
                 q.name(),
                 q.unit(),
@@ -547,7 +442,12 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
         for e in EXPERIMENTS {
             md.push_str(&format!(
                 "- {} `{}`: [faithful]({}-faithful/{}.png), [default]({}-default/{}.png)\n",
-                e.section, e.id, e.id, e.plot, e.id, e.plot
+                e.def().section,
+                e.id,
+                e.id,
+                e.plot,
+                e.id,
+                e.plot
             ));
         }
     }

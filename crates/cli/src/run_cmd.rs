@@ -36,7 +36,11 @@ pub fn list() {
         } else {
             ""
         };
-        println!("{name:<18} {what}{mark}");
+        println!("{name:<28} {what}{mark}");
+    }
+    println!("\nthesis experiments (ID runs our defaults, ID/faithful the thesis's algorithms):");
+    for e in sacm_io::thesis_experiments::THESIS_EXPERIMENTS {
+        println!("{:<28} {} (built-in {})", e.id, e.section, e.scenario);
     }
 }
 

@@ -10,6 +10,7 @@ pub mod resolve;
 mod resolve_controller;
 pub mod scenario;
 pub mod states;
+pub mod thesis_experiments;
 pub mod urdf;
 
 pub use error::LoadError;

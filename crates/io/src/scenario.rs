@@ -931,16 +931,29 @@ pub fn load_scenario(spec: &str, sets: &[String]) -> Result<Scenario, LoadError>
         })?;
         return parse_scenario(&text, spec, sets);
     }
+    if let Some((e, variant)) = crate::thesis_experiments::find(spec) {
+        // A thesis experiment: its built-in with the experiment's and the variant's settings
+        // (then the caller's), named after the experiment.
+        let mut all = e.sets(variant, &[]);
+        all.push(format!("name=\"{}-{}\"", e.id, variant.name()));
+        all.extend(sets.iter().cloned());
+        return load_scenario(e.scenario, &all);
+    }
     match BUILTIN_SCENARIOS.iter().find(|b| b.0 == spec) {
         Some(b) => parse_scenario(b.2, &format!("built-in scenario '{}'", b.0), sets),
         None => Err(LoadError::Field {
             field: "scenario".into(),
             value: format!("'{spec}'"),
             expected: format!(
-                "a .toml file or a built-in: {}",
+                "a .toml file, a built-in ({}) or a thesis experiment ({}, each also as ID/faithful)",
                 BUILTIN_SCENARIOS
                     .iter()
                     .map(|b| b.0)
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                crate::thesis_experiments::THESIS_EXPERIMENTS
+                    .iter()
+                    .map(|e| e.id)
                     .collect::<Vec<_>>()
                     .join(", ")
             ),

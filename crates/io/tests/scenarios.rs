@@ -347,3 +347,25 @@ fn bad_adaptive_and_estimator_settings_are_clear_errors() {
         }
     }
 }
+
+#[test]
+fn every_thesis_experiment_resolves_in_both_variants_under_its_own_name() {
+    use sacm_io::thesis_experiments::{find, Variant, THESIS_EXPERIMENTS};
+    for e in THESIS_EXPERIMENTS {
+        for (spec, v) in [
+            (e.id.to_string(), Variant::Default),
+            (format!("{}/faithful", e.id), Variant::Faithful),
+        ] {
+            let (found, variant) = find(&spec).unwrap();
+            assert_eq!((found.id, variant), (e.id, v));
+            let s = load_scenario(&spec, &[]).unwrap();
+            assert_eq!(s.name, format!("{}-{}", e.id, v.name()));
+            // The same as the built-in with the settings spelled out.
+            let mut sets = e.sets(v, &[]);
+            sets.push(format!("name=\"{}-{}\"", e.id, v.name()));
+            assert_eq!(s, load_scenario(e.scenario, &sets).unwrap(), "{spec}");
+            resolve(&s).unwrap_or_else(|err| panic!("{spec}: {err}"));
+        }
+    }
+    assert!(find("4.6.2-small/other").is_none());
+}
