@@ -140,6 +140,7 @@ pub fn cases(model: &Model, unknowns: &Unknowns) -> Result<Vec<(String, Case)>, 
             hold: 1e9,
             criterion: SwitchCriterion::UltimateBound {
                 servo_tolerance: -1.0,
+                confidence: 2.0,
             },
             disturbance_bound: vec![1.0; n],
             blend: 0.0,

@@ -448,6 +448,7 @@ fn supervisor(
         "none" => SwitchCriterion::None,
         "ultimate-bound" => SwitchCriterion::UltimateBound {
             servo_tolerance: *b.servo_tolerance.get_or_insert(0.05),
+            confidence: *b.confidence.get_or_insert(2.0),
         },
         "thesis" => {
             let (pa0, pb0) = (sv.adaptive.p_a.clone(), sv.adaptive.p_b.clone());

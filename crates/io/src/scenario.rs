@@ -318,6 +318,9 @@ pub struct SwitchBackSpec {
     pub disturbance_bound: Option<Vec<f64>>,
     /// Ultimate bound: largest predicted servo error, rad (default 0.05).
     pub servo_tolerance: Option<f64>,
+    /// Ultimate bound: the mismatch torque at this many standard deviations of the
+    /// estimate (default 2).
+    pub confidence: Option<f64>,
     /// Thesis: switch when `Vdot <= vdot_max` (default 0).
     pub vdot_max: Option<f64>,
     /// Thesis: `P_A`, `P_B` (default: the adaptive law's, or 1 and 0.01).

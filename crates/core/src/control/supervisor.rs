@@ -19,7 +19,8 @@
 //!   window is within `residual_factor` of its quiet level (learnt in adaptive mode before
 //!   the change; skipped before there is one) and (3) the [`SwitchCriterion`] holds, all
 //!   three for `hold` seconds in a row. The estimated mismatch given to the criterion is
-//!   the estimate's movement over the window.
+//!   the estimate's movement over the window (Eq. 5.34's `P~`) and the estimator's gain
+//!   with its mean prediction error (the ultimate bound's covariance).
 //!
 //! Hand-over: PD -> adaptive passes the estimator's estimate to the adaptive law (which
 //! restarts its filters and gains from it), optionally with a raised adaptation gain for an
@@ -575,6 +576,8 @@ impl Supervisor {
                 chol: &self.chol,
                 k: &self.k_full,
                 mismatch: &self.mismatch,
+                gain: self.estimator.gain(),
+                sigma: self.residual_avg.mean(),
                 disturbance: &self.cfg.disturbance_bound,
             },
             &mut self.cws,

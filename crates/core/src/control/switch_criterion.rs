@@ -16,8 +16,10 @@
 //!   of `alpha^T gamma alpha` says nothing about stability (see docs/SUPERVISOR.md).
 //! - [`SwitchCriterion::UltimateBound`]: a bound on the servo error after the switch, from
 //!   the error dynamics of the law that will run ([`LawStructure`]), with the estimate held
-//!   at the hand-over value so that the mismatch acts as the bounded torque
-//!   `|K theta_tilde|` added to `D` (per joint, `d_i = D_i + sum_k |K_ik theta_tilde_k|`);
+//!   at the hand-over value so that the mismatch acts as a bounded torque added to `D`: per
+//!   joint `d_i = D_i + c sigma sqrt((K Gamma K^T)_ii)`, the mismatch torque at `c` standard
+//!   deviations of the estimate (`sigma^2 Gamma` approximating its covariance, `sigma` the
+//!   estimator's prediction-error RMS);
 //!   it holds when every joint's bound is within `servo_tolerance`. For the Slotine-Li family,
 //!   `H sdot + C s + K_D s = d`, and `V_s = 1/2 s^T H s` has
 //!   `Vdot_s = -s^T K_D s + s^T d <= -|s|_KD^2 + |s|_KD |d|_KD^-1` (`Hdot - 2C` skew), so
@@ -57,6 +59,8 @@ pub enum SwitchCriterion {
     UltimateBound {
         /// Largest predicted servo error allowed, rad (or m for prismatic joints).
         servo_tolerance: f64,
+        /// The mismatch torque is taken at this many standard deviations of the estimate.
+        confidence: f64,
     },
 }
 
@@ -80,8 +84,13 @@ pub struct CriterionInput<'a> {
     pub chol: &'a DMatrix<f64>,
     /// Torque regressor of the estimated parameters, `n x p`.
     pub k: &'a DMatrix<f64>,
-    /// Estimated mismatch `theta_tilde` (signed), `p` entries.
+    /// Estimated mismatch `theta_tilde` (signed), `p` entries: the estimate's recent
+    /// movement (the thesis criterion's `P~`).
     pub mismatch: &'a [f64],
+    /// The estimator's gain `Gamma` and prediction-error RMS `sigma`: `sigma^2 Gamma`
+    /// approximates the covariance of the estimate (the ultimate bound's mismatch).
+    pub gain: &'a DMatrix<f64>,
+    pub sigma: f64,
     /// Disturbance bound per joint, N m.
     pub disturbance: &'a [f64],
 }
@@ -195,8 +204,24 @@ pub fn evaluate(
                 holds: vdot <= *vdot_max,
             }
         }
-        SwitchCriterion::UltimateBound { servo_tolerance } => {
+        SwitchCriterion::UltimateBound {
+            servo_tolerance,
+            confidence,
+        } => {
             inverse(x.chol, ws);
+            // d_i = D_i + c sigma sqrt((K Gamma K^T)_ii): the disturbance bound plus the
+            // mismatch torque at c standard deviations of the estimate.
+            for i in 0..n {
+                let mut q = 0.0;
+                for k in 0..p {
+                    let mut g = 0.0;
+                    for l in 0..p {
+                        g += x.gain[(k, l)] * x.k[(i, l)];
+                    }
+                    q += x.k[(i, k)] * g;
+                }
+                ws.b[i] = x.disturbance[i] + confidence * x.sigma * q.max(0.0).sqrt();
+            }
             let bound = match law {
                 LawStructure::Sliding { lambda, kd, .. } => {
                     // s = edot + Lambda e (its sign does not matter here).
@@ -208,14 +233,6 @@ pub fn evaluate(
                         for j in 0..n {
                             shs += ws.a[i] * x.h_hat[(i, j)] * ws.a[j];
                         }
-                    }
-                    // The mismatch acts as the torque K theta_tilde, added to the bound D.
-                    for i in 0..n {
-                        let mut d = x.disturbance[i];
-                        for k in 0..p {
-                            d += (x.k[(i, k)] * x.mismatch[k]).abs();
-                        }
-                        ws.b[i] = d;
                     }
                     // K_D-weighted: s^T d <= |s|_KD |d|_KD^-1, so V_s decreases outside
                     // s^T K_D s <= d^T K_D^-1 d, where 1/2 s^T H s <= 1/2 mu d^T K_D^-1 d with
@@ -237,13 +254,7 @@ pub fn evaluate(
                         .fold(0.0, f64::max)
                 }
                 LawStructure::ComputedTorque { lambda, .. } => {
-                    for i in 0..n {
-                        let mut s = x.disturbance[i];
-                        for k in 0..p {
-                            s += (x.k[(i, k)] * x.mismatch[k]).abs();
-                        }
-                        ws.a[i] = s;
-                    }
+                    ws.a.copy_from_slice(&ws.b);
                     (0..n)
                         .map(|i| {
                             let w: f64 = (0..n).map(|j| ws.hinv[(i, j)].abs() * ws.a[j]).sum();

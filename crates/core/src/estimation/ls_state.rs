@@ -69,6 +69,9 @@ macro_rules! ls_estimator_accessors {
         fn gain_norm(&self) -> f64 {
             self.st.ls.norm()
         }
+        fn gain(&self) -> &nalgebra::DMatrix<f64> {
+            self.st.ls.gamma()
+        }
         fn forgetting_rate(&self) -> f64 {
             self.st.ls.forgetting_rate()
         }

@@ -80,6 +80,9 @@ pub trait Estimator: Send {
     fn parameterization(&self) -> &Parameterization;
     /// `||Gamma||_F`.
     fn gain_norm(&self) -> f64;
+    /// The least-squares gain `Gamma`: with the prediction error's variance `sigma^2`,
+    /// `sigma^2 Gamma` approximates the covariance of the estimate.
+    fn gain(&self) -> &nalgebra::DMatrix<f64>;
     /// Forgetting rate of the last update, 1/s.
     fn forgetting_rate(&self) -> f64;
     /// Last prediction error `W theta - y` (before the update), per row, root mean square.
