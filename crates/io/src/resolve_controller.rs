@@ -276,6 +276,28 @@ fn estimator(
     Ok(est)
 }
 
+/// The PD regulator of Eq. 5.23 (no integral action unless given; gravity compensation from
+/// `own`, the controller's model), writing its defaults back.
+fn pd_regulator(
+    kp: &[f64],
+    kv: &[f64],
+    ki: &mut Option<Vec<f64>>,
+    integral_limit: &mut Option<Vec<f64>>,
+    gravity_compensation: bool,
+    own: &Model,
+    period: f64,
+) -> Result<Pd, ControlError> {
+    let n = own.dof();
+    let cfg = PdConfig {
+        kp: kp.to_vec(),
+        kv: kv.to_vec(),
+        ki: ki.get_or_insert_with(|| vec![0.0; n]).clone(),
+        integral_limit: integral_limit.get_or_insert_with(|| vec![0.0; n]).clone(),
+        period,
+    };
+    Pd::new(cfg, n, gravity_compensation.then(|| own.clone()))
+}
+
 /// Builds the controller of a scenario; fills in the defaults it derives.
 pub(crate) fn controller(
     spec: &mut ControllerSpec,
@@ -295,20 +317,19 @@ pub(crate) fn controller(
             model,
             estimator: est,
         } => {
-            let cfg = PdConfig {
-                kp: kp.clone(),
-                kv: kv.clone(),
-                ki: ki.get_or_insert_with(|| vec![0.0; n]).clone(),
-                integral_limit: integral_limit.get_or_insert_with(|| vec![0.0; n]).clone(),
-                period,
-            };
             let own = own_model(plant, model, "controller.model")?;
-            let g = if *gravity_compensation {
-                Some(own.clone())
-            } else {
-                None
-            };
-            let pd = Box::new(Pd::new(cfg, n, g).map_err(cerr)?);
+            let pd = Box::new(
+                pd_regulator(
+                    kp,
+                    kv,
+                    ki,
+                    integral_limit,
+                    *gravity_compensation,
+                    &own,
+                    period,
+                )
+                .map_err(cerr)?,
+            );
             match est {
                 None => pd,
                 Some(e) => Box::new(WithEstimator::new(pd, estimator(e, &own, period)?, n)),
@@ -366,22 +387,19 @@ fn supervisor(
     acceleration_measured: bool,
 ) -> Result<Box<dyn Controller>, LoadError> {
     let n = plant.dof();
-    let w = "controller";
     let own = own_model(plant, &sv.model, "controller.model")?;
     // PD mode.
     let pd_spec = &mut sv.pd;
-    let cfg = PdConfig {
-        kp: pd_spec.kp.clone(),
-        kv: pd_spec.kv.clone(),
-        ki: pd_spec.ki.get_or_insert_with(|| vec![0.0; n]).clone(),
-        integral_limit: pd_spec
-            .integral_limit
-            .get_or_insert_with(|| vec![0.0; n])
-            .clone(),
+    let pd = pd_regulator(
+        &pd_spec.kp,
+        &pd_spec.kv,
+        &mut pd_spec.ki,
+        &mut pd_spec.integral_limit,
+        pd_spec.gravity_compensation,
+        &own,
         period,
-    };
-    let g = pd_spec.gravity_compensation.then(|| own.clone());
-    let pd = Pd::new(cfg, n, g).map_err(|e| cerr_at(e, "controller.pd"))?;
+    )
+    .map_err(|e| cerr_at(e, "controller.pd"))?;
     let est = estimator(&mut sv.estimator, &own, period)?;
     // The adaptive law estimates what the estimator estimates (the hand-over passes the
     // whole vector), and believes the same a priori model unless it says otherwise.
@@ -528,7 +546,6 @@ fn supervisor(
         hand_back,
         pause_estimator: sv.pause_estimator,
     };
-    let _ = w;
     Ok(Box::new(
         Supervisor::new(cfg, pd, est, ad, own).map_err(cerr)?,
     ))

@@ -369,3 +369,47 @@ fn every_thesis_experiment_resolves_in_both_variants_under_its_own_name() {
     }
     assert!(find("4.6.2-small/other").is_none());
 }
+
+#[test]
+fn bad_supervisor_settings_name_the_field_and_value() {
+    let text = BUILTIN_SCENARIOS
+        .iter()
+        .find(|b| b.0 == "switching-cycle")
+        .unwrap()
+        .2;
+    for (set, wanted) in [
+        (
+            "controller.switch_back.criterion=\"lyapunov\"",
+            "controller.switch_back.criterion is 'lyapunov'",
+        ),
+        (
+            "controller.detection.signal=\"power\"",
+            "controller.detection.signal is 'power'",
+        ),
+        ("controller.start=\"idle\"", "controller.start is 'idle'"),
+        (
+            "controller.hand_back=\"nobody\"",
+            "controller.hand_back is 'nobody'",
+        ),
+        ("controller.blend=1.5", "controller.blend is 1.5"),
+        (
+            "controller.detection.window=0",
+            "controller.detection.window is 0",
+        ),
+        (
+            "controller.switch_back.tolerance=[1.0, 2.0]",
+            "controller.switch_back.tolerance is 2 entries",
+        ),
+        (
+            "controller.identification={duration = 1.0, gain_scale = 0.0}",
+            "controller.identification.gain_scale is 0",
+        ),
+        (
+            "controller.adaptive.lambda=[10.0, -1.0, 10.0]",
+            "controller.adaptive.lambda[1] is -1",
+        ),
+    ] {
+        let e = err(text, &[set]);
+        assert!(e.contains(wanted), "{set}: {e}");
+    }
+}
