@@ -147,3 +147,47 @@ impl Controller for Pd {
         out.copy_from_slice(&self.z);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bumpless_transfer_makes_the_next_pd_torque_equal_the_given_one() {
+        let n = 3;
+        let mut pd = Pd::new(
+            PdConfig {
+                kp: vec![100.0, 200.0, 50.0],
+                kv: vec![10.0, 20.0, 5.0],
+                ki: vec![30.0, 40.0, 0.0],
+                integral_limit: vec![500.0, 500.0, 0.0],
+                period: 1e-3,
+            },
+            n,
+            None,
+        )
+        .unwrap();
+        let (q, qd) = ([0.1, -0.2, 0.3], [0.5, 0.0, -0.5]);
+        let (rq, rqd, rqdd) = ([0.12, -0.25, 0.31], [0.4, 0.1, -0.4], [0.0; 3]);
+        let y = Measurement {
+            q: &q,
+            qd: &qd,
+            qdd: None,
+            tau: None,
+        };
+        let r = Reference {
+            q: &rq,
+            qd: &rqd,
+            qdd: &rqdd,
+        };
+        let target = [12.0, -7.0, 3.0];
+        let gap = pd.match_torque(&y, &r, &target).unwrap();
+        let mut tau = [0.0; 3];
+        pd.step(0.0, &y, &r, &mut tau).unwrap();
+        // Joints with integral action match exactly; the one without keeps its gap.
+        assert!((tau[0] - target[0]).abs() < 1e-9 && (tau[1] - target[1]).abs() < 1e-9);
+        let plain = 50.0 * (0.31 - 0.3) + 5.0 * (-0.4 + 0.5);
+        assert!((tau[2] - plain).abs() < 1e-12);
+        assert!((gap - (target[2] - plain).abs()).abs() < 1e-12);
+    }
+}
