@@ -109,6 +109,10 @@ impl ChangeDetector {
         }
         false
     }
+    /// Arms the detector with a given baseline (a quiet level measured elsewhere).
+    pub fn arm_with(&mut self, baseline: f64) {
+        self.baseline = Some(baseline);
+    }
     /// Forgets the window and the baseline (disarmed).
     pub fn reset(&mut self) {
         self.buf.fill(0.0);

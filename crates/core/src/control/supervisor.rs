@@ -10,8 +10,11 @@
 //!
 //! - **adaptive -> PD** when the [`ChangeDetector`] alarms: the moving average of the
 //!   estimator's prediction error (or of `|edot + Lambda e|`) exceeds
-//!   `max(factor x baseline, floor)`. The detector is armed `dwell_adaptive` seconds after
-//!   the switch into adaptive mode (minimum dwell; the baseline is learnt then).
+//!   `max(factor x baseline, floor)`. With the prediction error the detector is armed at the
+//!   switch into adaptive mode, its baseline the error's mean over the last PD window (the
+//!   quiet level that allowed the switch); with the tracking error it learns its baseline
+//!   over the first `dwell_adaptive` seconds. Either way no switch to PD happens before
+//!   `dwell_adaptive` (minimum dwell): an alarm inside it switches at its end.
 //! - **PD -> adaptive** after at least `dwell_pd` seconds in PD, once, at check instants
 //!   (every `check_period`), (1) every estimated parameter moved less than its tolerance
 //!   over the last `stationarity_window` seconds (the mean of the window's newer half minus
@@ -463,6 +466,13 @@ impl Supervisor {
             }
         }
         self.start_mode(t, Mode::Adaptive);
+        if self.cfg.signal == DetectionSignal::Residual {
+            // The prediction error's quiet level is the one that allowed the switch: armed at
+            // once, so a change inside the dwell is not missed (it switches at the dwell's end).
+            let quiet = self.residual_avg.mean();
+            self.detector.arm_with(quiet);
+            self.residual_quiet = Some(quiet);
+        }
         self.push_record(rec);
     }
 
@@ -614,13 +624,16 @@ impl Supervisor {
                         }
                     }
                 }
+                let dwelt = in_mode + 0.5 * self.cfg.period >= self.cfg.dwell_adaptive;
                 if !self.detector.armed() {
-                    if in_mode + 0.5 * self.cfg.period >= self.cfg.dwell_adaptive {
+                    if dwelt {
                         self.detector.arm();
                         self.residual_quiet = Some(self.residual_avg.mean());
                     }
                 } else if self.detector.check() {
-                    self.enter_pd(t, y, r, tau)?;
+                    if dwelt {
+                        self.enter_pd(t, y, r, tau)?;
+                    }
                 } else if let Some(q) = &mut self.residual_quiet {
                     let a = (self.cfg.period / self.cfg.detector.baseline_time).min(1.0);
                     *q += a * (self.residual_avg.mean() - *q);
