@@ -8,7 +8,9 @@ use clap::Args;
 use sacm_core::sim::metrics::{summarize, Summary};
 use sacm_core::sim::RunOutput;
 use sacm_io::resolve::resolve;
-use sacm_io::scenario::{load_scenario, Scenario, BUILTIN_SCENARIOS, DEFAULT_SCENARIO};
+use sacm_io::scenario::{
+    load_scenario, Scenario, BUILTIN_SCENARIOS, DEFAULT_SCENARIO, SIM_BENCH_SCENARIO,
+};
 use serde_json::{json, Value};
 
 use crate::CliError;
@@ -289,7 +291,7 @@ pub fn bench(a: &BenchSimArgs) -> Result<(), CliError> {
     let name = a
         .scenario
         .clone()
-        .unwrap_or_else(|| DEFAULT_SCENARIO.to_string());
+        .unwrap_or_else(|| SIM_BENCH_SCENARIO.to_string());
     let scenario = load_scenario(&name, &[])?;
     let mut factors = vec![];
     for _ in 0..a.reps.max(1) {

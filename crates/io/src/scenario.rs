@@ -881,6 +881,9 @@ pub const BUILTIN_SCENARIOS: [(&str, &str, &str); 20] = [
 
 /// The default of `sacm run`.
 pub const DEFAULT_SCENARIO: &str = "switching-cycle";
+/// The reference scenario of the simulator's speed (`sacm bench sim` and the criterion bench
+/// `sim`): the thesis arm under computed torque, 1 kHz control, RK4 at 1 kHz.
+pub const SIM_BENCH_SCENARIO: &str = "ct-tracking";
 
 /// Parses scenario TOML (errors carry line and column), then applies `--set key.path=value`
 /// overrides.
