@@ -124,6 +124,38 @@ pub trait Controller: Send {
     }
 }
 
+/// The torque applied over the control period that just ended: the measured one when the
+/// caller provides it ([`Measurement::tau`]), else the last command (none before the first).
+#[derive(Clone, Debug)]
+pub(crate) struct AppliedTorque {
+    last: Vec<f64>,
+    have: bool,
+}
+
+impl AppliedTorque {
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            last: vec![0.0; n],
+            have: false,
+        }
+    }
+    pub(crate) fn get<'a>(&'a self, y: &Measurement<'a>) -> Option<&'a [f64]> {
+        y.tau.or(if self.have {
+            Some(&self.last[..])
+        } else {
+            None
+        })
+    }
+    /// Records this period's command.
+    pub(crate) fn record(&mut self, tau: &[f64]) {
+        self.last.copy_from_slice(tau);
+        self.have = true;
+    }
+    pub(crate) fn forget(&mut self) {
+        self.have = false;
+    }
+}
+
 /// Checks a per-joint gain vector: length `n`, every entry finite and `> 0` (or `>= 0` when
 /// `allow_zero`).
 pub fn check_gains(field: &str, v: &[f64], n: usize, allow_zero: bool) -> Result<(), ControlError> {

@@ -22,8 +22,8 @@ use nalgebra::DMatrix;
 
 use super::adaptive_computed_torque::{check_common, estimate_accessors, estimate_columns};
 use super::{
-    check_gains, AdaptiveLaw, ControlError, Controller, ControllerCounters, ControllerEvent,
-    LawStructure, Measurement, Reference,
+    check_gains, AdaptiveLaw, AppliedTorque, ControlError, Controller, ControllerCounters,
+    ControllerEvent, LawStructure, Measurement, Reference,
 };
 use crate::dynamics::slotine_li_regressor::{slotine_li_regressor, SlotineLiWs};
 use crate::estimation::{
@@ -86,8 +86,7 @@ pub struct SlotineLi {
     reset_to: Vec<f64>,
     ys: Vec<f64>,
     composite: Option<Composite>,
-    last_tau: Vec<f64>,
-    have_tau: bool,
+    applied: AppliedTorque,
     step_count: u64,
     bound_actions: u64,
     gain_scale: f64,
@@ -152,8 +151,7 @@ impl SlotineLi {
             reset_to: theta.clone(),
             theta,
             composite,
-            last_tau: vec![0.0; n],
-            have_tau: false,
+            applied: AppliedTorque::new(n),
             step_count: 0,
             bound_actions: 0,
             gain_scale: 1.0,
@@ -205,11 +203,7 @@ impl Controller for SlotineLi {
         self.step_count += 1;
         // Impulse of the torque applied over the servo period that just ended.
         if let Some(c) = &mut self.composite {
-            let applied = y.tau.or(if self.have_tau {
-                Some(&self.last_tau[..])
-            } else {
-                None
-            });
+            let applied = self.applied.get(y);
             if let Some(tm) = applied {
                 for i in 0..n {
                     c.impulse[i] += tm[i] * self.cfg.period;
@@ -314,8 +308,7 @@ impl Controller for SlotineLi {
         for i in 0..n {
             tau[i] = self.feedforward[i] - self.cfg.kd[i] * self.s[i];
         }
-        self.last_tau.copy_from_slice(tau);
-        self.have_tau = true;
+        self.applied.record(tau);
         Ok(())
     }
 
@@ -323,7 +316,7 @@ impl Controller for SlotineLi {
         let t0 = self.theta0.clone();
         self.set_estimate(&t0);
         self.bound_actions = 0;
-        self.have_tau = false;
+        self.applied.forget();
         if let Some(c) = &mut self.composite {
             c.est.reset();
             c.ls.reset();
@@ -349,7 +342,7 @@ impl AdaptiveLaw for SlotineLi {
     }
     fn restart_from(&mut self, theta: &[f64]) {
         self.set_estimate(theta);
-        self.have_tau = false;
+        self.applied.forget();
         if let Some(c) = &mut self.composite {
             c.est.restart();
             c.ls.restart();

@@ -42,8 +42,8 @@ use nalgebra::DMatrix;
 use super::change_detector::{ChangeDetector, DetectorConfig};
 use super::switch_criterion::{evaluate, CriterionInput, CriterionWs, SwitchCriterion};
 use super::{
-    check_gains, AdaptiveLaw, ControlError, Controller, ControllerCounters, ControllerEvent,
-    Measurement, Pd, Reference,
+    check_gains, AdaptiveLaw, AppliedTorque, ControlError, Controller, ControllerCounters,
+    ControllerEvent, Measurement, Pd, Reference,
 };
 use crate::dynamics::all_terms::{all_terms, AllTermsWs, Terms};
 use crate::estimation::{sign, Estimator, Parameterization};
@@ -193,8 +193,7 @@ pub struct Supervisor {
     ed: Vec<f64>,
     qdd: Vec<f64>,
     tau_b: Vec<f64>,
-    last_tau: Vec<f64>,
-    have_tau: bool,
+    applied: AppliedTorque,
     blend_w: f64,
     signal: f64,
     spread_ratio: f64,
@@ -336,8 +335,7 @@ impl Supervisor {
             ed: vec![0.0; n],
             qdd: vec![0.0; n],
             tau_b: vec![0.0; n],
-            last_tau: vec![0.0; n],
-            have_tau: false,
+            applied: AppliedTorque::new(n),
             blend_w: 1.0,
             signal: 0.0,
             spread_ratio: f64::NAN,
@@ -508,6 +506,40 @@ impl Supervisor {
         }
     }
 
+    /// `H_hat` at the measured state with the a priori (`prior`) or the estimator's
+    /// parameters, and its Cholesky factor; with `regressor`, also the regressor columns of
+    /// the estimated bodies at `self.qdd`. Returns whether `H_hat` is positive definite.
+    fn factor_inertia(
+        &mut self,
+        prior: bool,
+        y: &Measurement,
+        regressor: bool,
+    ) -> Result<bool, ControlError> {
+        let theta = if prior {
+            &self.theta_prior[..]
+        } else {
+            self.estimator.estimate()
+        };
+        self.par.apply(theta, &mut self.model);
+        all_terms(
+            &self.model,
+            &mut self.ws,
+            y.q,
+            y.qd,
+            Terms {
+                mass_matrix: Some(&mut self.h),
+                nonlinear: None,
+                regressor: regressor.then_some((
+                    &self.qdd[..],
+                    self.par.body_mask(),
+                    &mut self.y_full,
+                )),
+            },
+        )?;
+        self.chol.copy_from(&self.h);
+        Ok(cholesky_in_place(&mut self.chol, 1e-12).is_ok())
+    }
+
     /// The criterion at the current state with the estimator's estimate.
     fn criterion(
         &mut self,
@@ -518,40 +550,12 @@ impl Supervisor {
             return Ok((0.0, true, 0.0));
         }
         let n = self.e.len();
-        self.par.apply(self.estimator.estimate(), &mut self.model);
         self.qdd.copy_from_slice(y.qdd.unwrap_or(r.qdd));
-        all_terms(
-            &self.model,
-            &mut self.ws,
-            y.q,
-            y.qd,
-            Terms {
-                mass_matrix: Some(&mut self.h),
-                nonlinear: None,
-                regressor: Some((&self.qdd, self.par.body_mask(), &mut self.y_full)),
-            },
-        )?;
-        self.chol.copy_from(&self.h);
-        if cholesky_in_place(&mut self.chol, 1e-12).is_err() {
-            // The estimate is not physically consistent here: bound with the a priori
-            // model's inertia matrix instead (the plant's H is positive definite; the
-            // regressor K does not depend on the estimate).
-            self.par.apply(&self.theta_prior, &mut self.model);
-            all_terms(
-                &self.model,
-                &mut self.ws,
-                y.q,
-                y.qd,
-                Terms {
-                    mass_matrix: Some(&mut self.h),
-                    nonlinear: None,
-                    regressor: None,
-                },
-            )?;
-            self.chol.copy_from(&self.h);
-            if cholesky_in_place(&mut self.chol, 1e-12).is_err() {
-                return Ok((f64::INFINITY, false, f64::NAN));
-            }
+        // The estimate may not be physically consistent here: then bound with the a priori
+        // model's inertia matrix (the plant's H is positive definite; K does not depend on
+        // the estimate).
+        if !self.factor_inertia(false, y, true)? && !self.factor_inertia(true, y, false)? {
+            return Ok((f64::INFINITY, false, f64::NAN));
         }
         self.par
             .independent_columns(&self.y_full, &mut self.k_rigid);
@@ -692,11 +696,7 @@ impl Controller for Supervisor {
         tau: &mut [f64],
     ) -> Result<(), ControlError> {
         let n = tau.len();
-        let applied = y.tau.or(if self.have_tau {
-            Some(&self.last_tau[..])
-        } else {
-            None
-        });
+        let applied = self.applied.get(y);
         let paused = self.paused();
         if let Some(a) = applied {
             if !paused {
@@ -741,8 +741,7 @@ impl Controller for Supervisor {
         };
         self.supervise(t, y, r, tau, resid)?;
         self.step_index += 1;
-        self.last_tau.copy_from_slice(tau);
-        self.have_tau = true;
+        self.applied.record(tau);
         Ok(())
     }
 
@@ -762,7 +761,7 @@ impl Controller for Supervisor {
         self.blend_from = None;
         self.id_phase = false;
         self.step_index = 0;
-        self.have_tau = false;
+        self.applied.forget();
         self.queue = [None; 4];
         self.switches = [0; 2];
         self.spread_ratio = f64::NAN;

@@ -211,14 +211,22 @@ pub fn evaluate(
             inverse(x.chol, ws);
             // d_i = D_i + c sigma sqrt((K Gamma K^T)_ii): the disturbance bound plus the
             // mismatch torque at c standard deviations of the estimate.
+            // Gamma is symmetric: (K Gamma K^T)_ii = sum_k K_ik (Gamma_kk K_ik + 2 sum_{l>k}
+            // Gamma_kl K_il), over columns of Gamma (contiguous).
+            let g = x.gain.as_slice();
             for i in 0..n {
                 let mut q = 0.0;
                 for k in 0..p {
-                    let mut g = 0.0;
-                    for l in 0..p {
-                        g += x.gain[(k, l)] * x.k[(i, l)];
+                    let kik = x.k[(i, k)];
+                    if kik == 0.0 {
+                        continue;
                     }
-                    q += x.k[(i, k)] * g;
+                    let col = &g[k * p..(k + 1) * p];
+                    let mut off = 0.0;
+                    for l in k + 1..p {
+                        off += col[l] * x.k[(i, l)];
+                    }
+                    q += kik * (col[k] * kik + 2.0 * off);
                 }
                 ws.b[i] = x.disturbance[i] + confidence * x.sigma * q.max(0.0).sqrt();
             }

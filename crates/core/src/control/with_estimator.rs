@@ -7,15 +7,14 @@
 //! inner controller: that is the supervisor's hand-over.
 
 use super::adaptive_computed_torque::estimate_columns;
-use super::{ControlError, Controller, ControllerCounters, Measurement, Reference};
+use super::{AppliedTorque, ControlError, Controller, ControllerCounters, Measurement, Reference};
 use crate::estimation::{Estimator, Parameterization};
 
 /// Inner controller + estimator.
 pub struct WithEstimator {
     inner: Box<dyn Controller>,
     estimator: Box<dyn Estimator>,
-    last_tau: Vec<f64>,
-    have_tau: bool,
+    applied: AppliedTorque,
     name: String,
     inner_columns: usize,
 }
@@ -28,8 +27,7 @@ impl WithEstimator {
             inner_columns,
             inner,
             estimator,
-            last_tau: vec![0.0; n],
-            have_tau: false,
+            applied: AppliedTorque::new(n),
             name,
         }
     }
@@ -55,23 +53,18 @@ impl Controller for WithEstimator {
         r: &Reference,
         tau: &mut [f64],
     ) -> Result<(), ControlError> {
-        let applied = y.tau.or(if self.have_tau {
-            Some(&self.last_tau[..])
-        } else {
-            None
-        });
+        let applied = self.applied.get(y);
         if let Some(a) = applied {
             self.estimator.update(y, a)?;
         }
         self.inner.step(t, y, r, tau)?;
-        self.last_tau.copy_from_slice(tau);
-        self.have_tau = true;
+        self.applied.record(tau);
         Ok(())
     }
     fn reset(&mut self) {
         self.inner.reset();
         self.estimator.reset();
-        self.have_tau = false;
+        self.applied.forget();
     }
     fn view_columns(&self) -> Vec<(String, String)> {
         let mut c = self.inner.view_columns();
