@@ -31,6 +31,9 @@ OUT_DIR = REPO / "fixtures" / "pinocchio"
 PANDA_URDF = "models/urdf/panda/panda.urdf"
 UR5_URDF = "models/urdf/ur5/ur5.urdf"
 FINGER_LOCK = 0.02  # m, both Panda finger joints in the locked variant
+# Rotor inertias (kg m^2) for the UR5 armature case: Pinocchio adds them to M's diagonal, to
+# rnea (armature * qdd), aba and the kinetic energy, but not to the regressors.
+UR5_ARMATURE = [0.6, 0.5, 0.3, 0.08, 0.05, 0.02]
 
 # (m2, m3, a2, a3, e2, e3)
 THESIS_SETS = {
@@ -176,10 +179,11 @@ def make_state(model, data, params, q_ang, qd, qdd, tau_in):
     J = pin.getJointJacobian(model, data, model.njoints - 1,
                              pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).copy()
 
-    # self-consistency
+    # self-consistency (the armature is outside the regressors)
+    arm = np.asarray(model.armature, dtype=float)
     assert Y.shape == (nv, params.size), Y.shape
-    check("regressor @ params vs rnea", Y @ params, tau)
-    check("ke regressor", ke_reg @ params, ke)
+    check("regressor @ params + armature qdd vs rnea", Y @ params + arm * qdd, tau)
+    check("ke regressor + rotor energy", ke_reg @ params + 0.5 * arm @ (qd * qd), ke)
     check("pe regressor", pe_reg @ params, pe)
     check("M qdd + nle vs rnea", M @ qdd + nle, tau)
     check("C qd + g vs nle", C @ qd + g, nle)
@@ -221,6 +225,7 @@ def make_case(case, index, model, source, locked, sample_q):
         "case": case,
         "source": source,
         "locked": locked,
+        "armature": fl(model.armature),
         "gravity": fl(model.gravity.linear),
         "joints": [model.names[i] for i in range(1, model.njoints)],
         "joint_types": [joint_type(model.joints[i]) for i in range(1, model.njoints)],
@@ -240,6 +245,9 @@ def cases():
     red, locked = panda_locked()
     out.append(("panda_locked", red, PANDA_URDF, locked, sample_urdf_q))
     out.append(("ur5", urdf_model(UR5_URDF), UR5_URDF, {}, sample_urdf_q))
+    ur5a = urdf_model(UR5_URDF)
+    ur5a.armature = np.array(UR5_ARMATURE)
+    out.append(("ur5_armature", ur5a, UR5_URDF, {}, sample_urdf_q))
     return out
 
 

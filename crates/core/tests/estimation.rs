@@ -820,8 +820,8 @@ fn puma560_unknown_payload_is_identified_and_tracked() {
         assert!(err < 1e-6, "{kind}: {err:e}\n{est:?}\n{truth:?}");
     }
     // Slotine-Li and composite tracking from the payload-free model. K_D follows the joints'
-    // inertias (the wrist's are ~1e-3 kg m^2: no motor armature in this model) and the loop
-    // runs at 4 kHz; gains are scaled to the parameters' sizes.
+    // inertias (link and motor armature) and the loop runs at 4 kHz; gains are scaled to the
+    // parameters' sizes.
     let kd = vec![30.0, 30.0, 10.0, 1.0, 1.0, 0.5];
     let h_sl = 2.5e-4;
     let gamma: Vec<f64> = par
@@ -887,9 +887,14 @@ fn puma560_unknown_payload_is_identified_and_tracked() {
             .collect())
     };
     let exact = per_period(Box::new(make(&plant, vec![0.0; par.count()], false))).unwrap();
-    let fixed = per_period(Box::new(make(&prior, vec![0.0; par.count()], false)));
+    let fixed = per_period(Box::new(make(&prior, vec![0.0; par.count()], false))).unwrap();
     println!("PUMA payload-free model without adaptation: {fixed:?}; exact model: {exact:?}");
-    assert!(fixed.is_err(), "the payload-free model should lose the arm");
+    // The motors' armature keeps the mismatched fixed-model loop stable, but the 2.5 kg it
+    // does not know leaves a steady error three orders above the exact model's.
+    assert!(
+        fixed[periods - 1] > 1e3 * exact[periods - 1],
+        "{fixed:?} vs {exact:?}"
+    );
     for composite in [false, true] {
         let e = per_period(Box::new(make(&prior, gamma.clone(), composite))).unwrap();
         println!(
@@ -897,6 +902,10 @@ fn puma560_unknown_payload_is_identified_and_tracked() {
             if composite { "composite" } else { "slotine-li" }
         );
         assert!(e[periods - 1] < 0.2 * e[0], "{e:?}");
+        assert!(
+            e[periods - 1] < 0.1 * fixed[periods - 1],
+            "{e:?} vs {fixed:?}"
+        );
     }
 }
 

@@ -94,7 +94,9 @@ proptest! {
         let mut ws = Workspace::new(&model);
         let mut y = mat(n, 10 * n);
         joint_torque_regressor(&model, &mut ws.regressor, &s.q, &s.qd, &s.qdd, &mut y).unwrap();
-        let tau_y = &y * DVector::from_vec(model.parameters());
+        // The armature is not an inertial parameter: tau = Y pi + armature . qdd.
+        let mut tau_y = (&y * DVector::from_vec(model.parameters())).as_slice().to_vec();
+        model.add_armature_times(&s.qdd, &mut tau_y);
         let mut tau = vec![0.0; n];
         rnea(&model, &mut ws.rnea, &s.q, &s.qd, &s.qdd, &mut tau).unwrap();
         let sc = scale(&tau);
@@ -118,7 +120,8 @@ proptest! {
         crba(&model, &mut ws.crba, &s.q, &mut m).unwrap();
         let qd = DVector::from_column_slice(&s.qd);
         let k_m = 0.5 * qd.dot(&(&m * &qd));
-        prop_assert!((dot(&hk) - k).abs() < 1e-11 * k.abs().max(1.0));
+        // The rotors' energy is the known part outside h . pi.
+        prop_assert!((dot(&hk) + model.armature_energy(&s.qd) - k).abs() < 1e-11 * k.abs().max(1.0));
         prop_assert!((k_m - k).abs() < 1e-11 * k.abs().max(1.0));
         prop_assert!((dot(&hp) - p).abs() < 1e-11 * p.abs().max(1.0));
     }
@@ -167,7 +170,8 @@ proptest! {
             let s = random_state(seed.wrapping_add(1000 + k), n);
             joint_torque_regressor(&model, &mut ws.regressor, &s.q, &s.qd, &s.qdd, &mut y).unwrap();
             base.base_regressor(&y, &mut yb);
-            let tb = &yb * DVector::from_column_slice(&pib);
+            let mut tb = (&yb * DVector::from_column_slice(&pib)).as_slice().to_vec();
+            model.add_armature_times(&s.qdd, &mut tb);
             let mut tau = vec![0.0; n];
             rnea(&model, &mut ws.rnea, &s.q, &s.qd, &s.qdd, &mut tau).unwrap();
             let sc = scale(&tau);

@@ -63,6 +63,13 @@ fn gravity(model: &Model, ws: &mut Workspace, q: &[f64]) -> DVector<f64> {
     col(&g)
 }
 
+/// `y + armature . x`: the armature's known share, outside `Y pi`.
+fn plus_armature(model: &sacm_core::model::Model, x: &[f64], y: DVector<f64>) -> DVector<f64> {
+    let mut y = y;
+    model.add_armature_times(x, y.as_mut_slice());
+    y
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
@@ -75,7 +82,7 @@ proptest! {
         let mut sl = SlotineLiWs::new(&model);
         let mut y = mat(n, 10 * n);
         slotine_li_regressor(&model, &mut sl, &s.q, &s.qd, &qdr, &qddr, &mut y).unwrap();
-        let tau_y = &y * DVector::from_vec(model.parameters());
+        let tau_y = plus_armature(&model, &qddr, &y * DVector::from_vec(model.parameters()));
         let mut tau = vec![0.0; n];
         slotine_li_torque(&model, &mut sl, &s.q, &s.qd, &qdr, &qddr, &mut tau).unwrap();
         let m = mass_matrix(&model, &mut ws, &s.q);
@@ -154,7 +161,7 @@ proptest! {
         let (mut yp, mut yr) = (mat(n, 10 * n), mat(n, 10 * n));
         momentum_regressor(&model, &mut mws, &s.q, &s.qd, &mut yp, &mut yr).unwrap();
         let pi = DVector::from_vec(model.parameters());
-        let (p, r) = (&yp * &pi, &yr * &pi);
+        let (p, r) = (plus_armature(&model, &s.qd, &yp * &pi), &yr * &pi);
         let qd = col(&s.qd);
         let m = mass_matrix(&model, &mut ws, &s.q);
         let p0 = &m * &qd;
@@ -194,10 +201,10 @@ proptest! {
         // momentum regressor itself.
         let (qp, qdp) = (axpy(&s.q, H, &s.qd), axpy(&s.qd, H, &s.qdd));
         momentum_regressor(&model, &mut mws, &qp, &qdp, &mut yp, &mut yr).unwrap();
-        let pp = &yp * &pi;
+        let pp = plus_armature(&model, &qdp, &yp * &pi);
         let (qm, qdm) = (axpy(&s.q, -H, &s.qd), axpy(&s.qd, -H, &s.qdd));
         momentum_regressor(&model, &mut mws, &qm, &qdm, &mut yp, &mut yr).unwrap();
-        let pm = &yp * &pi;
+        let pm = plus_armature(&model, &qdm, &yp * &pi);
         let pdot = (&pp - &pm) / (2.0 * H);
         // The same derivative through the mass matrix.
         let mp = mass_matrix(&model, &mut ws, &qp) * col(&qdp);

@@ -18,6 +18,7 @@
 //! limits = [-2.79, 2.79]           # optional
 //! viscous = 0.0                    # optional, joint-side
 //! coulomb = 0.0                    # optional, joint-side
+//! armature = 0.0                   # optional: reflected rotor inertia Jm G^2, kg m^2
 //! ```
 //! Unknown keys are rejected; `theta` of a revolute row and `d` of a prismatic row are offsets
 //! added to the joint variable.
@@ -71,6 +72,8 @@ struct LinkToml {
     viscous: f64,
     #[serde(default)]
     coulomb: f64,
+    #[serde(default)]
+    armature: f64,
 }
 
 fn revolute() -> String {
@@ -181,7 +184,11 @@ pub fn load_dh_str(text: &str, path: &str) -> Result<Model, LoadError> {
                 expected: "a finite mass >= 0 (kg)".into(),
             });
         }
-        for (k, v) in [("viscous", l.viscous), ("coulomb", l.coulomb)] {
+        for (k, v) in [
+            ("viscous", l.viscous),
+            ("coulomb", l.coulomb),
+            ("armature", l.armature),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(LoadError::Field {
                     field: f(k),
@@ -223,6 +230,7 @@ pub fn load_dh_str(text: &str, path: &str) -> Result<Model, LoadError> {
                 viscous: l.viscous,
                 coulomb: l.coulomb,
             },
+            armature: l.armature,
         });
     }
     let name = file.name.clone().unwrap_or_else(|| {

@@ -68,6 +68,18 @@ pub fn plant_model(s: &Scenario) -> Result<Model, LoadError> {
         .collect();
     let mut model = crate::load_model(&s.model.name, &locks)?;
     let n = model.dof();
+    if let Some(a) = &s.model.armature {
+        per_joint("model.armature", a, n)?;
+        for (i, &x) in a.iter().enumerate() {
+            model.set_armature(i, x).map_err(|_| {
+                field(
+                    format!("model.armature[{i}]"),
+                    x,
+                    "a finite number >= 0 (kg m^2)",
+                )
+            })?;
+        }
+    }
     if let Some(p) = &s.plant.payload {
         positive("plant.payload.m", p.m)?;
         let last = n - 1;
@@ -272,6 +284,7 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
     positive("limits.max_velocity", s.limits.max_velocity)?;
     let plant = plant_model(&s)?;
     let n = plant.dof();
+    s.model.armature = Some(plant.armature().to_vec());
     let mut traj = trajectory(&s, &plant)?;
     let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     traj.eval(0.0, &mut q, &mut qd, &mut qdd)

@@ -416,11 +416,12 @@ fn supervisor(
     let signal = match d.signal.get_or_insert_with(|| "residual".into()).as_str() {
         "tracking" => DetectionSignal::Tracking,
         "residual" => DetectionSignal::Residual,
+        "normalized-residual" => DetectionSignal::NormalizedResidual,
         other => {
             return Err(field(
                 "controller.detection.signal",
                 format!("'{other}'"),
-                "\"tracking\" or \"residual\"",
+                "\"tracking\", \"residual\" or \"normalized-residual\"",
             ))
         }
     };
@@ -435,7 +436,7 @@ fn supervisor(
         factor: *d.factor.get_or_insert(4.0),
         floor: *d.floor.get_or_insert(match signal {
             DetectionSignal::Tracking => 1.5e-3 * lmax,
-            DetectionSignal::Residual => 0.0,
+            DetectionSignal::Residual | DetectionSignal::NormalizedResidual => 0.0,
         }),
         baseline_time: *d.baseline_time.get_or_insert(1.0),
     };

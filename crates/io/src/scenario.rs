@@ -76,6 +76,10 @@ pub struct ModelSpec {
     /// URDF joints locked at positions.
     #[serde(default)]
     pub lock: Vec<LockSpec>,
+    /// Motor armature (reflected rotor inertia `Jm G^2`) per joint, kg m^2; replaces the
+    /// model's (a URDF has none; the built-in PUMA 560 has Corke's). The resolved scenario
+    /// spells out the values used.
+    pub armature: Option<Vec<f64>>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

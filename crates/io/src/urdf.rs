@@ -261,6 +261,8 @@ pub fn load_urdf_str(text: &str, path: &str, opts: &UrdfOptions) -> Result<Model
                             axis,
                             limits,
                             friction,
+                            // URDF has no armature; a scenario's model.armature sets it.
+                            armature: 0.0,
                             inertia: Inertia::zero(),
                         });
                         body_has_inertial.push(false);

@@ -25,6 +25,8 @@ fn puma560_dh_file_equals_the_builtin() {
     for (ja, jb) in a.joints().iter().zip(b.joints()) {
         assert!((ja.friction.viscous - jb.friction.viscous).abs() < 1e-12 * jb.friction.viscous);
         assert!((ja.friction.coulomb - jb.friction.coulomb).abs() < 1e-12 * jb.friction.coulomb);
+        assert!(jb.armature > 0.0);
+        assert!((ja.armature - jb.armature).abs() < 1e-12 * jb.armature);
         assert_eq!(
             ja.limits.lower.map(|v| (v * 1e12).round()),
             jb.limits.lower.map(|v| (v * 1e12).round())

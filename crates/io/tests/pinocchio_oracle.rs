@@ -41,6 +41,15 @@ fn close(what: &str, case: &str, k: usize, ours: &[f64], theirs: &[f64]) {
 }
 
 fn model_for(case: &str, fixture: &Value) -> Model {
+    let mut model = rigid_model_for(case, fixture);
+    // Pinocchio's armature: into M's diagonal, rnea, aba and the kinetic energy.
+    for (i, a) in vec1(&fixture["armature"]).into_iter().enumerate() {
+        model.set_armature(i, a).unwrap();
+    }
+    model
+}
+
+fn rigid_model_for(case: &str, fixture: &Value) -> Model {
     match case {
         "thesis_arm_4_79" => thesis_arm(case, &SET_4_79).unwrap(),
         "thesis_arm_4_81" => thesis_arm(case, &SET_4_81).unwrap(),
@@ -240,4 +249,9 @@ fn panda_with_locked_fingers_matches_pinocchio() {
 #[test]
 fn ur5_matches_pinocchio() {
     check_case("ur5");
+}
+
+#[test]
+fn ur5_with_motor_armature_matches_pinocchio() {
+    check_case("ur5_armature");
 }

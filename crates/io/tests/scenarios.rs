@@ -115,6 +115,13 @@ fn bad_scenarios_are_clear_errors() {
     assert!(e.contains("sensors.kind") && e.contains("psychic"), "{e}");
     let e = err(BASE, &["controller.kind=\"magic\""]);
     assert!(e.contains("magic"), "{e}");
+    let e = err(BASE, &["model.armature=[0.1, -0.2, 0.0]"]);
+    assert!(e.contains("model.armature[1]") && e.contains("-0.2"), "{e}");
+    let e = err(BASE, &["model.armature=[0.1, 0.2]"]);
+    assert!(
+        e.contains("model.armature") && e.contains("3 entries"),
+        "{e}"
+    );
 }
 
 #[test]

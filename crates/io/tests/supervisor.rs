@@ -268,3 +268,53 @@ fn a_change_inside_the_adaptive_dwell_is_detected_at_its_end() {
     assert!(d <= first + 1.0 - 5.5 + 0.01, "{d}");
     assert!(sw.changes[0].back_to_adaptive_after.is_some());
 }
+
+/// The whitened residual (each row over its own quiet level) is an alternative signal: on the
+/// thesis arm it detects both changes of the cycle within the stated bounds as the plain one.
+#[test]
+fn normalized_residual_detects_the_cycle_changes() {
+    let (_, s) = run(
+        "switching-cycle",
+        &["controller.detection.signal=\"normalized-residual\""],
+    );
+    let sw = s.switching.unwrap();
+    assert_eq!(sw.false_alarms, 0, "{sw:?}");
+    assert_eq!(sw.changes.len(), 2);
+    for c in &sw.changes {
+        assert!(
+            c.detection_delay.unwrap_or(f64::INFINITY) <= DETECTION_BOUND,
+            "{c:?}"
+        );
+        assert!(
+            c.back_to_adaptive_after.unwrap_or(f64::INFINITY) <= RETURN_BOUND,
+            "{c:?}"
+        );
+    }
+}
+
+/// The PUMA 560 cycle with its motors' armature: it leaves PD, the grasp at 16 s is detected
+/// and the arm returns to adaptive mode within the stated bounds. (Before the armature was
+/// modelled, the bound never let it leave PD.) The drop at 8 s is absorbed by the composite
+/// law without detection; the test states that too, so a change in it is noticed.
+#[test]
+fn puma560_cycle_returns_to_adaptive_after_the_grasp() {
+    let (_, s) = run("switching-cycle-puma", &[]);
+    let sw = s.switching.unwrap();
+    assert!(sw.first_adaptive_at.is_some(), "never left PD: {sw:?}");
+    let grasp = sw.changes.iter().find(|c| c.t == 16.0).unwrap();
+    assert!(
+        grasp.detection_delay.unwrap_or(f64::INFINITY) <= DETECTION_BOUND,
+        "{grasp:?}"
+    );
+    assert!(
+        grasp.back_to_adaptive_after.unwrap_or(f64::INFINITY) <= RETURN_BOUND,
+        "{grasp:?}"
+    );
+    let drop = sw.changes.iter().find(|c| c.t == 8.0).unwrap();
+    assert!(drop.detection_delay.is_none(), "{drop:?}");
+    assert!(
+        s.tip_error_max_mm < 20.0,
+        "tip error {} mm",
+        s.tip_error_max_mm
+    );
+}

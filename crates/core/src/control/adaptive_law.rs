@@ -36,4 +36,9 @@ pub trait AdaptiveLaw: Controller {
     fn prediction_error(&self) -> Option<f64> {
         None
     }
+    /// The same per row, with the factor that brings the rows to the estimator's scale
+    /// (multiply each row by it).
+    fn prediction_error_rows(&self) -> Option<(&[f64], f64)> {
+        None
+    }
 }

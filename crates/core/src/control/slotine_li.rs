@@ -223,6 +223,8 @@ impl Controller for SlotineLi {
             )?;
             self.par
                 .split_regressor(&self.y_full, &mut self.known, &mut self.y_ind);
+            // The rotors' share `armature . qdd_r` is known a priori.
+            self.model.add_armature_times(&self.qdd_r, &mut self.known);
             let rr = self.par.rigid_count();
             let fr = self.par.friction();
             for i in 0..n {
@@ -357,6 +359,11 @@ impl AdaptiveLaw for SlotineLi {
         self.composite
             .as_ref()
             .map(|c| c.ls.innovation() / c.sqrt_weight)
+    }
+    fn prediction_error_rows(&self) -> Option<(&[f64], f64)> {
+        self.composite
+            .as_ref()
+            .map(|c| (c.ls.innovation_rows(), 1.0 / c.sqrt_weight))
     }
     fn structure(&self) -> LawStructure<'_> {
         LawStructure::Sliding {

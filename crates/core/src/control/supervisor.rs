@@ -71,8 +71,13 @@ impl Mode {
 pub enum DetectionSignal {
     /// `|edot + Lambda e|` (Euclidean norm), rad/s.
     Tracking,
-    /// The estimator's prediction error.
+    /// The estimator's prediction error (root mean square over its rows).
     Residual,
+    /// The prediction error with each row divided by its own quiet level: the RMS of that
+    /// row over the last PD window before the switch to adaptive (a whitened residual, so a
+    /// change that shows on a joint with little noise, e.g. a wrist, is not drowned by the
+    /// noise of a large joint). Its quiet level is 1 by construction.
+    NormalizedResidual,
 }
 
 /// Which estimate the estimator continues from when the arm comes back to PD.
@@ -173,6 +178,12 @@ pub struct Supervisor {
     detector: ChangeDetector,
     residual_avg: ChangeDetector,
     residual_quiet: Option<f64>,
+    /// Mean square of each prediction-error row, following the PD mode's rows with the
+    /// stationarity window as time constant.
+    row_ms: Vec<f64>,
+    /// Each row's quiet RMS, frozen at the switch to adaptive ([`DetectionSignal::NormalizedResidual`]).
+    row_scale: Vec<f64>,
+    row_scale_len: usize,
     snapshots: Vec<f64>,
     snap_len: usize,
     snap_next: usize,
@@ -214,6 +225,7 @@ impl Supervisor {
         model: Model,
     ) -> Result<Self, ControlError> {
         let n = model.dof();
+        let n_rows_max = n;
         let par = estimator.parameterization().clone();
         let p = par.count();
         let bad = |field: &str, value: String, expected: &str| ControlError::Config {
@@ -317,6 +329,9 @@ impl Supervisor {
                 cfg.period,
             ),
             residual_quiet: None,
+            row_ms: vec![0.0; n_rows_max],
+            row_scale: vec![0.0; n_rows_max],
+            row_scale_len: 0,
             snapshots: vec![0.0; snap_len * p],
             snap_len,
             snap_next: 0,
@@ -381,6 +396,37 @@ impl Supervisor {
     /// The blending weight of the current mode's torque (1 outside a blend).
     pub fn blend_weight(&self) -> f64 {
         self.blend_w
+    }
+
+    /// In PD mode: each estimator row's mean square follows the rows (time constant: the
+    /// stationarity window). In adaptive mode: the rows (the law's own when the estimator is
+    /// paused) divided by their frozen quiet RMS, root mean square (the plain residual when
+    /// the run started in adaptive mode and no PD window was seen yet).
+    fn normalized_residual(&mut self, paused: bool, resid: f64) -> f64 {
+        if self.mode == Mode::Pd {
+            let a = (self.cfg.period / self.cfg.stationarity_window).min(1.0);
+            let rows = self.estimator.prediction_error_rows();
+            for (ms, &z) in self.row_ms.iter_mut().zip(rows) {
+                *ms += a * (z * z - *ms);
+            }
+            return 0.0;
+        }
+        let m = self.row_scale_len;
+        if m == 0 {
+            // Started in adaptive mode: no PD window yet, the plain residual.
+            return resid;
+        }
+        let (rows, k) = match (paused, self.adaptive.prediction_error_rows()) {
+            (true, Some((rows, k))) => (rows, k),
+            _ => (self.estimator.prediction_error_rows(), 1.0),
+        };
+        let m = m.min(rows.len());
+        let s: f64 = rows[..m]
+            .iter()
+            .zip(&self.row_scale[..m])
+            .map(|(&z, &sc)| (k * z / sc).powi(2))
+            .sum();
+        (s / m as f64).sqrt()
     }
 
     /// The estimator is paused (adaptive mode, outside a blend, with a law that identifies).
@@ -464,6 +510,25 @@ impl Supervisor {
             }
         }
         self.start_mode(t, Mode::Adaptive);
+        if self.cfg.signal == DetectionSignal::NormalizedResidual {
+            // Each row's quiet RMS over the PD window that allowed the switch; a row with
+            // (almost) no noise is floored at 1e-3 of the largest.
+            let m = self
+                .estimator
+                .prediction_error_rows()
+                .len()
+                .min(self.row_ms.len());
+            let top = self.row_ms[..m]
+                .iter()
+                .fold(0.0f64, |a, &x| a.max(x))
+                .sqrt();
+            for i in 0..m {
+                self.row_scale[i] = self.row_ms[i].sqrt().max(1e-3 * top).max(f64::MIN_POSITIVE);
+            }
+            self.row_scale_len = m;
+            self.detector.arm_with(1.0);
+            self.residual_quiet = Some(self.residual_avg.mean());
+        }
         if self.cfg.signal == DetectionSignal::Residual {
             // The prediction error's quiet level is the one that allowed the switch: armed at
             // once, so a change inside the dwell is not missed (it switches at the dwell's end).
@@ -738,6 +803,7 @@ impl Controller for Supervisor {
         self.signal = match self.cfg.signal {
             DetectionSignal::Tracking => s2.sqrt(),
             DetectionSignal::Residual => resid,
+            DetectionSignal::NormalizedResidual => self.normalized_residual(paused, resid),
         };
         self.supervise(t, y, r, tau, resid)?;
         self.step_index += 1;
@@ -753,6 +819,8 @@ impl Controller for Supervisor {
         self.detector.reset();
         self.residual_avg.reset();
         self.residual_quiet = None;
+        self.row_ms.fill(0.0);
+        self.row_scale_len = 0;
         self.snap_filled = 0;
         self.snap_next = 0;
         self.hold_count = 0;

@@ -3,7 +3,7 @@
 //! Featherstone 2008, Table 7.1. Pass 1: velocities `v_i`, bias accelerations
 //! `c_i = v_i x S_i qd_i`, articulated inertias `IA_i = I_i` and bias forces
 //! `pA_i = v_i x* I_i v_i`. Pass 2 (leaves first): `U = IA S`, `D = S^T U`,
-//! `u = tau - S^T pA`, `Ia = IA - U U^T / D`, `pa = pA + Ia c + U u / D`, added to the parent
+//! `u = tau - S^T pA`, `Ia = IA - U U^T / D` (`D` includes the joint's armature), `pa = pA + Ia c + U u / D`, added to the parent
 //! through `pXi* Ia iXp`. Pass 3: `a_i = iXp a_p + c_i`, `qdd_i = (u - U^T a_i) / D`,
 //! `a_i += S qdd_i`, with the base accelerating at `-g`.
 
@@ -155,6 +155,7 @@ pub fn aba(
                 axis.dot(&ws.pa[i].n),
             )
         };
+        let d = d + model.armature[i];
         if d.is_nan() || d <= 0.0 {
             return Err(DynError::Singular {
                 what: "forward dynamics",

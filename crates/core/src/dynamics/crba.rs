@@ -4,6 +4,7 @@
 //! world joint axes `S_i` and world inertias `I_i`, composite inertias accumulate by plain
 //! addition, `Ic_p += Ic_i`, and `M_ji = S_j^T (Ic_i S_i)` for `j` an ancestor of `i` (or
 //! `i` itself). Both triangles are written; entries of bodies on different branches are 0.
+//! The joints' armatures add to the diagonal, `M_ii += armature_i`.
 
 use nalgebra::DMatrix;
 
@@ -76,6 +77,7 @@ pub(crate) fn crba_poses(
             data[j + i * n] = v;
             data[i + j * n] = v;
         }
+        data[i + i * n] += model.armature[i];
         let p = model.parents[i];
         if p != BASE {
             let c = ws.ic[i];

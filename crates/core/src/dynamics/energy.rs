@@ -1,6 +1,7 @@
 //! Kinetic and potential energy.
 //!
-//! `K = sum_i 1/2 v_i^T I_i v_i` (body twists in body frames), `P = -sum_i m_i g . c_i` with
+//! `K = sum_i 1/2 v_i^T I_i v_i + 1/2 armature_i qd_i^2` (body twists in body frames; the
+//! second term is the rotors'), `P = -sum_i m_i g . c_i` with
 //! `c_i` the world position of body `i`'s centre of mass (zero at the world origin, as Pinocchio).
 
 use super::kinematics::{forward_kinematics, KinematicsWs};
@@ -32,7 +33,7 @@ pub fn kinetic_energy(
         ws.v[i] = v;
         k += model.inertias[i].kinetic_energy(&v);
     }
-    Ok(k)
+    Ok(k + model.armature_energy(qd))
 }
 
 /// Potential energy at `q`.

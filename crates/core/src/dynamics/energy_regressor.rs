@@ -2,6 +2,8 @@
 //!
 //! For body `i` with twist `(v, w)` in its frame and world pose `(R_i, p_i)`:
 //! `K_i = 1/2 m |v|^2 + h . (v x w) + 1/2 w^T I_O w` and `P_i = -m g . p_i - h . (R_i^T g)`.
+//! The rotors' energy `1/2 sum armature_i qd_i^2` is not in `h . pi`; it is part of the a
+//! priori energy [`energy_regressor_of_bodies`] returns.
 
 use super::kinematics::{forward_kinematics, KinematicsWs};
 use super::rnea::RneaWs;
@@ -24,8 +26,8 @@ pub fn energy_regressor(
 }
 
 /// The rows of the bodies with `bodies[i]` only (the others' entries are left as they are);
-/// returns the energy `K + P` of the other bodies with the model's parameters, the a priori
-/// part of an estimator's energy equation.
+/// returns the energy `K + P` of the other bodies with the model's parameters plus the rotors'
+/// kinetic energy (armature), the a priori part of an estimator's energy equation.
 #[allow(clippy::too_many_arguments)]
 pub fn energy_regressor_of_bodies(
     model: &Model,
@@ -44,7 +46,8 @@ pub fn energy_regressor_of_bodies(
             expected: model.dof().to_string(),
         });
     }
-    energy_impl(model, kin, rnea, q, qd, Some(bodies), kinetic, potential)
+    let other = energy_impl(model, kin, rnea, q, qd, Some(bodies), kinetic, potential)?;
+    Ok(other + model.armature_energy(qd))
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -1,4 +1,5 @@
-//! Momentum regressors: `Y_p(q, qd)` with `Y_p pi = M(q) qd` (generalized momentum) and
+//! Momentum regressors: `Y_p(q, qd)` with `Y_p pi = M(q) qd` (generalized momentum; a
+//! joint's armature adds the known `armature . qd`, which is not in `pi`) and
 //! `Y_r(q, qd)` with `Y_r pi = g(q) - dK/dq (q, qd)`, so that Lagrange's equation reads
 //! `tau = d/dt (Y_p pi) + Y_r pi`: a least-squares estimator can filter or integrate it and
 //! needs no joint accelerations.

@@ -1,4 +1,6 @@
-//! Joint-torque regressor: `Y(q, qd, qdd)` with `Y pi = tau` (rigid-body terms).
+//! Joint-torque regressor: `Y(q, qd, qdd)` with `Y pi = tau` (rigid-body terms; a joint's
+//! armature is not an inertial parameter: `tau = Y pi + armature . qdd`, see
+//! [`crate::model::Model::add_armature_times`]).
 //!
 //! The wrench of body `i` is linear in its ten parameters, `f_i = A_i(v_i, a_i) pi_i`
 //! (Atkeson, An & Hollerbach 1986), with `v_i`, `a_i` from the Newton-Euler forward pass

@@ -3,7 +3,8 @@
 //! Forward pass (Featherstone 2008, Table 5.1): `v_i = iXp v_p + S_i qd_i`,
 //! `a_i = iXp a_p + S_i qdd_i + v_i x S_i qd_i`, with the base accelerating at `-g` so that
 //! gravity enters every body. Body wrench `f_i = I_i a_i + v_i x* I_i v_i`. Backward pass:
-//! `tau_i = S_i^T f_i`, `f_p += pXi* f_i`.
+//! `tau_i = S_i^T f_i`, `f_p += pXi* f_i`. The joint's armature adds `armature_i qdd_i`
+//! wherever the acceleration enters (so `M` here is the mass matrix of [`super::crba`]).
 
 use super::{base_acceleration, check_len, check_ws, joint_axis, DynError, Poses};
 use crate::model::{Model, BASE};
@@ -101,6 +102,9 @@ pub(crate) fn rnea_poses(
     for i in (0..n).rev() {
         let f = ws.f[i];
         tau[i] = joint_axis(model, i).dot(&f);
+        if let Some(qdd) = qdd {
+            tau[i] += model.armature[i] * qdd[i];
+        }
         let p = model.parents[i];
         if p != BASE {
             let fp = ws.li[i].act_force(&f);

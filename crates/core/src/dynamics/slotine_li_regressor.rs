@@ -1,6 +1,8 @@
 //! Slotine-Li regressor: `Y(q, qd, qd_r, qdd_r)` with
 //! `Y pi = M(q) qdd_r + C(q, qd) qd_r + g(q)`, `C` the Coriolis matrix of
-//! [`coriolis_matrix`](super::coriolis_matrix) (`Mdot - 2 C` skew).
+//! [`coriolis_matrix`](super::coriolis_matrix) (`Mdot - 2 C` skew). The joints' armature is
+//! not in `pi`: its share is `armature . qdd_r`, added by [`slotine_li_torque`] and by the
+//! controllers as a known term.
 //!
 //! That `C` is `sum_i J_i^T (I_i Jdot_i + B_i(v_i) J_i)` with
 //! `B(v) u = 1/2 [ v x* (I u) + u x* (I v) - I (v x u) ]`, so `M qdd_r + C qd_r + g` is the
@@ -226,7 +228,7 @@ pub fn slotine_li_torque(
     }
     for i in (0..n).rev() {
         let f = ws.f[i];
-        tau[i] = joint_axis(model, i).dot(&f);
+        tau[i] = joint_axis(model, i).dot(&f) + model.armature[i] * qdd_r[i];
         let p = model.parents[i];
         if p != BASE {
             let fp = ws.li[i].act_force(&f);

@@ -53,6 +53,8 @@ pub struct LeastSquares {
     wt: Vec<f64>,
     /// RMS of the innovation `W theta - y` of the last sample, before its update.
     innovation: f64,
+    /// The innovation `W theta - y` of the last sample per row (before its update).
+    innovation_rows: Vec<f64>,
     /// `S` (m x m), factored in place.
     s: DMatrix<f64>,
     /// `S^-1 e` (m).
@@ -113,6 +115,7 @@ impl LeastSquares {
             g: DMatrix::zeros(p, m),
             wt: vec![0.0; p * m],
             innovation: 0.0,
+            innovation_rows: vec![0.0; m],
             s: DMatrix::zeros(m, m),
             z: vec![0.0; m],
             initial: vec![cfg.initial; p],
@@ -187,6 +190,10 @@ impl LeastSquares {
     /// RMS of the innovation `W theta - y` of the last sample (before its update).
     pub fn innovation(&self) -> f64 {
         self.innovation
+    }
+    /// The innovation `W theta - y` of the last sample, per row (before its update).
+    pub fn innovation_rows(&self) -> &[f64] {
+        &self.innovation_rows
     }
 
     /// Times the gain restarted because round-off broke its definiteness.
@@ -294,6 +301,7 @@ impl LeastSquares {
             self.z[i] = dot(wi, theta) - y[i];
         }
         self.innovation = (self.z.iter().map(|e| e * e).sum::<f64>() / m as f64).sqrt();
+        self.innovation_rows[..m].copy_from_slice(&self.z[..m]);
         if cholesky_in_place(&mut self.s, 1e-300).is_err() {
             self.skipped += 1;
             return false;
@@ -369,6 +377,7 @@ impl LeastSquares {
         let s = a / h + w.iter().zip(g.iter()).map(|(x, y)| x * y).sum::<f64>();
         let e = w.iter().zip(theta.iter()).map(|(x, y)| x * y).sum::<f64>() - y;
         self.innovation = e.abs();
+        self.innovation_rows[0] = e;
         if !(s.is_finite() && s > 0.0) {
             self.skipped += 1;
             return false;

@@ -78,6 +78,9 @@ macro_rules! ls_estimator_accessors {
         fn prediction_error(&self) -> f64 {
             self.st.last_error
         }
+        fn prediction_error_rows(&self) -> &[f64] {
+            self.st.ls.innovation_rows()
+        }
         fn bound_actions(&self) -> u64 {
             self.st.bound_actions
         }

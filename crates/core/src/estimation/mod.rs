@@ -87,6 +87,11 @@ pub trait Estimator: Send {
     fn forgetting_rate(&self) -> f64;
     /// Last prediction error `W theta - y` (before the update), per row, root mean square.
     fn prediction_error(&self) -> f64;
+    /// Last prediction error `W theta - y` per row (one per joint for the torque estimator,
+    /// one for the energy estimator); empty when the estimator has no rows.
+    fn prediction_error_rows(&self) -> &[f64] {
+        &[]
+    }
     /// How many times the bounds acted so far.
     fn bound_actions(&self) -> u64;
     /// Forgets the data (filters, gain) but keeps the estimate: a new identification.

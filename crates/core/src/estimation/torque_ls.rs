@@ -113,6 +113,8 @@ impl TorqueLs {
         )?;
         self.par
             .split_regressor(&self.yp, &mut self.p_known, &mut self.p_ind);
+        // The rotors' momentum is known a priori.
+        self.model.add_armature_times(y.qd, &mut self.p_known);
         self.par
             .split_regressor(&self.yr, &mut self.r_known, &mut self.r_ind);
         let formed = self.have_prev;

@@ -19,6 +19,8 @@ pub struct JointSpec {
     pub axis: Vector3<f64>,
     pub limits: JointLimits,
     pub friction: Friction,
+    /// Reflected rotor inertia (see [`super::Joint::armature`]).
+    pub armature: f64,
     /// Inertia of the body in its own (joint) frame.
     pub inertia: Inertia,
 }
@@ -42,6 +44,7 @@ impl JointSpec {
             axis,
             limits: JointLimits::default(),
             friction: Friction::default(),
+            armature: 0.0,
             inertia,
         }
     }
@@ -171,6 +174,7 @@ impl ModelBuilder {
                     });
                 }
             }
+            super::check_armature(&s.name, s.armature)?;
             own.push(s.inertia);
             joints.push(Joint {
                 name: s.name,
@@ -181,6 +185,7 @@ impl ModelBuilder {
                 axis: s.axis / norm,
                 limits: s.limits,
                 friction: s.friction,
+                armature: s.armature,
             });
         }
         if !finite3(&self.gravity) {
@@ -235,6 +240,7 @@ impl ModelBuilder {
             .iter()
             .map(|j| super::AxisKind::of(&j.axis))
             .collect();
+        let armature = joints.iter().map(|j| j.armature).collect();
         let mut support = vec![false; n * n];
         for b in 0..n {
             let mut k = b;
@@ -260,6 +266,7 @@ impl ModelBuilder {
             prismatic,
             axis_kind,
             support,
+            armature,
         })
     }
 }

@@ -53,12 +53,13 @@ pub const SET_5_40: ThesisArmParams = ThesisArmParams {
 };
 
 /// Names accepted by [`builtin`], with one line each.
-pub const BUILTINS: [(&str, &str); 5] = [
+pub const BUILTINS: [(&str, &str); 6] = [
     ("thesis-arm", "the thesis's 3-dof test arm, point masses, parameter set 4.79 (alias of thesis-arm-4.79)"),
     ("thesis-arm-4.79", "thesis arm, set 4.79: m2 10 kg, m3 5 kg, a2 1.0 m, a3 0.6 m, e2 0.6 m, e3 0.25 m"),
     ("thesis-arm-4.81", "thesis arm, set 4.81: m2 20 kg, m3 15 kg, a2 1.5 m, a3 1.0 m, e2 0.7 m, e3 0.4 m"),
     ("thesis-arm-5.40", "thesis arm, set 5.40: m2 10 kg, m3 15 kg, a2 1.0 m, a3 0.6 m, e2 0.6 m, e3 0.25 m"),
-    ("puma560", "PUMA 560, standard DH, Corke & Armstrong-Helouvry 1994 link parameters, joint-side friction"),
+    ("puma560", "PUMA 560, standard DH, Corke & Armstrong-Helouvry 1994 link parameters, motor armature Jm G^2, joint-side friction"),
+    ("puma560-rigid", "the PUMA 560 without motor armature (rigid links and friction only)"),
 ];
 
 /// A built-in model by name.
@@ -68,6 +69,7 @@ pub fn builtin(name: &str) -> Result<Model, ModelError> {
         "thesis-arm-4.81" => thesis_arm(name, &SET_4_81),
         "thesis-arm-5.40" => thesis_arm(name, &SET_5_40),
         "puma560" | "puma-560" => puma560(),
+        "puma560-rigid" => puma560_rigid(),
         _ => Err(ModelError::Unknown {
             what: "built-in model",
             name: name.into(),
@@ -109,26 +111,38 @@ pub fn thesis_arm(name: &str, p: &ThesisArmParams) -> Result<Model, ModelError> 
 /// Link masses, centres of mass and inertias verbatim as published. Two of them are not
 /// physically consistent (link 1: only `I_yy = 0.35`; link 3: `0.066 + 0.0125 < 0.086`), so
 /// the model is built with [`ModelBuilder::allow_triangle_violations`] and lists both in
-/// [`Model::warnings`]. Motor armature `Jm G^2` is not modelled (it is not a rigid-body term);
-/// friction is moved to the joint side: viscous `B G^2`, Coulomb the mean of `|Tc+|, |Tc-|`
-/// times `|G|`.
+/// [`Model::warnings`]. Everything is moved to the joint side: the motors' armature
+/// `Jm G^2` (Jm = 200e-6 kg m^2 for joints 1-3, 33e-6 for 4-6, as the Toolbox's `rne`
+/// includes it: 0.78, 2.33, 0.58, 0.19, 0.17, 0.19 kg m^2; without it the wrist's `M_ii` are
+/// about 0.002 kg m^2), viscous friction `B G^2`, Coulomb friction the mean of `|Tc+|, |Tc-|`
+/// times `|G|`. [`puma560_rigid`] is the same arm without the armature.
 pub fn puma560() -> Result<Model, ModelError> {
+    puma560_with("puma560", true)
+}
+
+/// [`puma560`] without the motors' armature: the rigid links alone (as Pinocchio or a URDF
+/// would describe them).
+pub fn puma560_rigid() -> Result<Model, ModelError> {
+    puma560_with("puma560-rigid", false)
+}
+
+fn puma560_with(name: &str, armature: bool) -> Result<Model, ModelError> {
     let deg = std::f64::consts::PI / 180.0;
     // d, a, alpha, m, r, (Ixx, Iyy, Izz), G, B, Tc+, Tc-, qlim (deg)
     #[allow(clippy::type_complexity)]
     #[rustfmt::skip]
-    let rows: [(f64, f64, f64, f64, [f64; 3], [f64; 3], f64, f64, f64, f64, [f64; 2]); 6] = [
-        (0.0, 0.0, FRAC_PI_2, 0.0, [0.0, 0.0, 0.0], [0.0, 0.35, 0.0], -62.6111, 1.48e-3, 0.395, -0.435, [-160.0, 160.0]),
-        (0.0, 0.4318, 0.0, 17.4, [-0.3638, 0.006, 0.2275], [0.13, 0.524, 0.539], 107.815, 0.817e-3, 0.126, -0.071, [-45.0, 225.0]),
-        (0.15005, 0.0203, -FRAC_PI_2, 4.8, [-0.0203, -0.0141, 0.070], [0.066, 0.086, 0.0125], -53.7063, 1.38e-3, 0.132, -0.105, [-225.0, 45.0]),
-        (0.4318, 0.0, FRAC_PI_2, 0.34, [0.0, 0.019, 0.0], [1.8e-3, 1.3e-3, 1.8e-3], 76.0364, 71.2e-6, 11.2e-3, -16.9e-3, [-110.0, 170.0]),
-        (0.0, 0.0, -FRAC_PI_2, 0.09, [0.0, 0.0, 0.0], [0.3e-3, 0.4e-3, 0.3e-3], 71.923, 82.6e-6, 9.26e-3, -14.5e-3, [-100.0, 100.0]),
-        (0.0, 0.0, 0.0, 0.09, [0.0, 0.0, 0.032], [0.15e-3, 0.15e-3, 0.04e-3], 76.686, 36.7e-6, 3.96e-3, -10.5e-3, [-266.0, 266.0]),
+    let rows: [(f64, f64, f64, f64, [f64; 3], [f64; 3], f64, f64, f64, f64, [f64; 2], f64); 6] = [
+        (0.0, 0.0, FRAC_PI_2, 0.0, [0.0, 0.0, 0.0], [0.0, 0.35, 0.0], -62.6111, 1.48e-3, 0.395, -0.435, [-160.0, 160.0], 200e-6),
+        (0.0, 0.4318, 0.0, 17.4, [-0.3638, 0.006, 0.2275], [0.13, 0.524, 0.539], 107.815, 0.817e-3, 0.126, -0.071, [-45.0, 225.0], 200e-6),
+        (0.15005, 0.0203, -FRAC_PI_2, 4.8, [-0.0203, -0.0141, 0.070], [0.066, 0.086, 0.0125], -53.7063, 1.38e-3, 0.132, -0.105, [-225.0, 45.0], 200e-6),
+        (0.4318, 0.0, FRAC_PI_2, 0.34, [0.0, 0.019, 0.0], [1.8e-3, 1.3e-3, 1.8e-3], 76.0364, 71.2e-6, 11.2e-3, -16.9e-3, [-110.0, 170.0], 33e-6),
+        (0.0, 0.0, -FRAC_PI_2, 0.09, [0.0, 0.0, 0.0], [0.3e-3, 0.4e-3, 0.3e-3], 71.923, 82.6e-6, 9.26e-3, -14.5e-3, [-100.0, 100.0], 33e-6),
+        (0.0, 0.0, 0.0, 0.09, [0.0, 0.0, 0.032], [0.15e-3, 0.15e-3, 0.04e-3], 76.686, 36.7e-6, 3.96e-3, -10.5e-3, [-266.0, 266.0], 33e-6),
     ];
     let links: Vec<DhLink> = rows
         .iter()
         .enumerate()
-        .map(|(i, &(d, a, alpha, m, r, ii, g, b, tcp, tcn, ql))| {
+        .map(|(i, &(d, a, alpha, m, r, ii, g, b, tcp, tcn, ql, jm))| {
             let mut l = DhLink::revolute(&format!("joint{}", i + 1), 0.0, d, a, alpha)
                 .with_dynamics(
                     m,
@@ -145,10 +159,13 @@ pub fn puma560() -> Result<Model, ModelError> {
                 viscous: b * g * g,
                 coulomb: 0.5 * (tcp.abs() + tcn.abs()) * g.abs(),
             };
+            if armature {
+                l.armature = jm * g * g;
+            }
             l
         })
         .collect();
-    let b = ModelBuilder::new("puma560")
+    let b = ModelBuilder::new(name)
         .gravity(Vector3::new(0.0, 0.0, -G))
         .allow_triangle_violations(true);
     model_from_dh_with(

@@ -44,6 +44,8 @@ pub struct DhLink {
     pub inertia: Matrix3<f64>,
     pub limits: JointLimits,
     pub friction: Friction,
+    /// Reflected rotor inertia `J_m G^2`, kg m^2 (see [`super::Joint::armature`]).
+    pub armature: f64,
 }
 
 impl DhLink {
@@ -61,6 +63,7 @@ impl DhLink {
             inertia: Matrix3::zeros(),
             limits: JointLimits::default(),
             friction: Friction::default(),
+            armature: 0.0,
         }
     }
     pub fn with_dynamics(mut self, mass: f64, com: Vector3<f64>, inertia: Matrix3<f64>) -> Self {
@@ -163,6 +166,7 @@ pub fn model_from_dh_with(
             axis: Vector3::z(),
             limits: l.limits,
             friction: l.friction,
+            armature: l.armature,
             inertia,
         };
         let k = b.add_joint(spec);

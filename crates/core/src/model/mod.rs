@@ -108,6 +108,11 @@ pub struct Joint {
     pub axis: Vector3<f64>,
     pub limits: JointLimits,
     pub friction: Friction,
+    /// Armature: the reflected rotor inertia `J_m G^2` of the joint's drive, kg m^2 (kg for a
+    /// prismatic joint). It adds `armature qdd` to the joint's torque and `armature` to
+    /// `M_ii`; the rotor's gyroscopic coupling is neglected (as in Pinocchio, Drake's
+    /// reflected inertia and the Robotics Toolbox). Not an inertial parameter of `pi`.
+    pub armature: f64,
 }
 
 /// A named frame rigidly attached to a body (or to the base when `body` is [`BASE`]).
@@ -153,6 +158,19 @@ pub enum ModelError {
     },
 }
 
+/// An armature must be a finite number >= 0.
+pub(crate) fn check_armature(joint: &str, a: f64) -> Result<(), ModelError> {
+    if a.is_finite() && a >= 0.0 {
+        Ok(())
+    } else {
+        Err(ModelError::InvalidValue {
+            field: format!("joint '{joint}' armature"),
+            value: a.to_string(),
+            expected: "a finite number >= 0 (kg m^2)".into(),
+        })
+    }
+}
+
 /// The error for a name that is not among `known`.
 pub(crate) fn unknown<'a>(
     what: &'static str,
@@ -192,6 +210,8 @@ pub struct Model {
     pub(crate) support: Vec<bool>,
     /// Effective inertia of each body: own plus attached payloads.
     pub(crate) inertias: Vec<Inertia>,
+    /// Armature per joint (see [`Joint::armature`]).
+    pub(crate) armature: Vec<f64>,
 }
 
 impl Model {
@@ -384,6 +404,38 @@ impl Model {
             };
             *o = j.friction.viscous * v + j.friction.coulomb * s;
         }
+    }
+    /// Armature per joint, kg m^2 (see [`Joint::armature`]).
+    pub fn armature(&self) -> &[f64] {
+        &self.armature
+    }
+    /// Is any joint's armature non-zero?
+    pub fn has_armature(&self) -> bool {
+        self.armature.iter().any(|&a| a != 0.0)
+    }
+    /// `out[i] += armature_i x[i]`: the armature's share of a torque (`x = qdd`), of a
+    /// momentum (`x = qd`) or of a Slotine-Li torque (`x = qdd_r`).
+    #[inline]
+    pub fn add_armature_times(&self, x: &[f64], out: &mut [f64]) {
+        for ((o, &a), &v) in out.iter_mut().zip(&self.armature).zip(x) {
+            *o += a * v;
+        }
+    }
+    /// The rotors' kinetic energy `1/2 sum armature_i qd_i^2`.
+    pub fn armature_energy(&self, qd: &[f64]) -> f64 {
+        self.armature
+            .iter()
+            .zip(qd)
+            .map(|(&a, &v)| 0.5 * a * v * v)
+            .sum()
+    }
+    /// Sets joint `joint`'s armature (a finite number >= 0, kg m^2).
+    pub fn set_armature(&mut self, joint: usize, armature: f64) -> Result<(), ModelError> {
+        self.check_body(joint)?;
+        check_armature(&self.joints[joint].name, armature)?;
+        self.joints[joint].armature = armature;
+        self.armature[joint] = armature;
+        Ok(())
     }
     pub fn set_friction(&mut self, joint: usize, f: Friction) -> Result<(), ModelError> {
         self.check_body(joint)?;

@@ -98,6 +98,10 @@ pub fn random_tree(seed: u64, n: usize) -> Model {
         );
         spec.limits = JointLimits::default();
         spec.friction = Friction::default();
+        // Half the joints carry a rotor (armature), so every identity covers it.
+        if r.random_range(0..2) == 0 {
+            spec.armature = r.random_range(0.0..0.5);
+        }
         b.add_joint(spec);
     }
     b.add_frame("tip", n - 1, Se3::translation(Vector3::new(0.1, -0.2, 0.3)));
