@@ -318,3 +318,14 @@ fn puma560_cycle_returns_to_adaptive_after_the_grasp() {
         s.tip_error_max_mm
     );
 }
+
+/// The thesis's algorithms on the PUMA 560: Eq. 5.34 hands the thesis law an estimate whose
+/// `H_hat` is not positive definite. The law's guard keeps the last valid estimate and the run
+/// goes on (it used to stop with an error at 17.84 s).
+#[test]
+fn an_inconsistent_handed_over_estimate_does_not_stop_the_run() {
+    let (out, s) = run("cycle-puma/faithful", &[]);
+    let sw = s.switching.unwrap();
+    assert!(sw.to_adaptive >= 1, "{:?}", out.events);
+    assert!(out.tape.len() > 20_000);
+}

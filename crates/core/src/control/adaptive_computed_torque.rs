@@ -516,10 +516,16 @@ impl AdaptiveLaw for AdaptiveComputedTorque {
     fn theta(&self) -> &[f64] {
         &self.theta
     }
+    /// The handed-over estimate may give an `H_hat` that is not positive definite (a
+    /// supervisor's estimator is not constrained to the physical set): the last estimate that
+    /// gave a positive definite one is kept for the guard, which then reverts to it and counts
+    /// a guard action, instead of failing the run.
     fn restart_from(&mut self, theta: &[f64]) {
-        self.set_estimate(theta);
+        self.theta.copy_from_slice(theta);
+        self.reset_to.copy_from_slice(theta);
+        self.par.apply(&self.theta, &mut self.model);
+        self.step_count = 0;
         self.filter_started = false;
-        self.have_model = false;
     }
     fn set_gain_scale(&mut self, scale: f64) {
         self.gain_scale = scale;
