@@ -17,7 +17,7 @@ use sacm_core::estimation::{
 };
 use sacm_core::model::Model;
 
-use crate::resolve::{field, per_joint, positive, thesis_payload};
+use crate::resolve::{field, one_of, per_joint, positive, thesis_payload};
 use crate::scenario::*;
 use crate::LoadError;
 
@@ -82,43 +82,29 @@ fn unknowns(e: &EstimateSpec, what: &str) -> Result<Unknowns, LoadError> {
 }
 
 fn friction(s: &str, what: &str) -> Result<FrictionColumns, LoadError> {
-    Ok(match s {
-        "none" => FrictionColumns::default(),
-        "viscous" => FrictionColumns {
-            viscous: true,
-            coulomb: false,
-        },
-        "coulomb" => FrictionColumns {
-            viscous: false,
-            coulomb: true,
-        },
-        "viscous+coulomb" => FrictionColumns {
-            viscous: true,
-            coulomb: true,
-        },
-        other => {
-            return Err(field(
-                what,
-                format!("'{other}'"),
-                "\"none\", \"viscous\", \"coulomb\" or \"viscous+coulomb\"",
-            ))
-        }
-    })
+    let cols = |viscous, coulomb| FrictionColumns { viscous, coulomb };
+    one_of(
+        what,
+        s,
+        &[
+            ("none", cols(false, false)),
+            ("viscous", cols(true, false)),
+            ("coulomb", cols(false, true)),
+            ("viscous+coulomb", cols(true, true)),
+        ],
+    )
 }
 
 fn bounds_mode(s: &str, what: &str) -> Result<BoundsMode, LoadError> {
-    Ok(match s {
-        "project" => BoundsMode::Project,
-        "reset" => BoundsMode::Reset,
-        "none" => BoundsMode::None,
-        other => {
-            return Err(field(
-                what,
-                format!("'{other}'"),
-                "\"project\", \"reset\" or \"none\"",
-            ))
-        }
-    })
+    one_of(
+        what,
+        s,
+        &[
+            ("project", BoundsMode::Project),
+            ("reset", BoundsMode::Reset),
+            ("none", BoundsMode::None),
+        ],
+    )
 }
 
 fn bounds(
@@ -244,17 +230,14 @@ fn estimator(
     };
     let mut est: Box<dyn Estimator> = match spec.kind.as_str() {
         "energy" => {
-            let disc = match spec.discretisation.as_str() {
-                "increments" => EnergyDiscretisation::Increments,
-                "thesis" => EnergyDiscretisation::Thesis,
-                other => {
-                    return Err(field(
-                        format!("{w}.discretisation"),
-                        format!("'{other}'"),
-                        "\"increments\" or \"thesis\"",
-                    ))
-                }
-            };
+            let disc = one_of(
+                format!("{w}.discretisation"),
+                &spec.discretisation,
+                &[
+                    ("increments", EnergyDiscretisation::Increments),
+                    ("thesis", EnergyDiscretisation::Thesis),
+                ],
+            )?;
             let mut e = EnergyLs::new(cfg, disc, par, model).map_err(cerr_est)?;
             e.set_initial_gain(&g0).map_err(cerr_est)?;
             Box::new(e)
@@ -413,18 +396,15 @@ fn supervisor(
     let par = est.parameterization().clone();
     // Detection.
     let d = &mut sv.detection;
-    let signal = match d.signal.get_or_insert_with(|| "residual".into()).as_str() {
-        "tracking" => DetectionSignal::Tracking,
-        "residual" => DetectionSignal::Residual,
-        "normalized-residual" => DetectionSignal::NormalizedResidual,
-        other => {
-            return Err(field(
-                "controller.detection.signal",
-                format!("'{other}'"),
-                "\"tracking\", \"residual\" or \"normalized-residual\"",
-            ))
-        }
-    };
+    let signal = one_of(
+        "controller.detection.signal",
+        d.signal.get_or_insert_with(|| "residual".into()),
+        &[
+            ("tracking", DetectionSignal::Tracking),
+            ("residual", DetectionSignal::Residual),
+            ("normalized-residual", DetectionSignal::NormalizedResidual),
+        ],
+    )?;
     let lambda = d
         .lambda
         .get_or_insert_with(|| sv.adaptive.lambda.clone())
@@ -494,28 +474,19 @@ fn supervisor(
             ))
         }
     };
-    let start = match sv.start.as_str() {
-        "pd" => Mode::Pd,
-        "adaptive" => Mode::Adaptive,
-        other => {
-            return Err(field(
-                "controller.start",
-                format!("'{other}'"),
-                "\"pd\" or \"adaptive\"",
-            ))
-        }
-    };
-    let hand_back = match sv.hand_back.as_str() {
-        "estimator" => HandBack::Estimator,
-        "adaptive" => HandBack::Adaptive,
-        other => {
-            return Err(field(
-                "controller.hand_back",
-                format!("'{other}'"),
-                "\"estimator\" or \"adaptive\"",
-            ))
-        }
-    };
+    let start = one_of(
+        "controller.start",
+        &sv.start,
+        &[("pd", Mode::Pd), ("adaptive", Mode::Adaptive)],
+    )?;
+    let hand_back = one_of(
+        "controller.hand_back",
+        &sv.hand_back,
+        &[
+            ("estimator", HandBack::Estimator),
+            ("adaptive", HandBack::Adaptive),
+        ],
+    )?;
     let cfg = SupervisorConfig {
         period,
         lambda,

@@ -245,8 +245,13 @@ impl AdaptiveComputedTorque {
     }
     /// Hand-over: start adapting from `theta` (it also becomes the reset value).
     pub fn set_estimate(&mut self, theta: &[f64]) {
-        self.theta.copy_from_slice(theta);
+        self.load_estimate(theta);
         self.theta_valid.copy_from_slice(theta);
+    }
+    /// The estimate and what the bounds reset to, into the model; the last valid estimate
+    /// (for the guard) is left as it is.
+    fn load_estimate(&mut self, theta: &[f64]) {
+        self.theta.copy_from_slice(theta);
         self.reset_to.copy_from_slice(theta);
         self.par.apply(&self.theta, &mut self.model);
         self.step_count = 0;
@@ -521,10 +526,7 @@ impl AdaptiveLaw for AdaptiveComputedTorque {
     /// gave a positive definite one is kept for the guard, which then reverts to it and counts
     /// a guard action, instead of failing the run.
     fn restart_from(&mut self, theta: &[f64]) {
-        self.theta.copy_from_slice(theta);
-        self.reset_to.copy_from_slice(theta);
-        self.par.apply(&self.theta, &mut self.model);
-        self.step_count = 0;
+        self.load_estimate(theta);
         self.filter_started = false;
     }
     fn set_gain_scale(&mut self, scale: f64) {

@@ -225,7 +225,6 @@ impl Supervisor {
         model: Model,
     ) -> Result<Self, ControlError> {
         let n = model.dof();
-        let n_rows_max = n;
         let par = estimator.parameterization().clone();
         let p = par.count();
         let bad = |field: &str, value: String, expected: &str| ControlError::Config {
@@ -329,8 +328,8 @@ impl Supervisor {
                 cfg.period,
             ),
             residual_quiet: None,
-            row_ms: vec![0.0; n_rows_max],
-            row_scale: vec![0.0; n_rows_max],
+            row_ms: vec![0.0; n],
+            row_scale: vec![0.0; n],
             row_scale_len: 0,
             snapshots: vec![0.0; snap_len * p],
             snap_len,
@@ -510,33 +509,39 @@ impl Supervisor {
             }
         }
         self.start_mode(t, Mode::Adaptive);
-        if self.cfg.signal == DetectionSignal::NormalizedResidual {
-            // Each row's quiet RMS over the PD window that allowed the switch; a row with
-            // (almost) no noise is floored at 1e-3 of the largest.
-            let m = self
-                .estimator
-                .prediction_error_rows()
-                .len()
-                .min(self.row_ms.len());
-            let top = self.row_ms[..m]
-                .iter()
-                .fold(0.0f64, |a, &x| a.max(x))
-                .sqrt();
-            for i in 0..m {
-                self.row_scale[i] = self.row_ms[i].sqrt().max(1e-3 * top).max(f64::MIN_POSITIVE);
-            }
-            self.row_scale_len = m;
-            self.detector.arm_with(1.0);
-            self.residual_quiet = Some(self.residual_avg.mean());
-        }
-        if self.cfg.signal == DetectionSignal::Residual {
+        if self.cfg.signal != DetectionSignal::Tracking {
             // The prediction error's quiet level is the one that allowed the switch: armed at
             // once, so a change inside the dwell is not missed (it switches at the dwell's end).
             let quiet = self.residual_avg.mean();
-            self.detector.arm_with(quiet);
+            let baseline = if self.cfg.signal == DetectionSignal::NormalizedResidual {
+                self.freeze_row_scales();
+                1.0
+            } else {
+                quiet
+            };
+            self.detector.arm_with(baseline);
             self.residual_quiet = Some(quiet);
         }
         self.push_record(rec);
+    }
+
+    /// Each row's quiet RMS over the PD window that allowed the switch, for
+    /// [`DetectionSignal::NormalizedResidual`]; a row with (almost) no noise is floored at
+    /// 1e-3 of the largest.
+    fn freeze_row_scales(&mut self) {
+        let m = self
+            .estimator
+            .prediction_error_rows()
+            .len()
+            .min(self.row_ms.len());
+        let top = self.row_ms[..m]
+            .iter()
+            .fold(0.0f64, |a, &x| a.max(x))
+            .sqrt();
+        for (sc, &ms) in self.row_scale.iter_mut().zip(&self.row_ms[..m]) {
+            *sc = ms.sqrt().max(1e-3 * top).max(f64::MIN_POSITIVE);
+        }
+        self.row_scale_len = m;
     }
 
     /// The estimate's movement over the window, after a new snapshot: `mismatch` (signed)

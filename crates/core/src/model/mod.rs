@@ -409,10 +409,6 @@ impl Model {
     pub fn armature(&self) -> &[f64] {
         &self.armature
     }
-    /// Is any joint's armature non-zero?
-    pub fn has_armature(&self) -> bool {
-        self.armature.iter().any(|&a| a != 0.0)
-    }
     /// `out[i] += armature_i x[i]`: the armature's share of a torque (`x = qdd`), of a
     /// momentum (`x = qd`) or of a Slotine-Li torque (`x = qdd_r`).
     #[inline]
