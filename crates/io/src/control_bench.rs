@@ -106,9 +106,10 @@ pub fn cases(model: &Model, unknowns: &Unknowns) -> Result<Vec<(String, Case)>, 
     let energy = |d| EnergyLs::new(est_config(p), d, par.clone(), model.clone());
     // The supervisor with everything running: in adaptive mode the composite law (which
     // identifies with its own filtered torque rows; the separate estimator paused, the
-    // default, or running) and the change detector (its threshold out of reach, so the mode
-    // stays); in PD mode the regulator with gravity compensation, the estimator, the
-    // stationarity test and the ultimate-bound criterion at every check instant.
+    // default, or running) and the change detector on the default reference-residual signal
+    // (its threshold out of reach, so the mode stays); in PD mode the regulator with gravity
+    // compensation, the estimator, the stationarity test and the ultimate-bound criterion at
+    // every check instant.
     let supervisor = |start: Mode, pause_estimator: bool| -> Result<Supervisor, ControlError> {
         let pd = Pd::new(
             PdConfig {
@@ -124,7 +125,12 @@ pub fn cases(model: &Model, unknowns: &Unknowns) -> Result<Vec<(String, Case)>, 
         let cfg = SupervisorConfig {
             period: PERIOD,
             lambda: vec![10.0; n],
-            signal: DetectionSignal::Tracking,
+            // The default monitor: the prediction error against the lagging reference estimate,
+            // with the reversal mask.
+            signal: DetectionSignal::ReferenceResidual,
+            reference_time: 1.0,
+            reversal_speed: 0.05,
+            reversal_hold: 0.1,
             detector: DetectorConfig {
                 window: 0.05,
                 factor: 4.0,

@@ -398,11 +398,12 @@ fn supervisor(
     let d = &mut sv.detection;
     let signal = one_of(
         "controller.detection.signal",
-        d.signal.get_or_insert_with(|| "residual".into()),
+        d.signal.get_or_insert_with(|| "reference-residual".into()),
         &[
             ("tracking", DetectionSignal::Tracking),
             ("residual", DetectionSignal::Residual),
             ("normalized-residual", DetectionSignal::NormalizedResidual),
+            ("reference-residual", DetectionSignal::ReferenceResidual),
         ],
     )?;
     let lambda = d
@@ -416,10 +417,13 @@ fn supervisor(
         factor: *d.factor.get_or_insert(4.0),
         floor: *d.floor.get_or_insert(match signal {
             DetectionSignal::Tracking => 1.5e-3 * lmax,
-            DetectionSignal::Residual | DetectionSignal::NormalizedResidual => 0.0,
+            _ => 0.0,
         }),
         baseline_time: *d.baseline_time.get_or_insert(1.0),
     };
+    let reference_time = *d.reference_time.get_or_insert(1.0);
+    let reversal_speed = *d.reversal_speed.get_or_insert(0.05);
+    let reversal_hold = *d.reversal_hold.get_or_insert(0.1);
     let dwell_adaptive = *d.dwell.get_or_insert(1.0);
     // Switch back.
     let b = &mut sv.switch_back;
@@ -491,6 +495,9 @@ fn supervisor(
         period,
         lambda,
         signal,
+        reference_time,
+        reversal_speed,
+        reversal_hold,
         detector,
         dwell_adaptive,
         dwell_pd: *b.dwell.get_or_insert(2.0),

@@ -281,8 +281,10 @@ pub struct SupervisorSpec {
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct DetectionSpec {
-    /// `"residual"` (the estimator's prediction error, the default: faster and independent of
-    /// the adaptive law, docs/SUPERVISOR.md) or `"tracking"` (`|edot + Lambda e|`).
+    /// `"reference-residual"` (the default: the prediction error's rows against a reference
+    /// estimate that lags the adaptive one, rows of reversing joints left out;
+    /// docs/SUPERVISOR.md), `"residual"` (the prediction error itself), `"normalized-residual"`
+    /// (each row over its quiet level) or `"tracking"` (`|edot + Lambda e|`).
     pub signal: Option<String>,
     /// Moving-average window, s (default 0.05).
     pub window: Option<f64>,
@@ -292,6 +294,13 @@ pub struct DetectionSpec {
     pub floor: Option<f64>,
     /// Baseline time constant, s (default 1).
     pub baseline_time: Option<f64>,
+    /// Time constant of the reference estimate of `"reference-residual"`, s (default 1).
+    pub reference_time: Option<f64>,
+    /// `"reference-residual"`: a joint's row is left out while its speed is below this,
+    /// rad/s or m/s (default 0.05; 0: never)...
+    pub reversal_speed: Option<f64>,
+    /// ...and for this long after, s (default 0.1).
+    pub reversal_hold: Option<f64>,
     /// Minimum time in adaptive mode before detection is armed, s (default 1).
     pub dwell: Option<f64>,
     /// `Lambda` of the tracking residual (default: the adaptive law's `lambda`).

@@ -404,6 +404,14 @@ fn bad_supervisor_settings_name_the_field_and_value() {
             "controller.detection.window is 0",
         ),
         (
+            "controller.detection.reference_time=0",
+            "controller.detection.reference_time is 0",
+        ),
+        (
+            "controller.detection.reversal_speed=-0.1",
+            "controller.detection.reversal_speed is -0.1",
+        ),
+        (
             "controller.switch_back.tolerance=[1.0, 2.0]",
             "controller.switch_back.tolerance is 2 entries",
         ),

@@ -292,31 +292,61 @@ fn normalized_residual_detects_the_cycle_changes() {
     }
 }
 
-/// The PUMA 560 cycle with its motors' armature: it leaves PD, the grasp at 16 s is detected
-/// and the arm returns to adaptive mode within the stated bounds. (Before the armature was
-/// modelled, the bound never let it leave PD.) The drop at 8 s is absorbed by the composite
-/// law without detection; the test states that too, so a change in it is noticed.
+/// The PUMA 560 cycle with its motors' armature, on several seeds: the drop at 8 s and the
+/// grasp at 16 s are both detected and the arm returns to adaptive mode within the stated
+/// bounds. (With the plain residual the composite law absorbed the drop undetected; with the
+/// reversal mask off, see below, joint 1's Coulomb friction at its velocity reversals raises
+/// false alarms.)
 #[test]
-fn puma560_cycle_returns_to_adaptive_after_the_grasp() {
-    let (_, s) = run("switching-cycle-puma", &[]);
+fn puma560_cycle_detects_the_drop_and_the_grasp_on_several_seeds() {
+    for seed in 1..=3 {
+        let (_, s) = run("switching-cycle-puma", &[&format!("seed={seed}")]);
+        let sw = s.switching.unwrap();
+        assert!(sw.first_adaptive_at.is_some(), "seed {seed}: never left PD");
+        assert_eq!(sw.false_alarms, 0, "seed {seed}: {sw:?}");
+        assert_eq!(sw.changes.len(), 2);
+        for c in &sw.changes {
+            let d = c.detection_delay.unwrap_or(f64::INFINITY);
+            let b = c.back_to_adaptive_after.unwrap_or(f64::INFINITY);
+            println!(
+                "seed {seed}: change at {} s detected after {d:.3} s, back after {b:.3} s",
+                c.t
+            );
+            assert!(d <= DETECTION_BOUND, "seed {seed}: {c:?}");
+            assert!(b <= RETURN_BOUND, "seed {seed}: {c:?}");
+        }
+        assert!(
+            s.tip_error_max_mm < 20.0,
+            "seed {seed}: tip error {} mm",
+            s.tip_error_max_mm
+        );
+    }
+}
+
+#[test]
+fn puma560_no_false_switch_under_disturbance_alone() {
+    for seed in 1..=3 {
+        let (out, s) = run(
+            "switching-cycle-puma",
+            &[&format!("seed={seed}"), "event=[]"],
+        );
+        let sw = s.switching.unwrap();
+        assert_eq!(sw.to_adaptive, 1, "seed {seed}: {:?}", out.events);
+        assert_eq!(sw.to_pd, 0, "seed {seed}: {:?}", out.events);
+    }
+}
+
+/// Why the reversal mask is on by default: without it, the same disturbance-only PUMA run
+/// switches to PD at joint 1's velocity reversals (its 26 N m Coulomb friction sticks there,
+/// where `sign(qd)` does not model it).
+#[test]
+fn without_the_reversal_mask_the_puma_raises_false_alarms() {
+    let (_, s) = run(
+        "switching-cycle-puma",
+        &["event=[]", "controller.detection.reversal_speed=0"],
+    );
     let sw = s.switching.unwrap();
-    assert!(sw.first_adaptive_at.is_some(), "never left PD: {sw:?}");
-    let grasp = sw.changes.iter().find(|c| c.t == 16.0).unwrap();
-    assert!(
-        grasp.detection_delay.unwrap_or(f64::INFINITY) <= DETECTION_BOUND,
-        "{grasp:?}"
-    );
-    assert!(
-        grasp.back_to_adaptive_after.unwrap_or(f64::INFINITY) <= RETURN_BOUND,
-        "{grasp:?}"
-    );
-    let drop = sw.changes.iter().find(|c| c.t == 8.0).unwrap();
-    assert!(drop.detection_delay.is_none(), "{drop:?}");
-    assert!(
-        s.tip_error_max_mm < 20.0,
-        "tip error {} mm",
-        s.tip_error_max_mm
-    );
+    assert!(sw.to_pd >= 1, "{sw:?}");
 }
 
 /// The thesis's algorithms on the PUMA 560: Eq. 5.34 hands the thesis law an estimate whose

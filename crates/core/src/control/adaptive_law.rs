@@ -41,4 +41,9 @@ pub trait AdaptiveLaw: Controller {
     fn prediction_error_rows(&self) -> Option<(&[f64], f64)> {
         None
     }
+    /// The rows `(W, y)` of the law's prediction error, at the estimator's scale (composite
+    /// adaptation: the filtered torque rows of its last sample).
+    fn prediction_rows(&self) -> Option<(&nalgebra::DMatrix<f64>, &[f64])> {
+        None
+    }
 }

@@ -365,6 +365,9 @@ impl AdaptiveLaw for SlotineLi {
             .as_ref()
             .map(|c| (c.ls.innovation_rows(), 1.0 / c.sqrt_weight))
     }
+    fn prediction_rows(&self) -> Option<(&DMatrix<f64>, &[f64])> {
+        self.composite.as_ref().map(|c| c.est.rows())
+    }
     fn structure(&self) -> LawStructure<'_> {
         LawStructure::Sliding {
             lambda: &self.cfg.lambda,

@@ -78,6 +78,12 @@ pub enum DetectionSignal {
     /// change that shows on a joint with little noise, e.g. a wrist, is not drowned by the
     /// noise of a large joint). Its quiet level is 1 by construction.
     NormalizedResidual,
+    /// The prediction error of the same rows against a reference estimate `theta_ref` that
+    /// follows the adaptive law's (or the running estimator's) estimate with time constant
+    /// [`SupervisorConfig::reference_time`]: `sqrt(|W theta_ref - y|^2 / m)`. After an abrupt
+    /// change the law's own prediction error decays as the law absorbs the change; this one
+    /// stays up for about the reference time, so the window average sees the whole jump.
+    ReferenceResidual,
 }
 
 /// Which estimate the estimator continues from when the arm comes back to PD.
@@ -104,6 +110,15 @@ pub struct SupervisorConfig {
     /// `Lambda` of the tracking residual `edot + Lambda e`, rad/s per joint.
     pub lambda: Vec<f64>,
     pub signal: DetectionSignal,
+    /// Time constant of the reference estimate of [`DetectionSignal::ReferenceResidual`], s.
+    pub reference_time: f64,
+    /// Velocity reversals: a joint's row of [`DetectionSignal::ReferenceResidual`] is left
+    /// out while `|qd_i| < reversal_speed` and for `reversal_hold` after (Coulomb friction's
+    /// `sign(qd)` model does not hold through a reversal, where the joint may stick; the
+    /// filtered rows remember it for a few filter time constants). `reversal_speed = 0`:
+    /// every row always counts.
+    pub reversal_speed: f64,
+    pub reversal_hold: f64,
     pub detector: DetectorConfig,
     /// Minimum time in adaptive mode before the detector is armed, s.
     pub dwell_adaptive: f64,
@@ -184,6 +199,12 @@ pub struct Supervisor {
     /// Each row's quiet RMS, frozen at the switch to adaptive ([`DetectionSignal::NormalizedResidual`]).
     row_scale: Vec<f64>,
     row_scale_len: usize,
+    /// The reference estimate of [`DetectionSignal::ReferenceResidual`] (set at the first
+    /// adaptive step after a switch).
+    theta_ref: Vec<f64>,
+    ref_ready: bool,
+    /// Last time each joint was slower than `reversal_speed`.
+    slow_since: Vec<f64>,
     snapshots: Vec<f64>,
     snap_len: usize,
     snap_next: usize,
@@ -271,6 +292,9 @@ impl Supervisor {
         pos("detection.factor", cfg.detector.factor, false)?;
         pos("detection.floor", cfg.detector.floor, true)?;
         pos("detection.baseline_time", cfg.detector.baseline_time, false)?;
+        pos("detection.reference_time", cfg.reference_time, false)?;
+        pos("detection.reversal_speed", cfg.reversal_speed, true)?;
+        pos("detection.reversal_hold", cfg.reversal_hold, true)?;
         pos("dwell_adaptive", cfg.dwell_adaptive, true)?;
         pos("dwell_pd", cfg.dwell_pd, true)?;
         pos("switch_back.window", cfg.stationarity_window, false)?;
@@ -331,6 +355,9 @@ impl Supervisor {
             row_ms: vec![0.0; n],
             row_scale: vec![0.0; n],
             row_scale_len: 0,
+            theta_ref: vec![0.0; p],
+            ref_ready: false,
+            slow_since: vec![f64::NEG_INFINITY; n],
             snapshots: vec![0.0; snap_len * p],
             snap_len,
             snap_next: 0,
@@ -428,6 +455,54 @@ impl Supervisor {
         (s / m as f64).sqrt()
     }
 
+    /// In adaptive mode: the rows of the residual's source (the law's when the estimator is
+    /// paused) against `theta_ref`, which then follows that source's estimate (the plain
+    /// residual when the source has no rows).
+    fn reference_residual(&mut self, t: f64, qd: &[f64], paused: bool, resid: f64) -> f64 {
+        for (since, &v) in self.slow_since.iter_mut().zip(qd) {
+            if v.abs() < self.cfg.reversal_speed {
+                *since = t;
+            }
+        }
+        if self.mode == Mode::Pd {
+            return resid;
+        }
+        let (rows, theta) = match (paused, self.adaptive.prediction_rows()) {
+            (true, Some(rows)) => (Some(rows), self.adaptive.theta()),
+            _ => (self.estimator.rows(), self.estimator.estimate()),
+        };
+        let Some((w, yv)) = rows else {
+            return resid;
+        };
+        let p = self.theta_ref.len().min(w.ncols());
+        if !self.ref_ready {
+            self.theta_ref[..p].copy_from_slice(&theta[..p]);
+            self.ref_ready = true;
+        }
+        let m = yv.len();
+        let per_joint = m == self.slow_since.len();
+        let mut s2 = 0.0;
+        for (i, &yi) in yv.iter().enumerate() {
+            if per_joint && t - self.slow_since[i] < self.cfg.reversal_hold {
+                continue;
+            }
+            let mut z = -yi;
+            for k in 0..p {
+                z += w[(i, k)] * self.theta_ref[k];
+            }
+            s2 += z * z;
+        }
+        let a = (self.cfg.period / self.cfg.reference_time).min(1.0);
+        for (tr, &th) in self.theta_ref[..p].iter_mut().zip(theta) {
+            *tr += a * (th - *tr);
+        }
+        if m == 0 {
+            resid
+        } else {
+            (s2 / m as f64).sqrt()
+        }
+    }
+
     /// The estimator is paused (adaptive mode, outside a blend, with a law that identifies).
     fn paused(&self) -> bool {
         self.cfg.pause_estimator
@@ -454,6 +529,7 @@ impl Supervisor {
         self.hold_count = 0;
         self.snap_filled = 0;
         self.snap_next = 0;
+        self.ref_ready = false;
         self.detector.reset();
         self.switches[(to == Mode::Adaptive) as usize] += 1;
     }
@@ -809,6 +885,7 @@ impl Controller for Supervisor {
             DetectionSignal::Tracking => s2.sqrt(),
             DetectionSignal::Residual => resid,
             DetectionSignal::NormalizedResidual => self.normalized_residual(paused, resid),
+            DetectionSignal::ReferenceResidual => self.reference_residual(t, y.qd, paused, resid),
         };
         self.supervise(t, y, r, tau, resid)?;
         self.step_index += 1;
@@ -826,6 +903,7 @@ impl Controller for Supervisor {
         self.residual_quiet = None;
         self.row_ms.fill(0.0);
         self.row_scale_len = 0;
+        self.ref_ready = false;
         self.snap_filled = 0;
         self.snap_next = 0;
         self.hold_count = 0;

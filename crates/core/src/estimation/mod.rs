@@ -92,6 +92,11 @@ pub trait Estimator: Send {
     fn prediction_error_rows(&self) -> &[f64] {
         &[]
     }
+    /// The last sample's rows `(W, y)` (`W theta` predicts `y`), when the estimator has a
+    /// regression form; a change detector evaluates them against a reference estimate.
+    fn rows(&self) -> Option<(&nalgebra::DMatrix<f64>, &[f64])> {
+        None
+    }
     /// How many times the bounds acted so far.
     fn bound_actions(&self) -> u64;
     /// Forgets the data (filters, gain) but keeps the estimate: a new identification.

@@ -177,6 +177,9 @@ impl Estimator for TorqueLs {
         Ok(())
     }
     ls_estimator_accessors!();
+    fn rows(&self) -> Option<(&DMatrix<f64>, &[f64])> {
+        Some((&self.wf, &self.yf))
+    }
 
     fn restart(&mut self) {
         self.st.ls.restart();
