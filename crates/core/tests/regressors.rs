@@ -19,8 +19,8 @@ mod common;
 use common::{random_state, random_tree, scale};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
-use sacm_core::dynamics::momentum_regressor::MomentumRegressorWs;
-use sacm_core::dynamics::slotine_li_regressor::SlotineLiWs;
+use sacm_core::dynamics::momentum_regressor::{momentum_regressor_of_bodies, MomentumRegressorWs};
+use sacm_core::dynamics::slotine_li_regressor::{slotine_li_regressor_of_bodies, SlotineLiWs};
 use sacm_core::dynamics::*;
 use sacm_core::model::Model;
 
@@ -186,6 +186,66 @@ proptest! {
         let sc = k.abs().max(vscale(&dk)).max(vscale(&g));
         for i in 0..n {
             prop_assert!((r[i] - r0[i]).abs() < FD_TOL * sc, "rest {i}: {} vs {} (scale {sc})", r[i], r0[i]);
+        }
+    }
+
+    /// Slotine-Li: the estimated bodies' columns times their parameters plus the other
+    /// bodies' share (one body wrench each) is the full regressor times every parameter.
+    #[test]
+    fn slotine_li_regressor_of_bodies_splits_the_full_one(seed in 0u64..1_000_000, n in 1usize..9, mask_bits in 0u32..512) {
+        let model = random_tree(seed, n);
+        let s = random_state(seed, n);
+        let (qdr, qddr) = reference(seed, n);
+        let mut sl = SlotineLiWs::new(&model);
+        let mut y = mat(n, 10 * n);
+        slotine_li_regressor(&model, &mut sl, &s.q, &s.qd, &qdr, &qddr, &mut y).unwrap();
+        let pi = DVector::from_vec(model.parameters());
+        let full = &y * &pi;
+        let bodies: Vec<bool> = (0..n).map(|i| mask_bits & (1 << i) != 0).collect();
+        let mut yb = DMatrix::from_element(n, 10 * n, f64::NAN);
+        let mut known = vec![f64::NAN; n];
+        slotine_li_regressor_of_bodies(&model, &mut sl, &s.q, &s.qd, &qdr, &qddr, &bodies, &mut yb, &mut known).unwrap();
+        let sc = vscale(&full);
+        for j in 0..n {
+            let mut t = known[j];
+            for i in (0..n).filter(|&i| bodies[i]) {
+                for k in 0..10 {
+                    prop_assert_eq!(yb[(j, 10 * i + k)], y[(j, 10 * i + k)]);
+                    t += yb[(j, 10 * i + k)] * pi[10 * i + k];
+                }
+            }
+            prop_assert!((t - full[j]).abs() <= EXACT_TOL * sc, "row {j}: {t} vs {}", full[j]);
+        }
+    }
+
+    /// The estimated bodies' columns times their parameters plus the other bodies' share
+    /// (one inertia product each) is the full regressor times every parameter.
+    #[test]
+    fn momentum_regressor_of_bodies_splits_the_full_one(seed in 0u64..1_000_000, n in 1usize..9, mask_bits in 0u32..512) {
+        let model = random_tree(seed, n);
+        let s = random_state(seed, n);
+        let mut mws = MomentumRegressorWs::new(&model);
+        let (mut yp, mut yr) = (mat(n, 10 * n), mat(n, 10 * n));
+        momentum_regressor(&model, &mut mws, &s.q, &s.qd, &mut yp, &mut yr).unwrap();
+        let pi = DVector::from_vec(model.parameters());
+        let (p_full, r_full) = (&yp * &pi, &yr * &pi);
+        let bodies: Vec<bool> = (0..n).map(|i| mask_bits & (1 << i) != 0).collect();
+        // Poison the matrices: the other bodies' columns must not be read.
+        let (mut bp, mut br) = (DMatrix::from_element(n, 10 * n, f64::NAN), DMatrix::from_element(n, 10 * n, f64::NAN));
+        let (mut pk, mut rk) = (vec![f64::NAN; n], vec![f64::NAN; n]);
+        momentum_regressor_of_bodies(&model, &mut mws, &s.q, &s.qd, &bodies, &mut bp, &mut br, &mut pk, &mut rk).unwrap();
+        let sc = vscale(&p_full).max(vscale(&r_full));
+        for j in 0..n {
+            let (mut p, mut r) = (pk[j], rk[j]);
+            for i in (0..n).filter(|&i| bodies[i]) {
+                for k in 0..10 {
+                    prop_assert_eq!(bp[(j, 10 * i + k)], yp[(j, 10 * i + k)]);
+                    p += bp[(j, 10 * i + k)] * pi[10 * i + k];
+                    r += br[(j, 10 * i + k)] * pi[10 * i + k];
+                }
+            }
+            prop_assert!((p - p_full[j]).abs() <= EXACT_TOL * sc, "momentum {j}: {p} vs {}", p_full[j]);
+            prop_assert!((r - r_full[j]).abs() <= EXACT_TOL * sc, "rest {j}: {r} vs {}", r_full[j]);
         }
     }
 

@@ -25,7 +25,7 @@ use super::{
     check_gains, AdaptiveLaw, AppliedTorque, ControlError, Controller, ControllerCounters,
     ControllerEvent, LawStructure, Measurement, Reference,
 };
-use crate::dynamics::slotine_li_regressor::{slotine_li_regressor, SlotineLiWs};
+use crate::dynamics::slotine_li_regressor::{slotine_li_regressor_of_bodies, SlotineLiWs};
 use crate::estimation::{
     sign, Bounds, Estimator, EstimatorConfig, LeastSquares, Parameterization, TorqueLs,
 };
@@ -212,17 +212,24 @@ impl Controller for SlotineLi {
             }
         }
         if slow {
-            slotine_li_regressor(
+            // The estimated bodies' columns; the other bodies' share directly.
+            slotine_li_regressor_of_bodies(
                 &self.model,
                 &mut self.ws,
                 y.q,
                 y.qd,
                 &self.qd_r,
                 &self.qdd_r,
+                self.par.body_mask(),
                 &mut self.y_full,
+                &mut self.known,
             )?;
-            self.par
-                .split_regressor(&self.y_full, &mut self.known, &mut self.y_ind);
+            for &(c, p) in self.par.known_in_estimated_bodies() {
+                for i in 0..n {
+                    self.known[i] += self.y_full[(i, c)] * p;
+                }
+            }
+            self.par.independent_columns(&self.y_full, &mut self.y_ind);
             // The rotors' share `armature . qdd_r` is known a priori.
             self.model.add_armature_times(&self.qdd_r, &mut self.known);
             let rr = self.par.rigid_count();

@@ -17,11 +17,11 @@
 //! Hence `Y_r[j, 10 i + k] = S_j^T (E_k g_i) - (v_j x S_j)^T (E_k v_i)`, both motions
 //! expressed in frame `i`, for `j` an ancestor of `i` (or `i`); other entries are 0.
 
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::DMatrix;
 
 use super::{base_acceleration, check_len, check_mat, check_ws, joint_axis, joint_pose, DynError};
 use crate::model::{Model, BASE, PARAMS_PER_BODY};
-use crate::spatial::{Force, Motion, Se3};
+use crate::spatial::{Motion, Se3};
 
 /// Workspace of the momentum regressors (body-frame quantities).
 #[derive(Clone, Debug)]
@@ -49,34 +49,25 @@ impl MomentumRegressorWs {
     }
 }
 
-/// `E_k x` for the ten parameters: the columns of `I x` as a linear map of `pi`.
+/// `s^T (E_k x)` for the ten parameters `k`, where `E_k x` is the column of `I x` for
+/// parameter `k` (`(x_v, 0)` for `m`; `(-e_k x x_w, e_k x x_v)` for `h_k`; `(0, E x_w)` for the
+/// inertia entry with symmetric basis `E`), in closed form: `s_v . x_v`; the components of
+/// `x_v x s_w - x_w x s_v`; `s_w,r x_w,r` and `s_w,r x_w,c + s_w,c x_w,r`.
 #[inline]
-fn momentum_basis(x: &Motion) -> [Force; PARAMS_PER_BODY] {
-    let (xl, w) = (&x.v, &x.w);
-    let z = Vector3::zeros();
-    let e = [Vector3::x(), Vector3::y(), Vector3::z()];
-    let hcol = |ek: &Vector3<f64>| Force {
-        f: -ek.cross(w),
-        n: ek.cross(xl),
-    };
-    let icol = |emat: Matrix3<f64>| Force { f: z, n: emat * w };
-    let sym = |r: usize, c: usize| {
-        let mut m = Matrix3::zeros();
-        m[(r, c)] = 1.0;
-        m[(c, r)] = 1.0;
-        m
-    };
+fn basis_dots(s: &Motion, x: &Motion) -> [f64; PARAMS_PER_BODY] {
+    let h = x.v.cross(&s.w) - x.w.cross(&s.v);
+    let (sw, w) = (&s.w, &x.w);
     [
-        Force { f: *xl, n: z },
-        hcol(&e[0]),
-        hcol(&e[1]),
-        hcol(&e[2]),
-        icol(sym(0, 0)),
-        icol(sym(0, 1)),
-        icol(sym(1, 1)),
-        icol(sym(0, 2)),
-        icol(sym(1, 2)),
-        icol(sym(2, 2)),
+        s.v.dot(&x.v),
+        h.x,
+        h.y,
+        h.z,
+        sw.x * w.x,
+        sw.x * w.y + sw.y * w.x,
+        sw.y * w.y,
+        sw.x * w.z + sw.z * w.x,
+        sw.y * w.z + sw.z * w.y,
+        sw.z * w.z,
     ]
 }
 
@@ -87,6 +78,51 @@ pub fn momentum_regressor(
     ws: &mut MomentumRegressorWs,
     q: &[f64],
     qd: &[f64],
+    y_p: &mut DMatrix<f64>,
+    y_r: &mut DMatrix<f64>,
+) -> Result<(), DynError> {
+    momentum_impl(model, ws, q, qd, None, y_p, y_r)
+}
+
+/// The columns of the bodies with `bodies[i]` only (the others' columns are left as they
+/// are), and the other bodies' share with the model's parameters: `p_known = sum_i Y_p,i
+/// pi_i` and `r_known = sum_i Y_r,i pi_i` over the bodies not in `bodies` (one inertia
+/// product per body instead of ten columns). The rotors' momentum is not included.
+#[allow(clippy::too_many_arguments)]
+pub fn momentum_regressor_of_bodies(
+    model: &Model,
+    ws: &mut MomentumRegressorWs,
+    q: &[f64],
+    qd: &[f64],
+    bodies: &[bool],
+    y_p: &mut DMatrix<f64>,
+    y_r: &mut DMatrix<f64>,
+    p_known: &mut [f64],
+    r_known: &mut [f64],
+) -> Result<(), DynError> {
+    let n = model.dof();
+    if bodies.len() != n {
+        return Err(DynError::Dimension {
+            what: "body mask",
+            got: bodies.len().to_string(),
+            expected: n.to_string(),
+        });
+    }
+    check_len("p_known", p_known, n)?;
+    check_len("r_known", r_known, n)?;
+    p_known.fill(0.0);
+    r_known.fill(0.0);
+    momentum_impl(model, ws, q, qd, Some((bodies, p_known, r_known)), y_p, y_r)
+}
+
+type Known<'a> = (&'a [bool], &'a mut [f64], &'a mut [f64]);
+
+fn momentum_impl(
+    model: &Model,
+    ws: &mut MomentumRegressorWs,
+    q: &[f64],
+    qd: &[f64],
+    mut known: Option<Known>,
     y_p: &mut DMatrix<f64>,
     y_r: &mut DMatrix<f64>,
 ) -> Result<(), DynError> {
@@ -120,16 +156,34 @@ pub fn momentum_regressor(
             ws.sdot[i * n + j] = li.inv_act_motion(&ws.sdot[p * n + j]);
             j = model.parents[j];
         }
-        let mom = momentum_basis(&v);
-        let grav = momentum_basis(&g);
+        if let Some((bodies, p_known, r_known)) = &mut known {
+            if !bodies[i] {
+                // The body's momentum and weight with its own inertia: I v and I g.
+                let inertia = &model.inertias[i];
+                let iv = inertia.mul_motion(&v);
+                let ig = inertia.mul_motion(&g);
+                let mut j = i;
+                while j != BASE {
+                    let sx = &ws.axes[i * n + j];
+                    let sd = &ws.sdot[i * n + j];
+                    p_known[j] += sx.dot(&iv);
+                    r_known[j] += sx.dot(&ig) - sd.dot(&iv);
+                    j = model.parents[j];
+                }
+                continue;
+            }
+        }
         for row in 0..n {
             let col = PARAMS_PER_BODY * i;
             if model.supports(row, i) {
                 let sx = &ws.axes[i * n + row];
                 let sd = &ws.sdot[i * n + row];
+                let mom = basis_dots(sx, &v);
+                let grav = basis_dots(sx, &g);
+                let turn = basis_dots(sd, &v);
                 for k in 0..PARAMS_PER_BODY {
-                    y_p[(row, col + k)] = sx.dot(&mom[k]);
-                    y_r[(row, col + k)] = sx.dot(&grav[k]) - sd.dot(&mom[k]);
+                    y_p[(row, col + k)] = mom[k];
+                    y_r[(row, col + k)] = grav[k] - turn[k];
                 }
             } else {
                 for k in 0..PARAMS_PER_BODY {

@@ -167,6 +167,61 @@ pub fn slotine_li_regressor(
     qdd_r: &[f64],
     y: &mut DMatrix<f64>,
 ) -> Result<(), DynError> {
+    regressor_impl(model, ws, q, qd, qd_r, qdd_r, None, y)
+}
+
+/// The columns of the bodies with `bodies[i]` only (the others' columns are left as they
+/// are), and into `known` the other bodies' share of `Y pi` with the model's inertias (one
+/// body wrench each instead of ten columns; the rotors' `armature . qdd_r` is not included).
+#[allow(clippy::too_many_arguments)]
+pub fn slotine_li_regressor_of_bodies(
+    model: &Model,
+    ws: &mut SlotineLiWs,
+    q: &[f64],
+    qd: &[f64],
+    qd_r: &[f64],
+    qdd_r: &[f64],
+    bodies: &[bool],
+    y: &mut DMatrix<f64>,
+    known: &mut [f64],
+) -> Result<(), DynError> {
+    let n = model.dof();
+    if bodies.len() != n {
+        return Err(DynError::Dimension {
+            what: "body mask",
+            got: bodies.len().to_string(),
+            expected: n.to_string(),
+        });
+    }
+    check_len("known", known, n)?;
+    known.fill(0.0);
+    regressor_impl(model, ws, q, qd, qd_r, qdd_r, Some((bodies, known)), y)
+}
+
+/// The body wrench `I a~ + 1/2 [v x* (I vr) + vr x* (I v)]` with the body's own inertia.
+#[inline]
+fn body_wrench(inertia: &crate::model::Inertia, v: &Motion, vr: &Motion, a: &Motion) -> Force {
+    let sym = v
+        .cross_force(&inertia.mul_motion(vr))
+        .add(&vr.cross_force(&inertia.mul_motion(v)));
+    let f = inertia.mul_motion(a);
+    Force {
+        f: f.f + 0.5 * sym.f,
+        n: f.n + 0.5 * sym.n,
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn regressor_impl(
+    model: &Model,
+    ws: &mut SlotineLiWs,
+    q: &[f64],
+    qd: &[f64],
+    qd_r: &[f64],
+    qdd_r: &[f64],
+    mut known: Option<(&[bool], &mut [f64])>,
+    y: &mut DMatrix<f64>,
+) -> Result<(), DynError> {
     let n = model.dof();
     check_inputs(model, ws, q, qd, qd_r, qdd_r)?;
     check_mat("slotine-li regressor", y, n, PARAMS_PER_BODY * n)?;
@@ -181,6 +236,17 @@ pub fn slotine_li_regressor(
         while j != BASE {
             ws.axes[i * n + j] = li.inv_act_motion(&ws.axes[p * n + j]);
             j = model.parents[j];
+        }
+        if let Some((bodies, known)) = &mut known {
+            if !bodies[i] {
+                let f = body_wrench(&model.inertias[i], &ws.v[i], &ws.vr[i], &a);
+                let mut j = i;
+                while j != BASE {
+                    known[j] += ws.axes[i * n + j].dot(&f);
+                    j = model.parents[j];
+                }
+                continue;
+            }
         }
         let basis = slotine_li_basis(&ws.v[i], &ws.vr[i], &a);
         for row in 0..n {
@@ -215,16 +281,7 @@ pub fn slotine_li_torque(
     let a0 = base_acceleration(model);
     for i in 0..n {
         let a = forward_body(model, ws, &a0, i, [q[i], qd[i], qd_r[i], qdd_r[i]]);
-        let inertia = &model.inertias[i];
-        let (v, vr) = (ws.v[i], ws.vr[i]);
-        let sym = v
-            .cross_force(&inertia.mul_motion(&vr))
-            .add(&vr.cross_force(&inertia.mul_motion(&v)));
-        let f = inertia.mul_motion(&a);
-        ws.f[i] = Force {
-            f: f.f + 0.5 * sym.f,
-            n: f.n + 0.5 * sym.n,
-        };
+        ws.f[i] = body_wrench(&model.inertias[i], &ws.v[i], &ws.vr[i], &a);
     }
     for i in (0..n).rev() {
         let f = ws.f[i];

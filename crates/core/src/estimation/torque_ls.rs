@@ -18,7 +18,7 @@ use nalgebra::DMatrix;
 use super::ls_state::{ls_estimator_accessors, LsState};
 use super::{filter_pole, sign, Estimator, EstimatorConfig, LeastSquares, Parameterization};
 use crate::control::{ControlError, Measurement};
-use crate::dynamics::momentum_regressor::{momentum_regressor, MomentumRegressorWs};
+use crate::dynamics::momentum_regressor::{momentum_regressor_of_bodies, MomentumRegressorWs};
 use crate::model::Model;
 
 /// Torque least-squares estimator.
@@ -103,20 +103,29 @@ impl TorqueLs {
         let n = self.model.dof();
         let r = self.par.rigid_count();
         let h = self.cfg.period;
-        momentum_regressor(
+        // The estimated bodies' columns; the other bodies' share with their a priori
+        // parameters directly.
+        momentum_regressor_of_bodies(
             &self.model,
             &mut self.ws,
             y.q,
             y.qd,
+            self.par.body_mask(),
             &mut self.yp,
             &mut self.yr,
+            &mut self.p_known,
+            &mut self.r_known,
         )?;
-        self.par
-            .split_regressor(&self.yp, &mut self.p_known, &mut self.p_ind);
+        for &(c, p) in self.par.known_in_estimated_bodies() {
+            for i in 0..n {
+                self.p_known[i] += self.yp[(i, c)] * p;
+                self.r_known[i] += self.yr[(i, c)] * p;
+            }
+        }
+        self.par.independent_columns(&self.yp, &mut self.p_ind);
+        self.par.independent_columns(&self.yr, &mut self.r_ind);
         // The rotors' momentum is known a priori.
         self.model.add_armature_times(y.qd, &mut self.p_known);
-        self.par
-            .split_regressor(&self.yr, &mut self.r_known, &mut self.r_ind);
         let formed = self.have_prev;
         if formed {
             let a = self.a;
