@@ -4,10 +4,10 @@
 //! states (the cost of a step does not depend on them).
 
 use sacm_core::control::{
-    AccelerationSource, AdaptationSignal, AdaptiveComputedTorque, AdaptiveConfig, CompositeConfig,
-    ComputedTorque, ComputedTorqueConfig, ControlError, Controller, DetectionSignal,
-    DetectorConfig, HandBack, Measurement, Mode, Pd, PdConfig, Reference, SlotineLi,
-    SlotineLiConfig, Supervisor, SupervisorConfig, SwitchCriterion,
+    AccelerationSource, AdaptationSignal, AdaptiveComputedTorque, AdaptiveConfig, AdaptiveLaw,
+    CompositeConfig, ComputedTorque, ComputedTorqueConfig, ControlError, Controller,
+    DetectionSignal, DetectorConfig, HandBack, Measurement, Mode, Pd, PdConfig, Reference,
+    SlotineLi, SlotineLiConfig, Supervisor, SupervisorConfig, SwitchCriterion,
 };
 use sacm_core::estimation::{
     Bounds, EnergyDiscretisation, EnergyLs, Estimator, EstimatorConfig, Forgetting,
@@ -110,7 +110,11 @@ pub fn cases(model: &Model, unknowns: &Unknowns) -> Result<Vec<(String, Case)>, 
     // (its threshold out of reach, so the mode stays); in PD mode the regulator with gravity
     // compensation, the estimator, the stationarity test and the ultimate-bound criterion at
     // every check instant.
-    let supervisor = |start: Mode, pause_estimator: bool| -> Result<Supervisor, ControlError> {
+    let supervisor = |start: Mode,
+                      pause_estimator: bool,
+                      estimator: Box<dyn Estimator>,
+                      law: Box<dyn AdaptiveLaw>|
+     -> Result<Supervisor, ControlError> {
         let pd = Pd::new(
             PdConfig {
                 kp: vec![100.0; n],
@@ -155,12 +159,14 @@ pub fn cases(model: &Model, unknowns: &Unknowns) -> Result<Vec<(String, Case)>, 
             hand_back: HandBack::Estimator,
             pause_estimator,
         };
-        Supervisor::new(
-            cfg,
-            pd,
+        Supervisor::new(cfg, pd, estimator, law, model.clone())
+    };
+    let composite_supervisor = |start: Mode, pause_estimator: bool| {
+        supervisor(
+            start,
+            pause_estimator,
             Box::new(TorqueLs::new(est_config(p), par.clone(), model.clone())?),
             Box::new(sl(true)?),
-            model.clone(),
         )
     };
     Ok(vec![
@@ -203,15 +209,26 @@ pub fn cases(model: &Model, unknowns: &Unknowns) -> Result<Vec<(String, Case)>, 
         ),
         (
             "supervisor".into(),
-            Case::Controller(Box::new(supervisor(Mode::Adaptive, true)?)),
+            Case::Controller(Box::new(composite_supervisor(Mode::Adaptive, true)?)),
         ),
         (
             "supervisor-estimator-running".into(),
-            Case::Controller(Box::new(supervisor(Mode::Adaptive, false)?)),
+            Case::Controller(Box::new(composite_supervisor(Mode::Adaptive, false)?)),
         ),
         (
             "supervisor-pd-mode".into(),
-            Case::Controller(Box::new(supervisor(Mode::Pd, true)?)),
+            Case::Controller(Box::new(composite_supervisor(Mode::Pd, true)?)),
+        ),
+        (
+            // The thesis's own architecture in adaptive mode: its law (Eq. 4.77) and the
+            // energy estimator beside it, both running, and the monitor.
+            "supervisor-thesis-law+energy-ls".into(),
+            Case::Controller(Box::new(supervisor(
+                Mode::Adaptive,
+                true,
+                Box::new(energy(EnergyDiscretisation::Increments)?),
+                Box::new(thesis()?),
+            )?)),
         ),
         (
             "thesis-law+energy-ls".into(),

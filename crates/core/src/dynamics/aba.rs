@@ -81,22 +81,64 @@ impl AbaWs {
     }
 }
 
+/// `R S R^T` for a symmetric `S`: `T = S R^T`, then the lower triangle of `R T`, mirrored.
+#[inline]
+fn rotate_symmetric(r: &Matrix3<f64>, s: &Matrix3<f64>) -> Matrix3<f64> {
+    let t = s * r.transpose();
+    let mut o = Matrix3::zeros();
+    for i in 0..3 {
+        for j in 0..=i {
+            let v = r[(i, 0)] * t[(0, j)] + r[(i, 1)] * t[(1, j)] + r[(i, 2)] * t[(2, j)];
+            o[(i, j)] = v;
+            o[(j, i)] = v;
+        }
+    }
+    o
+}
+
+/// `M [p]x`, column `j` being `M (p x e_j)`.
+#[inline]
+fn mul_skew(m: &Matrix3<f64>, p: &Vector3<f64>) -> Matrix3<f64> {
+    let (m0, m1, m2) = (m.column(0), m.column(1), m.column(2));
+    Matrix3::from_columns(&[
+        m1 * p.z - m2 * p.y,
+        m2 * p.x - m0 * p.z,
+        m0 * p.y - m1 * p.x,
+    ])
+}
+
+/// `[p]x M`, column `j` being `p x M_j`.
+#[inline]
+fn skew_mul(p: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    Matrix3::from_columns(&[
+        p.cross(&m.column(0)),
+        p.cross(&m.column(1)),
+        p.cross(&m.column(2)),
+    ])
+}
+
 /// `pXi* Ia iXp`: an articulated inertia of body `i` expressed in its parent, where `x` is the
 /// pose of `i` in the parent: rotate the blocks to parent axes, then shift the reference point
 /// by `p` (moments `n' = n + p x f`, velocities `v = v' - p x w'`):
-/// `A' = A`, `B' = B - A [p]`, `C' = C + [p] B - B^T [p] - [p] A [p]`.
+/// `A' = A`, `B' = B - A [p]`, `C' = C + [p] B - B^T [p] - [p] A [p]`. With `X = [p] B`,
+/// `[p] B - B^T [p] = X + X^T` (`[p]^T = -[p]`); the symmetric blocks are rotated on one
+/// triangle and the skew products use the structure of `[p]` (about 200 multiplications
+/// instead of 270).
 #[inline]
 fn inertia_to_parent(x: &Se3, ia: &ArticulatedInertia) -> ArticulatedInertia {
     let r = &x.rot;
-    let rt = r.transpose();
-    let sp = skew(&x.trans);
-    let a = r * ia.a * rt;
-    let b = r * ia.b * rt;
-    let c = r * ia.c * rt;
-    let a_sp = a * sp;
-    let b2 = b - a_sp;
-    let c2 = c + sp * b - b.transpose() * sp - sp * a_sp;
-    ArticulatedInertia { a, b: b2, c: c2 }
+    let p = &x.trans;
+    let a = rotate_symmetric(r, &ia.a);
+    let b = r * ia.b * r.transpose();
+    let c = rotate_symmetric(r, &ia.c);
+    let a_p = mul_skew(&a, p);
+    let pb = skew_mul(p, &b);
+    let pap = skew_mul(p, &a_p);
+    ArticulatedInertia {
+        a,
+        b: b - a_p,
+        c: c + pb + pb.transpose() - pap,
+    }
 }
 
 /// Forward dynamics: joint accelerations `qdd` produced by torques `tau` at `(q, qd)`.
