@@ -323,6 +323,28 @@ fn puma560_cycle_detects_the_drop_and_the_grasp_on_several_seeds() {
     }
 }
 
+/// With realistic sensors (17-bit encoders, velocity differentiated and filtered at 100 Hz)
+/// the PUMA cycle still detects both changes without a false alarm.
+#[test]
+fn puma560_cycle_with_realistic_sensors_detects_both_changes() {
+    let sensors = "sensors={kind=\"realistic\",counts_per_rev=131072.0,velocity_cutoff_hz=100.0}";
+    let (_, s) = run("switching-cycle-puma", &[sensors]);
+    let sw = s.switching.unwrap();
+    assert_eq!(sw.false_alarms, 0, "{sw:?}");
+    for c in &sw.changes {
+        assert!(
+            c.detection_delay.unwrap_or(f64::INFINITY) <= DETECTION_BOUND,
+            "{c:?}"
+        );
+        assert!(
+            c.back_to_adaptive_after.unwrap_or(f64::INFINITY) <= RETURN_BOUND,
+            "{c:?}"
+        );
+    }
+    let (_, quiet) = run("switching-cycle-puma", &[sensors, "event=[]"]);
+    assert_eq!(quiet.switching.unwrap().to_pd, 0);
+}
+
 #[test]
 fn puma560_no_false_switch_under_disturbance_alone() {
     for seed in 1..=3 {
