@@ -136,6 +136,41 @@ impl Exp {
     }
 }
 
+/// Why the default run does not beat the thesis's figure, as far as we know (the measured
+/// evidence is in docs/REPRODUCTION_NOTES.md); written into the report for every row marked
+/// "no".
+fn why_not(id: &str, q: Q) -> &'static str {
+    match (id, q) {
+        (id, Q::MaxDeviation) if id.starts_with("4.6.2") => {
+            "the servo bandwidth, which the thesis does not state: every law runs at \
+             lambda = 10 rad/s here, and the deviation falls about as lambda^-1.6 (measured); near \
+             80-100 rad/s composite adaptation beats the small and medium drops, the large one \
+             needs adaptation gains rescaled with lambda"
+        }
+        (id, Q::IdTime) if id.starts_with("4.6.3.1") => {
+            "the excitation: the path at omega = 8 rad/s, with amplitudes small enough for \
+             finite torques, barely excites link 3's seven base parameters; 10x and 100x \
+             adaptation gains did not shorten it, and without the disturbance the mass does not \
+             settle at all"
+        }
+        ("4.6.4", Q::IdTime | Q::RelError) => {
+            "the excitation again: every body's base parameters are estimated, from a model with \
+             every inertial parameter halved, on the omega = 5 rad/s path with no disturbance to \
+             add excitation, at the adaptation gains of 4.6.3"
+        }
+        ("4.6.3.2-5pct", Q::MassRange) => {
+            "the window: the range here is over the last 2 s; the thesis's plotted window is not \
+             stated"
+        }
+        (id, Q::TipRms | Q::SteadyTip) if id.starts_with("5.7.2") => {
+            "the PD regulator has no feed-forward, so its error is of order H qdd_d / kp plus \
+             the old payload's gravity error over kp: the thesis's 0.015 mm needs gains about \
+             700 times its Chapter 5 gains; at the stated torque limits the regulator saturates"
+        }
+        _ => "not analysed yet",
+    }
+}
+
 const EXPERIMENTS: &[Exp] = &[
     Exp {
         id: "4.6.2-small",
@@ -388,10 +423,11 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
     if a.quick {
         md.push_str(" --quick");
     }
-    md.push_str("`. Each experiment runs twice on the same trajectory, disturbance seed, torque limits and rates: **faithful** (the thesis's algorithms as written: its adaptive law, its energy estimator and discretisation, its switch-back criterion Eq. 5.34) and **default** (our defaults: composite adaptation, the torque estimator with Coulomb columns, the ultimate-bound criterion). *better* compares the default run with the thesis's value where it reports one, else with the faithful run. See `docs/REPRODUCTION_NOTES.md` for why, figure by figure, where we do not beat the thesis.\n\n");
+    md.push_str("`. Each experiment runs twice on the same trajectory, disturbance seed, torque limits and rates: **faithful** (the thesis's algorithms as written: its adaptive law, its energy estimator and discretisation, its switch-back criterion Eq. 5.34) and **default** (our defaults: composite adaptation, the torque estimator with Coulomb columns, the ultimate-bound criterion). *better* compares the default run with the thesis's value where it reports one, else with the faithful run. Every row marked **no** is explained below the table; the measurements behind the explanations are in `docs/REPRODUCTION_NOTES.md`.\n\n");
     md.push_str("| section | experiment | quantity | unit | thesis | faithful | default | better |\n|---|---|---|---|---|---|---|---|\n");
     let mut k = 0;
     let mut errors = Vec::new();
+    let mut not_beaten = Vec::new();
     for &(i, _) in jobs.iter().step_by(2) {
         let e = &EXPERIMENTS[i];
         let (f, d) = (&results[k], &results[k + 1]);
@@ -400,10 +436,14 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
             let fv = f.as_ref().ok().and_then(|r| r.values[j]);
             let dv = d.as_ref().ok().and_then(|r| r.values[j]);
             let b = better(*q, dv, thesis.or(fv));
+            let why = (b == Some(false)).then(|| why_not(e.id, *q));
+            if let Some(w) = why {
+                not_beaten.push(format!("- `{}`, {}: {w}.\n", e.id, q.name()));
+            }
             rows.push(json!({
                 "section": e.def().section, "experiment": e.id, "scenario": e.def().scenario,
                 "quantity": q.name(), "unit": q.unit(),
-                "thesis": thesis, "faithful": fv, "default": dv, "better": b,
+                "thesis": thesis, "faithful": fv, "default": dv, "better": b, "why": why,
             }));
             md.push_str(&format!(
                 "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
@@ -429,6 +469,12 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
                 }
                 _ => {}
             }
+        }
+    }
+    if !not_beaten.is_empty() {
+        md.push_str("\n## Where the default does not beat the thesis, and why\n\n");
+        for w in &not_beaten {
+            md.push_str(w);
         }
     }
     if !errors.is_empty() {

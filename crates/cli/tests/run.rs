@@ -274,3 +274,34 @@ fn an_adaptive_run_is_deterministic() {
     let csv = String::from_utf8(outputs[0].1.clone()).unwrap();
     assert!(csv.lines().next().unwrap().contains("hat_link3.m"));
 }
+
+/// Issue 5: the report says, for every figure the default does not beat, why (in the table's
+/// JSON and under the Markdown table).
+#[test]
+fn reproduce_explains_every_figure_not_beaten() {
+    let d = dir("reproduce-why");
+    let out = d.to_string_lossy().into_owned();
+    let (code, _, err) = sacm(&["reproduce", "--quick", "--out", &out]);
+    assert_eq!(code, 0, "{err}");
+    let rows: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("reproduction.json")).unwrap())
+            .unwrap();
+    let md = std::fs::read_to_string(d.join("REPRODUCTION.md")).unwrap();
+    let mut not_beaten = 0;
+    for r in rows.as_array().unwrap() {
+        let why = r["why"].as_str();
+        if r["better"] == Value::Bool(false) {
+            not_beaten += 1;
+            let why = why.unwrap_or_else(|| panic!("no reason: {r}"));
+            assert!(why != "not analysed yet", "{r}");
+            assert!(md.contains(why), "{why}");
+        } else {
+            assert!(why.is_none(), "{r}");
+        }
+    }
+    assert!(
+        not_beaten > 0,
+        "the quick set has rows not beaten; the test must see one"
+    );
+    assert!(md.contains("## Where the default does not beat the thesis, and why"));
+}
