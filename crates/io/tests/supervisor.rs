@@ -32,24 +32,33 @@ fn run(name: &str, sets: &[&str]) -> (RunOutput, Summary) {
 const DETECTION_BOUND: f64 = 0.1;
 const RETURN_BOUND: f64 = 5.0;
 
+/// Every change of a cycle detected within `DETECTION_BOUND` and followed by a return to
+/// adaptive mode within `RETURN_BOUND`, no false alarm, after a first switch to adaptive.
+fn assert_cycle_within_bounds(label: &str, s: &Summary, changes: usize) {
+    let sw = s
+        .switching
+        .as_ref()
+        .expect("a supervisor run has switching metrics");
+    assert!(sw.first_adaptive_at.is_some(), "{label}: never left PD");
+    assert_eq!(sw.false_alarms, 0, "{label}: {sw:?}");
+    assert_eq!(sw.changes.len(), changes, "{label}: {sw:?}");
+    for c in &sw.changes {
+        let d = c.detection_delay.unwrap_or(f64::INFINITY);
+        let b = c.back_to_adaptive_after.unwrap_or(f64::INFINITY);
+        println!(
+            "{label}: change at {} s detected after {d:.3} s, back after {b:.3} s",
+            c.t
+        );
+        assert!(d <= DETECTION_BOUND, "{label}: {c:?}");
+        assert!(b <= RETURN_BOUND, "{label}: {c:?}");
+    }
+}
+
 #[test]
 fn full_cycle_detects_every_change_and_returns_on_several_seeds() {
     for seed in 1..=4 {
         let (_, s) = run("switching-cycle", &[&format!("seed={seed}")]);
-        let sw = s.switching.expect("a supervisor run has switching metrics");
-        assert!(sw.first_adaptive_at.is_some(), "seed {seed}: never left PD");
-        assert_eq!(sw.false_alarms, 0, "seed {seed}: {sw:?}");
-        assert_eq!(sw.changes.len(), 2);
-        for c in &sw.changes {
-            let d = c.detection_delay.unwrap_or(f64::INFINITY);
-            let b = c.back_to_adaptive_after.unwrap_or(f64::INFINITY);
-            println!(
-                "seed {seed}: change at {} s detected after {d:.3} s, back after {b:.3} s",
-                c.t
-            );
-            assert!(d <= DETECTION_BOUND, "seed {seed}: {c:?}");
-            assert!(b <= RETURN_BOUND, "seed {seed}: {c:?}");
-        }
+        assert_cycle_within_bounds(&format!("seed {seed}"), &s, 2);
     }
 }
 
@@ -277,19 +286,7 @@ fn normalized_residual_detects_the_cycle_changes() {
         "switching-cycle",
         &["controller.detection.signal=\"normalized-residual\""],
     );
-    let sw = s.switching.unwrap();
-    assert_eq!(sw.false_alarms, 0, "{sw:?}");
-    assert_eq!(sw.changes.len(), 2);
-    for c in &sw.changes {
-        assert!(
-            c.detection_delay.unwrap_or(f64::INFINITY) <= DETECTION_BOUND,
-            "{c:?}"
-        );
-        assert!(
-            c.back_to_adaptive_after.unwrap_or(f64::INFINITY) <= RETURN_BOUND,
-            "{c:?}"
-        );
-    }
+    assert_cycle_within_bounds("normalized residual", &s, 2);
 }
 
 /// The PUMA 560 cycle with its motors' armature, on several seeds: the drop at 8 s and the
@@ -301,20 +298,7 @@ fn normalized_residual_detects_the_cycle_changes() {
 fn puma560_cycle_detects_the_drop_and_the_grasp_on_several_seeds() {
     for seed in 1..=3 {
         let (_, s) = run("switching-cycle-puma", &[&format!("seed={seed}")]);
-        let sw = s.switching.unwrap();
-        assert!(sw.first_adaptive_at.is_some(), "seed {seed}: never left PD");
-        assert_eq!(sw.false_alarms, 0, "seed {seed}: {sw:?}");
-        assert_eq!(sw.changes.len(), 2);
-        for c in &sw.changes {
-            let d = c.detection_delay.unwrap_or(f64::INFINITY);
-            let b = c.back_to_adaptive_after.unwrap_or(f64::INFINITY);
-            println!(
-                "seed {seed}: change at {} s detected after {d:.3} s, back after {b:.3} s",
-                c.t
-            );
-            assert!(d <= DETECTION_BOUND, "seed {seed}: {c:?}");
-            assert!(b <= RETURN_BOUND, "seed {seed}: {c:?}");
-        }
+        assert_cycle_within_bounds(&format!("seed {seed}"), &s, 2);
         assert!(
             s.tip_error_max_mm < 20.0,
             "seed {seed}: tip error {} mm",
@@ -329,18 +313,7 @@ fn puma560_cycle_detects_the_drop_and_the_grasp_on_several_seeds() {
 fn puma560_cycle_with_realistic_sensors_detects_both_changes() {
     let sensors = "sensors={kind=\"realistic\",counts_per_rev=131072.0,velocity_cutoff_hz=100.0}";
     let (_, s) = run("switching-cycle-puma", &[sensors]);
-    let sw = s.switching.unwrap();
-    assert_eq!(sw.false_alarms, 0, "{sw:?}");
-    for c in &sw.changes {
-        assert!(
-            c.detection_delay.unwrap_or(f64::INFINITY) <= DETECTION_BOUND,
-            "{c:?}"
-        );
-        assert!(
-            c.back_to_adaptive_after.unwrap_or(f64::INFINITY) <= RETURN_BOUND,
-            "{c:?}"
-        );
-    }
+    assert_cycle_within_bounds("realistic sensors", &s, 2);
     let (_, quiet) = run("switching-cycle-puma", &[sensors, "event=[]"]);
     assert_eq!(quiet.switching.unwrap().to_pd, 0);
 }

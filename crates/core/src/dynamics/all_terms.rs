@@ -9,7 +9,7 @@ use nalgebra::DMatrix;
 use super::crba::{crba_poses, CrbaWs};
 use super::regressor::{regressor_poses, RegressorWs};
 use super::rnea::{rnea_poses, RneaWs};
-use super::{check_len, joint_pose, DynError, Poses};
+use super::{check_body_mask, check_len, joint_pose, DynError, Poses};
 use crate::model::Model;
 use crate::spatial::Se3;
 
@@ -71,13 +71,7 @@ pub fn all_terms(
         rnea_poses(model, &mut ws.rnea, poses, Some(qd), None, true, h)?;
     }
     if let Some((qdd, bodies, y)) = terms.regressor {
-        if bodies.len() != n {
-            return Err(DynError::Dimension {
-                what: "body mask",
-                got: bodies.len().to_string(),
-                expected: n.to_string(),
-            });
-        }
+        check_body_mask(model, bodies)?;
         regressor_poses(model, &mut ws.regressor, poses, qd, qdd, Some(bodies), y)?;
     }
     Ok(())

@@ -7,7 +7,7 @@
 
 use super::kinematics::{forward_kinematics, KinematicsWs};
 use super::rnea::RneaWs;
-use super::{check_len, check_ws, joint_axis, DynError};
+use super::{check_body_mask, check_len, check_ws, joint_axis, DynError};
 use crate::model::{Model, BASE, PARAMS_PER_BODY};
 
 /// Writes the kinetic-energy row into `kinetic` and the potential-energy row into `potential`
@@ -39,13 +39,7 @@ pub fn energy_regressor_of_bodies(
     kinetic: &mut [f64],
     potential: &mut [f64],
 ) -> Result<f64, DynError> {
-    if bodies.len() != model.dof() {
-        return Err(DynError::Dimension {
-            what: "body mask",
-            got: bodies.len().to_string(),
-            expected: model.dof().to_string(),
-        });
-    }
+    check_body_mask(model, bodies)?;
     let other = energy_impl(model, kin, rnea, q, qd, Some(bodies), kinetic, potential)?;
     Ok(other + model.armature_energy(qd))
 }

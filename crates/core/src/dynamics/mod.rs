@@ -76,6 +76,19 @@ pub(crate) fn check_len(what: &'static str, v: &[f64], n: usize) -> Result<(), D
     Ok(())
 }
 
+/// A body mask (`bodies[i]`: body `i`'s columns wanted) has one entry per body.
+#[inline]
+pub(crate) fn check_body_mask(model: &Model, bodies: &[bool]) -> Result<(), DynError> {
+    if bodies.len() != model.dof() {
+        return Err(DynError::Dimension {
+            what: "body mask",
+            got: bodies.len().to_string(),
+            expected: model.dof().to_string(),
+        });
+    }
+    Ok(())
+}
+
 #[inline]
 pub(crate) fn check_mat(
     what: &'static str,

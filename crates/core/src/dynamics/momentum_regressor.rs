@@ -19,7 +19,10 @@
 
 use nalgebra::DMatrix;
 
-use super::{base_acceleration, check_len, check_mat, check_ws, joint_axis, joint_pose, DynError};
+use super::{
+    base_acceleration, check_body_mask, check_len, check_mat, check_ws, joint_axis, joint_pose,
+    DynError,
+};
 use crate::model::{Model, BASE, PARAMS_PER_BODY};
 use crate::spatial::{Motion, Se3};
 
@@ -101,13 +104,7 @@ pub fn momentum_regressor_of_bodies(
     r_known: &mut [f64],
 ) -> Result<(), DynError> {
     let n = model.dof();
-    if bodies.len() != n {
-        return Err(DynError::Dimension {
-            what: "body mask",
-            got: bodies.len().to_string(),
-            expected: n.to_string(),
-        });
-    }
+    check_body_mask(model, bodies)?;
     check_len("p_known", p_known, n)?;
     check_len("r_known", r_known, n)?;
     p_known.fill(0.0);

@@ -12,7 +12,9 @@
 
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
-use super::{base_acceleration, check_len, check_mat, check_ws, joint_axis, DynError, Poses};
+use super::{
+    base_acceleration, check_body_mask, check_len, check_mat, check_ws, joint_axis, DynError, Poses,
+};
 use crate::model::{Model, BASE, PARAMS_PER_BODY};
 use crate::spatial::{Motion, Se3};
 
@@ -99,13 +101,7 @@ pub fn joint_torque_regressor_of_bodies(
     bodies: &[bool],
     y: &mut DMatrix<f64>,
 ) -> Result<(), DynError> {
-    if bodies.len() != model.dof() {
-        return Err(DynError::Dimension {
-            what: "body mask",
-            got: bodies.len().to_string(),
-            expected: model.dof().to_string(),
-        });
-    }
+    check_body_mask(model, bodies)?;
     regressor_impl(model, ws, q, qd, qdd, Some(bodies), y)
 }
 

@@ -25,7 +25,10 @@
 
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
-use super::{base_acceleration, check_len, check_mat, check_ws, joint_axis, joint_pose, DynError};
+use super::{
+    base_acceleration, check_body_mask, check_len, check_mat, check_ws, joint_axis, joint_pose,
+    DynError,
+};
 use crate::model::{Model, BASE, PARAMS_PER_BODY};
 use crate::spatial::{Force, Motion, Se3};
 
@@ -186,13 +189,7 @@ pub fn slotine_li_regressor_of_bodies(
     known: &mut [f64],
 ) -> Result<(), DynError> {
     let n = model.dof();
-    if bodies.len() != n {
-        return Err(DynError::Dimension {
-            what: "body mask",
-            got: bodies.len().to_string(),
-            expected: n.to_string(),
-        });
-    }
+    check_body_mask(model, bodies)?;
     check_len("known", known, n)?;
     known.fill(0.0);
     regressor_impl(model, ws, q, qd, qd_r, qdd_r, Some((bodies, known)), y)
