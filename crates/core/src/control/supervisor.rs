@@ -9,8 +9,9 @@
 //! one of the residuals the monitor can watch, and its estimate stays current).
 //!
 //! - **adaptive -> PD** when the [`ChangeDetector`] alarms: the moving average of the
-//!   estimator's prediction error (or of `|edot + Lambda e|`) exceeds
-//!   `max(factor x baseline, floor)`. With the prediction error the detector is armed at the
+//!   residual ([`DetectionSignal`]: the prediction error, against a lagging reference
+//!   estimate and without the rows of reversing joints in the default scenario setting, or
+//!   `|edot + Lambda e|`) exceeds `max(factor x baseline, floor)`. With the prediction error the detector is armed at the
 //!   switch into adaptive mode, its baseline the error's mean over the last PD window (the
 //!   quiet level that allowed the switch); with the tracking error it learns its baseline
 //!   over the first `dwell_adaptive` seconds. Either way no switch to PD happens before
