@@ -224,12 +224,8 @@ impl Controller for SlotineLi {
                 &mut self.y_full,
                 &mut self.known,
             )?;
-            for &(c, p) in self.par.known_in_estimated_bodies() {
-                for i in 0..n {
-                    self.known[i] += self.y_full[(i, c)] * p;
-                }
-            }
-            self.par.independent_columns(&self.y_full, &mut self.y_ind);
+            self.par
+                .finish_split(&self.y_full, &mut self.known, &mut self.y_ind);
             // The rotors' share `armature . qdd_r` is known a priori.
             self.model.add_armature_times(&self.qdd_r, &mut self.known);
             let rr = self.par.rigid_count();

@@ -56,8 +56,6 @@ pub struct Parameterization {
     names: Vec<String>,
     /// `mask[i]`: body `i` is estimated.
     mask: Vec<bool>,
-    /// Non-zero entries of `pi_known`: `(column, value)`.
-    known_nz: Vec<(usize, f64)>,
     /// The non-zero known entries that belong to estimated bodies (when only some of a
     /// body's parameters are estimated).
     known_in_estimated: Vec<(usize, f64)>,
@@ -160,21 +158,15 @@ impl Parameterization {
         for &b in &bodies {
             mask[b] = true;
         }
-        let known_nz: Vec<(usize, f64)> = pi_known
+        let known_in_estimated = pi_known
             .iter()
             .enumerate()
-            .filter(|(_, p)| **p != 0.0)
+            .filter(|&(c, p)| *p != 0.0 && mask[c / PARAMS_PER_BODY])
             .map(|(c, p)| (c, *p))
-            .collect();
-        let known_in_estimated = known_nz
-            .iter()
-            .filter(|(c, _)| mask[c / PARAMS_PER_BODY])
-            .cloned()
             .collect();
         Ok(Self {
             n,
             mask,
-            known_nz,
             known_in_estimated,
             columns,
             base,
@@ -300,20 +292,20 @@ impl Parameterization {
         }
     }
 
-    /// `out = Y_known pi_known` row by row and `y_ind` = the independent columns of a full
-    /// regressor `y` (n x 10n) — the split every estimator and adaptive law uses.
-    pub fn split_regressor(
+    /// Completes a split begun by a regressor "of bodies" (which wrote the estimated bodies'
+    /// columns of `y` and the other bodies' share into `known`): adds the known entries of
+    /// the estimated bodies, `known += Y[:, c] pi_c`, and copies the independent columns into
+    /// `y_ind`, so that `Y pi = known + y_ind theta`.
+    pub fn finish_split(
         &self,
         y: &nalgebra::DMatrix<f64>,
         known: &mut [f64],
         y_ind: &mut nalgebra::DMatrix<f64>,
     ) {
-        for r in 0..y.nrows() {
-            let mut s = 0.0;
-            for &(c, p) in &self.known_nz {
-                s += y[(r, c)] * p;
+        for &(c, p) in &self.known_in_estimated {
+            for (r, k) in known.iter_mut().enumerate() {
+                *k += y[(r, c)] * p;
             }
-            known[r] = s;
         }
         self.independent_columns(y, y_ind);
     }

@@ -116,14 +116,10 @@ impl TorqueLs {
             &mut self.p_known,
             &mut self.r_known,
         )?;
-        for &(c, p) in self.par.known_in_estimated_bodies() {
-            for i in 0..n {
-                self.p_known[i] += self.yp[(i, c)] * p;
-                self.r_known[i] += self.yr[(i, c)] * p;
-            }
-        }
-        self.par.independent_columns(&self.yp, &mut self.p_ind);
-        self.par.independent_columns(&self.yr, &mut self.r_ind);
+        self.par
+            .finish_split(&self.yp, &mut self.p_known, &mut self.p_ind);
+        self.par
+            .finish_split(&self.yr, &mut self.r_known, &mut self.r_ind);
         // The rotors' momentum is known a priori.
         self.model.add_armature_times(y.qd, &mut self.p_known);
         let formed = self.have_prev;
