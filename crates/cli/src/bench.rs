@@ -48,7 +48,10 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
             expected: "positive counts".into(),
         });
     }
-    let model = load(&a.model, &a.locks)?;
+    // The generic recursions first; the generated kernels of the structure, if any, after.
+    let with_kernels = load(&a.model, &a.locks)?;
+    let mut model = with_kernels.clone();
+    model.set_generated_kernels(false);
     let n = model.dof();
     let states = random_states(&model, a.states, 42);
     let mut ws = Workspace::new(&model);
@@ -112,6 +115,23 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         }
     });
     println!("jacobian {jac_ns:.1} ns");
+    if let Some(kernel) = with_kernels.generated_kernel() {
+        let model = &with_kernels;
+        let ns_rnea = median_ns(r, ns, || {
+            for (q, qd, qdd) in &states {
+                rnea(model, &mut ws.rnea, q, qd, qdd, &mut tau).unwrap();
+                black_box(&tau);
+            }
+        });
+        println!("rnea-generated {ns_rnea:.1} ns (kernel {kernel})");
+        let ns_aba = median_ns(r, ns, || {
+            for ((q, qd, _), t) in states.iter().zip(&taus) {
+                aba(model, &mut ws.aba, q, qd, t, &mut out).unwrap();
+                black_box(&out);
+            }
+        });
+        println!("aba-generated {ns_aba:.1} ns (kernel {kernel})");
+    }
     Ok(())
 }
 

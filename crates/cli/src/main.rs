@@ -50,6 +50,8 @@ enum ModelCommand {
     Show(model_cmd::ShowArgs),
     /// Name the built-in models.
     List,
+    /// Print the kinematic structure as JSON (the input of `scripts/codegen_fd.py`).
+    Structure(model_cmd::StructureArgs),
 }
 
 #[derive(Subcommand)]
@@ -83,6 +85,9 @@ fn main() {
         Command::Model {
             command: ModelCommand::Show(a),
         } => model_cmd::show(&a),
+        Command::Model {
+            command: ModelCommand::Structure(a),
+        } => model_cmd::structure(&a),
         Command::Model {
             command: ModelCommand::List,
         } => {

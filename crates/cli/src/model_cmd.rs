@@ -39,6 +39,12 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
         g.y,
         g.z
     );
+    println!(
+        "generated dynamics kernels: {}",
+        model
+            .generated_kernel()
+            .unwrap_or("none for this structure (generic recursions)")
+    );
     println!();
     println!("joints (the order of q, tau and of every matrix):");
     println!(
@@ -129,5 +135,49 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
     for w in model.warnings() {
         println!("warning: {w}");
     }
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct StructureArgs {
+    /// A built-in name (see `sacm model list`), a .urdf file or a DH .toml file.
+    #[arg(default_value = "thesis-arm")]
+    pub model: String,
+    /// Lock a URDF joint at a position: JOINT=VALUE (repeatable).
+    #[arg(long = "lock", value_name = "JOINT=VALUE")]
+    pub locks: Vec<String>,
+}
+
+/// The model's kinematic structure as JSON (joints with parent, kind, axis and placement;
+/// gravity): the input of `scripts/codegen_fd.py`, which writes a forward-dynamics kernel for
+/// models of that structure. Rotations are row-major; every number is printed exactly
+/// (shortest round-trip form).
+pub fn structure(a: &StructureArgs) -> Result<(), CliError> {
+    let model = load(&a.model, &a.locks)?;
+    let g = model.gravity();
+    let joints: Vec<serde_json::Value> = model
+        .joints()
+        .iter()
+        .map(|j| {
+            let r = &j.placement.rot;
+            serde_json::json!({
+                "name": j.name,
+                "kind": j.kind.name(),
+                "parent": if j.parent == BASE { -1 } else { j.parent as i64 },
+                "axis": [j.axis.x, j.axis.y, j.axis.z],
+                "rot": [[r[(0, 0)], r[(0, 1)], r[(0, 2)]], [r[(1, 0)], r[(1, 1)], r[(1, 2)]], [r[(2, 0)], r[(2, 1)], r[(2, 2)]]],
+                "trans": [j.placement.trans.x, j.placement.trans.y, j.placement.trans.z],
+            })
+        })
+        .collect();
+    let out = serde_json::json!({
+        "model": model.name(),
+        "gravity": [g.x, g.y, g.z],
+        "joints": joints,
+    });
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&out).expect("JSON of numbers")
+    );
     Ok(())
 }

@@ -284,25 +284,53 @@ pub struct BenchSimArgs {
     /// Timed repetitions; the median is reported.
     #[arg(long, default_value_t = 5)]
     pub reps: usize,
+    /// Override a scenario value: KEY.PATH=VALUE (repeatable), as for `sacm run`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
 }
 
-/// Simulated seconds per wall second of the whole loop (every control step recorded).
+/// Simulated seconds per wall second of the whole loop (every control step recorded). When
+/// the scenario runs generated dynamics kernels, the same scenario with the generic
+/// recursions (`model.kernels = "generic"`) is timed too, the two alternating, and printed
+/// on a second line.
 pub fn bench(a: &BenchSimArgs) -> Result<(), CliError> {
     let name = a
         .scenario
         .clone()
         .unwrap_or_else(|| SIM_BENCH_SCENARIO.to_string());
-    let scenario = load_scenario(&name, &[])?;
-    let mut factors = vec![];
-    for _ in 0..a.reps.max(1) {
-        let mut sim = resolve(&scenario)?.simulation;
+    let scenario = load_scenario(&name, &a.sets)?;
+    let kernel = resolve(&scenario)?
+        .simulation
+        .plant
+        .model
+        .generated_kernel();
+    let mut generic = scenario.clone();
+    generic.model.kernels = sacm_io::scenario::KernelChoice::Generic;
+    let time = |s: &Scenario| -> Result<f64, CliError> {
+        let mut sim = resolve(s)?.simulation;
         let start = Instant::now();
         let out = sim.run(&mut |_| {});
         let wall = start.elapsed().as_secs_f64();
         std::hint::black_box(&out);
-        factors.push(scenario.duration / wall);
+        Ok(s.duration / wall)
+    };
+    let (mut factors, mut generic_factors) = (vec![], vec![]);
+    for _ in 0..a.reps.max(1) {
+        factors.push(time(&scenario)?);
+        if kernel.is_some() {
+            generic_factors.push(time(&generic)?);
+        }
     }
-    factors.sort_by(f64::total_cmp);
-    println!("real-time factor {:.1}", factors[factors.len() / 2]);
+    let median = |f: &mut Vec<f64>| {
+        f.sort_by(f64::total_cmp);
+        f[f.len() / 2]
+    };
+    println!("real-time factor {:.1}", median(&mut factors));
+    if let Some(k) = kernel {
+        println!(
+            "real-time factor {:.1} with the generic recursions instead of the generated kernels ({k})",
+            median(&mut generic_factors)
+        );
+    }
     Ok(())
 }

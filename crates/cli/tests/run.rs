@@ -189,13 +189,30 @@ fn bad_scenarios_exit_non_zero_naming_the_problem() {
 fn bench_sim_prints_the_real_time_factor() {
     let (code, out, err) = sacm(&["bench", "sim", "pd-regulation", "--reps", "1"]);
     assert_eq!(code, 0, "{err}");
-    let v: f64 = out
-        .trim()
-        .strip_prefix("real-time factor ")
-        .unwrap()
-        .parse()
-        .unwrap();
-    assert!(v > 0.0);
+    let lines: Vec<&str> = out.lines().collect();
+    let factor = |line: &str| -> f64 {
+        line.strip_prefix("real-time factor ")
+            .and_then(|r| r.split_whitespace().next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("not a real-time factor line: {line}"))
+    };
+    assert!(factor(lines[0]) > 0.0);
+    // The thesis arm has generated kernels: the generic recursions are timed as well.
+    assert_eq!(lines.len(), 2, "{out}");
+    assert!(lines[1].contains("generic recursions"), "{out}");
+    assert!(factor(lines[1]) > 0.0);
+    // Without them there is one line.
+    let (code, out, err) = sacm(&[
+        "bench",
+        "sim",
+        "pd-regulation",
+        "--reps",
+        "1",
+        "--set",
+        "model.kernels=\"generic\"",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(out.lines().count(), 1, "{out}");
 }
 
 /// Issue 4: a PD + estimator run reports identification time, steady-state estimate error

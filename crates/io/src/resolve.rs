@@ -85,6 +85,7 @@ pub fn plant_model(s: &Scenario) -> Result<Model, LoadError> {
         .map(|l| (l.joint.clone(), l.value))
         .collect();
     let mut model = crate::load_model(&s.model.name, &locks)?;
+    model.set_generated_kernels(s.model.kernels == crate::scenario::KernelChoice::Generated);
     let n = model.dof();
     if let Some(a) = &s.model.armature {
         per_joint("model.armature", a, n)?;

@@ -80,6 +80,21 @@ pub struct ModelSpec {
     /// model's (a URDF has none; the built-in PUMA 560 has Corke's). The resolved scenario
     /// spells out the values used.
     pub armature: Option<Vec<f64>>,
+    /// `"generated"`: forward and inverse dynamics by the kernels generated for the model's
+    /// structure when there are any (`sacm model show` names them; the built-in thesis arm
+    /// has one), else by the generic recursions; `"generic"`: the generic recursions always.
+    /// Both give the same results to rounding.
+    #[serde(default)]
+    pub kernels: KernelChoice,
+}
+
+/// See [`ModelSpec::kernels`].
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum KernelChoice {
+    #[default]
+    Generated,
+    Generic,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -9,7 +9,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::{base_acceleration, check_len, check_ws, joint_axis, joint_pose, DynError};
+use super::{base_acceleration, check_len, check_ws, generated, joint_axis, joint_pose, DynError};
 use crate::model::{Inertia, Model, BASE};
 use crate::spatial::{skew, Force, Motion, Se3};
 
@@ -141,7 +141,9 @@ fn inertia_to_parent(x: &Se3, ia: &ArticulatedInertia) -> ArticulatedInertia {
     }
 }
 
-/// Forward dynamics: joint accelerations `qdd` produced by torques `tau` at `(q, qd)`.
+/// Forward dynamics: joint accelerations `qdd` produced by torques `tau` at `(q, qd)`. Runs
+/// the generated kernel of the model's structure when it has one
+/// ([`Model::generated_kernel`]).
 pub fn aba(
     model: &Model,
     ws: &mut AbaWs,
@@ -156,6 +158,15 @@ pub fn aba(
     check_len("qd", qd, n)?;
     check_len("tau", tau, n)?;
     check_len("qdd", qdd, n)?;
+    if let Some(k) = model.kernel {
+        return generated::forward_dynamics(k, model, q, qd, tau, qdd).map_err(|(joint, value)| {
+            DynError::Singular {
+                what: "forward dynamics",
+                joint: model.joints()[joint].name.clone(),
+                value,
+            }
+        });
+    }
     for i in 0..n {
         let li = joint_pose(model, i, q[i]);
         let vj = joint_axis(model, i).scale(qd[i]);

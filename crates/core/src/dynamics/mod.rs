@@ -15,6 +15,7 @@ pub mod coriolis;
 pub mod crba;
 pub mod energy;
 pub mod energy_regressor;
+pub mod generated;
 pub mod kinematics;
 pub mod momentum_regressor;
 pub mod regressor;

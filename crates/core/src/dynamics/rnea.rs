@@ -6,7 +6,7 @@
 //! `tau_i = S_i^T f_i`, `f_p += pXi* f_i`. The joint's armature adds `armature_i qdd_i`
 //! wherever the acceleration enters (so `M` here is the mass matrix of [`super::crba`]).
 
-use super::{base_acceleration, check_len, check_ws, joint_axis, DynError, Poses};
+use super::{base_acceleration, check_len, check_ws, generated, joint_axis, DynError, Poses};
 use crate::model::{Model, BASE};
 use crate::spatial::{Force, Motion, Se3};
 
@@ -123,6 +123,16 @@ pub fn rnea(
     qdd: &[f64],
     tau: &mut [f64],
 ) -> Result<(), DynError> {
+    if let Some(k) = model.kernel {
+        let n = model.dof();
+        check_ws(ws.v.len(), model)?;
+        check_len("q", q, n)?;
+        check_len("qd", qd, n)?;
+        check_len("qdd", qdd, n)?;
+        check_len("tau", tau, n)?;
+        generated::inverse_dynamics(k, model, q, qd, qdd, tau);
+        return Ok(());
+    }
     rnea_impl(model, ws, q, Some(qd), Some(qdd), true, tau)
 }
 

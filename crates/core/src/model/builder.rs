@@ -249,7 +249,7 @@ impl ModelBuilder {
                 k = joints[k].parent;
             }
         }
-        Ok(Model {
+        let mut model = Model {
             name: self.name,
             joints,
             frames,
@@ -267,7 +267,11 @@ impl ModelBuilder {
             axis_kind,
             support,
             armature,
-        })
+            kernel: None,
+            generated_enabled: true,
+        };
+        model.kernel = crate::dynamics::generated::find(&model);
+        Ok(model)
     }
 }
 

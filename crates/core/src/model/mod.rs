@@ -212,6 +212,10 @@ pub struct Model {
     pub(crate) inertias: Vec<Inertia>,
     /// Armature per joint (see [`Joint::armature`]).
     pub(crate) armature: Vec<f64>,
+    /// The generated kernels of this structure ([`crate::dynamics::generated`]), when found
+    /// and enabled.
+    pub(crate) kernel: Option<usize>,
+    generated_enabled: bool,
 }
 
 impl Model {
@@ -273,7 +277,27 @@ impl Model {
             });
         }
         self.gravity = g;
+        self.find_kernel();
         Ok(())
+    }
+    /// The generated dynamics kernels [`aba`](crate::dynamics::aba()) and
+    /// [`rnea`](crate::dynamics::rnea()) run for this model's structure, if any (see
+    /// [`crate::dynamics::generated`]).
+    pub fn generated_kernel(&self) -> Option<&'static str> {
+        self.kernel.map(crate::dynamics::generated::name)
+    }
+    /// Whether [`aba`](crate::dynamics::aba()) and [`rnea`](crate::dynamics::rnea()) may run
+    /// a generated kernel for this structure (the default) or always the generic recursions.
+    pub fn set_generated_kernels(&mut self, enabled: bool) {
+        self.generated_enabled = enabled;
+        self.find_kernel();
+    }
+    fn find_kernel(&mut self) {
+        self.kernel = if self.generated_enabled {
+            crate::dynamics::generated::find(self)
+        } else {
+            None
+        };
     }
     /// Consistency notes accepted at construction (see [`ModelBuilder::allow_triangle_violations`]).
     pub fn warnings(&self) -> &[String] {

@@ -1,0 +1,410 @@
+#!/usr/bin/env python3
+"""Generate dynamics kernels (Rust) for one kinematic structure.
+
+Input: the JSON of `sacm model structure MODEL` on stdin (or --input). Output: a Rust module
+for crates/core/src/dynamics/generated/ with three functions:
+
+- `matches(&Model) -> bool`: whether a model has this structure;
+- `forward_dynamics(&Model, q, qd, tau, qdd)`: the articulated-body algorithm (Featherstone
+  2008, Table 7.1, the passes of crates/core/src/dynamics/aba.rs);
+- `inverse_dynamics(&Model, q, qd, qdd, tau)`: the recursive Newton-Euler algorithm (Table
+  5.1, crates/core/src/dynamics/rnea.rs), armature included.
+
+What is fixed at generation time is the *structure*: the number of joints, their parents, their
+axes (revolute joints about a signed coordinate axis of the joint frame) and the placements'
+zero and unit entries. Every rotation entry within 1e-14 of 0, 1 or -1 is taken as exactly that
+(the 6e-17 of cos(pi/2) in a DH table becomes 0); translation and gravity components within
+1e-14 of 0 are taken as 0. Everything else is read from the model at run time: the other
+placement entries, gravity, the bodies' inertias (all ten parameters, whatever their value) and
+the armature. So one kernel serves every model of the structure (the three parameter sets of
+the thesis arm share one), and payload events, which change inertias only, keep it valid.
+
+Each algorithm is traced symbolically with sympy: products with structural zeros and ones
+vanish, and common subexpressions are computed once (sympy.cse). The result is straight-line
+code with no loops, no 3x3 temporaries and no branch except the forward dynamics' check that
+each joint's articulated inertia D_i is positive (the generic ABA's `Singular` error).
+
+Usage:
+    cargo run --release -q -p sacm -- model structure thesis-arm \\
+      | python3 scripts/codegen_dynamics.py --module thesis_arm \\
+      > crates/core/src/dynamics/generated/thesis_arm.rs
+The output is formatted with rustfmt when it is on the PATH.
+"""
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+
+import sympy as sp
+
+FOLD = 1e-14
+
+
+def fold(x, units):
+    """0 (and 1, -1 when `units`) if x is within FOLD of it, else None."""
+    for v in (0.0, 1.0, -1.0) if units else (0.0,):
+        if abs(x - v) <= FOLD:
+            return int(v)
+    return None
+
+
+def skew(v):
+    return sp.Matrix([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+
+def cross(a, b):
+    return a.cross(b)
+
+
+class Structure:
+    """The symbolic model: structure folded, everything else a symbol read at run time."""
+
+    def __init__(self, js):
+        self.name = js["model"]
+        joints = js["joints"]
+        self.n = n = len(joints)
+        self.reads = {}  # symbol name -> Rust expression
+        self.checks = []
+        self.parents, self.rot, self.trans, self.axis, self.sign = [], [], [], [], []
+        for i, j in enumerate(joints):
+            if j["kind"] == "prismatic":
+                sys.exit(f"joint {i} ('{j['name']}') is prismatic: this generator covers revolute joints only")
+            k = [abs(a) for a in j["axis"]]
+            if sorted(k) != [0.0, 0.0, 1.0]:
+                sys.exit(f"joint {i} ('{j['name']}') has axis {j['axis']}: expected a signed coordinate axis")
+            kidx = k.index(1.0)
+            sign = 1 if j["axis"][kidx] > 0 else -1
+            parent = j["parent"]
+            self.checks.append(f"model.parents[{i}] == {'BASE' if parent < 0 else parent}")
+            self.checks.append(f"!model.prismatic[{i}]")
+            self.checks.append(f"model.axis_kind[{i}] == AxisKind::{'XYZ'[kidx]}({sign:.1f})")
+            self.parents.append(parent)
+            self.axis.append(kidx)
+            self.sign.append(sign)
+            r = sp.zeros(3, 3)
+            for a in range(3):
+                for b in range(3):
+                    r[a, b] = self.entry(j["rot"][a][b], True, f"r{i}_{a}{b}",
+                                         f"model.placements[{i}].rot[({a}, {b})]")
+            t = sp.zeros(3, 1)
+            for a in range(3):
+                t[a] = self.entry(j["trans"][a], False, f"p{i}_{a}", f"model.placements[{i}].trans[{a}]")
+            c, s = sp.Symbol(f"c{i}"), sp.Symbol(f"s{i}")
+            self.rot.append(r * self.axis_rotation(kidx, c, s))
+            self.trans.append(t)
+        self.g = sp.Matrix([self.entry(js["gravity"][a], False, f"g{a}", f"gravity[{a}]") for a in range(3)])
+        self.m, self.h, self.io, self.arm = [], [], [], []
+        for i in range(n):
+            self.m.append(self.symbol(f"m{i}", f"model.inertias[{i}].mass"))
+            self.h.append(sp.Matrix([self.symbol(f"h{i}_{a}", f"model.inertias[{i}].h[{a}]") for a in range(3)]))
+            e = {}
+            for a, b in [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]:
+                e[(a, b)] = e[(b, a)] = self.symbol(f"i{i}_{a}{b}", f"model.inertias[{i}].i_o[({a}, {b})]")
+            self.io.append(sp.Matrix(3, 3, lambda a, b: e[(a, b)]))
+            self.arm.append(self.symbol(f"arm{i}", f"model.armature[{i}]"))
+        self.e = [sp.Matrix([1 if a == self.axis[i] else 0 for a in range(3)]) for i in range(n)]
+
+    def symbol(self, name, rust):
+        self.reads[name] = rust
+        return sp.Symbol(name)
+
+    def entry(self, x, units, name, rust):
+        v = fold(x, units)
+        if v is None:
+            return self.symbol(name, rust)
+        lhs = rust.replace("gravity[", "gravity[")
+        self.checks.append(f"near({lhs}, {float(v):.1f})")
+        return sp.Integer(v)
+
+    @staticmethod
+    def axis_rotation(k, c, s):
+        if k == 2:
+            return sp.Matrix([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+        if k == 0:
+            return sp.Matrix([[1, 0, 0], [0, c, -s], [0, s, c]])
+        return sp.Matrix([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+    def inv_act(self, i, v, w):
+        r = self.rot[i]
+        return r.T * (v - cross(self.trans[i], w)), r.T * w
+
+    def act_force(self, i, f, nn):
+        f2 = self.rot[i] * f
+        return f2, self.rot[i] * nn + cross(self.trans[i], f2)
+
+    def inertia_times(self, i, v, w):
+        """(f, n) = I (v, w): f = m v - h x w, n = h x v + I_O w."""
+        return self.m[i] * v - cross(self.h[i], w), cross(self.h[i], v) + self.io[i] * w
+
+    def velocities(self, qd):
+        out = []
+        for i in range(self.n):
+            wj = self.e[i] * qd[i]
+            if self.parents[i] < 0:
+                v, w = sp.zeros(3, 1), wj
+            else:
+                v, w = self.inv_act(i, *out[self.parents[i]])
+                w = w + wj
+            out.append((v, w))
+        return out
+
+
+def trace_aba(st, qd, tau):
+    """Divisors D_i and accelerations qdd_i (the D_i appear as symbols d_i)."""
+    n = st.n
+    V = st.velocities(qd)
+    Cb, IA, PA = [], [], []
+    for i in range(n):
+        v, w = V[i]
+        wj = st.e[i] * qd[i]
+        Cb.append((cross(v, wj), cross(w, wj)))
+        IA.append([st.m[i] * sp.eye(3), -skew(st.h[i]), st.io[i]])
+        f, nn = st.inertia_times(i, v, w)
+        PA.append([cross(w, f), cross(w, nn) + cross(v, f)])
+    U, u = [None] * n, [None] * n
+    d = [sp.Symbol(f"d{i}") for i in range(n)]
+    d_exprs = [None] * n
+    for i in reversed(range(n)):
+        A, B, C = IA[i]
+        k = st.axis[i]
+        ul, ua = B[:, k], C[:, k]
+        d_exprs[i] = ua[k] + st.arm[i]
+        u[i] = tau[i] - PA[i][1][k]
+        U[i] = (ul, ua)
+        p = st.parents[i]
+        if p >= 0:
+            A2 = A - ul * ul.T / d[i]
+            B2 = B - ul * ua.T / d[i]
+            C2 = C - ua * ua.T / d[i]
+            cv, cw = Cb[i]
+            f = PA[i][0] + A2 * cv + B2 * cw + ul * (u[i] / d[i])
+            nn = PA[i][1] + B2.T * cv + C2 * cw + ua * (u[i] / d[i])
+            r, t = st.rot[i], st.trans[i]
+            Ar, Br, Cr = r * A2 * r.T, r * B2 * r.T, r * C2 * r.T
+            sk = skew(t)
+            IA[p] = [IA[p][0] + Ar, IA[p][1] + Br - Ar * sk, IA[p][2] + Cr + sk * Br - Br.T * sk - sk * Ar * sk]
+            fp, np_ = st.act_force(i, f, nn)
+            PA[p] = [PA[p][0] + fp, PA[p][1] + np_]
+    acc, out = [None] * n, []
+    for i in range(n):
+        if st.parents[i] < 0:
+            av, aw = st.inv_act(i, -st.g, sp.zeros(3, 1))
+        else:
+            av, aw = st.inv_act(i, *acc[st.parents[i]])
+        av, aw = av + Cb[i][0], aw + Cb[i][1]
+        qdd = (u[i] - (av.dot(U[i][0]) + aw.dot(U[i][1]))) / d[i]
+        out.append(qdd)
+        acc[i] = (av, aw + st.e[i] * qdd)
+    return d_exprs, out
+
+
+def trace_rnea(st, qd, qdd):
+    """Joint torques tau_i = S_i^T f_i + armature_i qdd_i."""
+    n = st.n
+    V = st.velocities(qd)
+    acc, F = [None] * n, [None] * n
+    for i in range(n):
+        v, w = V[i]
+        wj = st.e[i] * qd[i]
+        if st.parents[i] < 0:
+            av, aw = st.inv_act(i, -st.g, sp.zeros(3, 1))
+        else:
+            av, aw = st.inv_act(i, *acc[st.parents[i]])
+        av = av + cross(v, wj)
+        aw = aw + cross(w, wj) + st.e[i] * qdd[i]
+        acc[i] = (av, aw)
+        f, nn = st.inertia_times(i, av, aw)
+        fv, nv = st.inertia_times(i, v, w)
+        F[i] = [f + cross(w, fv), nn + cross(w, nv) + cross(v, fv)]
+    tau = [None] * n
+    for i in reversed(range(n)):
+        tau[i] = F[i][1][st.axis[i]] + st.arm[i] * qdd[i]
+        p = st.parents[i]
+        if p >= 0:
+            fp, np_ = st.act_force(i, *F[i])
+            F[p] = [F[p][0] + fp, F[p][1] + np_]
+    return tau
+
+
+def emit_body(st, w, named, outputs, out_name, prefix):
+    """Statements computing `named` (checked divisors, name -> expr) and `outputs`."""
+    repl, red = sp.cse(list(named.values()) + outputs, symbols=sp.numbered_symbols(prefix))
+    ops = sum(sp.count_ops(e) for _, e in repl) + sum(sp.count_ops(e) for e in red)
+    defs = {str(sym): e for sym, e in repl}
+    for k, name in enumerate(named):
+        defs[name] = red[k]
+    emitted, order, used = set(), [], set()
+
+    def visit(name):
+        if name in emitted:
+            return
+        emitted.add(name)
+        if name not in defs:
+            used.add(name)
+            return
+        for dep in sorted(str(x) for x in defs[name].free_symbols):
+            visit(dep)
+        order.append(name)
+
+    for name in named:
+        visit(name)
+    for e in red[len(named):]:
+        for dep in sorted(str(x) for x in e.free_symbols):
+            visit(dep)
+    w("    let gravity = model.gravity();")
+    for i in range(st.n):
+        if f"c{i}" in used or f"s{i}" in used:
+            sgn = "" if st.sign[i] > 0 else "-"
+            w(f"    let (s{i}, c{i}) = ({sgn}q[{i}]).sin_cos();")
+    for name in sorted(used):
+        if name in st.reads:
+            w(f"    let {name} = {st.reads[name]};")
+        elif name[0] in "qt":  # qd_i, qdd_i, tau_i
+            base, idx = name.rstrip("0123456789"), name[len(name.rstrip("0123456789")):]
+            w(f"    let {name} = {base}[{idx}];")
+    for name in order:
+        w(f"    let {name} = {rust_expr(defs[name])};")
+        if name in named:
+            i = int(name[1:])
+            w(f"    if !({name} > 0.0) {{")
+            w(f"        return Err(({i}, {name}));")
+            w("    }")
+    for i in range(st.n):
+        w(f"    {out_name}[{i}] = {rust_expr(red[len(named) + i])};")
+    return ops
+
+
+def generate(js, module):
+    st = Structure(js)
+    n = st.n
+    qd = [sp.Symbol(f"qd{i}") for i in range(n)]
+    qdd = [sp.Symbol(f"qdd{i}") for i in range(n)]
+    tau = [sp.Symbol(f"tau{i}") for i in range(n)]
+    d_exprs, acc = trace_aba(st, qd, tau)
+    torques = trace_rnea(st, qd, qdd)
+    lines = []
+    w = lines.append
+    body = []
+    fd_ops = emit_body(st, body.append, {f"d{i}": d_exprs[i] for i in range(n)}, acc, "qdd", "x")
+    id_body = []
+    id_ops = emit_body(st, id_body.append, {}, torques, "tau", "y")
+    w(f"//! Dynamics kernels generated by `scripts/codegen_dynamics.py` (sympy {sp.__version__}) for the")
+    w(f"//! structure of `{st.name}`: {n} revolute joints. Do not edit; regenerate with")
+    w("//!")
+    w("//! ```text")
+    w(f"//! cargo run --release -q -p sacm -- model structure {st.name} \\")
+    w(f"//!   | python3 scripts/codegen_dynamics.py --module {module} \\")
+    w(f"//!   > crates/core/src/dynamics/generated/{module}.rs")
+    w("//! ```")
+    w("//!")
+    w(f"//! Arithmetic operations per call (sympy's count after common-subexpression elimination):")
+    w(f"//! forward dynamics {fd_ops}, inverse dynamics {id_ops}; {n} `sin_cos` each.")
+    w("")
+    w("#![allow(clippy::all, clippy::pedantic, unused_variables, unused_parens)]")
+    w("")
+    w("use super::near;")
+    w("use crate::model::{AxisKind, Model, BASE};")
+    w("")
+    w("/// Whether `model` has the structure these kernels were generated for.")
+    w("pub(crate) fn matches(model: &Model) -> bool {")
+    w(f"    if model.dof() != {n} {{")
+    w("        return false;")
+    w("    }")
+    w("    let gravity = model.gravity();")
+    w("    " + "\n        && ".join(st.checks))
+    w("}")
+    w("")
+    w("/// Forward dynamics: `qdd` from `(q, qd, tau)`; `Err((joint, D))` when a joint's")
+    w("/// articulated inertia `D` is not positive. Slice lengths are the caller's to check.")
+    w("pub(crate) fn forward_dynamics(")
+    w("    model: &Model,")
+    w("    q: &[f64],")
+    w("    qd: &[f64],")
+    w("    tau: &[f64],")
+    w("    qdd: &mut [f64],")
+    w(") -> Result<(), (usize, f64)> {")
+    lines.extend(body)
+    w("    Ok(())")
+    w("}")
+    w("")
+    w("/// Inverse dynamics: `tau = M qdd + C qd + g` (armature included). Slice lengths are the")
+    w("/// caller's to check.")
+    w("pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {")
+    lines.extend(id_body)
+    w("}")
+    return "\n".join(lines) + "\n", fd_ops, id_ops
+
+
+def lit(x):
+    v = float(x)
+    r = repr(v)
+    if "e" not in r and "." not in r and "inf" not in r and "nan" not in r:
+        r += ".0"
+    return r
+
+
+def rust_expr(e):
+    """A Rust f64 expression for a sympy expression of +, *, integer powers."""
+    if e.is_Symbol:
+        return e.name
+    if e.is_Number:
+        return lit(e) if e >= 0 else f"({lit(e)})"
+    if e.is_Add:
+        pos, neg = [], []
+        for t in e.as_ordered_terms():
+            coeff, rest = t.as_coeff_Mul()
+            if coeff < 0:
+                neg.append(rust_expr(-t))
+            else:
+                pos.append(rust_expr(t))
+        s = " + ".join(pos) if pos else "0.0"
+        for t in neg:
+            s += f" - {t}"
+        return f"({s})"
+    if e.is_Mul:
+        coeff, rest = e.as_coeff_Mul()
+        if coeff < 0:
+            return f"(-{rust_expr(-e)})"
+        num, den = [], []
+        for f in e.as_ordered_factors():
+            if f.is_Pow and f.exp.is_Integer and f.exp < 0:
+                den.append(rust_expr(f.base ** (-f.exp)))
+            elif f == 1:
+                continue
+            else:
+                num.append(rust_expr(f))
+        s = " * ".join(num) if num else "1.0"
+        if den:
+            d = " * ".join(den)
+            s = f"{s} / ({d})" if len(den) > 1 else f"{s} / {d}"
+        return f"({s})"
+    if e.is_Pow and e.exp.is_Integer:
+        k = int(e.exp)
+        b = rust_expr(e.base)
+        if k < 0:
+            return f"(1.0 / {rust_expr(e.base ** (-k))})"
+        if k <= 4:
+            return "(" + " * ".join([b] * k) + ")"
+        return f"{b}.powi({k})"
+    raise ValueError(f"unsupported expression {e!r}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--module", required=True, help="module name (the file's stem)")
+    ap.add_argument("--input", help="structure JSON (default: stdin)")
+    a = ap.parse_args()
+    js = json.load(open(a.input) if a.input else sys.stdin)
+    src, fd_ops, id_ops = generate(js, a.module)
+    rustfmt = shutil.which("rustfmt")
+    if rustfmt:
+        src = subprocess.run([rustfmt, "--edition", "2021", "--emit", "stdout"], input=src,
+                             capture_output=True, text=True, check=True).stdout
+    sys.stdout.write(src)
+    print(f"{a.module}: forward dynamics {fd_ops} operations, inverse dynamics {id_ops}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
