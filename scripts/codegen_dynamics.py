@@ -39,6 +39,8 @@ import sys
 
 import sympy as sp
 
+sys.setrecursionlimit(100000)
+
 FOLD = 1e-14
 
 
@@ -66,6 +68,7 @@ class Structure:
         joints = js["joints"]
         self.n = n = len(joints)
         self.reads = {}  # symbol name -> Rust expression
+        self.defs = {}  # intermediate symbol name -> expression (in creation order)
         self.checks = []
         self.parents, self.rot, self.trans, self.axis, self.sign = [], [], [], [], []
         for i, j in enumerate(joints):
@@ -105,6 +108,19 @@ class Structure:
             self.io.append(sp.Matrix(3, 3, lambda a, b: e[(a, b)]))
             self.arm.append(self.symbol(f"arm{i}", f"model.armature[{i}]"))
         self.e = [sp.Matrix([1 if a == self.axis[i] else 0 for a in range(3)]) for i in range(n)]
+
+    def keep(self, m, prefix):
+        """Names every compound entry of `m` (a fresh symbol defined in `defs`), so that the
+        expressions of the next body stay small: the traces grow linearly with the joint
+        count instead of nesting every body's terms into its parent's."""
+        out = sp.Matrix(m)
+        for k in range(len(out)):
+            e = out[k]
+            if not (e.is_Symbol or e.is_Number):
+                name = f"{prefix}{len(self.defs)}"
+                self.defs[name] = e
+                out[k] = sp.Symbol(name)
+        return out
 
     def symbol(self, name, rust):
         self.reads[name] = rust
@@ -147,7 +163,7 @@ class Structure:
             else:
                 v, w = self.inv_act(i, *out[self.parents[i]])
                 w = w + wj
-            out.append((v, w))
+            out.append((self.keep(v, "v"), self.keep(w, "v")))
         return out
 
 
@@ -159,10 +175,11 @@ def trace_aba(st, qd, tau):
     for i in range(n):
         v, w = V[i]
         wj = st.e[i] * qd[i]
-        Cb.append((cross(v, wj), cross(w, wj)))
+        Cb.append((st.keep(cross(v, wj), "c"), st.keep(cross(w, wj), "c")))
         IA.append([st.m[i] * sp.eye(3), -skew(st.h[i]), st.io[i]])
         f, nn = st.inertia_times(i, v, w)
-        PA.append([cross(w, f), cross(w, nn) + cross(v, f)])
+        f, nn = st.keep(f, "f"), st.keep(nn, "f")
+        PA.append([st.keep(cross(w, f), "p"), st.keep(cross(w, nn) + cross(v, f), "p")])
     U, u = [None] * n, [None] * n
     d = [sp.Symbol(f"d{i}") for i in range(n)]
     d_exprs = [None] * n
@@ -175,18 +192,22 @@ def trace_aba(st, qd, tau):
         U[i] = (ul, ua)
         p = st.parents[i]
         if p >= 0:
-            A2 = A - ul * ul.T / d[i]
-            B2 = B - ul * ua.T / d[i]
-            C2 = C - ua * ua.T / d[i]
+            A2 = st.keep(A - ul * ul.T / d[i], "a")
+            B2 = st.keep(B - ul * ua.T / d[i], "a")
+            C2 = st.keep(C - ua * ua.T / d[i], "a")
             cv, cw = Cb[i]
             f = PA[i][0] + A2 * cv + B2 * cw + ul * (u[i] / d[i])
             nn = PA[i][1] + B2.T * cv + C2 * cw + ua * (u[i] / d[i])
             r, t = st.rot[i], st.trans[i]
-            Ar, Br, Cr = r * A2 * r.T, r * B2 * r.T, r * C2 * r.T
+            Ar, Br, Cr = (st.keep(r * X * r.T, "r") for X in (A2, B2, C2))
             sk = skew(t)
-            IA[p] = [IA[p][0] + Ar, IA[p][1] + Br - Ar * sk, IA[p][2] + Cr + sk * Br - Br.T * sk - sk * Ar * sk]
-            fp, np_ = st.act_force(i, f, nn)
-            PA[p] = [PA[p][0] + fp, PA[p][1] + np_]
+            IA[p] = [
+                st.keep(IA[p][0] + Ar, "i"),
+                st.keep(IA[p][1] + Br - Ar * sk, "i"),
+                st.keep(IA[p][2] + Cr + sk * Br - Br.T * sk - sk * Ar * sk, "i"),
+            ]
+            fp, np_ = st.act_force(i, st.keep(f, "f"), st.keep(nn, "f"))
+            PA[p] = [st.keep(PA[p][0] + fp, "p"), st.keep(PA[p][1] + np_, "p")]
     acc, out = [None] * n, []
     for i in range(n):
         if st.parents[i] < 0:
@@ -196,7 +217,7 @@ def trace_aba(st, qd, tau):
         av, aw = av + Cb[i][0], aw + Cb[i][1]
         qdd = (u[i] - (av.dot(U[i][0]) + aw.dot(U[i][1]))) / d[i]
         out.append(qdd)
-        acc[i] = (av, aw + st.e[i] * qdd)
+        acc[i] = (st.keep(av, "b"), st.keep(aw + st.e[i] * st.keep(sp.Matrix([qdd]), "q")[0], "b"))
     return d_exprs, out
 
 
@@ -214,24 +235,28 @@ def trace_rnea(st, qd, qdd):
             av, aw = st.inv_act(i, *acc[st.parents[i]])
         av = av + cross(v, wj)
         aw = aw + cross(w, wj) + st.e[i] * qdd[i]
+        av, aw = st.keep(av, "b"), st.keep(aw, "b")
         acc[i] = (av, aw)
         f, nn = st.inertia_times(i, av, aw)
         fv, nv = st.inertia_times(i, v, w)
-        F[i] = [f + cross(w, fv), nn + cross(w, nv) + cross(v, fv)]
+        fv, nv = st.keep(fv, "f"), st.keep(nv, "f")
+        F[i] = [st.keep(f + cross(w, fv), "w"), st.keep(nn + cross(w, nv) + cross(v, fv), "w")]
     tau = [None] * n
     for i in reversed(range(n)):
         tau[i] = F[i][1][st.axis[i]] + st.arm[i] * qdd[i]
         p = st.parents[i]
         if p >= 0:
             fp, np_ = st.act_force(i, *F[i])
-            F[p] = [F[p][0] + fp, F[p][1] + np_]
+            F[p] = [st.keep(F[p][0] + fp, "w"), st.keep(F[p][1] + np_, "w")]
     return tau
 
 
-def emit_body(st, w, named, outputs, out_name, prefix):
-    """Statements computing `named` (checked divisors, name -> expr) and `outputs`."""
+def emit_body(st, w, checked, outputs, out_name, prefix):
+    """Statements computing `outputs`, the trace's named intermediates and the `checked`
+    divisors (name -> expr; each is tested for > 0 where it is computed)."""
+    named = dict(st.defs)
+    named.update(checked)
     repl, red = sp.cse(list(named.values()) + outputs, symbols=sp.numbered_symbols(prefix))
-    ops = sum(sp.count_ops(e) for _, e in repl) + sum(sp.count_ops(e) for e in red)
     defs = {str(sym): e for sym, e in repl}
     for k, name in enumerate(named):
         defs[name] = red[k]
@@ -248,7 +273,7 @@ def emit_body(st, w, named, outputs, out_name, prefix):
             visit(dep)
         order.append(name)
 
-    for name in named:
+    for name in checked:
         visit(name)
     for e in red[len(named):]:
         for dep in sorted(str(x) for x in e.free_symbols):
@@ -266,14 +291,14 @@ def emit_body(st, w, named, outputs, out_name, prefix):
             w(f"    let {name} = {base}[{idx}];")
     for name in order:
         w(f"    let {name} = {rust_expr(defs[name])};")
-        if name in named:
+        if name in checked:
             i = int(name[1:])
             w(f"    if !({name} > 0.0) {{")
             w(f"        return Err(({i}, {name}));")
             w("    }")
     for i in range(st.n):
         w(f"    {out_name}[{i}] = {rust_expr(red[len(named) + i])};")
-    return ops
+    return sum(sp.count_ops(defs[k]) for k in order) + sum(sp.count_ops(e) for e in red[len(named):])
 
 
 def generate(js, module):
@@ -283,15 +308,17 @@ def generate(js, module):
     qdd = [sp.Symbol(f"qdd{i}") for i in range(n)]
     tau = [sp.Symbol(f"tau{i}") for i in range(n)]
     d_exprs, acc = trace_aba(st, qd, tau)
-    torques = trace_rnea(st, qd, qdd)
+    st_id = Structure(js)
+    torques = trace_rnea(st_id, qd, qdd)
     lines = []
     w = lines.append
     body = []
     fd_ops = emit_body(st, body.append, {f"d{i}": d_exprs[i] for i in range(n)}, acc, "qdd", "x")
     id_body = []
-    id_ops = emit_body(st, id_body.append, {}, torques, "tau", "y")
+    id_ops = emit_body(st_id, id_body.append, {}, torques, "tau", "y")
     w(f"//! Dynamics kernels generated by `scripts/codegen_dynamics.py` (sympy {sp.__version__}) for the")
-    w(f"//! structure of `{st.name}`: {n} revolute joints. Do not edit; regenerate with")
+    w(f"//! structure of `{st.name}`: {n} revolute joints. Do not edit; `scripts/regenerate_kernels.sh`")
+    w("//! regenerates every kernel, this one with")
     w("//!")
     w("//! ```text")
     w(f"//! cargo run --release -q -p sacm -- model structure {st.name} \\")

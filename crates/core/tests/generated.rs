@@ -63,12 +63,31 @@ fn thesis_arm_kernel_serves_every_parameter_set() {
 }
 
 #[test]
+fn puma560_kernel_serves_the_arm_with_and_without_armature() {
+    for name in ["puma560", "puma560-rigid"] {
+        let model = builtin(name).unwrap();
+        assert_eq!(model.generated_kernel(), Some("puma560"));
+        let (fd, id) = compare(&model, 2);
+        eprintln!("{name}: largest relative difference {fd:e} (aba), {id:e} (rnea)");
+        assert!(
+            fd < 1e-12 && id < 1e-12,
+            "{name}: generated vs generic differ by {fd:e} (aba), {id:e} (rnea)"
+        );
+    }
+}
+
+#[test]
 fn generated_kernel_equals_aba_for_random_inertias_and_armature() {
     // Every body gets a general inertia (off-diagonal terms, offset centre of mass) and an
     // armature: nothing of the thesis arm's point masses is baked into the kernel.
     let mut r = rng(7);
     for trial in 0..20 {
-        let mut model = builtin("thesis-arm").unwrap();
+        let mut model = builtin(if trial % 2 == 0 {
+            "thesis-arm"
+        } else {
+            "puma560"
+        })
+        .unwrap();
         for i in 0..model.dof() {
             model.set_body_inertia(i, random_inertia(&mut r)).unwrap();
             model.set_armature(i, r.random_range(0.0..0.5)).unwrap();

@@ -74,10 +74,22 @@ fn rigid_model_for(case: &str, fixture: &Value) -> Model {
     }
 }
 
-fn check_case(case: &str) {
+/// Checks the case twice: with the generated kernels of the model's structure, which must be
+/// `kernel` (the default), and with the generic recursions.
+fn check_case(case: &str, kernel: Option<&str>) {
     let text = std::fs::read_to_string(repo(&format!("fixtures/pinocchio/{case}.json"))).unwrap();
     let fx: Value = serde_json::from_str(&text).unwrap();
-    let model = model_for(case, &fx);
+    assert_eq!(model_for(case, &fx).generated_kernel(), kernel, "{case}");
+    check_case_with(case, true);
+    check_case_with(case, false);
+}
+
+/// `generated`: let `aba` and `rnea` run the model structure's generated kernels, if any.
+fn check_case_with(case: &str, generated: bool) {
+    let text = std::fs::read_to_string(repo(&format!("fixtures/pinocchio/{case}.json"))).unwrap();
+    let fx: Value = serde_json::from_str(&text).unwrap();
+    let mut model = model_for(case, &fx);
+    model.set_generated_kernels(generated);
     let n = model.dof();
     let names: Vec<String> = fx["joints"]
         .as_array()
@@ -232,26 +244,27 @@ fn check_case(case: &str) {
 #[test]
 fn thesis_arm_sets_match_pinocchio() {
     for case in ["thesis_arm_4_79", "thesis_arm_4_81", "thesis_arm_5_40"] {
-        check_case(case);
+        check_case(case, Some("thesis_arm"));
     }
 }
 
 #[test]
 fn panda_with_fingers_matches_pinocchio() {
-    check_case("panda");
+    // Prismatic finger joints: no generated kernel.
+    check_case("panda", None);
 }
 
 #[test]
 fn panda_with_locked_fingers_matches_pinocchio() {
-    check_case("panda_locked");
+    check_case("panda_locked", Some("panda_arm"));
 }
 
 #[test]
 fn ur5_matches_pinocchio() {
-    check_case("ur5");
+    check_case("ur5", Some("ur5"));
 }
 
 #[test]
 fn ur5_with_motor_armature_matches_pinocchio() {
-    check_case("ur5_armature");
+    check_case("ur5_armature", Some("ur5"));
 }

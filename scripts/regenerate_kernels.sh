@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Regenerates every generated dynamics kernel (crates/core/src/dynamics/generated/*.rs) from
+# the structures of the models they serve. Needs python3 with sympy (pip install sympy). A new
+# kernel: add its `gen` line, run this script, then list its module in generated/mod.rs.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release -q -p sacm
+sacm=target/release/sacm
+out=crates/core/src/dynamics/generated
+gen() { # module, then the `sacm model structure` arguments
+  local module=$1; shift
+  "$sacm" model structure "$@" | python3 scripts/codegen_dynamics.py --module "$module" > "$out/$module.rs"
+}
+gen thesis_arm thesis-arm
+gen puma560 puma560
+gen panda_arm models/urdf/panda/panda.urdf --lock panda_finger_joint1=0.02 --lock panda_finger_joint2=0.02
+gen ur5 models/urdf/ur5/ur5.urdf
