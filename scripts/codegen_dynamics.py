@@ -282,7 +282,7 @@ def emit_body(st, w, checked, outputs, out_name, prefix):
     for i in range(st.n):
         if f"c{i}" in used or f"s{i}" in used:
             sgn = "" if st.sign[i] > 0 else "-"
-            w(f"    let (s{i}, c{i}) = ({sgn}q[{i}]).sin_cos();")
+            w(f"    let (s{i}, c{i}) = sin_cos({sgn}q[{i}]);")
     for name in sorted(used):
         if name in st.reads:
             w(f"    let {name} = {st.reads[name]};")
@@ -332,6 +332,7 @@ def generate(js, module):
     w("#![allow(clippy::all, clippy::pedantic, unused_variables, unused_parens)]")
     w("")
     w("use super::near;")
+    w("use crate::sin_cos::sin_cos;")
     w("use crate::model::{AxisKind, Model, BASE};")
     w("")
     w("/// Whether `model` has the structure these kernels were generated for.")

@@ -131,6 +131,27 @@ fn bench_model(c: &mut Criterion, case: &Case) {
             }
         })
     });
+    // The generic recursions, when the model's structure has generated kernels (the UR5).
+    if model.generated_kernel().is_some() {
+        let mut generic = model.clone();
+        generic.set_generated_kernels(false);
+        g.bench_function("sacm-generic/rnea", |b| {
+            b.iter(|| {
+                for (q, qd, qdd) in &states {
+                    rnea(&generic, &mut ws.rnea, q, qd, qdd, &mut tau).unwrap();
+                    black_box(&tau);
+                }
+            })
+        });
+        g.bench_function("sacm-generic/aba", |b| {
+            b.iter(|| {
+                for ((q, qd, _), t) in states.iter().zip(&taus) {
+                    aba(&generic, &mut ws.aba, q, qd, t, &mut qdd_out).unwrap();
+                    black_box(&qdd_out);
+                }
+            })
+        });
+    }
     g.bench_function("dynibo/aba", |b| {
         b.iter(|| {
             for ((q, qd, _), t) in pstates.iter().zip(&ptaus) {
@@ -191,7 +212,32 @@ fn bench_model(c: &mut Criterion, case: &Case) {
     g.finish();
 }
 
+/// `sacm_core::sin_cos::sin_cos` against the C library's, on the same 64 joint angles.
+fn bench_sin_cos(c: &mut Criterion) {
+    let xs: Vec<f64> = (0..BATCH)
+        .map(|k| -3.0 + 6.0 * k as f64 / BATCH as f64)
+        .collect();
+    let mut g = c.benchmark_group("sin_cos");
+    g.throughput(Throughput::Elements(BATCH as u64));
+    g.bench_function("sacm", |b| {
+        b.iter(|| {
+            for &x in &xs {
+                black_box(sacm_core::sin_cos::sin_cos(black_box(x)));
+            }
+        })
+    });
+    g.bench_function("libm", |b| {
+        b.iter(|| {
+            for &x in &xs {
+                black_box(black_box(x).sin_cos());
+            }
+        })
+    });
+    g.finish();
+}
+
 fn benches(c: &mut Criterion) {
+    bench_sin_cos(c);
     for case in [
         Case {
             name: "panda",

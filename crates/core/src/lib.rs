@@ -35,6 +35,7 @@ pub mod estimation;
 pub mod linalg;
 pub mod model;
 pub mod sim;
+pub mod sin_cos;
 pub mod spatial;
 
 pub use model::{Model, ModelError};

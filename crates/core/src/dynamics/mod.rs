@@ -43,6 +43,7 @@ use thiserror::Error;
 use nalgebra::Matrix3;
 
 use crate::model::{AxisKind, Model};
+use crate::sin_cos::sin_cos;
 use crate::spatial::{axis_angle, Motion, Se3};
 
 /// Errors of the dynamics algorithms.
@@ -65,16 +66,23 @@ pub enum DynError {
     Workspace { got: usize, expected: usize },
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn check_len(what: &'static str, v: &[f64], n: usize) -> Result<(), DynError> {
     if v.len() != n {
-        return Err(DynError::Dimension {
-            what,
-            got: v.len().to_string(),
-            expected: n.to_string(),
-        });
+        return Err(length_error(what, v.len(), n));
     }
     Ok(())
+}
+
+/// The error of [`check_len`], out of the hot path.
+#[cold]
+#[inline(never)]
+fn length_error(what: &'static str, got: usize, expected: usize) -> DynError {
+    DynError::Dimension {
+        what,
+        got: got.to_string(),
+        expected: expected.to_string(),
+    }
 }
 
 /// A body mask (`bodies[i]`: body `i`'s columns wanted) has one entry per body.
@@ -138,15 +146,15 @@ pub(crate) fn joint_pose(model: &Model, i: usize, q: f64) -> Se3 {
     // P R(q) column by column for coordinate axes: R(q) about -e is R(-q) about e.
     let rot = match model.axis_kind[i] {
         AxisKind::Z(sign) => {
-            let (s, c) = (sign * q).sin_cos();
+            let (s, c) = sin_cos(sign * q);
             Matrix3::from_columns(&[c0 * c + c1 * s, c1 * c - c0 * s, c2])
         }
         AxisKind::X(sign) => {
-            let (s, c) = (sign * q).sin_cos();
+            let (s, c) = sin_cos(sign * q);
             Matrix3::from_columns(&[c0, c1 * c + c2 * s, c2 * c - c1 * s])
         }
         AxisKind::Y(sign) => {
-            let (s, c) = (sign * q).sin_cos();
+            let (s, c) = sin_cos(sign * q);
             Matrix3::from_columns(&[c0 * c - c2 * s, c1, c0 * s + c2 * c])
         }
         AxisKind::General => r * axis_angle(u, q),

@@ -5,6 +5,7 @@ use nalgebra::Vector3;
 use thiserror::Error;
 
 use crate::dynamics::thesis_kinematics::{IkError, ThesisGeometry};
+use crate::sin_cos::sin_cos;
 
 /// Why a trajectory cannot be followed.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -103,8 +104,8 @@ impl Trajectory for Harmonic {
     ) -> Result<(), TrajectoryError> {
         for i in 0..self.a.len() {
             let (w1, w2) = (self.k[i][0] * self.omega, self.k[i][1] * self.omega);
-            let (s1, c1) = (w1 * t + self.phi[i]).sin_cos();
-            let (s2, c2) = (w2 * t + self.phi[i]).sin_cos();
+            let (s1, c1) = sin_cos(w1 * t + self.phi[i]);
+            let (s2, c2) = sin_cos(w2 * t + self.phi[i]);
             let b = self.b[i];
             q[i] = self.a[i] + b * (s1 + s2);
             qd[i] = b * (w1 * c1 + w2 * c2);

@@ -15,6 +15,7 @@
 
 use super::near;
 use crate::model::{AxisKind, Model, BASE};
+use crate::sin_cos::sin_cos;
 
 /// Whether `model` has the structure these kernels were generated for.
 pub(crate) fn matches(model: &Model) -> bool {
@@ -115,11 +116,11 @@ pub(crate) fn forward_dynamics(
     qdd: &mut [f64],
 ) -> Result<(), (usize, f64)> {
     let gravity = model.gravity();
-    let (s1, c1) = (q[1]).sin_cos();
-    let (s2, c2) = (q[2]).sin_cos();
-    let (s3, c3) = (q[3]).sin_cos();
-    let (s4, c4) = (q[4]).sin_cos();
-    let (s5, c5) = (q[5]).sin_cos();
+    let (s1, c1) = sin_cos(q[1]);
+    let (s2, c2) = sin_cos(q[2]);
+    let (s3, c3) = sin_cos(q[3]);
+    let (s4, c4) = sin_cos(q[4]);
+    let (s5, c5) = sin_cos(q[5]);
     let arm0 = model.armature[0];
     let arm1 = model.armature[1];
     let arm2 = model.armature[2];
@@ -949,11 +950,11 @@ pub(crate) fn forward_dynamics(
 /// caller's to check.
 pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
     let gravity = model.gravity();
-    let (s1, c1) = (q[1]).sin_cos();
-    let (s2, c2) = (q[2]).sin_cos();
-    let (s3, c3) = (q[3]).sin_cos();
-    let (s4, c4) = (q[4]).sin_cos();
-    let (s5, c5) = (q[5]).sin_cos();
+    let (s1, c1) = sin_cos(q[1]);
+    let (s2, c2) = sin_cos(q[2]);
+    let (s3, c3) = sin_cos(q[3]);
+    let (s4, c4) = sin_cos(q[4]);
+    let (s5, c5) = sin_cos(q[5]);
     let arm0 = model.armature[0];
     let arm1 = model.armature[1];
     let arm2 = model.armature[2];
