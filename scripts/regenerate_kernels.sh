@@ -4,8 +4,10 @@
 # kernel: add its `gen` line, run this script, then list its module in generated/mod.rs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release -q -p sacm
 sacm=target/release/sacm
+# The structures come from `sacm model structure`; when the crate does not build (a kernel's
+# new function is already referenced but not generated yet), the last binary serves.
+cargo build --release -q -p sacm || { [ -x "$sacm" ] && echo "using the last built $sacm" >&2; }
 out=crates/core/src/dynamics/generated
 gen() { # module, then the `sacm model structure` arguments
   local module=$1; shift

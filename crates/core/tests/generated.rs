@@ -8,7 +8,8 @@ mod common;
 use common::{random_inertia, random_state, random_tree, rng, scale};
 use nalgebra::{Matrix3, Vector3};
 use rand::RngExt;
-use sacm_core::dynamics::{aba, rnea, DynError, Workspace};
+use sacm_core::dynamics::kinematics::KinematicsWs;
+use sacm_core::dynamics::{aba, forward_kinematics, rnea, DynError, Workspace};
 use sacm_core::model::builtin::builtin;
 use sacm_core::model::dh::{model_from_dh, DhConvention, DhLink};
 use sacm_core::model::Model;
@@ -16,7 +17,8 @@ use sacm_core::spatial::Se3;
 use std::f64::consts::FRAC_PI_2;
 
 /// Largest difference between the kernels and the generic recursions, relative to the
-/// largest entry (at least 1), over 200 random states: (ABA, RNEA).
+/// largest entry (at least 1), over 200 random states: (ABA, RNEA); forward kinematics (every
+/// body's pose in its parent and in the world) is asserted within 1e-14.
 fn compare(model: &Model, seed: u64) -> (f64, f64) {
     assert!(
         model.generated_kernel().is_some(),
@@ -28,6 +30,7 @@ fn compare(model: &Model, seed: u64) -> (f64, f64) {
     assert!(generic.generated_kernel().is_none());
     let n = model.dof();
     let mut ws = Workspace::new(model);
+    let (mut kin, mut kin_generic) = (KinematicsWs::new(model), KinematicsWs::new(model));
     let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
     let (mut worst_fd, mut worst_id) = (0.0f64, 0.0f64);
     for s in 0..200 {
@@ -43,6 +46,24 @@ fn compare(model: &Model, seed: u64) -> (f64, f64) {
         let sc = scale(&a);
         for i in 0..n {
             worst_id = worst_id.max((a[i] - b[i]).abs() / sc);
+        }
+        forward_kinematics(&generic, &mut kin_generic, &st.q).unwrap();
+        forward_kinematics(model, &mut kin, &st.q).unwrap();
+        for i in 0..n {
+            for (x, y) in [
+                (&kin.li[i], &kin_generic.li[i]),
+                (&kin.o[i], &kin_generic.o[i]),
+            ] {
+                let d = (x.rot - y.rot)
+                    .abs()
+                    .max()
+                    .max((x.trans - y.trans).abs().max());
+                assert!(
+                    d < 1e-14,
+                    "{}: body {i} pose differs by {d:e}",
+                    model.name()
+                );
+            }
         }
     }
     (worst_fd, worst_id)

@@ -1,11 +1,12 @@
 //! The generated kernels of the URDF arms (Panda with locked fingers, UR5) against the generic
-//! recursions on random states, random armatures and the URDFs' own inertias. (The thesis arm
+//! recursions and forward kinematics on random states, random armatures and the URDFs' own inertias. (The thesis arm
 //! and the PUMA 560 are checked in sacm-core's `tests/generated.rs`; every kernel is also
 //! checked against Pinocchio in `tests/pinocchio_oracle.rs`.)
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sacm_core::dynamics::{aba, rnea, Workspace};
+use sacm_core::dynamics::kinematics::KinematicsWs;
+use sacm_core::dynamics::{aba, forward_kinematics, rnea, Workspace};
 use sacm_core::Model;
 use sacm_io::urdf::{load_urdf_file, UrdfOptions};
 
@@ -19,6 +20,7 @@ fn largest_difference(model: &Model, seed: u64) -> (f64, f64) {
     let n = model.dof();
     let mut r = ChaCha8Rng::seed_from_u64(seed);
     let mut ws = Workspace::new(model);
+    let (mut kin, mut kin_generic) = (KinematicsWs::new(model), KinematicsWs::new(model));
     let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
     let (mut fd, mut id) = (0.0f64, 0.0f64);
     for _ in 0..500 {
@@ -36,6 +38,20 @@ fn largest_difference(model: &Model, seed: u64) -> (f64, f64) {
         rnea(&generic, &mut ws.rnea, &q, &qd, &qdd, &mut a).unwrap();
         rnea(model, &mut ws.rnea, &q, &qd, &qdd, &mut b).unwrap();
         id = id.max(rel(&a, &b));
+        forward_kinematics(&generic, &mut kin_generic, &q).unwrap();
+        forward_kinematics(model, &mut kin, &q).unwrap();
+        for i in 0..n {
+            for (x, y) in [
+                (&kin.li[i], &kin_generic.li[i]),
+                (&kin.o[i], &kin_generic.o[i]),
+            ] {
+                let d = (x.rot - y.rot)
+                    .abs()
+                    .max()
+                    .max((x.trans - y.trans).abs().max());
+                assert!(d < 1e-14, "body {i} pose differs by {d:e}");
+            }
+        }
     }
     (fd, id)
 }

@@ -32,11 +32,16 @@ impl KinematicsWs {
     }
 }
 
-/// World poses of all bodies at `q`.
+/// World poses of all bodies at `q` (by the generated kernel of the model's structure when it
+/// has one, [`Model::generated_kernel`]).
 pub fn forward_kinematics(model: &Model, ws: &mut KinematicsWs, q: &[f64]) -> Result<(), DynError> {
     let n = model.dof();
     check_ws(ws.o.len(), model)?;
     check_len("q", q, n)?;
+    if let Some(k) = model.kernel {
+        super::generated::forward_kinematics(k, model, q, ws);
+        return Ok(());
+    }
     for i in 0..n {
         let li = joint_pose(model, i, q[i]);
         ws.li[i] = li;

@@ -9,11 +9,13 @@
 //! ```
 //!
 //! Arithmetic operations per call (sympy's count after common-subexpression elimination):
-//! forward dynamics 460, inverse dynamics 245; 3 `sin_cos` each.
+//! forward dynamics 460, inverse dynamics 245, forward kinematics 32; at most
+//! 3 `sin_cos` each.
 
 #![allow(clippy::all, clippy::pedantic, unused_variables, unused_parens)]
 
 use super::near;
+use crate::dynamics::kinematics::KinematicsWs;
 use crate::model::{AxisKind, Model, BASE};
 use crate::sin_cos::sin_cos;
 
@@ -397,4 +399,100 @@ pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]
     tau[0] = ((arm0 * qdd0) + w65);
     tau[1] = ((arm1 * qdd1) + w59);
     tau[2] = ((arm2 * qdd2) + w53);
+}
+
+/// Forward kinematics: every body's pose in its parent (`ws.li`) and in the world (`ws.o`).
+/// The caller has checked the lengths.
+pub(crate) fn forward_kinematics(model: &Model, q: &[f64], ws: &mut KinematicsWs) {
+    let (s0, c0) = sin_cos(q[0]);
+    let (s1, c1) = sin_cos(q[1]);
+    let (s2, c2) = sin_cos(q[2]);
+    let p2_0 = model.placements[2].trans[0];
+    let z0 = (-s0);
+    let o0 = (c0 * c1);
+    let o1 = (-(c0 * s1));
+    let o2 = (c1 * s0);
+    let o3 = (-(s0 * s1));
+    let o4 = (-c0);
+    let o5 = ((c2 * o0) + (o1 * s2));
+    let o6 = ((c2 * o1) - (o0 * s2));
+    let o7 = ((c2 * o2) + (o3 * s2));
+    let o8 = ((c2 * o3) - (o2 * s2));
+    let o9 = ((c1 * s2) + (c2 * s1));
+    let o10 = ((c1 * c2) - (s1 * s2));
+    let o11 = (o0 * p2_0);
+    let o12 = (o2 * p2_0);
+    let o13 = (p2_0 * s1);
+    ws.li[0].rot[(0, 0)] = c0;
+    ws.li[0].rot[(0, 1)] = z0;
+    ws.li[0].rot[(0, 2)] = 0.0;
+    ws.li[0].rot[(1, 0)] = s0;
+    ws.li[0].rot[(1, 1)] = c0;
+    ws.li[0].rot[(1, 2)] = 0.0;
+    ws.li[0].rot[(2, 0)] = 0.0;
+    ws.li[0].rot[(2, 1)] = 0.0;
+    ws.li[0].rot[(2, 2)] = 1.0;
+    ws.li[0].trans[0] = 0.0;
+    ws.li[0].trans[1] = 0.0;
+    ws.li[0].trans[2] = 0.0;
+    ws.o[0].rot[(0, 0)] = c0;
+    ws.o[0].rot[(0, 1)] = z0;
+    ws.o[0].rot[(0, 2)] = 0.0;
+    ws.o[0].rot[(1, 0)] = s0;
+    ws.o[0].rot[(1, 1)] = c0;
+    ws.o[0].rot[(1, 2)] = 0.0;
+    ws.o[0].rot[(2, 0)] = 0.0;
+    ws.o[0].rot[(2, 1)] = 0.0;
+    ws.o[0].rot[(2, 2)] = 1.0;
+    ws.o[0].trans[0] = 0.0;
+    ws.o[0].trans[1] = 0.0;
+    ws.o[0].trans[2] = 0.0;
+    ws.li[1].rot[(0, 0)] = c1;
+    ws.li[1].rot[(0, 1)] = (-s1);
+    ws.li[1].rot[(0, 2)] = 0.0;
+    ws.li[1].rot[(1, 0)] = 0.0;
+    ws.li[1].rot[(1, 1)] = 0.0;
+    ws.li[1].rot[(1, 2)] = (-1.0);
+    ws.li[1].rot[(2, 0)] = s1;
+    ws.li[1].rot[(2, 1)] = c1;
+    ws.li[1].rot[(2, 2)] = 0.0;
+    ws.li[1].trans[0] = 0.0;
+    ws.li[1].trans[1] = 0.0;
+    ws.li[1].trans[2] = 0.0;
+    ws.o[1].rot[(0, 0)] = o0;
+    ws.o[1].rot[(0, 1)] = o1;
+    ws.o[1].rot[(0, 2)] = s0;
+    ws.o[1].rot[(1, 0)] = o2;
+    ws.o[1].rot[(1, 1)] = o3;
+    ws.o[1].rot[(1, 2)] = o4;
+    ws.o[1].rot[(2, 0)] = s1;
+    ws.o[1].rot[(2, 1)] = c1;
+    ws.o[1].rot[(2, 2)] = 0.0;
+    ws.o[1].trans[0] = 0.0;
+    ws.o[1].trans[1] = 0.0;
+    ws.o[1].trans[2] = 0.0;
+    ws.li[2].rot[(0, 0)] = c2;
+    ws.li[2].rot[(0, 1)] = (-s2);
+    ws.li[2].rot[(0, 2)] = 0.0;
+    ws.li[2].rot[(1, 0)] = s2;
+    ws.li[2].rot[(1, 1)] = c2;
+    ws.li[2].rot[(1, 2)] = 0.0;
+    ws.li[2].rot[(2, 0)] = 0.0;
+    ws.li[2].rot[(2, 1)] = 0.0;
+    ws.li[2].rot[(2, 2)] = 1.0;
+    ws.li[2].trans[0] = p2_0;
+    ws.li[2].trans[1] = 0.0;
+    ws.li[2].trans[2] = 0.0;
+    ws.o[2].rot[(0, 0)] = o5;
+    ws.o[2].rot[(0, 1)] = o6;
+    ws.o[2].rot[(0, 2)] = s0;
+    ws.o[2].rot[(1, 0)] = o7;
+    ws.o[2].rot[(1, 1)] = o8;
+    ws.o[2].rot[(1, 2)] = o4;
+    ws.o[2].rot[(2, 0)] = o9;
+    ws.o[2].rot[(2, 1)] = o10;
+    ws.o[2].rot[(2, 2)] = 0.0;
+    ws.o[2].trans[0] = o11;
+    ws.o[2].trans[1] = o12;
+    ws.o[2].trans[2] = o13;
 }
