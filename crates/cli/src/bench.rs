@@ -131,6 +131,13 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
             }
         });
         println!("aba-generated {ns_aba:.1} ns (kernel {kernel})");
+        let ns_fk = median_ns(r, ns, || {
+            for (q, _, _) in &states {
+                forward_kinematics(model, &mut ws.kinematics, q).unwrap();
+                black_box(&ws.kinematics.o);
+            }
+        });
+        println!("fk-generated {ns_fk:.1} ns (kernel {kernel})");
     }
     Ok(())
 }
