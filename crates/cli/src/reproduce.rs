@@ -156,7 +156,10 @@ fn why_not(id: &str, q: Q) -> &'static str {
         ("4.6.4", Q::IdTime | Q::RelError) => {
             "the excitation again: every body's base parameters are estimated, from a model with \
              every inertial parameter halved, on the omega = 5 rad/s path with no disturbance to \
-             add excitation, at the adaptation gains of 4.6.3"
+             add excitation, at the adaptation gains of 4.6.3; the path determines the mass so \
+             weakly that a change of at most 1 ulp in every sine and cosine (sacm's sin_cos for \
+             the C library's) moved its steady-state error from 4.99 % to 5.17 %, across the 5 % \
+             band of the identification time"
         }
         ("4.6.3.2-5pct", Q::MassRange) => {
             "the window: the range here is over the last 2 s; the thesis's plotted window is not \

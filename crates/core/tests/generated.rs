@@ -69,26 +69,20 @@ fn compare(model: &Model, seed: u64) -> (f64, f64) {
     (worst_fd, worst_id)
 }
 
+/// The thesis arm's kernel serves its three parameter sets; the PUMA 560's serves the arm with
+/// and without motor armature.
 #[test]
-fn thesis_arm_kernel_serves_every_parameter_set() {
-    for name in ["thesis-arm-4.79", "thesis-arm-4.81", "thesis-arm-5.40"] {
+fn builtin_models_run_their_kernels_to_rounding() {
+    for (name, kernel) in [
+        ("thesis-arm-4.79", "thesis_arm"),
+        ("thesis-arm-4.81", "thesis_arm"),
+        ("thesis-arm-5.40", "thesis_arm"),
+        ("puma560", "puma560"),
+        ("puma560-rigid", "puma560"),
+    ] {
         let model = builtin(name).unwrap();
-        assert_eq!(model.generated_kernel(), Some("thesis_arm"));
+        assert_eq!(model.generated_kernel(), Some(kernel), "{name}");
         let (fd, id) = compare(&model, 1);
-        eprintln!("{name}: largest relative difference {fd:e} (aba), {id:e} (rnea)");
-        assert!(
-            fd < 1e-12 && id < 1e-12,
-            "{name}: generated vs generic differ by {fd:e} (aba), {id:e} (rnea)"
-        );
-    }
-}
-
-#[test]
-fn puma560_kernel_serves_the_arm_with_and_without_armature() {
-    for name in ["puma560", "puma560-rigid"] {
-        let model = builtin(name).unwrap();
-        assert_eq!(model.generated_kernel(), Some("puma560"));
-        let (fd, id) = compare(&model, 2);
         eprintln!("{name}: largest relative difference {fd:e} (aba), {id:e} (rnea)");
         assert!(
             fd < 1e-12 && id < 1e-12,
