@@ -61,6 +61,19 @@ pub fn frame_pose(model: &Model, ws: &KinematicsWs, frame: usize) -> Se3 {
     }
 }
 
+/// World position of frame `frame`'s origin (needs [`forward_kinematics`] first): the
+/// translation of [`frame_pose`] without its rotation.
+#[inline]
+pub fn frame_position(model: &Model, ws: &KinematicsWs, frame: usize) -> Vector3<f64> {
+    let f = &model.frames()[frame];
+    if f.body == BASE {
+        f.placement.trans
+    } else {
+        let o = &ws.o[f.body];
+        o.rot * f.placement.trans + o.trans
+    }
+}
+
 /// Geometric Jacobian of frame `frame` (needs [`forward_kinematics`] first), `6 x n`.
 pub fn frame_jacobian(
     model: &Model,

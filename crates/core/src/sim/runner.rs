@@ -16,7 +16,7 @@ use super::trajectory::{Trajectory, TrajectoryError};
 use crate::control::{
     parameter_unit, ControlError, Controller, ControllerCounters, Measurement, Reference,
 };
-use crate::dynamics::kinematics::{forward_kinematics, frame_pose, KinematicsWs};
+use crate::dynamics::kinematics::{forward_kinematics, frame_position, KinematicsWs};
 use crate::dynamics::DynError;
 use crate::model::ModelError;
 
@@ -285,9 +285,9 @@ impl Simulation {
             self.disturbance.sample(t, qd, &mut dist);
             // Tip of the actual and of the desired configuration (kinematics are exact).
             let _ = forward_kinematics(&self.plant.model, &mut kin, q);
-            let p = frame_pose(&self.plant.model, &kin, tip).trans;
+            let p = frame_position(&self.plant.model, &kin, tip);
             let _ = forward_kinematics(&self.plant.model, &mut kin, &qr);
-            let pd = frame_pose(&self.plant.model, &kin, tip).trans;
+            let pd = frame_position(&self.plant.model, &kin, tip);
             row[0] = t;
             for i in 0..n {
                 row[1 + i] = q[i];
