@@ -1,9 +1,8 @@
 //! Dynamics kernels generated per kinematic structure (`scripts/codegen_dynamics.py`), in the
 //! manner of RobCoGen or Pinocchio's code generation: the articulated-body algorithm, the
 //! recursive Newton-Euler algorithm and forward kinematics traced symbolically for one
-//! structure, their structural
-//! zeros and ones folded away and their common subexpressions computed once, as straight-line
-//! Rust.
+//! structure, their structural zeros and ones folded away and their common subexpressions
+//! computed once, as straight-line Rust.
 //!
 //! A kernel fixes the structure only (joint count, parents, signed coordinate axes, the
 //! placements' rotation entries that are 0 or +-1, the zero translation and gravity
@@ -12,9 +11,9 @@
 //! a model's inertias. A model finds its kernel when it is built ([`Model::generated_kernel`]),
 //! to within [`FOLD_TOLERANCE`] on the folded entries, and [`aba`](super::aba::aba),
 //! [`rnea`](super::rnea::rnea) and
-//! [`forward_kinematics`](super::kinematics::forward_kinematics) then run it; [`Model::set_generated_kernels`] turns that off.
-//! The results equal the generic algorithms' to rounding (`tests/generated.rs`, on random
-//! states, inertias, armatures and gravity).
+//! [`forward_kinematics`](super::kinematics::forward_kinematics) then run it;
+//! [`Model::set_generated_kernels`] turns that off. The results equal the generic algorithms'
+//! to rounding (`tests/generated.rs`, on random states, inertias, armatures and gravity).
 
 mod panda_arm;
 mod puma560;
@@ -83,11 +82,6 @@ const KERNELS: &[Kernels] = &[
 /// The index of the kernels generated for `model`'s structure, if any.
 pub(crate) fn find(model: &Model) -> Option<usize> {
     KERNELS.iter().position(|k| (k.matches)(model))
-}
-
-/// The names of the generated kernels (their modules in `dynamics::generated`).
-pub fn names() -> impl Iterator<Item = &'static str> {
-    KERNELS.iter().map(|k| k.name)
 }
 
 pub(crate) fn name(k: usize) -> &'static str {
