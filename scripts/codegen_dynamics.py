@@ -2,31 +2,41 @@
 """Generate dynamics kernels (Rust) for one kinematic structure.
 
 Input: the JSON of `sacm model structure MODEL` on stdin (or --input). Output: a Rust module
-for crates/core/src/dynamics/generated/ with three functions:
+for crates/core/src/dynamics/generated/ with
 
 - `matches(&Model) -> bool`: whether a model has this structure;
 - `forward_dynamics(&Model, q, qd, tau, qdd)`: the articulated-body algorithm (Featherstone
   2008, Table 7.1, the passes of crates/core/src/dynamics/aba.rs);
+- `forward_dynamics_crba(...)`: the same accelerations from `M qdd = tau - h`, with `M` by the
+  composite-rigid-body algorithm (Table 6.2), `h` by the RNEA at `qdd = 0`, and `M = L^T D L`
+  factorised from the last joint back (Table 6.3), whose pivots are the ABA's `D_i`;
 - `inverse_dynamics(&Model, q, qd, qdd, tau)`: the recursive Newton-Euler algorithm (Table
-  5.1, crates/core/src/dynamics/rnea.rs), armature included.
+  5.1, crates/core/src/dynamics/rnea.rs), armature included;
+- `forward_kinematics` (every body's pose) and `last_body_point` (one point of the last body);
+- with --symmetric, `*_symmetric` variants of the three dynamics functions for bodies whose
+  mass distribution is symmetric about their frame's x-y plane (`h_z = I_xz = I_yz = 0`);
+- `constants(&Model, k)`: what the functions above need that depends on the parameters only.
 
 What is fixed at generation time is the *structure*: the number of joints, their parents, their
 axes (revolute joints about a signed coordinate axis of the joint frame) and the placements'
 zero and unit entries. Every rotation entry within 1e-14 of 0, 1 or -1 is taken as exactly that
 (the 6e-17 of cos(pi/2) in a DH table becomes 0); translation and gravity components within
-1e-14 of 0 are taken as 0. Everything else is read from the model at run time: the other
-placement entries, gravity, the bodies' inertias (all ten parameters, whatever their value) and
-the armature. So one kernel serves every model of the structure (the three parameter sets of
-the thesis arm share one), and payload events, which change inertias only, keep it valid.
+1e-14 of 0 are taken as 0. Everything else comes from the model: the other placement entries,
+gravity, the bodies' inertias (all ten parameters, whatever their value) and the armature. So
+one kernel serves every model of the structure (the three parameter sets of the thesis arm
+share one), and payload events, which change inertias only, keep it valid.
 
 Each algorithm is traced symbolically with sympy: products with structural zeros and ones
-vanish, and common subexpressions are computed once (sympy.cse). The result is straight-line
-code with no loops, no 3x3 temporaries and no branch except the forward dynamics' check that
-each joint's articulated inertia D_i is positive (the generic ABA's `Singular` error).
+vanish, and common subexpressions are computed once (sympy.cse). The intermediates that depend
+on the parameters only are hoisted into `constants`, which the model runs on every parameter
+change and whose results the kernels read from `model.kernel_constants`. The result is
+straight-line code with no loops, no 3x3 temporaries and no branch except the forward dynamics'
+check that each joint's articulated inertia D_i is positive (the generic ABA's `Singular`
+error); the joint angles' sines and cosines are taken at once in SIMD lanes (`sin_cos_n`).
 
 Usage:
     cargo run --release -q -p sacm -- model structure thesis-arm \\
-      | python3 scripts/codegen_dynamics.py --module thesis_arm \\
+      | python3 scripts/codegen_dynamics.py --module thesis_arm --symmetric \\
       > crates/core/src/dynamics/generated/thesis_arm.rs
 The output is formatted with rustfmt when it is on the PATH.
 """
@@ -221,6 +231,72 @@ def trace_aba(st, qd, tau):
     return d_exprs, out
 
 
+def trace_crba(st, qd, tau):
+    """Forward dynamics by the composite-rigid-body algorithm and a factorisation: `M qdd =
+    tau - h(q, qd)` with `h` the RNEA's torques at `qdd = 0`, `M` from the bodies' composite
+    inertias (Featherstone 2008, Table 6.2) and `M = L^T D L` factorised from the last joint
+    back (Table 6.3, "LTDL"), so that the pivots `D_i` are the ABA's articulated inertias
+    (the same `Singular` check). Returns (pivots, accelerations) like `trace_aba`."""
+    n = st.n
+    h = trace_rnea(st, qd, [sp.Integer(0)] * n)
+    m = list(st.m)
+    hc = [sp.Matrix(x) for x in st.h]
+    ic = [sp.Matrix(x) for x in st.io]
+    for i in reversed(range(n)):
+        p = st.parents[i]
+        if p < 0:
+            continue
+        r, t = st.rot[i], st.trans[i]
+        rh = st.keep(r * hc[i], "k")
+        ri = st.keep(r * ic[i] * r.T, "k")
+        sk, skh = skew(t), skew(rh)
+        # The composite of body i in its parent's frame: first moment R h + m t, inertia about
+        # the parent's origin R I R^T - [Rh][t] - [t][Rh] - m [t]^2.
+        m[p] = m[p] + m[i]
+        hc[p] = st.keep(hc[p] + rh + m[i] * t, "k")
+        ic[p] = st.keep(ic[p] + ri - skh * sk - sk * skh - m[i] * sk * sk, "k")
+    H = {}
+    for i in range(n):
+        e = st.e[i]
+        f, nn = st.keep(cross(e, hc[i]), "k"), st.keep(ic[i] * e, "k")
+        H[(i, i)] = nn[st.axis[i]] + st.arm[i]
+        j = i
+        while st.parents[j] >= 0:
+            f, nn = st.act_force(j, f, nn)
+            f, nn = st.keep(f, "k"), st.keep(nn, "k")
+            j = st.parents[j]
+            H[(i, j)] = nn[st.axis[j]]
+    d = [sp.Symbol(f"d{i}") for i in range(n)]
+    d_exprs = [None] * n
+    for k in reversed(range(n)):
+        d_exprs[k] = H[(k, k)]
+        i = st.parents[k]
+        while i >= 0:
+            a = st.keep(sp.Matrix([H[(k, i)] / d[k]]), "l")[0]
+            j = i
+            while j >= 0:
+                H[(i, j)] = st.keep(sp.Matrix([H[(i, j)] - H[(k, j)] * a]), "l")[0]
+                j = st.parents[j]
+            H[(k, i)] = a
+            i = st.parents[i]
+    # M x = b with M = L^T D L: b <- L^-T b, b <- D^-1 b, x <- L^-1 b.
+    b = [tau[i] - h[i] for i in range(n)]
+    for k in reversed(range(n)):
+        b[k] = st.keep(sp.Matrix([b[k]]), "y")[0]
+        i = st.parents[k]
+        while i >= 0:
+            b[i] = b[i] - H[(k, i)] * b[k]
+            i = st.parents[i]
+    x = [st.keep(sp.Matrix([b[i] / d[i]]), "y")[0] for i in range(n)]
+    for i in range(n):
+        j = st.parents[i]
+        while j >= 0:
+            x[i] = x[i] - H[(i, j)] * x[j]
+            j = st.parents[j]
+        x[i] = st.keep(sp.Matrix([x[i]]), "y")[0]
+    return d_exprs, x
+
+
 def trace_rnea(st, qd, qdd):
     """Joint torques tau_i = S_i^T f_i + armature_i qdd_i."""
     n = st.n
@@ -272,15 +348,31 @@ def trace_kinematics(st):
     return out
 
 
-def emit_body(st, w, checked, outputs, out_name, prefix):
-    """`outputs`: expressions assigned to `out_name[i]`, or (target, expression) pairs."""
+def trace_point(st):
+    """World position of a point `point` of the last body, from the body outwards in:
+    `x <- R_i x + t_i` along the chain (matrix-vector products only)."""
+    x = sp.Matrix([sp.Symbol(f"point{a}") for a in range(3)])
+    i = st.n - 1
+    while i >= 0:
+        x = st.keep(st.rot[i] * x + st.trans[i], "o")
+        i = st.parents[i]
+    return list(x)
+
+
+def emit_body(st, w, checked, outputs, out_name, prefix, off, cw):
+    """Statements computing `outputs` (expressions assigned to `out_name[i]`, or (target,
+    expression) pairs), the trace's named intermediates and the `checked` divisors (name ->
+    expr; each is tested for > 0 where it is computed).
+
+    What depends on the model's parameters only (inertias, armature, placements, gravity) is
+    hoisted: `cw` receives the statements that compute it into `k[off..]` (the model's
+    kernel constants, refreshed on each parameter change) and the kernel reads it from there.
+    Returns (operations per call, operations per refresh, number of constants)."""
     if outputs and isinstance(outputs[0], tuple):
         targets = [t for t, _ in outputs]
         outputs = [e for _, e in outputs]
     else:
         targets = [f"{out_name}[{i}]" for i in range(len(outputs))]
-    """Statements computing `outputs`, the trace's named intermediates and the `checked`
-    divisors (name -> expr; each is tested for > 0 where it is computed)."""
     named = dict(st.defs)
     named.update(checked)
     repl, red = sp.cse(list(named.values()) + outputs, symbols=sp.numbered_symbols(prefix))
@@ -305,20 +397,79 @@ def emit_body(st, w, checked, outputs, out_name, prefix):
     for e in red[len(named):]:
         for dep in sorted(str(x) for x in e.free_symbols):
             visit(dep)
-    if any(st.reads.get(u, "").startswith("gravity") for u in used):
-        w("    let gravity = model.gravity();")
-    for i in range(st.n):
-        if f"c{i}" in used or f"s{i}" in used:
-            sgn = "" if st.sign[i] > 0 else "-"
-            w(f"    let (s{i}, c{i}) = sin_cos({sgn}q[{i}]);")
-    for name in sorted(used):
+    constant = {}
+
+    def is_constant(name):
+        if name not in constant:
+            if name in defs:
+                constant[name] = all(is_constant(str(x)) for x in defs[name].free_symbols)
+            else:
+                constant[name] = name in st.reads
+        return constant[name]
+
+    # The constants the kernel reads: those its run-time statements, outputs and checks use.
+    def root(name):
+        """The constant that `name` is an alias of (sympy's cse leaves `a61 = x6`)."""
+        while name in defs and defs[name].is_Symbol:
+            name = str(defs[name])
+        return name
+
+    wanted, runtime_reads = [], set()
+
+    def want(dep):
+        if dep not in defs:
+            runtime_reads.add(dep)
+        if is_constant(dep) and dep not in wanted:
+            wanted.append(dep)
+
+    for name in order:
+        if not is_constant(name):
+            for dep in sorted(str(x) for x in defs[name].free_symbols):
+                want(dep)
+        elif name in checked:
+            want(name)
+    for e in red[len(named):]:
+        for dep in sorted(str(x) for x in e.free_symbols):
+            want(dep)
+    loads = list(dict.fromkeys(root(name) for name in wanted))
+    slot = {name: j for j, name in enumerate(loads)}
+    # The refresh: parameter reads, the hoisted statements, the stores.
+    const_order = [name for name in order if is_constant(name)]
+    const_reads = sorted({str(x) for name in const_order for x in defs[name].free_symbols if str(x) not in defs}
+                         | {name for name in loads if name not in defs})
+    if loads:
+        cw("    {")
+        if any(st.reads[u].startswith("gravity") for u in const_reads):
+            cw("        let gravity = model.gravity();")
+        for name in const_reads:
+            cw(f"        let {name} = {st.reads[name]};")
+        for name in const_order:
+            cw(f"        let {name} = {rust_expr(defs[name])};")
+        for name in loads:
+            cw(f"        k[{off + slot[name]}] = {name};")
+        cw("    }")
+        w(f"    let k = &model.kernel_constants[{off}..{off + len(loads)}];")
+    angles = [i for i in range(st.n) if f"c{i}" in runtime_reads or f"s{i}" in runtime_reads]
+    arg = lambda i: f"{'' if st.sign[i] > 0 else '-'}q[{i}]"
+    if len(angles) == 1:
+        w(f"    let (s{angles[0]}, c{angles[0]}) = sin_cos({arg(angles[0])});")
+    elif angles:
+        # All the joint angles at once, in SIMD lanes.
+        w(f"    let ([{', '.join(f's{i}' for i in angles)}], [{', '.join(f'c{i}' for i in angles)}]) =")
+        w(f"        sin_cos_n([{', '.join(arg(i) for i in angles)}]);")
+    for name in sorted(runtime_reads):
         if name in st.reads:
-            w(f"    let {name} = {st.reads[name]};")
-        elif name[0] in "qt":  # qd_i, qdd_i, tau_i
+            w(f"    let {name} = k[{slot[name]}];")
+        elif name[0] in "qt" or name.startswith("point"):  # qd_i, qdd_i, tau_i, point_i
             base, idx = name.rstrip("0123456789"), name[len(name.rstrip("0123456789")):]
             w(f"    let {name} = {base}[{idx}];")
     for name in order:
-        w(f"    let {name} = {rust_expr(defs[name])};")
+        if is_constant(name):
+            if name not in wanted:
+                continue
+            w(f"    let {name} = k[{slot[root(name)]}];")
+        else:
+            w(f"    let {name} = {rust_expr(defs[name])};")
         if name in checked:
             i = int(name[1:])
             w(f"    if !({name} > 0.0) {{")
@@ -326,45 +477,114 @@ def emit_body(st, w, checked, outputs, out_name, prefix):
             w("    }")
     for i, target in enumerate(targets):
         w(f"    {target} = {rust_expr(red[len(named) + i])};")
-    return sum(sp.count_ops(defs[k]) for k in order) + sum(sp.count_ops(e) for e in red[len(named):])
+    per_call = sum(sp.count_ops(defs[k]) for k in order if not is_constant(k)) \
+        + sum(sp.count_ops(e) for e in red[len(named):])
+    per_refresh = sum(sp.count_ops(defs[k]) for k in const_order)
+    return per_call, per_refresh, len(loads)
 
 
-def generate(js, module):
-    st = Structure(js)
-    n = st.n
+def symmetric_bodies(st):
+    """The variant for bodies whose mass distribution is symmetric about their frame's x-y
+    plane: `h_z = I_xz = I_yz = 0` for every body (planar links, and the thesis's payload,
+    a point mass in that plane). The model checks the pattern on every parameter change."""
+    for i in range(st.n):
+        st.h[i][2] = 0
+        st.io[i][0, 2] = st.io[i][2, 0] = st.io[i][1, 2] = st.io[i][2, 1] = 0
+    return st
+
+
+FORWARD_SIGNATURE = """(
+    model: &Model,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    qdd: &mut [f64],
+) -> Result<(), (usize, f64)> {"""
+
+
+def generate(js, module, variants):
+    n = len(js["joints"])
     qd = [sp.Symbol(f"qd{i}") for i in range(n)]
     qdd = [sp.Symbol(f"qdd{i}") for i in range(n)]
     tau = [sp.Symbol(f"tau{i}") for i in range(n)]
-    d_exprs, acc = trace_aba(st, qd, tau)
-    st_id = Structure(js)
-    torques = trace_rnea(st_id, qd, qdd)
+    consts, fns, ops = [], [], {}
+    off = 0
+    # (suffix, doc, make a Structure) per variant of the inertia-dependent functions.
+    kinds = [("", "", lambda: Structure(js))]
+    if "symmetric" in variants:
+        kinds.append(("_symmetric", " For bodies symmetric about their frame's x-y plane "
+                      "(`h_z = I_xz = I_yz = 0`).", lambda: symmetric_bodies(Structure(js))))
+    for suffix, vdoc, make in kinds:
+        for name, doc, trace, prefix in [
+            ("forward_dynamics", "Forward dynamics by the articulated-body algorithm: `qdd` from `(q, qd, tau)`;"
+             " `Err((joint, D))` when a joint's articulated inertia `D` is not positive.", trace_aba, "x"),
+            ("forward_dynamics_crba", "Forward dynamics by the composite-rigid-body algorithm: `M qdd = tau - h`"
+             " with `M = L^T D L` factorised from the last joint back; `Err((joint, D))` on a non-positive"
+             " pivot `D` (the ABA's articulated inertia).", trace_crba, "x"),
+        ]:
+            st = make()
+            d, acc = trace(st, qd, tau)
+            body = []
+            o, r, k = emit_body(st, body.append, {f"d{i}": d[i] for i in range(n)}, acc, "qdd", prefix, off,
+                                consts.append)
+            off += k
+            ops[name + suffix] = (o, r)
+            fns.append((f"{doc}{vdoc} Slice lengths are the caller's to check.",
+                        f"pub(crate) fn {name}{suffix}" + FORWARD_SIGNATURE, body, "    Ok(())"))
+        st = make()
+        torques = trace_rnea(st, qd, qdd)
+        body = []
+        o, r, k = emit_body(st, body.append, {}, torques, "tau", "y", off, consts.append)
+        off += k
+        ops["inverse_dynamics" + suffix] = (o, r)
+        fns.append((f"Inverse dynamics: `tau = M qdd + C qd + g` (armature included).{vdoc} Slice lengths are"
+                    " the caller's to check.",
+                    f"pub(crate) fn inverse_dynamics{suffix}(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64],"
+                    " tau: &mut [f64]) {", body, None))
+    st = Structure(js)
+    body = []
+    o, r, k = emit_body(st, body.append, {}, trace_kinematics(st), None, "z", off, consts.append)
+    off += k
+    ops["forward_kinematics"] = (o, r)
+    fns.append(("Forward kinematics: every body's pose in its parent (`ws.li`) and in the world (`ws.o`). The"
+                " caller has checked the lengths.",
+                "pub(crate) fn forward_kinematics(model: &Model, q: &[f64], ws: &mut KinematicsWs) {", body, None))
+    st_pt = Structure(js)
+    body = ["    let mut out = [0.0; 3];"]
+    o, r, k = emit_body(st_pt, body.append, {}, trace_point(st_pt), "out", "u", off, consts.append)
+    off += k
+    ops["last_body_point"] = (o, r)
+    fns.append(("World position of a point of the last body, `point` in that body's frame.",
+                "pub(crate) fn last_body_point(model: &Model, q: &[f64], point: &[f64; 3]) -> [f64; 3] {",
+                body, "    out"))
+    st = Structure(js)
     lines = []
     w = lines.append
-    body = []
-    fd_ops = emit_body(st, body.append, {f"d{i}": d_exprs[i] for i in range(n)}, acc, "qdd", "x")
-    id_body = []
-    id_ops = emit_body(st_id, id_body.append, {}, torques, "tau", "y")
-    st_fk = Structure(js)
-    fk_body = []
-    fk_ops = emit_body(st_fk, fk_body.append, {}, trace_kinematics(st_fk), None, "z")
     w(f"//! Dynamics kernels generated by `scripts/codegen_dynamics.py` (sympy {sp.__version__}) for the")
     w(f"//! structure of `{st.name}`: {n} revolute joints. Do not edit; `scripts/regenerate_kernels.sh`")
     w("//! regenerates every kernel, this one with")
     w("//!")
     w("//! ```text")
     w(f"//! cargo run --release -q -p sacm -- model structure {st.name} \\")
-    w(f"//!   | python3 scripts/codegen_dynamics.py --module {module} \\")
+    flags = "".join(f" --{v}" for v in variants)
+    w(f"//!   | python3 scripts/codegen_dynamics.py --module {module}{flags} \\")
     w(f"//!   > crates/core/src/dynamics/generated/{module}.rs")
     w("//! ```")
     w("//!")
-    w(f"//! Arithmetic operations per call (sympy's count after common-subexpression elimination):")
-    w(f"//! forward dynamics {fd_ops}, inverse dynamics {id_ops}, forward kinematics {fk_ops}; at most")
-    w(f"//! {n} `sin_cos` each.")
+    w("//! Arithmetic operations per call (sympy's count after common-subexpression elimination), and")
+    w("//! in [`constants`], on each parameter change, for what depends on the parameters only:")
+    w("//!")
+    w("//! | function | per call | per parameter change |")
+    w("//! |---|---|---|")
+    for name, (o, r) in ops.items():
+        w(f"//! | `{name}` | {o} | {r} |")
+    w("//!")
+    w(f"//! Each takes at most {n} `sin_cos`, at once in SIMD lanes.")
     w("")
-    w("#![allow(clippy::all, clippy::pedantic, unused_variables, unused_parens)]")
+    w("#![allow(clippy::all, clippy::pedantic, unused_imports, unused_variables, unused_parens)]")
     w("")
     w("use super::near;")
-    w("use crate::sin_cos::sin_cos;")
+    w("use crate::sin_cos::{sin_cos, sin_cos_n};")
     w("use crate::dynamics::kinematics::KinematicsWs;")
     w("use crate::model::{AxisKind, Model, BASE};")
     w("")
@@ -376,32 +596,24 @@ def generate(js, module):
     w("    let gravity = model.gravity();")
     w("    " + "\n        && ".join(st.checks))
     w("}")
+    for doc, sig, body, tail in fns:
+        w("")
+        w(f"/// {doc}")
+        w(sig)
+        lines.extend(body)
+        if tail:
+            w(tail)
+        w("}")
     w("")
-    w("/// Forward dynamics: `qdd` from `(q, qd, tau)`; `Err((joint, D))` when a joint's")
-    w("/// articulated inertia `D` is not positive. Slice lengths are the caller's to check.")
-    w("pub(crate) fn forward_dynamics(")
-    w("    model: &Model,")
-    w("    q: &[f64],")
-    w("    qd: &[f64],")
-    w("    tau: &[f64],")
-    w("    qdd: &mut [f64],")
-    w(") -> Result<(), (usize, f64)> {")
-    lines.extend(body)
-    w("    Ok(())")
-    w("}")
+    w("/// Length of the model's kernel constants ([`constants`]).")
+    w(f"pub(crate) const CONSTANTS: usize = {off};")
     w("")
-    w("/// Inverse dynamics: `tau = M qdd + C qd + g` (armature included). Slice lengths are the")
-    w("/// caller's to check.")
-    w("pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {")
-    lines.extend(id_body)
+    w("/// The kernels' terms that depend on the model's parameters only (inertias, armature,")
+    w("/// placements, gravity), into `k` (length [`CONSTANTS`]).")
+    w("pub(crate) fn constants(model: &Model, k: &mut [f64]) {")
+    lines.extend(consts)
     w("}")
-    w("")
-    w("/// Forward kinematics: every body's pose in its parent (`ws.li`) and in the world (`ws.o`).")
-    w("/// The caller has checked the lengths.")
-    w("pub(crate) fn forward_kinematics(model: &Model, q: &[f64], ws: &mut KinematicsWs) {")
-    lines.extend(fk_body)
-    w("}")
-    return "\n".join(lines) + "\n", fd_ops, id_ops
+    return "\n".join(lines) + "\n", ops
 
 
 def lit(x):
@@ -462,15 +674,17 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--module", required=True, help="module name (the file's stem)")
     ap.add_argument("--input", help="structure JSON (default: stdin)")
+    ap.add_argument("--symmetric", action="store_true",
+                    help="also the variant for bodies symmetric about their frame's x-y plane")
     a = ap.parse_args()
     js = json.load(open(a.input) if a.input else sys.stdin)
-    src, fd_ops, id_ops = generate(js, a.module)
+    src, ops = generate(js, a.module, ["symmetric"] if a.symmetric else [])
     rustfmt = shutil.which("rustfmt")
     if rustfmt:
         src = subprocess.run([rustfmt, "--edition", "2021", "--emit", "stdout"], input=src,
                              capture_output=True, text=True, check=True).stdout
     sys.stdout.write(src)
-    print(f"{a.module}: forward dynamics {fd_ops} operations, inverse dynamics {id_ops}", file=sys.stderr)
+    print(f"{a.module}: " + ", ".join(f"{k} {o}" for k, (o, _) in ops.items()), file=sys.stderr)
 
 
 if __name__ == "__main__":

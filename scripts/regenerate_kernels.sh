@@ -9,11 +9,13 @@ sacm=target/release/sacm
 # new function is already referenced but not generated yet), the last binary serves.
 cargo build --release -q -p sacm || { [ -x "$sacm" ] && echo "using the last built $sacm" >&2; }
 out=crates/core/src/dynamics/generated
-gen() { # module, then the `sacm model structure` arguments
-  local module=$1; shift
-  "$sacm" model structure "$@" | python3 scripts/codegen_dynamics.py --module "$module" > "$out/$module.rs"
+gen() { # module, the generator's flags ("" for none), then the `sacm model structure` arguments
+  local module=$1 flags=$2; shift 2
+  # shellcheck disable=SC2086 # the flags split into words
+  "$sacm" model structure "$@" | python3 scripts/codegen_dynamics.py --module "$module" $flags > "$out/$module.rs"
 }
-gen thesis_arm thesis-arm
-gen puma560 puma560
-gen panda_arm models/urdf/panda/panda.urdf --lock panda_finger_joint1=0.02 --lock panda_finger_joint2=0.02
-gen ur5 models/urdf/ur5/ur5.urdf
+# The thesis arm's links and payloads are symmetric about their frames' x-y plane.
+gen thesis_arm --symmetric thesis-arm
+gen puma560 "" puma560
+gen panda_arm "" models/urdf/panda/panda.urdf --lock panda_finger_joint1=0.02 --lock panda_finger_joint2=0.02
+gen ur5 "" models/urdf/ur5/ur5.urdf

@@ -212,7 +212,8 @@ fn bench_model(c: &mut Criterion, case: &Case) {
     g.finish();
 }
 
-/// `sacm_core::sin_cos::sin_cos` against the C library's, on the same 64 joint angles.
+/// `sacm_core::sin_cos::sin_cos` (one angle, and two to four at once by `sin_cos_n`) against
+/// the C library's, on the same 64 joint angles.
 fn bench_sin_cos(c: &mut Criterion) {
     let xs: Vec<f64> = (0..BATCH)
         .map(|k| -3.0 + 6.0 * k as f64 / BATCH as f64)
@@ -223,6 +224,29 @@ fn bench_sin_cos(c: &mut Criterion) {
         b.iter(|| {
             for &x in &xs {
                 black_box(sacm_core::sin_cos::sin_cos(black_box(x)));
+            }
+        })
+    });
+    g.bench_function("sacm-x2", |b| {
+        b.iter(|| {
+            for x in xs.chunks_exact(2) {
+                black_box(sacm_core::sin_cos::sin_cos_n(black_box([x[0], x[1]])));
+            }
+        })
+    });
+    g.bench_function("sacm-x3", |b| {
+        b.iter(|| {
+            for x in xs.chunks_exact(3) {
+                black_box(sacm_core::sin_cos::sin_cos_n(black_box([x[0], x[1], x[2]])));
+            }
+        })
+    });
+    g.bench_function("sacm-x4", |b| {
+        b.iter(|| {
+            for x in xs.chunks_exact(4) {
+                black_box(sacm_core::sin_cos::sin_cos_n(black_box([
+                    x[0], x[1], x[2], x[3],
+                ])));
             }
         })
     });

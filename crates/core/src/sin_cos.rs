@@ -21,7 +21,7 @@ const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
 const ROUND: f64 = 6_755_399_441_055_744.0;
 /// Beyond this the reduction's `k` passes `2^19`; the C library takes over.
 const REDUCED_RANGE: f64 = 8.0e5;
-/// `2^-27`: below it `x - x^3/6` rounds to `x` and `1 - x^2/2` to 1.
+/// `2^-27`: below it `x - x^3/6` rounds to `x` (and `1 - x^2/2` to 1).
 const TINY: f64 = 7.450_580_596_923_828e-9;
 /// `(-1)^k / (2k + 3)!`, k = 0..7: the sine series after `r`.
 const S: [f64; 8] = [
@@ -52,27 +52,71 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.is_nan() || x.abs() > REDUCED_RANGE {
         return x.sin_cos();
     }
-    if x.abs() < TINY {
-        // sin x = x and cos x = 1 to rounding (and the sign of a zero kept).
-        return (x, 1.0);
-    }
-    let k = (x * TWO_OVER_PI + ROUND) - ROUND;
-    let r = ((x - k * P1) - k * P2) - k * P3;
-    let z = r * r;
-    let z2 = z * z;
-    let z4 = z2 * z2;
-    let ps = (S[0] + S[1] * z)
-        + z2 * (S[2] + S[3] * z)
-        + z4 * ((S[4] + S[5] * z) + z2 * (S[6] + S[7] * z));
-    let s = r + r * z * ps;
-    let pc = (C[0] + C[1] * z) + z2 * (C[2] + C[3] * z) + z4 * ((C[4] + C[5] * z) + z2 * C[6]);
-    let hz = 0.5 * z;
-    let w = 1.0 - hz;
-    let c = w + (((1.0 - w) - hz) + z2 * pc);
-    match (k as i64) & 3 {
+    let ([quadrant], [s], [c]) = reduced(&[x]);
+    match quadrant & 3 {
         0 => (s, c),
         1 => (c, -s),
         2 => (-s, -c),
         _ => (-c, s),
     }
+}
+
+/// `sin` and `cos` of `N` angles at once: per lane exactly [`sin_cos`] (the same operations),
+/// one operation at a time across the lanes and without branches, so that they run in SIMD
+/// registers (two or four angles take about half the time of one by one); a lane past the
+/// reduced range (or NaN) sends all of them to [`sin_cos`].
+#[inline(always)]
+pub fn sin_cos_n<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
+    use std::array::from_fn as lanes;
+    if x.iter().any(|v| v.is_nan() || v.abs() > REDUCED_RANGE) {
+        let sc: [(f64, f64); N] = lanes(|i| sin_cos(x[i]));
+        return (lanes(|i| sc[i].0), lanes(|i| sc[i].1));
+    }
+    let (quadrant, sr, cr) = reduced(&x);
+    // Quadrant k mod 4 = 0, 1, 2, 3: (sin, cos) = (s, c), (c, -s), (-s, -c), (-c, s).
+    let swap: [u64; N] = lanes(|i| (quadrant[i] & 1).wrapping_neg());
+    let a: [u64; N] = lanes(|i| (sr[i].to_bits() & !swap[i]) | (cr[i].to_bits() & swap[i]));
+    let b: [u64; N] = lanes(|i| (cr[i].to_bits() & !swap[i]) | (sr[i].to_bits() & swap[i]));
+    (
+        lanes(|i| f64::from_bits(a[i] ^ ((quadrant[i] & 2) << 62))),
+        lanes(|i| f64::from_bits(b[i] ^ ((quadrant[i].wrapping_add(1) & 2) << 62))),
+    )
+}
+
+/// For `|x| <= REDUCED_RANGE`: the bits holding `k mod 4`, `sin r` and `cos r`, one
+/// operation at a time across the lanes.
+#[inline(always)]
+fn reduced<const N: usize>(x: &[f64; N]) -> ([u64; N], [f64; N], [f64; N]) {
+    use std::array::from_fn as lanes;
+    let t: [f64; N] = lanes(|i| x[i] * TWO_OVER_PI + ROUND);
+    let k: [f64; N] = lanes(|i| t[i] - ROUND);
+    let r: [f64; N] = lanes(|i| ((x[i] - k[i] * P1) - k[i] * P2) - k[i] * P3);
+    let z: [f64; N] = lanes(|i| r[i] * r[i]);
+    let z2: [f64; N] = lanes(|i| z[i] * z[i]);
+    let z4: [f64; N] = lanes(|i| z2[i] * z2[i]);
+    let ps: [f64; N] = lanes(|i| {
+        (S[0] + S[1] * z[i])
+            + z2[i] * (S[2] + S[3] * z[i])
+            + z4[i] * ((S[4] + S[5] * z[i]) + z2[i] * (S[6] + S[7] * z[i]))
+    });
+    let pc: [f64; N] = lanes(|i| {
+        (C[0] + C[1] * z[i])
+            + z2[i] * (C[2] + C[3] * z[i])
+            + z4[i] * ((C[4] + C[5] * z[i]) + z2[i] * C[6])
+    });
+    let hz: [f64; N] = lanes(|i| 0.5 * z[i]);
+    let w: [f64; N] = lanes(|i| 1.0 - hz[i]);
+    // The low bits of `t` hold `k mod 4` (`ROUND`'s own low bits are zero).
+    // Below 2^-27, sin x = x to rounding: the select keeps the sign of a zero.
+    (
+        lanes(|i| t[i].to_bits()),
+        lanes(|i| {
+            if x[i].abs() < TINY {
+                x[i]
+            } else {
+                r[i] + r[i] * z[i] * ps[i]
+            }
+        }),
+        lanes(|i| w[i] + (((1.0 - w[i]) - hz[i]) + z2[i] * pc[i])),
+    )
 }

@@ -1,25 +1,38 @@
 //! The generated dynamics kernels (`dynamics::generated`) against the generic recursions:
-//! the same accelerations (ABA) and torques (RNEA) to rounding on random states, inertias,
-//! armatures and gravity; the same `Singular` error; and a kernel is only picked for its own
-//! structure.
+//! the same accelerations (both traced forward dynamics, the CRBA's and the ABA's) and torques
+//! (RNEA) to rounding on random states, inertias, armatures and gravity, and after every kind
+//! of parameter change (the kernels' hoisted constants follow them); the same tip position;
+//! the same `Singular` error; and a kernel is only picked for its own structure.
 
 mod common;
 
 use common::{random_inertia, random_state, random_tree, rng, scale};
 use nalgebra::{Matrix3, Vector3};
 use rand::RngExt;
-use sacm_core::dynamics::kinematics::KinematicsWs;
+use sacm_core::dynamics::generated::GeneratedForward;
+use sacm_core::dynamics::kinematics::{frame_position, frame_position_at, KinematicsWs};
 use sacm_core::dynamics::{aba, forward_kinematics, rnea, DynError, Workspace};
 use sacm_core::model::builtin::builtin;
 use sacm_core::model::dh::{model_from_dh, DhConvention, DhLink};
-use sacm_core::model::Model;
+use sacm_core::model::{Model, Payload};
 use sacm_core::spatial::Se3;
 use std::f64::consts::FRAC_PI_2;
 
 /// Largest difference between the kernels and the generic recursions, relative to the
-/// largest entry (at least 1), over 200 random states: (ABA, RNEA); forward kinematics (every
-/// body's pose in its parent and in the world) is asserted within 1e-14.
+/// largest entry (at least 1), over 200 random states: (forward dynamics, by both traced
+/// methods, RNEA); forward kinematics (every body's pose in its parent and in the world) and
+/// the tip position are asserted within 1e-14.
 fn compare(model: &Model, seed: u64) -> (f64, f64) {
+    let mut aba_kernel = model.clone();
+    aba_kernel.set_generated_forward(GeneratedForward::Aba);
+    let (fd_aba, _) = compare_with(&aba_kernel, seed);
+    let mut crba_kernel = model.clone();
+    crba_kernel.set_generated_forward(GeneratedForward::Crba);
+    let (fd_crba, id) = compare_with(&crba_kernel, seed);
+    (fd_aba.max(fd_crba), id)
+}
+
+fn compare_with(model: &Model, seed: u64) -> (f64, f64) {
     assert!(
         model.generated_kernel().is_some(),
         "{}: no kernel",
@@ -48,6 +61,12 @@ fn compare(model: &Model, seed: u64) -> (f64, f64) {
             worst_id = worst_id.max((a[i] - b[i]).abs() / sc);
         }
         forward_kinematics(&generic, &mut kin_generic, &st.q).unwrap();
+        let tip = model.tip_frame();
+        let p = frame_position_at(model, &mut kin, &st.q, tip).unwrap();
+        let d = (p - frame_position(&generic, &kin_generic, tip))
+            .abs()
+            .max();
+        assert!(d < 1e-14, "{}: tip position differs by {d:e}", model.name());
         forward_kinematics(model, &mut kin, &st.q).unwrap();
         for i in 0..n {
             for (x, y) in [
@@ -82,6 +101,12 @@ fn builtin_models_run_their_kernels_to_rounding() {
     ] {
         let model = builtin(name).unwrap();
         assert_eq!(model.generated_kernel(), Some(kernel), "{name}");
+        // The thesis arm's point-mass links are symmetric about their x-y planes.
+        assert_eq!(
+            model.generated_symmetric_variant(),
+            kernel == "thesis_arm",
+            "{name}"
+        );
         let (fd, id) = compare(&model, 1);
         eprintln!("{name}: largest relative difference {fd:e} (aba), {id:e} (rnea)");
         assert!(
@@ -110,6 +135,7 @@ fn generated_kernel_equals_aba_for_random_inertias_and_armature() {
         model
             .set_gravity(Vector3::new(0.0, 0.0, -r.random_range(1.0..12.0)))
             .unwrap();
+        assert!(!model.generated_symmetric_variant(), "trial {trial}");
         let (fd, id) = compare(&model, 100 + trial);
         assert!(
             fd < 1e-12 && id < 1e-12,
@@ -118,9 +144,73 @@ fn generated_kernel_equals_aba_for_random_inertias_and_armature() {
     }
 }
 
+type Change = dyn Fn(&mut Model, &mut rand_chacha::ChaCha8Rng);
+
+/// The kernels read the parameter-only terms they hoisted from the model: every method that
+/// changes inertias, armature or gravity must refresh them (a stale term would show here as a
+/// difference from the generic recursions, which read the parameters themselves).
+#[test]
+fn hoisted_kernel_terms_follow_every_parameter_change() {
+    let mut r = rng(11);
+    let mut model = builtin("thesis-arm").unwrap();
+    let changes: [(&str, &Change); 7] = [
+        ("attach_payload", &|m, _| {
+            m.attach_payload(Payload::thesis("load", 2, 30.0, 0.05, 0.3))
+                .unwrap();
+        }),
+        ("set_armature", &|m, r| {
+            m.set_armature(2, r.random_range(0.1..0.5)).unwrap()
+        }),
+        ("set_gravity", &|m, _| {
+            m.set_gravity(Vector3::new(0.0, 0.0, -3.7)).unwrap()
+        }),
+        ("set_parameters", &|m, _| {
+            // Body 3's ten parameters scaled by 1.5 (a physical inertia stays physical).
+            let mut pi = m.parameters();
+            pi[20..30].iter_mut().for_each(|p| *p *= 1.5);
+            m.set_parameters(&pi).unwrap();
+        }),
+        ("detach_payload", &|m, _| {
+            m.detach_payload("load").unwrap();
+        }),
+        ("set_body_inertia", &|m, r| {
+            m.set_body_inertia(1, random_inertia(r)).unwrap()
+        }),
+        ("set_body_parameters_unchecked", &|m, r| {
+            let p = random_inertia(r).parameters();
+            m.set_body_parameters_unchecked(2, &p);
+        }),
+    ];
+    let (fd, id) = compare(&model, 50);
+    assert!(fd < 1e-12 && id < 1e-12, "before any change");
+    // The thesis payload (a point mass in link 3's x-y plane) keeps the symmetric variant, and
+    // so do the changes after it; a general inertia on link 2 leaves it for the full kernel.
+    let symmetric = [true, true, true, true, true, false, false];
+    for (k, (what, change)) in changes.iter().enumerate() {
+        change(&mut model, &mut r);
+        assert_eq!(
+            model.generated_symmetric_variant(),
+            symmetric[k],
+            "after {what}"
+        );
+        let (fd, id) = compare(&model, 51 + k as u64);
+        assert!(
+            fd < 1e-12 && id < 1e-12,
+            "after {what}: differ by {fd:e} (forward), {id:e} (rnea)"
+        );
+    }
+}
+
 #[test]
 fn generated_kernel_reports_a_singular_joint_as_aba_does() {
+    for method in [GeneratedForward::Crba, GeneratedForward::Aba] {
+        singular_joint_reported_as_aba_does(method);
+    }
+}
+
+fn singular_joint_reported_as_aba_does(method: GeneratedForward) {
     let mut model = builtin("thesis-arm").unwrap();
+    model.set_generated_forward(method);
     model.set_body_parameters_unchecked(2, &[0.0; 10]);
     let mut generic = model.clone();
     generic.set_generated_kernels(false);
@@ -136,8 +226,8 @@ fn generated_kernel_reports_a_singular_joint_as_aba_does() {
                 joint: jg, value, ..
             },
         ) => {
-            assert_eq!(ja, jg);
-            assert_eq!(*value, 0.0);
+            assert_eq!(ja, jg, "{method:?}");
+            assert_eq!(*value, 0.0, "{method:?}");
         }
         _ => panic!("expected two Singular errors, got {ea:?} and {eg:?}"),
     }

@@ -5,7 +5,7 @@
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sacm_core::sin_cos::sin_cos;
+use sacm_core::sin_cos::{sin_cos, sin_cos_n};
 
 /// Distance of `a` from `b` in units in the last place (representable doubles between them).
 fn ulps(a: f64, b: f64) -> u64 {
@@ -88,5 +88,50 @@ fn exact_symmetries_and_special_values() {
     // Outside the reduced range the C library's value, bit for bit.
     for x in [8.0e5 + 1.0, -3.7e7, 1e300] {
         assert_eq!(sin_cos(x), x.sin_cos(), "{x}");
+    }
+}
+
+/// `sin_cos_n` (the lanes the kernels and trajectories use) is `sin_cos` lane by lane, bit for
+/// bit: both quadrant fix-ups, the sign of zero, and lanes past the reduced range or NaN
+/// mixed with ordinary ones.
+#[test]
+fn sin_cos_n_equals_sin_cos_in_every_lane() {
+    let mut r = ChaCha8Rng::seed_from_u64(3);
+    let special = [
+        0.0,
+        -0.0,
+        1e-300,
+        -3e-9,
+        8.0e5 + 1.0,
+        -2e7,
+        f64::NAN,
+        f64::INFINITY,
+    ];
+    let draw = |r: &mut ChaCha8Rng| -> f64 {
+        if r.random_range(0..10) == 0 {
+            special[r.random_range(0..special.len())]
+        } else {
+            let range = [4.0, 50.0, 1000.0, 7.9e5][r.random_range(0..4)];
+            r.random_range(-range..range)
+        }
+    };
+    let same = |x: f64, s: f64, c: f64| {
+        let (s1, c1) = sin_cos(x);
+        assert!(
+            s.to_bits() == s1.to_bits() && c.to_bits() == c1.to_bits()
+                || (x.is_nan() || x.is_infinite()) && s.is_nan() && c.is_nan(),
+            "x = {x:e}: ({s:e}, {c:e}) against ({s1:e}, {c1:e})"
+        );
+    };
+    for _ in 0..200_000 {
+        let x2 = [draw(&mut r), draw(&mut r)];
+        let (s, c) = sin_cos_n(x2);
+        (0..2).for_each(|i| same(x2[i], s[i], c[i]));
+        let x3 = [draw(&mut r), draw(&mut r), draw(&mut r)];
+        let (s, c) = sin_cos_n(x3);
+        (0..3).for_each(|i| same(x3[i], s[i], c[i]));
+        let x4 = [draw(&mut r), draw(&mut r), draw(&mut r), draw(&mut r)];
+        let (s, c) = sin_cos_n(x4);
+        (0..4).for_each(|i| same(x4[i], s[i], c[i]));
     }
 }

@@ -74,6 +74,31 @@ pub fn frame_position(model: &Model, ws: &KinematicsWs, frame: usize) -> Vector3
     }
 }
 
+/// World position of frame `frame`'s origin at `q`, without the other bodies' poses when it
+/// can: a frame of the last body takes the generated kernel of the model's structure (about
+/// 20 operations and 3 `sin_cos` for the thesis arm), any other frame [`forward_kinematics`]
+/// and [`frame_position`]. `ws` is scratch: its poses afterwards are not specified.
+#[inline]
+pub fn frame_position_at(
+    model: &Model,
+    ws: &mut KinematicsWs,
+    q: &[f64],
+    frame: usize,
+) -> Result<Vector3<f64>, DynError> {
+    let n = model.dof();
+    check_len("q", q, n)?;
+    let f = &model.frames()[frame];
+    if let Some(k) = model.kernel {
+        if f.body + 1 == n {
+            let t = &f.placement.trans;
+            let p = super::generated::last_body_point(k, model, q, &[t.x, t.y, t.z]);
+            return Ok(Vector3::new(p[0], p[1], p[2]));
+        }
+    }
+    forward_kinematics(model, ws, q)?;
+    Ok(frame_position(model, ws, frame))
+}
+
 /// Geometric Jacobian of frame `frame` (needs [`forward_kinematics`] first), `6 x n`.
 pub fn frame_jacobian(
     model: &Model,

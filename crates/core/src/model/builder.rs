@@ -268,9 +268,12 @@ impl ModelBuilder {
             support,
             armature,
             kernel: None,
+            kernel_constants: Vec::new(),
             generated_enabled: true,
+            generated_forward: Default::default(),
+            kernel_symmetric: false,
         };
-        model.kernel = crate::dynamics::generated::find(&model);
+        model.find_kernel();
         Ok(model)
     }
 }

@@ -215,7 +215,14 @@ pub struct Model {
     /// The generated kernels of this structure ([`crate::dynamics::generated`]), when found
     /// and enabled.
     pub(crate) kernel: Option<usize>,
+    /// The kernel's terms that depend on the parameters only (inertias, armature,
+    /// placements, gravity), refreshed by every method that changes them.
+    pub(crate) kernel_constants: Vec<f64>,
     generated_enabled: bool,
+    pub(crate) generated_forward: crate::dynamics::generated::GeneratedForward,
+    /// The kernel's variant for symmetric bodies applies (its structure has one and the
+    /// current inertias fit it); refreshed with the constants.
+    pub(crate) kernel_symmetric: bool,
 }
 
 impl Model {
@@ -292,12 +299,39 @@ impl Model {
         self.generated_enabled = enabled;
         self.find_kernel();
     }
-    fn find_kernel(&mut self) {
+    /// Which traced algorithm the generated forward dynamics run (default: the CRBA with its
+    /// factorisation, the faster; see [`GeneratedForward`](crate::dynamics::generated::GeneratedForward)).
+    pub fn set_generated_forward(&mut self, method: crate::dynamics::generated::GeneratedForward) {
+        self.generated_forward = method;
+    }
+    pub fn generated_forward(&self) -> crate::dynamics::generated::GeneratedForward {
+        self.generated_forward
+    }
+    pub(crate) fn find_kernel(&mut self) {
         self.kernel = if self.generated_enabled {
             crate::dynamics::generated::find(self)
         } else {
             None
         };
+        self.refresh_kernel_constants();
+    }
+    /// Recomputes the kernel's parameter-only terms; allocation-free once sized.
+    fn refresh_kernel_constants(&mut self) {
+        use crate::dynamics::generated as g;
+        if let Some(k) = self.kernel {
+            let mut c = std::mem::take(&mut self.kernel_constants);
+            g::refresh_constants(k, self, &mut c);
+            self.kernel_constants = c;
+            self.kernel_symmetric = g::has_symmetric_variant(k) && g::symmetric_bodies(self);
+        } else {
+            self.kernel_symmetric = false;
+        }
+    }
+    /// Whether the generated kernel runs its variant for bodies symmetric about their frame's
+    /// x-y plane (`h_z = I_xz = I_yz = 0` for every body; the thesis arm with its payloads),
+    /// which the parameters decide anew on every change.
+    pub fn generated_symmetric_variant(&self) -> bool {
+        self.kernel.is_some() && self.kernel_symmetric
     }
     /// Consistency notes accepted at construction (see [`ModelBuilder::allow_triangle_violations`]).
     pub fn warnings(&self) -> &[String] {
@@ -373,6 +407,7 @@ impl Model {
         }
         self.own[i] = own;
         self.inertias[i] = eff;
+        self.refresh_kernel_constants();
     }
     /// Sets body `i`'s own inertia (payloads stay attached).
     pub fn set_body_inertia(&mut self, i: usize, inertia: Inertia) -> Result<(), ModelError> {
@@ -455,6 +490,7 @@ impl Model {
         check_armature(&self.joints[joint].name, armature)?;
         self.joints[joint].armature = armature;
         self.armature[joint] = armature;
+        self.refresh_kernel_constants();
         Ok(())
     }
     pub fn set_friction(&mut self, joint: usize, f: Friction) -> Result<(), ModelError> {
@@ -492,5 +528,6 @@ impl Model {
         for i in 0..self.dof() {
             self.inertias[i] = self.own[i].add(&self.payload_sum(i));
         }
+        self.refresh_kernel_constants();
     }
 }

@@ -47,11 +47,17 @@ impl Plant {
 
 impl Rhs for Plant {
     type Error = DynError;
+    /// `dx = [qd; qdd]`: the copy of `qd` and the friction share of the input in one pass (a
+    /// bare copy of a few numbers would be a call to `memcpy`).
     fn rhs(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), DynError> {
         let n = self.dof();
         let (q, qd) = x.split_at(n);
         let (dq, dqd) = dx.split_at_mut(n);
-        dq.copy_from_slice(qd);
-        self.acceleration(q, qd, dqd)
+        self.model.friction_torque(qd, &mut self.fric);
+        for i in 0..n {
+            dq[i] = qd[i];
+            self.input[i] = self.tau[i] - self.fric[i];
+        }
+        aba(&self.model, &mut self.ws, q, qd, &self.input, dqd)
     }
 }

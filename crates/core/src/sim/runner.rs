@@ -16,7 +16,7 @@ use super::trajectory::{Trajectory, TrajectoryError};
 use crate::control::{
     parameter_unit, ControlError, Controller, ControllerCounters, Measurement, Reference,
 };
-use crate::dynamics::kinematics::{forward_kinematics, frame_position, KinematicsWs};
+use crate::dynamics::kinematics::{frame_position_at, KinematicsWs};
 use crate::dynamics::DynError;
 use crate::model::ModelError;
 
@@ -284,10 +284,9 @@ impl Simulation {
             self.actuators.apply(&tau_cmd, &mut tau);
             self.disturbance.sample(t, qd, &mut dist);
             // Tip of the actual and of the desired configuration (kinematics are exact).
-            let _ = forward_kinematics(&self.plant.model, &mut kin, q);
-            let p = frame_position(&self.plant.model, &kin, tip);
-            let _ = forward_kinematics(&self.plant.model, &mut kin, &qr);
-            let pd = frame_position(&self.plant.model, &kin, tip);
+            let model = &self.plant.model;
+            let p = frame_position_at(model, &mut kin, q, tip).unwrap_or_default();
+            let pd = frame_position_at(model, &mut kin, &qr, tip).unwrap_or_default();
             row[0] = t;
             for i in 0..n {
                 row[1 + i] = q[i];

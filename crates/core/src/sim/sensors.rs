@@ -73,9 +73,13 @@ impl Sensors {
     pub fn measure(&mut self, q: &[f64], qd: &[f64], qdd: &[f64]) {
         match self.kind {
             SensorKind::Ideal { .. } => {
-                self.q.copy_from_slice(q);
-                self.qd.copy_from_slice(qd);
-                self.qdd.copy_from_slice(qdd);
+                // One pass (three `copy_from_slice` of a few numbers are three `memcpy` calls).
+                #[allow(clippy::manual_memcpy)]
+                for i in 0..q.len() {
+                    self.q[i] = q[i];
+                    self.qd[i] = qd[i];
+                    self.qdd[i] = qdd[i];
+                }
             }
             SensorKind::Realistic {
                 counts_per_rev,

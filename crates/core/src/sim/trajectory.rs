@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 use thiserror::Error;
 
 use crate::dynamics::thesis_kinematics::{IkError, ThesisGeometry};
-use crate::sin_cos::sin_cos;
+use crate::sin_cos::sin_cos_n;
 
 /// Why a trajectory cannot be followed.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -102,16 +102,50 @@ impl Trajectory for Harmonic {
         qd: &mut [f64],
         qdd: &mut [f64],
     ) -> Result<(), TrajectoryError> {
-        for i in 0..self.a.len() {
-            let (w1, w2) = (self.k[i][0] * self.omega, self.k[i][1] * self.omega);
-            let (s1, c1) = sin_cos(w1 * t + self.phi[i]);
-            let (s2, c2) = sin_cos(w2 * t + self.phi[i]);
-            let b = self.b[i];
-            q[i] = self.a[i] + b * (s1 + s2);
-            qd[i] = b * (w1 * c1 + w2 * c2);
-            qdd[i] = -b * (w1 * w1 * s1 + w2 * w2 * s2);
+        // Two joints (four angles) at a time in SIMD lanes, then the odd one.
+        let n = self.a.len();
+        let mut i = 0;
+        while i + 1 < n {
+            let (s, c) = sin_cos_n([
+                self.angle(i, 0, t),
+                self.angle(i, 1, t),
+                self.angle(i + 1, 0, t),
+                self.angle(i + 1, 1, t),
+            ]);
+            self.write(i, [s[0], s[1]], [c[0], c[1]], q, qd, qdd);
+            self.write(i + 1, [s[2], s[3]], [c[2], c[3]], q, qd, qdd);
+            i += 2;
+        }
+        if i < n {
+            let (s, c) = sin_cos_n([self.angle(i, 0, t), self.angle(i, 1, t)]);
+            self.write(i, s, c, q, qd, qdd);
         }
         Ok(())
+    }
+}
+
+impl Harmonic {
+    /// `k_i omega t + phi_i`, the angle of joint `i`'s harmonic `h` (0 or 1).
+    #[inline(always)]
+    fn angle(&self, i: usize, h: usize, t: f64) -> f64 {
+        self.k[i][h] * self.omega * t + self.phi[i]
+    }
+    /// Joint `i`'s reference from the sines and cosines of its two angles.
+    #[inline(always)]
+    fn write(
+        &self,
+        i: usize,
+        [s1, s2]: [f64; 2],
+        [c1, c2]: [f64; 2],
+        q: &mut [f64],
+        qd: &mut [f64],
+        qdd: &mut [f64],
+    ) {
+        let (w1, w2) = (self.k[i][0] * self.omega, self.k[i][1] * self.omega);
+        let b = self.b[i];
+        q[i] = self.a[i] + b * (s1 + s2);
+        qd[i] = b * (w1 * c1 + w2 * c2);
+        qdd[i] = -b * (w1 * w1 * s1 + w2 * w2 * s2);
     }
 }
 

@@ -8,16 +8,31 @@
 //!   > crates/core/src/dynamics/generated/panda_arm.rs
 //! ```
 //!
-//! Arithmetic operations per call (sympy's count after common-subexpression elimination):
-//! forward dynamics 2258, inverse dynamics 990, forward kinematics 149; at most
-//! 7 `sin_cos` each.
+//! Arithmetic operations per call (sympy's count after common-subexpression elimination), and
+//! in [`constants`], on each parameter change, for what depends on the parameters only:
+//!
+//! | function | per call | per parameter change |
+//! |---|---|---|
+//! | `forward_dynamics` | 2204 | 54 |
+//! | `forward_dynamics_crba` | 1777 | 14 |
+//! | `inverse_dynamics` | 989 | 1 |
+//! | `forward_kinematics` | 149 | 0 |
+//! | `last_body_point` | 53 | 0 |
+//!
+//! Each takes at most 7 `sin_cos`, at once in SIMD lanes.
 
-#![allow(clippy::all, clippy::pedantic, unused_variables, unused_parens)]
+#![allow(
+    clippy::all,
+    clippy::pedantic,
+    unused_imports,
+    unused_variables,
+    unused_parens
+)]
 
 use super::near;
 use crate::dynamics::kinematics::KinematicsWs;
 use crate::model::{AxisKind, Model, BASE};
-use crate::sin_cos::sin_cos;
+use crate::sin_cos::{sin_cos, sin_cos_n};
 
 /// Whether `model` has the structure these kernels were generated for.
 pub(crate) fn matches(model: &Model) -> bool {
@@ -128,8 +143,7 @@ pub(crate) fn matches(model: &Model) -> bool {
         && near(gravity[1], 0.0)
 }
 
-/// Forward dynamics: `qdd` from `(q, qd, tau)`; `Err((joint, D))` when a joint's
-/// articulated inertia `D` is not positive. Slice lengths are the caller's to check.
+/// Forward dynamics by the articulated-body algorithm: `qdd` from `(q, qd, tau)`; `Err((joint, D))` when a joint's articulated inertia `D` is not positive. Slice lengths are the caller's to check.
 pub(crate) fn forward_dynamics(
     model: &Model,
     q: &[f64],
@@ -137,86 +151,81 @@ pub(crate) fn forward_dynamics(
     tau: &[f64],
     qdd: &mut [f64],
 ) -> Result<(), (usize, f64)> {
-    let gravity = model.gravity();
-    let (s1, c1) = sin_cos(q[1]);
-    let (s2, c2) = sin_cos(q[2]);
-    let (s3, c3) = sin_cos(q[3]);
-    let (s4, c4) = sin_cos(q[4]);
-    let (s5, c5) = sin_cos(q[5]);
-    let (s6, c6) = sin_cos(q[6]);
-    let arm0 = model.armature[0];
-    let arm1 = model.armature[1];
-    let arm2 = model.armature[2];
-    let arm3 = model.armature[3];
-    let arm4 = model.armature[4];
-    let arm5 = model.armature[5];
-    let arm6 = model.armature[6];
-    let g2 = gravity[2];
-    let h1_0 = model.inertias[1].h[0];
-    let h1_1 = model.inertias[1].h[1];
-    let h1_2 = model.inertias[1].h[2];
-    let h2_0 = model.inertias[2].h[0];
-    let h2_1 = model.inertias[2].h[1];
-    let h2_2 = model.inertias[2].h[2];
-    let h3_0 = model.inertias[3].h[0];
-    let h3_1 = model.inertias[3].h[1];
-    let h3_2 = model.inertias[3].h[2];
-    let h4_0 = model.inertias[4].h[0];
-    let h4_1 = model.inertias[4].h[1];
-    let h4_2 = model.inertias[4].h[2];
-    let h5_0 = model.inertias[5].h[0];
-    let h5_1 = model.inertias[5].h[1];
-    let h5_2 = model.inertias[5].h[2];
-    let h6_0 = model.inertias[6].h[0];
-    let h6_1 = model.inertias[6].h[1];
-    let h6_2 = model.inertias[6].h[2];
-    let i0_22 = model.inertias[0].i_o[(2, 2)];
-    let i1_00 = model.inertias[1].i_o[(0, 0)];
-    let i1_01 = model.inertias[1].i_o[(0, 1)];
-    let i1_02 = model.inertias[1].i_o[(0, 2)];
-    let i1_11 = model.inertias[1].i_o[(1, 1)];
-    let i1_12 = model.inertias[1].i_o[(1, 2)];
-    let i1_22 = model.inertias[1].i_o[(2, 2)];
-    let i2_00 = model.inertias[2].i_o[(0, 0)];
-    let i2_01 = model.inertias[2].i_o[(0, 1)];
-    let i2_02 = model.inertias[2].i_o[(0, 2)];
-    let i2_11 = model.inertias[2].i_o[(1, 1)];
-    let i2_12 = model.inertias[2].i_o[(1, 2)];
-    let i2_22 = model.inertias[2].i_o[(2, 2)];
-    let i3_00 = model.inertias[3].i_o[(0, 0)];
-    let i3_01 = model.inertias[3].i_o[(0, 1)];
-    let i3_02 = model.inertias[3].i_o[(0, 2)];
-    let i3_11 = model.inertias[3].i_o[(1, 1)];
-    let i3_12 = model.inertias[3].i_o[(1, 2)];
-    let i3_22 = model.inertias[3].i_o[(2, 2)];
-    let i4_00 = model.inertias[4].i_o[(0, 0)];
-    let i4_01 = model.inertias[4].i_o[(0, 1)];
-    let i4_02 = model.inertias[4].i_o[(0, 2)];
-    let i4_11 = model.inertias[4].i_o[(1, 1)];
-    let i4_12 = model.inertias[4].i_o[(1, 2)];
-    let i4_22 = model.inertias[4].i_o[(2, 2)];
-    let i5_00 = model.inertias[5].i_o[(0, 0)];
-    let i5_01 = model.inertias[5].i_o[(0, 1)];
-    let i5_02 = model.inertias[5].i_o[(0, 2)];
-    let i5_11 = model.inertias[5].i_o[(1, 1)];
-    let i5_12 = model.inertias[5].i_o[(1, 2)];
-    let i5_22 = model.inertias[5].i_o[(2, 2)];
-    let i6_00 = model.inertias[6].i_o[(0, 0)];
-    let i6_01 = model.inertias[6].i_o[(0, 1)];
-    let i6_02 = model.inertias[6].i_o[(0, 2)];
-    let i6_11 = model.inertias[6].i_o[(1, 1)];
-    let i6_12 = model.inertias[6].i_o[(1, 2)];
-    let i6_22 = model.inertias[6].i_o[(2, 2)];
-    let m2 = model.inertias[2].mass;
-    let m3 = model.inertias[3].mass;
-    let m4 = model.inertias[4].mass;
-    let m5 = model.inertias[5].mass;
-    let m6 = model.inertias[6].mass;
-    let p2_1 = model.placements[2].trans[1];
-    let p3_0 = model.placements[3].trans[0];
-    let p4_0 = model.placements[4].trans[0];
-    let p4_1 = model.placements[4].trans[1];
-    let p6_0 = model.placements[6].trans[0];
+    let k = &model.kernel_constants[0..106];
+    let ([s1, s2, s3, s4, s5, s6], [c1, c2, c3, c4, c5, c6]) =
+        sin_cos_n([q[1], q[2], q[3], q[4], q[5], q[6]]);
+    let arm0 = k[87];
+    let arm1 = k[82];
+    let arm2 = k[68];
+    let arm3 = k[52];
+    let arm4 = k[37];
+    let arm5 = k[19];
+    let g2 = k[104];
+    let h1_0 = k[103];
+    let h1_1 = k[101];
+    let h1_2 = k[102];
+    let h2_0 = k[69];
+    let h2_1 = k[60];
+    let h2_2 = k[71];
+    let h3_0 = k[53];
+    let h3_1 = k[44];
+    let h3_2 = k[57];
+    let h4_0 = k[38];
+    let h4_1 = k[31];
+    let h4_2 = k[41];
+    let h5_0 = k[20];
+    let h5_1 = k[9];
+    let h5_2 = k[25];
+    let h6_0 = k[88];
+    let h6_1 = k[11];
+    let h6_2 = k[89];
+    let i0_22 = k[86];
+    let i1_00 = k[76];
+    let i1_01 = k[83];
+    let i1_02 = k[79];
+    let i1_11 = k[85];
+    let i1_12 = k[84];
+    let i1_22 = k[81];
+    let i2_00 = k[73];
+    let i2_01 = k[74];
+    let i2_02 = k[70];
+    let i2_11 = k[75];
+    let i2_12 = k[72];
+    let i2_22 = k[65];
+    let i3_00 = k[62];
+    let i3_01 = k[63];
+    let i3_02 = k[55];
+    let i3_11 = k[64];
+    let i3_12 = k[58];
+    let i3_22 = k[49];
+    let i4_00 = k[46];
+    let i4_01 = k[47];
+    let i4_02 = k[40];
+    let i4_11 = k[48];
+    let i4_12 = k[42];
+    let i4_22 = k[36];
+    let i5_00 = k[32];
+    let i5_01 = k[33];
+    let i5_02 = k[24];
+    let i5_11 = k[35];
+    let i5_12 = k[30];
+    let i5_22 = k[15];
+    let i6_00 = k[95];
+    let i6_01 = k[90];
+    let i6_02 = k[93];
+    let i6_11 = k[91];
+    let i6_12 = k[92];
+    let i6_22 = k[94];
+    let m2 = k[54];
+    let m3 = k[39];
+    let m4 = k[23];
+    let m5 = k[4];
+    let m6 = k[16];
+    let p2_1 = k[80];
+    let p3_0 = k[61];
+    let p4_0 = k[45];
+    let p4_1 = k[43];
+    let p6_0 = k[21];
     let qd0 = qd[0];
     let qd1 = qd[1];
     let qd2 = qd[2];
@@ -231,43 +240,41 @@ pub(crate) fn forward_dynamics(
     let tau4 = tau[4];
     let tau5 = tau[5];
     let tau6 = tau[6];
-    let d6 = (arm6 + i6_22);
+    let d6 = k[0];
     if !(d6 > 0.0) {
         return Err((6, d6));
     }
-    let x7 = (1.0 / d6);
-    let a134 = (m6 - ((h6_1 * h6_1) * x7));
-    let x8 = (h6_1 * x7);
-    let x9 = (h6_0 * x8);
-    let a136 = x9;
+    let x7 = k[98];
+    let a134 = k[1];
+    let x8 = k[99];
+    let a136 = k[2];
     let x16 = ((a134 * c6) - (a136 * s6));
-    let a135 = x9;
-    let a137 = (m6 - ((h6_0 * h6_0) * x7));
+    let a135 = k[2];
+    let a137 = k[3];
     let x17 = ((a135 * c6) - (a137 * s6));
     let r154 = ((c6 * x16) - (s6 * x17));
     let i174 = (m5 + r154);
-    let a138 = (i6_02 * x8);
-    let x10 = (h6_0 * x7);
-    let a141 = (0.0 - h6_2 - (i6_02 * x10));
+    let a138 = k[5];
+    let x10 = k[100];
+    let a141 = k[6];
     let x20 = ((a138 * c6) - (a141 * s6));
-    let a139 = (h6_2 + (i6_12 * x8));
-    let a142 = (-(i6_12 * x10));
+    let a139 = k[7];
+    let a142 = k[8];
     let x21 = ((a139 * c6) - (a142 * s6));
     let r160 = ((c6 * x21) + (s6 * x20));
     let i178 = (r160 - h5_1);
-    let a144 = (-h6_0);
+    let a144 = k[10];
     let r162 = (0.0 - (a144 * c6) - (h6_1 * s6));
-    let a145 = (i6_00 - ((i6_02 * i6_02) * x7));
-    let x11 = (i6_02 * x7);
-    let x12 = (i6_01 - (i6_12 * x11));
-    let a148 = x12;
+    let a145 = k[12];
+    let x11 = k[96];
+    let a148 = k[13];
     let x26 = ((a145 * s6) + (a148 * c6));
-    let a146 = x12;
-    let a149 = (i6_11 - ((i6_12 * i6_12) * x7));
+    let a146 = k[13];
+    let a149 = k[14];
     let x27 = ((a146 * s6) + (a149 * c6));
     let r173 = ((c6 * x27) + (s6 * x26));
-    let x30 = (2.0 * p6_0);
-    let x31 = (p6_0 * p6_0);
+    let x30 = k[17];
+    let x31 = k[18];
     let i191 = (i5_22 + (m6 * x31) + (r162 * x30) + r173);
     let d5 = (arm5 + i191);
     if !(d5 > 0.0) {
@@ -281,7 +288,7 @@ pub(crate) fn forward_dynamics(
     let a207 = x38;
     let x48 = ((a204 * c5) - (a207 * s5));
     let a205 = x38;
-    let i175 = (m5 + m6);
+    let i175 = k[22];
     let a208 = (i175 - ((i180 * i180) * x36));
     let x49 = ((a205 * c5) - (a208 * s5));
     let r231 = ((c5 * x48) - (s5 * x49));
@@ -299,15 +306,13 @@ pub(crate) fn forward_dynamics(
     let a216 = (i179 - (i185 * x40));
     let x52 = ((a213 * c5) - (a216 * s5));
     let r155 = ((c6 * x17) + (s6 * x16));
-    let a140 = ((h6_1 * i6_22 * x7) - h6_1);
-    let a143 = (h6_0 - (i6_22 * x10));
+    let a140 = k[26];
+    let a143 = k[27];
     let r159 = ((a143 * s6) - (a140 * c6));
     let i177 = (h5_2 + r159 - (p6_0 * r155));
-    let x13 = (i6_02 - (i6_22 * x11));
-    let a151 = x13;
-    let x14 = (i6_12 * x7);
-    let x15 = (i6_12 - (i6_22 * x14));
-    let a152 = x15;
+    let a151 = k[28];
+    let x14 = k[97];
+    let a152 = k[29];
     let r170 = (0.0 - (a151 * s6) - (a152 * c6));
     let x22 = ((a138 * s6) + (a141 * c6));
     let x23 = ((a139 * s6) + (a142 * c6));
@@ -330,12 +335,12 @@ pub(crate) fn forward_dynamics(
     let x44 = (-(i188 * x43));
     let a225 = (i186 + x44);
     let x58 = ((a222 * s5) + (a225 * c5));
-    let a147 = x13;
-    let a150 = x15;
+    let a147 = k[28];
+    let a150 = k[29];
     let r167 = ((a150 * s6) - (a147 * c6));
     let i184 = (r167 + x28);
     let a223 = (i184 + x44);
-    let a153 = (i6_22 - ((i6_22 * i6_22) * x7));
+    let a153 = k[34];
     let x18 = ((a134 * s6) + (a136 * c6));
     let x19 = ((a135 * s6) + (a137 * c6));
     let r157 = ((c6 * x19) + (s6 * x18));
@@ -460,8 +465,8 @@ pub(crate) fn forward_dynamics(
     let i257 = (m4 + r238);
     let a293 = (i257 - ((r246 * r246) * x62));
     let x89 = (a293 * p4_0);
-    let x93 = (2.0 * p4_1);
-    let x97 = (2.0 * p4_0);
+    let x93 = k[50];
+    let x97 = k[51];
     let i356 = (i3_22 + (p4_0 * (x89 - (p4_1 * r313))) + (r324 * x97) + r335
         - (p4_1 * ((p4_0 * r315) - x87))
         - (r322 * x93));
@@ -506,7 +511,7 @@ pub(crate) fn forward_dynamics(
     let x82 = ((a303 * c4) - (a306 * s4));
     let x83 = ((a304 * c4) - (a307 * s4));
     let r330 = (0.0 - (c4 * x83) - (s4 * x82));
-    let x94 = (p4_1 * p4_1);
+    let x94 = k[56];
     let r323 = ((a300 * c4) - (a301 * s4));
     let x96 = (i3_02 + (p4_0 * r323) + (p4_1 * r327) - (p4_1 * r320));
     let i350 = ((p4_1 * x91) + r330 + x96 - (r317 * x94));
@@ -528,7 +533,7 @@ pub(crate) fn forward_dynamics(
     let x73 = (-(i272 * x72));
     let a310 = (i271 + x73);
     let r332 = (0.0 - (a309 * s4) - (a310 * c4));
-    let x98 = (p4_0 * p4_0);
+    let x98 = k[59];
     let a302 = (r246 - (i272 * x68));
     let x99 = ((a302 * p4_0) + i3_12 - (p4_0 * r327) - (p4_1 * r321));
     let i353 = ((p4_0 * x92) + r332 + x99 - (r318 * x98));
@@ -571,8 +576,8 @@ pub(crate) fn forward_dynamics(
     let a391 = (i352 - ((i353 * i353) * x106));
     let x129 = ((a388 * s3) + (a391 * c3));
     let r419 = ((c3 * x129) + (s3 * x128));
-    let x132 = (2.0 * p3_0);
-    let x133 = (p3_0 * p3_0);
+    let x132 = k[66];
+    let x133 = k[67];
     let i439 = ((a377 * x133) + i2_22 + (r408 * x132) + r419);
     let d2 = (arm2 + i439);
     if !(d2 > 0.0) {
@@ -659,8 +664,8 @@ pub(crate) fn forward_dynamics(
     let a474 = (i435 - ((i436 * i436) * x138));
     let x159 = ((a471 * c2) - (a474 * s2));
     let r495 = ((c2 * x158) - (s2 * x159));
-    let x162 = (2.0 * p2_1);
-    let x163 = (p2_1 * p2_1);
+    let x162 = k[77];
+    let x163 = k[78];
     let i514 = (i1_00 + (r486 * x163) + (r492 * x162) + r495);
     let r484 = ((c2 * x152) - (s2 * x153));
     let r497 = ((c2 * x159) + (s2 * x158));
@@ -961,7 +966,7 @@ pub(crate) fn forward_dynamics(
     let x190 = (0.0 - (a545 * s1) - (a548 * c1));
     let r577 = (0.0 - (c1 * x190) - (s1 * x189));
     let x196 = (((g2 * r577) + tau0 - p615) / d0);
-    let b616 = (-g2);
+    let b616 = k[105];
     let x197 = (b616 * s1);
     let x198 = (b616 * c1);
     let q617 = x196;
@@ -1073,89 +1078,877 @@ pub(crate) fn forward_dynamics(
     Ok(())
 }
 
-/// Inverse dynamics: `tau = M qdd + C qd + g` (armature included). Slice lengths are the
-/// caller's to check.
+/// Forward dynamics by the composite-rigid-body algorithm: `M qdd = tau - h` with `M = L^T D L` factorised from the last joint back; `Err((joint, D))` on a non-positive pivot `D` (the ABA's articulated inertia). Slice lengths are the caller's to check.
+pub(crate) fn forward_dynamics_crba(
+    model: &Model,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    qdd: &mut [f64],
+) -> Result<(), (usize, f64)> {
+    let k = &model.kernel_constants[106..188];
+    let ([s1, s2, s3, s4, s5, s6], [c1, c2, c3, c4, c5, c6]) =
+        sin_cos_n([q[1], q[2], q[3], q[4], q[5], q[6]]);
+    let arm0 = k[68];
+    let arm1 = k[70];
+    let arm2 = k[61];
+    let arm3 = k[55];
+    let arm4 = k[44];
+    let arm5 = k[32];
+    let h1_0 = k[80];
+    let h1_1 = k[81];
+    let h1_2 = k[78];
+    let h2_0 = k[52];
+    let h2_1 = k[51];
+    let h2_2 = k[62];
+    let h3_0 = k[42];
+    let h3_1 = k[41];
+    let h3_2 = k[50];
+    let h4_0 = k[30];
+    let h4_1 = k[28];
+    let h4_2 = k[38];
+    let h5_0 = k[12];
+    let h5_1 = k[74];
+    let h5_2 = k[27];
+    let h6_0 = k[3];
+    let h6_1 = k[4];
+    let h6_2 = k[76];
+    let i0_22 = k[67];
+    let i1_00 = k[64];
+    let i1_01 = k[65];
+    let i1_02 = k[59];
+    let i1_11 = k[66];
+    let i1_12 = k[60];
+    let i1_22 = k[69];
+    let i2_00 = k[56];
+    let i2_01 = k[57];
+    let i2_02 = k[48];
+    let i2_11 = k[58];
+    let i2_12 = k[49];
+    let i2_22 = k[54];
+    let i3_00 = k[45];
+    let i3_01 = k[46];
+    let i3_02 = k[36];
+    let i3_11 = k[47];
+    let i3_12 = k[37];
+    let i3_22 = k[40];
+    let i4_00 = k[33];
+    let i4_01 = k[34];
+    let i4_02 = k[25];
+    let i4_11 = k[35];
+    let i4_12 = k[26];
+    let i4_22 = k[31];
+    let i5_00 = k[22];
+    let i5_01 = k[75];
+    let i5_02 = k[5];
+    let i5_11 = k[24];
+    let i5_12 = k[9];
+    let i5_22 = k[11];
+    let i6_00 = k[1];
+    let i6_01 = k[0];
+    let i6_02 = k[7];
+    let i6_11 = k[2];
+    let i6_12 = k[8];
+    let i6_22 = k[19];
+    let m2 = k[79];
+    let m3 = k[77];
+    let m4 = k[72];
+    let m5 = k[73];
+    let m6 = k[10];
+    let p2_1 = k[17];
+    let p3_0 = k[16];
+    let p4_0 = k[15];
+    let p4_1 = k[14];
+    let p6_0 = k[6];
+    let qd0 = qd[0];
+    let qd1 = qd[1];
+    let qd2 = qd[2];
+    let qd3 = qd[3];
+    let qd4 = qd[4];
+    let qd5 = qd[5];
+    let qd6 = qd[6];
+    let tau0 = tau[0];
+    let tau1 = tau[1];
+    let tau2 = tau[2];
+    let tau3 = tau[3];
+    let tau4 = tau[4];
+    let tau5 = tau[5];
+    let tau6 = tau[6];
+    let x21 = (i6_01 * s6);
+    let x22 = ((c6 * i6_00) - x21);
+    let x23 = (c6 * i6_01);
+    let x24 = (x23 - (i6_11 * s6));
+    let k188 = ((c6 * x24) + (s6 * x22));
+    let x20 = (h6_0 * s6);
+    let k185 = ((c6 * h6_1) + x20);
+    let x32 = (i5_02 - (k185 * p6_0));
+    let k199 = (k188 + x32);
+    let x27 = ((c6 * i6_12) + (i6_02 * s6));
+    let x28 = (-x27);
+    let k190 = x28;
+    let k202 = (i5_12 + k190);
+    let x38 = ((c5 * k199) - (k202 * s5));
+    let k376 = x38;
+    let x29 = ((i6_00 * s6) + x23);
+    let x30 = ((c6 * i6_11) + x21);
+    let k193 = ((c6 * x30) + (s6 * x29));
+    let x19 = (c6 * h6_0);
+    let k183 = (x19 - (h6_1 * s6));
+    let x33 = ((2.0 * k183 * p6_0) + (m6 * (p6_0 * p6_0)));
+    let k205 = (i5_22 + k193 + x33);
+    let k377 = (-k205);
+    let k195 = k[29];
+    let k373 = k[13];
+    let k194 = (h5_0 + k183 + (m6 * p6_0));
+    let x35 = (k194 * s5);
+    let k374 = ((c5 * k373) - x35);
+    let x100 = (k374 * s4);
+    let k381 = ((c4 * k376) - (k377 * s4) - (p4_1 * x100));
+    let x41 = ((c5 * k202) + (k199 * s5));
+    let k378 = x41;
+    let k382 = (k378 + (p4_0 * x100));
+    let k387 = ((c3 * k381) - (k382 * s3));
+    let x34 = (c5 * k194);
+    let k375 = ((k373 * s5) + x34);
+    let x99 = (c4 * k374);
+    let k383 = ((k375 * p4_0) - (c4 * k377) - (k376 * s4) - (p4_1 * x99));
+    let k379 = x99;
+    let x101 = ((c3 * k375) + (k379 * s3));
+    let k388 = (0.0 - k383 - (p3_0 * x101));
+    let k384 = ((c3 * k379) - (k375 * s3));
+    let k380 = (-x100);
+    let k385 = (-k380);
+    let x103 = ((c2 * k385) + (k384 * s2));
+    let k393 = ((c2 * k387) + (p2_1 * x103) - (k388 * s2));
+    let k389 = ((c3 * k382) + (k381 * s3) - (k380 * p3_0));
+    let k394 = (-k389);
+    let k399 = (0.0 - (c1 * k394) - (k393 * s1));
+    let x25 = ((c6 * i6_02) - (i6_12 * s6));
+    let k403 = x25;
+    let k400 = k[18];
+    let x104 = ((k400 * s6) + x19);
+    let k404 = (0.0 - i6_22 - (p6_0 * x104));
+    let k409 = ((c5 * k403) - (k404 * s5));
+    let k405 = x27;
+    let k410 = (-k405);
+    let k401 = ((c6 * k400) - x20);
+    let k406 = (c5 * k401);
+    let k402 = x104;
+    let k407 = (-k402);
+    let x106 = (0.0 - (c4 * k407) - (k406 * s4));
+    let k414 = ((c4 * k409) + (p4_1 * x106) - (k410 * s4));
+    let k411 = ((c5 * k404) + (k403 * s5));
+    let k415 = (k411 - (p4_0 * x106));
+    let k420 = ((c3 * k414) - (k415 * s3));
+    let k408 = (k401 * s5);
+    let x105 = ((c4 * k406) - (k407 * s4));
+    let k416 = ((k408 * p4_0) - (c4 * k410) - (k409 * s4) - (p4_1 * x105));
+    let k412 = x105;
+    let x107 = ((c3 * k408) + (k412 * s3));
+    let k421 = (0.0 - k416 - (p3_0 * x107));
+    let k417 = ((c3 * k412) - (k408 * s3));
+    let k413 = x106;
+    let k418 = (-k413);
+    let x109 = ((c2 * k418) + (k417 * s2));
+    let k426 = ((c2 * k420) + (p2_1 * x109) - (k421 * s2));
+    let k422 = ((c3 * k415) + (k414 * s3) - (k413 * p3_0));
+    let k427 = (-k422);
+    let k432 = (0.0 - (c1 * k427) - (k426 * s1));
+    let d6 = k[20];
+    if !(d6 > 0.0) {
+        return Err((6, d6));
+    }
+    let x110 = k[21];
+    let l433 = (k405 * x110);
+    let l439 = (k399 - (k432 * l433));
+    let k186 = ((c6 * x22) - (s6 * x24));
+    let k197 = (i5_00 + k186);
+    let x26 = (-x25);
+    let k189 = x26;
+    let x31 = k[23];
+    let k200 = (k189 + x31);
+    let x36 = ((c5 * k197) - (k200 * s5));
+    let k187 = x26;
+    let k198 = (k187 + x31);
+    let k201 = (i5_11 + i6_22 + x33);
+    let x37 = ((c5 * k198) - (k201 * s5));
+    let k211 = ((c5 * x37) + (s5 * x36));
+    let k222 = (i4_02 + k211);
+    let k191 = ((c6 * x29) - (s6 * x30));
+    let k203 = (k191 + x32);
+    let k192 = x28;
+    let k204 = (i5_12 + k192);
+    let k213 = (0.0 - (c5 * k204) - (k203 * s5));
+    let k225 = (i4_12 + k213);
+    let x46 = ((c4 * k222) - (k225 * s4));
+    let k196 = (h5_2 + k185);
+    let k207 = (-k196);
+    let k218 = (h4_1 + k207);
+    let k351 = (-k218);
+    let k206 = (x34 - (k195 * s5));
+    let k217 = (h4_0 + k206);
+    let x42 = (c4 * k217);
+    let x95 = (0.0 - (k351 * s4) - x42);
+    let k354 = ((p4_1 * x95) + x46);
+    let x39 = ((c5 * k200) + (k197 * s5));
+    let x40 = ((c5 * k201) + (k198 * s5));
+    let k216 = ((c5 * x40) + (s5 * x39));
+    let k228 = (i4_22 + k216);
+    let k355 = (k228 - (p4_0 * x95));
+    let k360 = ((c3 * k354) - (k355 * s3));
+    let x49 = ((c4 * k225) + (k222 * s4));
+    let x43 = (k217 * s4);
+    let x94 = ((c4 * k351) - x43);
+    let k356 = (0.0 - (p4_1 * x94) - x49);
+    let k352 = x94;
+    let x96 = (k352 * s3);
+    let k361 = (0.0 - k356 - (p3_0 * x96));
+    let k357 = (c3 * k352);
+    let k353 = x95;
+    let k358 = (-k353);
+    let x98 = ((c2 * k358) + (k357 * s2));
+    let k366 = ((c2 * k360) + (p2_1 * x98) - (k361 * s2));
+    let k362 = ((c3 * k355) + (k354 * s3) - (k353 * p3_0));
+    let k367 = (-k362);
+    let k372 = (0.0 - (c1 * k367) - (k366 * s1));
+    let l440 = (k411 * x110);
+    let l445 = (k372 - (k432 * l440));
+    let l435 = (k378 - (k411 * l433));
+    let l434 = (arm5 + k205 - (k405 * l433));
+    let d5 = l434;
+    if !(d5 > 0.0) {
+        return Err((5, d5));
+    }
+    let x111 = (1.0 / d5);
+    let l460 = (l435 * x111);
+    let l465 = (l445 - (l439 * l460));
+    let k209 = ((c5 * x36) - (s5 * x37));
+    let k220 = (i4_00 + k209);
+    let k212 = ((k204 * s5) - (c5 * k203));
+    let k223 = (i4_01 + k212);
+    let x44 = ((c4 * k220) - (k223 * s4));
+    let k210 = (-x38);
+    let k221 = (i4_01 + k210);
+    let k224 = (i4_11 + k205);
+    let x45 = ((c4 * k221) - (k224 * s4));
+    let k233 = (0.0 - (c4 * x45) - (s4 * x44));
+    let k230 = (0.0 - (c4 * k218) - x43);
+    let x54 = (i3_02 - (k230 * p4_0));
+    let k244 = (k233 + x54);
+    let k214 = ((c5 * x39) - (s5 * x40));
+    let k226 = (i4_02 + k214);
+    let k215 = (-x41);
+    let k227 = (i4_12 + k215);
+    let k235 = (0.0 - (c4 * k227) - (k226 * s4));
+    let x56 = (i3_12 - (k230 * p4_1));
+    let k247 = (k235 + x56);
+    let x61 = ((c3 * k244) - (k247 * s3));
+    let k338 = x61;
+    let x47 = (0.0 - (c4 * k223) - (k220 * s4));
+    let x48 = (0.0 - (c4 * k224) - (k221 * s4));
+    let k238 = (0.0 - (c4 * x48) - (s4 * x47));
+    let k208 = ((c5 * k195) + x35);
+    let k219 = (h4_2 + k208);
+    let x50 = k[39];
+    let x52 = ((2.0 * k219 * p4_1) + ((p4_1 * p4_1) * x50));
+    let k229 = (x42 - (k218 * s4));
+    let x55 = ((2.0 * k229 * p4_0) + ((p4_0 * p4_0) * x50));
+    let k250 = (i3_22 + k238 + x52 + x55);
+    let k240 = (h3_1 + k219 + (p4_1 * x50));
+    let k335 = (-k240);
+    let x51 = k[43];
+    let k239 = (h3_0 + k229 + x51);
+    let x57 = (c3 * k239);
+    let x91 = ((k335 * s3) + x57);
+    let k339 = (0.0 - k250 - (p3_0 * x91));
+    let x58 = (k239 * s3);
+    let k336 = ((c3 * k335) - x58);
+    let x93 = (k336 * s2);
+    let k344 = ((c2 * k338) + (p2_1 * x93) - (k339 * s2));
+    let x64 = ((c3 * k247) + (k244 * s3));
+    let k340 = x64;
+    let k345 = (-k340);
+    let k350 = (0.0 - (c1 * k345) - (k344 * s1));
+    let l446 = (k416 * x110);
+    let l450 = (k350 - (k432 * l446));
+    let l436 = (k383 - (k416 * l433));
+    let l466 = (l436 * x111);
+    let l470 = (l450 - (l439 * l466));
+    let l442 = (k356 - (k416 * l440));
+    let l462 = (l442 - (l436 * l460));
+    let l441 = (arm4 + k228 - (k411 * l440));
+    let l461 = (l441 - (l435 * l460));
+    let d4 = l461;
+    if !(d4 > 0.0) {
+        return Err((4, d4));
+    }
+    let x112 = (1.0 / d4);
+    let l480 = (l462 * x112);
+    let l484 = (l470 - (l465 * l480));
+    let k231 = ((c4 * x44) - (s4 * x45));
+    let k242 = (i3_00 + k231 + x52);
+    let k234 = ((c4 * k226) - (k227 * s4));
+    let x53 = ((k219 * p4_0) + (k229 * p4_1) + (p4_1 * x51) - i3_01);
+    let k245 = (k234 - x53);
+    let x59 = ((c3 * k242) - (k245 * s3));
+    let k232 = x46;
+    let k243 = (k232 - x53);
+    let k246 = (i3_11 + k228 + x55);
+    let x60 = ((c3 * k243) - (k246 * s3));
+    let k256 = ((c3 * x60) + (s3 * x59));
+    let k253 = ((c3 * k240) + x58);
+    let x67 = (i2_02 - (k253 * p3_0));
+    let k267 = (k256 + x67);
+    let k236 = ((c4 * x47) - (s4 * x48));
+    let k248 = (k236 + x54);
+    let k237 = (-x49);
+    let k249 = (k237 + x56);
+    let k258 = (0.0 - (c3 * k249) - (k248 * s3));
+    let k270 = (i2_12 + k258);
+    let x73 = ((c2 * k267) - (k270 * s2));
+    let k241 = (h3_2 + k230);
+    let k252 = (-k241);
+    let k263 = (h2_1 + k252);
+    let k325 = (-k263);
+    let k251 = (x57 - (k240 * s3));
+    let x65 = k[53];
+    let k262 = (h2_0 + k251 + (p3_0 * x65));
+    let x69 = (c2 * k262);
+    let x90 = ((k325 * s2) + x69);
+    let k328 = ((p2_1 * x90) + x73);
+    let x62 = ((c3 * k245) + (k242 * s3));
+    let x63 = ((c3 * k246) + (k243 * s3));
+    let k261 = ((c3 * x63) + (s3 * x62));
+    let x68 = ((2.0 * k251 * p3_0) + ((p3_0 * p3_0) * x65));
+    let k273 = (i2_22 + k261 + x68);
+    let k329 = (-k273);
+    let k334 = (0.0 - (c1 * k329) - (k328 * s1));
+    let l451 = (k422 * x110);
+    let l454 = (k334 - (k432 * l451));
+    let l437 = (k389 - (k422 * l433));
+    let l471 = (l437 * x111);
+    let l474 = (l454 - (l439 * l471));
+    let l443 = (k362 - (k422 * l440));
+    let l463 = (l443 - (l437 * l460));
+    let l485 = (l463 * x112);
+    let l488 = (l474 - (l465 * l485));
+    let l448 = (k340 - (k422 * l446));
+    let l468 = (l448 - (l437 * l466));
+    let l482 = (l468 - (l463 * l480));
+    let l447 = (arm3 + k250 - (k416 * l446));
+    let l467 = (l447 - (l436 * l466));
+    let l481 = (l467 - (l462 * l480));
+    let d3 = l481;
+    if !(d3 > 0.0) {
+        return Err((3, d3));
+    }
+    let x113 = (1.0 / d3);
+    let l494 = (l482 * x113);
+    let l497 = (l488 - (l484 * l494));
+    let k254 = ((c3 * x59) - (s3 * x60));
+    let k265 = (i2_00 + k254);
+    let k257 = ((k249 * s3) - (c3 * k248));
+    let x66 = (i2_01 - (k252 * p3_0));
+    let k268 = (k257 + x66);
+    let x71 = ((c2 * k265) - (k268 * s2));
+    let k255 = (-x61);
+    let k266 = (k255 + x66);
+    let k269 = (i2_11 + k250 + x68);
+    let x72 = ((c2 * k266) - (k269 * s2));
+    let k279 = ((c2 * x72) + (s2 * x71));
+    let k290 = (i1_02 + k279);
+    let k259 = ((c3 * x62) - (s3 * x63));
+    let k271 = (k259 + x67);
+    let k260 = (-x64);
+    let k272 = (i2_12 + k260);
+    let k281 = (0.0 - (c2 * k272) - (k271 * s2));
+    let x70 = (k262 * s2);
+    let k276 = ((c2 * k263) + x70);
+    let x80 = (i1_12 - (k276 * p2_1));
+    let k293 = (k281 + x80);
+    let x88 = (0.0 - (c1 * k293) - (k290 * s1));
+    let k324 = x88;
+    let x108 = ((c2 * k417) - (k418 * s2));
+    let k428 = ((c2 * k421) + (k420 * s2) - (p2_1 * x108));
+    let l455 = (k428 * x110);
+    let l457 = (k324 - (k432 * l455));
+    let x102 = ((c2 * k384) - (k385 * s2));
+    let k395 = ((c2 * k388) + (k387 * s2) - (p2_1 * x102));
+    let l438 = (k395 - (k428 * l433));
+    let l475 = (l438 * x111);
+    let l477 = (l457 - (l439 * l475));
+    let x97 = ((c2 * k357) - (k358 * s2));
+    let k368 = ((c2 * k361) + (k360 * s2) - (p2_1 * x97));
+    let l444 = (k368 - (k428 * l440));
+    let l464 = (l444 - (l438 * l460));
+    let l489 = (l464 * x112);
+    let l491 = (l477 - (l465 * l489));
+    let x92 = (c2 * k336);
+    let k346 = ((c2 * k339) + (k338 * s2) - (p2_1 * x92));
+    let l449 = (k346 - (k428 * l446));
+    let l469 = (l449 - (l438 * l466));
+    let l483 = (l469 - (l464 * l480));
+    let l498 = (l483 * x113);
+    let l500 = (l491 - (l484 * l498));
+    let x76 = ((c2 * k270) + (k267 * s2));
+    let x89 = ((c2 * k325) - x70);
+    let k330 = (x76 - (p2_1 * x89));
+    let l453 = (k330 - (k428 * l451));
+    let l473 = (l453 - (l438 * l471));
+    let l487 = (l473 - (l464 * l485));
+    let l496 = (l487 - (l483 * l494));
+    let l452 = (arm2 + k273 - (k422 * l451));
+    let l472 = (l452 - (l437 * l471));
+    let l486 = (l472 - (l463 * l485));
+    let l495 = (l486 - (l482 * l494));
+    let d2 = l495;
+    if !(d2 > 0.0) {
+        return Err((2, d2));
+    }
+    let x114 = (1.0 / d2);
+    let l503 = (l496 * x114);
+    let l505 = (l500 - (l497 * l503));
+    let k277 = ((c2 * x71) - (s2 * x72));
+    let k264 = (h2_2 + k253);
+    let k275 = (-k264);
+    let x77 = k[63];
+    let x78 = ((2.0 * k275 * p2_1) + ((p2_1 * p2_1) * x77));
+    let k288 = (i1_00 + k277 + x78);
+    let k280 = ((k272 * s2) - (c2 * k271));
+    let k274 = (x69 - (k263 * s2));
+    let x79 = (i1_01 - (k274 * p2_1));
+    let k291 = (k280 + x79);
+    let x86 = (0.0 - (c1 * k291) - (k288 * s1));
+    let k278 = (-x73);
+    let k289 = (k278 + x79);
+    let k292 = (i1_11 + k273);
+    let x87 = (0.0 - (c1 * k292) - (k289 * s1));
+    let k306 = (0.0 - (c1 * x87) - (s1 * x86));
+    let k318 = (i0_22 + k306);
+    let l458 = (k432 * x110);
+    let l459 = (arm0 + k318 - (k432 * l458));
+    let l478 = (l439 * x111);
+    let l479 = (l459 - (l439 * l478));
+    let l492 = (l465 * x112);
+    let l493 = (l479 - (l465 * l492));
+    let l501 = (l484 * x113);
+    let l502 = (l493 - (l484 * l501));
+    let l506 = (l497 * x114);
+    let l507 = (l502 - (l497 * l506));
+    let x74 = ((c2 * k268) + (k265 * s2));
+    let x75 = ((c2 * k269) + (k266 * s2));
+    let k284 = ((c2 * x75) + (s2 * x74));
+    let k296 = (i1_22 + k284 + x78);
+    let l456 = (arm1 + k296 - (k428 * l455));
+    let l476 = (l456 - (l438 * l475));
+    let l490 = (l476 - (l464 * l489));
+    let l499 = (l490 - (l483 * l498));
+    let l504 = (l499 - (l496 * l503));
+    let d1 = l504;
+    if !(d1 > 0.0) {
+        return Err((1, d1));
+    }
+    let x115 = (1.0 / d1);
+    let l508 = (l505 * x115);
+    let l509 = (l507 - (l505 * l508));
+    let d0 = l509;
+    if !(d0 > 0.0) {
+        return Err((0, d0));
+    }
+    let v1 = (-(c1 * qd0));
+    let b44 = (qd1 * v1);
+    let v0 = (-(qd0 * s1));
+    let x0 = (c2 * qd1);
+    let v5 = (x0 - (s2 * v0));
+    let b61 = ((b44 * c2) + (qd2 * v5));
+    let b45 = (-(qd1 * v0));
+    let b63 = (-b45);
+    let x1 = (c2 * v0);
+    let x2 = (qd1 * s2);
+    let v4 = (x1 + x2);
+    let v6 = (qd2 - v1);
+    let v10 = ((c3 * v4) + (s3 * v6));
+    let b80 = ((b63 * c3) - (b61 * s3) - (qd3 * v10));
+    let v12 = (qd3 - v5);
+    let v2 = ((p2_1 * s2 * v0) - (p2_1 * x0));
+    let x3 = (p3_0 * v5);
+    let v7 = ((c3 * v2) - (s3 * x3));
+    let x4 = (v7 - (p4_1 * v12));
+    let v11 = ((c3 * v6) - (s3 * v4));
+    let v3 = ((p2_1 * x1) + (p2_1 * x2));
+    let v9 = (0.0 - (p3_0 * v6) - v3);
+    let x5 = ((p4_1 * v10) + v9 - (p4_0 * v11));
+    let v13 = ((c4 * x4) - (s4 * x5));
+    let b31 = k[71];
+    let b42 = (-(b31 * s1));
+    let b59 = ((b44 * c2 * p2_1) - (b42 * s2) - (qd2 * v2));
+    let b78 = (0.0 - b59 - (b63 * p3_0));
+    let b79 = ((b61 * c3) + (b63 * s3) + (qd3 * v11));
+    let x10 = (b78 + (b79 * p4_1) - (b80 * p4_0));
+    let x7 = (b44 * s2);
+    let b58 = ((b42 * c2) + (p2_1 * x7) + (qd2 * v3));
+    let v8 = (0.0 - (c3 * x3) - (s3 * v2));
+    let b43 = (-(b31 * c1));
+    let b60 = (-b43);
+    let b62 = (0.0 - (qd2 * v4) - x7);
+    let x8 = (b60 - (b62 * p3_0));
+    let b76 = ((b58 * c3) + (qd3 * v8) + (s3 * x8));
+    let b81 = (-b62);
+    let x9 = (b76 - (b81 * p4_1));
+    let b95 = (0.0 - (c4 * x10) - (qd4 * v13) - (s4 * x9));
+    let b77 = ((c3 * x8) - (b58 * s3) - (qd3 * v7));
+    let b96 = (b77 + (b81 * p4_0));
+    let v17 = (0.0 - (c4 * v12) - (s4 * v10));
+    let b97 = ((b79 * c4) + (qd4 * v17) - (b81 * s4));
+    let v16 = ((c4 * v10) - (s4 * v12));
+    let b98 = (0.0 - (b79 * s4) - (b81 * c4) - (qd4 * v16));
+    let v14 = (0.0 - (c4 * x5) - (s4 * x4));
+    let v18 = (qd4 + v11);
+    let f100 = ((h4_0 * v18) + (m4 * v14) - (h4_2 * v16));
+    let v15 = ((p4_0 * v12) + v8);
+    let f101 = ((h4_1 * v16) + (m4 * v15) - (h4_0 * v17));
+    let f103 = ((h4_2 * v13) + (i4_01 * v16) + (i4_11 * v17) + (i4_12 * v18) - (h4_0 * v15));
+    let f104 = ((h4_0 * v14) + (i4_02 * v16) + (i4_12 * v17) + (i4_22 * v18) - (h4_1 * v13));
+    let w108 = ((b80 * i4_02)
+        + (b96 * h4_1)
+        + (b97 * i4_00)
+        + (b98 * i4_01)
+        + (f101 * v14)
+        + (f104 * v17)
+        - (b95 * h4_2)
+        - (f100 * v15)
+        - (f103 * v18));
+    let b94 = ((c4 * x9) + (qd4 * v14) - (s4 * x10));
+    let v19 = ((c5 * v13) + (s5 * v15));
+    let b112 = ((b96 * c5) - (b94 * s5) - (qd5 * v19));
+    let b113 = (-b95);
+    let v23 = ((c5 * v18) - (s5 * v16));
+    let b114 = ((b80 * s5) + (b97 * c5) + (qd5 * v23));
+    let v22 = ((c5 * v16) + (s5 * v18));
+    let b115 = ((b80 * c5) - (b97 * s5) - (qd5 * v22));
+    let b116 = (-b98);
+    let v20 = ((c5 * v15) - (s5 * v13));
+    let v24 = (qd5 - v17);
+    let f118 = ((h5_0 * v24) + (m5 * v20) - (h5_2 * v22));
+    let v21 = (-v14);
+    let f119 = ((h5_1 * v22) + (m5 * v21) - (h5_0 * v23));
+    let f121 = ((h5_2 * v19) + (i5_01 * v22) + (i5_11 * v23) + (i5_12 * v24) - (h5_0 * v21));
+    let f122 = ((h5_0 * v20) + (i5_02 * v22) + (i5_12 * v23) + (i5_22 * v24) - (h5_1 * v19));
+    let w126 = ((b113 * h5_1)
+        + (b114 * i5_00)
+        + (b115 * i5_01)
+        + (b116 * i5_02)
+        + (f119 * v20)
+        + (f122 * v23)
+        - (b112 * h5_2)
+        - (f118 * v21)
+        - (f121 * v24));
+    let b111 = ((b94 * c5) + (b96 * s5) + (qd5 * v20));
+    let x6 = (v21 - (p6_0 * v23));
+    let v25 = ((c6 * v19) + (s6 * x6));
+    let x11 = (b113 - (b115 * p6_0));
+    let b130 = ((c6 * x11) - (b111 * s6) - (qd6 * v25));
+    let b131 = (0.0 - b112 - (b116 * p6_0));
+    let v29 = ((c6 * v24) - (s6 * v22));
+    let b132 = ((b114 * c6) + (b116 * s6) + (qd6 * v29));
+    let v28 = ((c6 * v22) + (s6 * v24));
+    let b133 = ((b116 * c6) - (b114 * s6) - (qd6 * v28));
+    let b134 = (-b115);
+    let v26 = ((c6 * x6) - (s6 * v19));
+    let v30 = (qd6 - v23);
+    let f136 = ((h6_0 * v30) + (m6 * v26) - (h6_2 * v28));
+    let v27 = (0.0 - (p6_0 * v24) - v20);
+    let f137 = ((h6_1 * v28) + (m6 * v27) - (h6_0 * v29));
+    let f139 = ((h6_2 * v25) + (i6_01 * v28) + (i6_11 * v29) + (i6_12 * v30) - (h6_0 * v27));
+    let f140 = ((h6_0 * v26) + (i6_02 * v28) + (i6_12 * v29) + (i6_22 * v30) - (h6_1 * v25));
+    let w144 = ((b131 * h6_1)
+        + (b132 * i6_00)
+        + (b133 * i6_01)
+        + (b134 * i6_02)
+        + (f137 * v26)
+        + (f140 * v29)
+        - (b130 * h6_2)
+        - (f136 * v27)
+        - (f139 * v30));
+    let b129 = ((b111 * c6) + (qd6 * v26) + (s6 * x11));
+    let f135 = ((h6_2 * v29) + (m6 * v25) - (h6_1 * v30));
+    let f138 = ((h6_1 * v27) + (i6_00 * v28) + (i6_01 * v29) + (i6_02 * v30) - (h6_2 * v26));
+    let w145 = ((b129 * h6_2)
+        + (b132 * i6_01)
+        + (b133 * i6_11)
+        + (b134 * i6_12)
+        + (f135 * v27)
+        + (f138 * v30)
+        - (b131 * h6_0)
+        - (f137 * v25)
+        - (f140 * v28));
+    let w150 = ((c6 * w144) + w126 - (s6 * w145));
+    let f117 = ((h5_2 * v23) + (m5 * v19) - (h5_1 * v24));
+    let f120 = ((h5_1 * v21) + (i5_00 * v22) + (i5_01 * v23) + (i5_02 * v24) - (h5_2 * v20));
+    let w127 = ((b111 * h5_2)
+        + (b114 * i5_01)
+        + (b115 * i5_11)
+        + (b116 * i5_12)
+        + (f117 * v21)
+        + (f120 * v24)
+        - (b113 * h5_0)
+        - (f119 * v19)
+        - (f122 * v22));
+    let w146 = ((b130 * h6_0)
+        + (b132 * i6_02)
+        + (b133 * i6_12)
+        + (b134 * i6_22)
+        + (f136 * v25)
+        + (f139 * v28)
+        - (b129 * h6_1)
+        - (f135 * v26)
+        - (f138 * v29));
+    let w141 = ((b129 * m6) + (b133 * h6_2) + (f137 * v29) - (b134 * h6_1) - (f136 * v30));
+    let w142 = ((b130 * m6) + (b134 * h6_0) + (f135 * v30) - (b132 * h6_2) - (f137 * v28));
+    let x12 = ((c6 * w142) + (s6 * w141));
+    let w151 = (w127 - (p6_0 * x12) - w146);
+    let w156 = ((c5 * w150) + w108 - (s5 * w151));
+    let f102 = ((h4_1 * v15) + (i4_00 * v16) + (i4_01 * v17) + (i4_02 * v18) - (h4_2 * v14));
+    let f99 = ((h4_2 * v17) + (m4 * v13) - (h4_1 * v18));
+    let w109 =
+        ((b80 * i4_12) + (b94 * h4_2) + (b97 * i4_01) + (b98 * i4_11) + (f102 * v18) + (f99 * v15)
+            - (b96 * h4_0)
+            - (f101 * v13)
+            - (f104 * v16));
+    let w128 = ((b112 * h5_0)
+        + (b114 * i5_02)
+        + (b115 * i5_12)
+        + (b116 * i5_22)
+        + (f118 * v19)
+        + (f121 * v22)
+        - (b111 * h5_1)
+        - (f117 * v20)
+        - (f120 * v23));
+    let w143 = ((b131 * m6) + (b132 * h6_1) + (f136 * v28) - (b133 * h6_0) - (f135 * v29));
+    let w152 = ((c6 * w145) + (s6 * w144) + w128 - (p6_0 * w143));
+    let w157 = (w109 - w152);
+    let f83 = ((h3_0 * v12) + (m3 * v8) - (h3_2 * v10));
+    let f84 = ((h3_1 * v10) + (m3 * v9) - (h3_0 * v11));
+    let f86 = ((h3_2 * v7) + (i3_01 * v10) + (i3_11 * v11) + (i3_12 * v12) - (h3_0 * v9));
+    let f87 = ((h3_0 * v8) + (i3_02 * v10) + (i3_12 * v11) + (i3_22 * v12) - (h3_1 * v7));
+    let w91 =
+        ((b78 * h3_1) + (b79 * i3_00) + (b80 * i3_01) + (b81 * i3_02) + (f84 * v8) + (f87 * v11)
+            - (b77 * h3_2)
+            - (f83 * v9)
+            - (f86 * v12));
+    let w105 = ((b94 * m4) + (b98 * h4_2) + (f101 * v17) - (b80 * h4_1) - (f100 * v18));
+    let w123 = ((b111 * m5) + (b115 * h5_2) + (f119 * v23) - (b116 * h5_1) - (f118 * v24));
+    let w147 = ((c6 * w141) + w123 - (s6 * w142));
+    let w124 = ((b112 * m5) + (b116 * h5_0) + (f117 * v24) - (b114 * h5_2) - (f119 * v22));
+    let w148 = (w124 - w143);
+    let w153 = ((c5 * w147) + w105 - (s5 * w148));
+    let w106 = ((b80 * h4_0) + (b95 * m4) + (f99 * v18) - (b97 * h4_2) - (f101 * v16));
+    let w125 = ((b113 * m5) + (b114 * h5_1) + (f118 * v22) - (b115 * h5_0) - (f117 * v23));
+    let w149 = (w125 + x12);
+    let w154 = (w106 - w149);
+    let x14 = ((c4 * w154) + (s4 * w153));
+    let x15 = (-x14);
+    let w162 = ((c4 * w156) + (p4_1 * x15) + w91 - (s4 * w157));
+    let w110 = ((b80 * i4_22)
+        + (b95 * h4_0)
+        + (b97 * i4_02)
+        + (b98 * i4_12)
+        + (f100 * v13)
+        + (f103 * v16)
+        - (b94 * h4_1)
+        - (f102 * v17)
+        - (f99 * v14));
+    let w158 = ((c5 * w151) + (s5 * w150) + w110);
+    let f82 = ((h3_2 * v11) + (m3 * v7) - (h3_1 * v12));
+    let f85 = ((h3_1 * v9) + (i3_00 * v10) + (i3_01 * v11) + (i3_02 * v12) - (h3_2 * v8));
+    let w92 =
+        ((b76 * h3_2) + (b79 * i3_01) + (b80 * i3_11) + (b81 * i3_12) + (f82 * v9) + (f85 * v12)
+            - (b78 * h3_0)
+            - (f84 * v7)
+            - (f87 * v10));
+    let w163 = (w158 + w92 - (p4_0 * x15));
+    let f66 = ((h2_1 * v4) - (h2_0 * v5));
+    let f68 = ((h2_2 * v2) + (i2_01 * v4) + (i2_11 * v5) + (i2_12 * v6));
+    let f69 = ((h2_0 * v3) + (i2_02 * v4) + (i2_12 * v5) + (i2_22 * v6) - (h2_1 * v2));
+    let w73 =
+        ((b60 * h2_1) + (b61 * i2_00) + (b62 * i2_01) + (b63 * i2_02) + (f66 * v3) + (f69 * v5)
+            - (b59 * h2_2)
+            - (f68 * v6));
+    let w168 = ((c3 * w162) + w73 - (s3 * w163));
+    let w107 = ((b96 * m4) + (b97 * h4_1) + (f100 * v16) - (b98 * h4_0) - (f99 * v17));
+    let w155 = ((c5 * w148) + (s5 * w147) + w107);
+    let w93 =
+        ((b77 * h3_0) + (b79 * i3_02) + (b80 * i3_12) + (b81 * i3_22) + (f83 * v7) + (f86 * v10)
+            - (b76 * h3_1)
+            - (f82 * v8)
+            - (f85 * v11));
+    let x13 = ((c4 * w153) - (s4 * w154));
+    let w164 = ((p4_0 * w155) + w93 - (c4 * w157) - (p4_1 * x13) - (s4 * w156));
+    let f67 = ((i2_00 * v4) + (i2_01 * v5) + (i2_02 * v6) - (h2_2 * v3));
+    let w74 = ((b58 * h2_2) + (b61 * i2_01) + (b62 * i2_11) + (b63 * i2_12) + (f67 * v6)
+        - (b60 * h2_0)
+        - (f66 * v2)
+        - (f69 * v4));
+    let w88 = ((b76 * m3) + (b80 * h3_2) + (f84 * v11) - (b81 * h3_1) - (f83 * v12));
+    let w159 = (w88 + x13);
+    let w89 = ((b77 * m3) + (b81 * h3_0) + (f82 * v12) - (b79 * h3_2) - (f84 * v10));
+    let w160 = (w155 + w89);
+    let x16 = ((c3 * w160) + (s3 * w159));
+    let w169 = (w74 - (p3_0 * x16) - w164);
+    let f50 = ((i1_01 * v0) + (i1_11 * v1) + (i1_12 * qd1));
+    let f51 = ((i1_02 * v0) + (i1_12 * v1) + (i1_22 * qd1));
+    let w55 = ((b44 * i1_00) + (b45 * i1_01) + (f51 * v1) - (b43 * h1_2) - (f50 * qd1));
+    let f65 = ((h2_0 * v6) + (m2 * v3) - (h2_2 * v4));
+    let w70 = ((b58 * m2) + (b62 * h2_2) + (f66 * v5) - (b63 * h2_1) - (f65 * v6));
+    let w165 = ((c3 * w159) + w70 - (s3 * w160));
+    let w90 = ((b78 * m3) + (b79 * h3_1) + (f83 * v10) - (b80 * h3_0) - (f82 * v11));
+    let w161 = (w90 - x14);
+    let f64 = ((h2_2 * v5) + (m2 * v2) - (h2_1 * v6));
+    let w71 = ((b59 * m2) + (b63 * h2_0) + (f64 * v6) - (b61 * h2_2) - (f66 * v4));
+    let w166 = (w71 - w161);
+    let x18 = ((c2 * w166) + (s2 * w165));
+    let w174 = ((c2 * w168) + (p2_1 * x18) + w55 - (s2 * w169));
+    let w75 =
+        ((b59 * h2_0) + (b61 * i2_02) + (b62 * i2_12) + (b63 * i2_22) + (f65 * v2) + (f68 * v4)
+            - (b58 * h2_1)
+            - (f64 * v3)
+            - (f67 * v5));
+    let w170 = ((c3 * w163) + (s3 * w162) + w75 - (p3_0 * w161));
+    let f49 = ((i1_00 * v0) + (i1_01 * v1) + (i1_02 * qd1));
+    let w56 = ((b42 * h1_2) + (b44 * i1_01) + (b45 * i1_11) + (f49 * qd1) - (f51 * v0));
+    let w175 = (w56 - w170);
+    let w182 = (0.0 - (c1 * w175) - (s1 * w174));
+    let y510 = (tau6 - w146);
+    let y511 = (tau5 - (l433 * y510) - w152);
+    let y512 = (tau4 - (l440 * y510) - (l460 * y511) - w158);
+    let y513 = (tau3 - (l446 * y510) - (l466 * y511) - (l480 * y512) - w164);
+    let y514 = (tau2 - (l451 * y510) - (l471 * y511) - (l485 * y512) - (l494 * y513) - w170);
+    let w57 =
+        ((b43 * h1_0) + (b44 * i1_02) + (b45 * i1_12) + (f50 * v0) - (b42 * h1_1) - (f49 * v1));
+    let x17 = ((c2 * w165) - (s2 * w166));
+    let w176 = ((c2 * w169) + (s2 * w168) + w57 - (p2_1 * x17));
+    let y515 = (tau1
+        - (l455 * y510)
+        - (l475 * y511)
+        - (l489 * y512)
+        - (l498 * y513)
+        - (l503 * y514)
+        - w176);
+    let y516 = (tau0
+        - (l458 * y510)
+        - (l478 * y511)
+        - (l492 * y512)
+        - (l501 * y513)
+        - (l506 * y514)
+        - (l508 * y515)
+        - w182);
+    let y517 = (y516 / d0);
+    let y518 = (x115 * y515);
+    let y524 = (y518 - (l508 * y517));
+    let y519 = (x114 * y514);
+    let y525 = (y519 - (l503 * y524) - (l506 * y517));
+    let y520 = (x113 * y513);
+    let y526 = (y520 - (l494 * y525) - (l498 * y524) - (l501 * y517));
+    let y521 = (x112 * y512);
+    let y527 = (y521 - (l480 * y526) - (l485 * y525) - (l489 * y524) - (l492 * y517));
+    let y522 = (x111 * y511);
+    let y528 =
+        (y522 - (l460 * y527) - (l466 * y526) - (l471 * y525) - (l475 * y524) - (l478 * y517));
+    let y523 = (x110 * y510);
+    let y529 = (y523
+        - (l433 * y528)
+        - (l440 * y527)
+        - (l446 * y526)
+        - (l451 * y525)
+        - (l455 * y524)
+        - (l458 * y517));
+    qdd[0] = y517;
+    qdd[1] = y524;
+    qdd[2] = y525;
+    qdd[3] = y526;
+    qdd[4] = y527;
+    qdd[5] = y528;
+    qdd[6] = y529;
+    Ok(())
+}
+
+/// Inverse dynamics: `tau = M qdd + C qd + g` (armature included). Slice lengths are the caller's to check.
 pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
-    let gravity = model.gravity();
-    let (s1, c1) = sin_cos(q[1]);
-    let (s2, c2) = sin_cos(q[2]);
-    let (s3, c3) = sin_cos(q[3]);
-    let (s4, c4) = sin_cos(q[4]);
-    let (s5, c5) = sin_cos(q[5]);
-    let (s6, c6) = sin_cos(q[6]);
-    let arm0 = model.armature[0];
-    let arm1 = model.armature[1];
-    let arm2 = model.armature[2];
-    let arm3 = model.armature[3];
-    let arm4 = model.armature[4];
-    let arm5 = model.armature[5];
-    let arm6 = model.armature[6];
-    let g2 = gravity[2];
-    let h1_0 = model.inertias[1].h[0];
-    let h1_1 = model.inertias[1].h[1];
-    let h1_2 = model.inertias[1].h[2];
-    let h2_0 = model.inertias[2].h[0];
-    let h2_1 = model.inertias[2].h[1];
-    let h2_2 = model.inertias[2].h[2];
-    let h3_0 = model.inertias[3].h[0];
-    let h3_1 = model.inertias[3].h[1];
-    let h3_2 = model.inertias[3].h[2];
-    let h4_0 = model.inertias[4].h[0];
-    let h4_1 = model.inertias[4].h[1];
-    let h4_2 = model.inertias[4].h[2];
-    let h5_0 = model.inertias[5].h[0];
-    let h5_1 = model.inertias[5].h[1];
-    let h5_2 = model.inertias[5].h[2];
-    let h6_0 = model.inertias[6].h[0];
-    let h6_1 = model.inertias[6].h[1];
-    let h6_2 = model.inertias[6].h[2];
-    let i0_22 = model.inertias[0].i_o[(2, 2)];
-    let i1_00 = model.inertias[1].i_o[(0, 0)];
-    let i1_01 = model.inertias[1].i_o[(0, 1)];
-    let i1_02 = model.inertias[1].i_o[(0, 2)];
-    let i1_11 = model.inertias[1].i_o[(1, 1)];
-    let i1_12 = model.inertias[1].i_o[(1, 2)];
-    let i1_22 = model.inertias[1].i_o[(2, 2)];
-    let i2_00 = model.inertias[2].i_o[(0, 0)];
-    let i2_01 = model.inertias[2].i_o[(0, 1)];
-    let i2_02 = model.inertias[2].i_o[(0, 2)];
-    let i2_11 = model.inertias[2].i_o[(1, 1)];
-    let i2_12 = model.inertias[2].i_o[(1, 2)];
-    let i2_22 = model.inertias[2].i_o[(2, 2)];
-    let i3_00 = model.inertias[3].i_o[(0, 0)];
-    let i3_01 = model.inertias[3].i_o[(0, 1)];
-    let i3_02 = model.inertias[3].i_o[(0, 2)];
-    let i3_11 = model.inertias[3].i_o[(1, 1)];
-    let i3_12 = model.inertias[3].i_o[(1, 2)];
-    let i3_22 = model.inertias[3].i_o[(2, 2)];
-    let i4_00 = model.inertias[4].i_o[(0, 0)];
-    let i4_01 = model.inertias[4].i_o[(0, 1)];
-    let i4_02 = model.inertias[4].i_o[(0, 2)];
-    let i4_11 = model.inertias[4].i_o[(1, 1)];
-    let i4_12 = model.inertias[4].i_o[(1, 2)];
-    let i4_22 = model.inertias[4].i_o[(2, 2)];
-    let i5_00 = model.inertias[5].i_o[(0, 0)];
-    let i5_01 = model.inertias[5].i_o[(0, 1)];
-    let i5_02 = model.inertias[5].i_o[(0, 2)];
-    let i5_11 = model.inertias[5].i_o[(1, 1)];
-    let i5_12 = model.inertias[5].i_o[(1, 2)];
-    let i5_22 = model.inertias[5].i_o[(2, 2)];
-    let i6_00 = model.inertias[6].i_o[(0, 0)];
-    let i6_01 = model.inertias[6].i_o[(0, 1)];
-    let i6_02 = model.inertias[6].i_o[(0, 2)];
-    let i6_11 = model.inertias[6].i_o[(1, 1)];
-    let i6_12 = model.inertias[6].i_o[(1, 2)];
-    let i6_22 = model.inertias[6].i_o[(2, 2)];
-    let m2 = model.inertias[2].mass;
-    let m3 = model.inertias[3].mass;
-    let m4 = model.inertias[4].mass;
-    let m5 = model.inertias[5].mass;
-    let m6 = model.inertias[6].mass;
-    let p2_1 = model.placements[2].trans[1];
-    let p3_0 = model.placements[3].trans[0];
-    let p4_0 = model.placements[4].trans[0];
-    let p4_1 = model.placements[4].trans[1];
-    let p6_0 = model.placements[6].trans[0];
+    let k = &model.kernel_constants[188..261];
+    let ([s1, s2, s3, s4, s5, s6], [c1, c2, c3, c4, c5, c6]) =
+        sin_cos_n([q[1], q[2], q[3], q[4], q[5], q[6]]);
+    let arm0 = k[66];
+    let arm1 = k[67];
+    let arm2 = k[68];
+    let arm3 = k[69];
+    let arm4 = k[70];
+    let arm5 = k[71];
+    let arm6 = k[72];
+    let h1_0 = k[64];
+    let h1_1 = k[65];
+    let h1_2 = k[60];
+    let h2_0 = k[46];
+    let h2_1 = k[47];
+    let h2_2 = k[48];
+    let h3_0 = k[36];
+    let h3_1 = k[39];
+    let h3_2 = k[37];
+    let h4_0 = k[5];
+    let h4_1 = k[8];
+    let h4_2 = k[6];
+    let h5_0 = k[15];
+    let h5_1 = k[18];
+    let h5_2 = k[16];
+    let h6_0 = k[26];
+    let h6_1 = k[29];
+    let h6_2 = k[27];
+    let i0_22 = k[63];
+    let i1_00 = k[61];
+    let i1_01 = k[55];
+    let i1_02 = k[58];
+    let i1_11 = k[56];
+    let i1_12 = k[57];
+    let i1_22 = k[59];
+    let i2_00 = k[54];
+    let i2_01 = k[49];
+    let i2_02 = k[52];
+    let i2_11 = k[50];
+    let i2_12 = k[51];
+    let i2_22 = k[53];
+    let i3_00 = k[45];
+    let i3_01 = k[40];
+    let i3_02 = k[43];
+    let i3_11 = k[41];
+    let i3_12 = k[42];
+    let i3_22 = k[44];
+    let i4_00 = k[14];
+    let i4_01 = k[9];
+    let i4_02 = k[12];
+    let i4_11 = k[10];
+    let i4_12 = k[11];
+    let i4_22 = k[13];
+    let i5_00 = k[24];
+    let i5_01 = k[19];
+    let i5_02 = k[22];
+    let i5_11 = k[20];
+    let i5_12 = k[21];
+    let i5_22 = k[23];
+    let i6_00 = k[35];
+    let i6_01 = k[30];
+    let i6_02 = k[33];
+    let i6_11 = k[31];
+    let i6_12 = k[32];
+    let i6_22 = k[34];
+    let m2 = k[62];
+    let m3 = k[38];
+    let m4 = k[7];
+    let m5 = k[17];
+    let m6 = k[28];
+    let p2_1 = k[0];
+    let p3_0 = k[1];
+    let p4_0 = k[3];
+    let p4_1 = k[2];
+    let p6_0 = k[25];
     let qd0 = qd[0];
     let qd1 = qd[1];
     let qd2 = qd[2];
@@ -1196,7 +1989,7 @@ pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]
     let y5 = ((p4_1 * v10) + v9 - (p4_0 * v11));
     let v13 = ((c4 * y4) - (s4 * y5));
     let y7 = (b45 * s2);
-    let b31 = (-g2);
+    let b31 = k[4];
     let b43 = (-(b31 * s1));
     let y8 = (b43 - (p2_1 * qdd1));
     let b59 = ((c2 * y8) + (p2_1 * y7) + (qd2 * v3));
@@ -1456,22 +2249,17 @@ pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]
     tau[6] = ((arm6 * qdd6) + w148);
 }
 
-/// Forward kinematics: every body's pose in its parent (`ws.li`) and in the world (`ws.o`).
-/// The caller has checked the lengths.
+/// Forward kinematics: every body's pose in its parent (`ws.li`) and in the world (`ws.o`). The caller has checked the lengths.
 pub(crate) fn forward_kinematics(model: &Model, q: &[f64], ws: &mut KinematicsWs) {
-    let (s0, c0) = sin_cos(q[0]);
-    let (s1, c1) = sin_cos(q[1]);
-    let (s2, c2) = sin_cos(q[2]);
-    let (s3, c3) = sin_cos(q[3]);
-    let (s4, c4) = sin_cos(q[4]);
-    let (s5, c5) = sin_cos(q[5]);
-    let (s6, c6) = sin_cos(q[6]);
-    let p0_2 = model.placements[0].trans[2];
-    let p2_1 = model.placements[2].trans[1];
-    let p3_0 = model.placements[3].trans[0];
-    let p4_0 = model.placements[4].trans[0];
-    let p4_1 = model.placements[4].trans[1];
-    let p6_0 = model.placements[6].trans[0];
+    let k = &model.kernel_constants[261..267];
+    let ([s0, s1, s2, s3, s4, s5, s6], [c0, c1, c2, c3, c4, c5, c6]) =
+        sin_cos_n([q[0], q[1], q[2], q[3], q[4], q[5], q[6]]);
+    let p0_2 = k[1];
+    let p2_1 = k[0];
+    let p3_0 = k[2];
+    let p4_0 = k[3];
+    let p4_1 = k[4];
+    let p6_0 = k[5];
     let z0 = (-s0);
     let z1 = (-s1);
     let z2 = (-c1);
@@ -1705,4 +2493,625 @@ pub(crate) fn forward_kinematics(model: &Model, q: &[f64], ws: &mut KinematicsWs
     ws.o[6].trans[0] = o58;
     ws.o[6].trans[1] = o59;
     ws.o[6].trans[2] = o60;
+}
+
+/// World position of a point of the last body, `point` in that body's frame.
+pub(crate) fn last_body_point(model: &Model, q: &[f64], point: &[f64; 3]) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    let k = &model.kernel_constants[267..273];
+    let ([s0, s1, s2, s3, s4, s5, s6], [c0, c1, c2, c3, c4, c5, c6]) =
+        sin_cos_n([q[0], q[1], q[2], q[3], q[4], q[5], q[6]]);
+    let p0_2 = k[5];
+    let p2_1 = k[4];
+    let p3_0 = k[3];
+    let p4_0 = k[1];
+    let p4_1 = k[2];
+    let p6_0 = k[0];
+    let point0 = point[0];
+    let point1 = point[1];
+    let point2 = point[2];
+    let o0 = ((c6 * point0) + p6_0 - (point1 * s6));
+    let o1 = (-point2);
+    let o3 = ((c5 * o0) - (o1 * s5));
+    let o2 = ((c6 * point1) + (point0 * s6));
+    let o4 = (-o2);
+    let o8 = (0.0 - (c4 * o4) - (o3 * s4));
+    let o10 = (-o8);
+    let o6 = ((c4 * o3) + p4_0 - (o4 * s4));
+    let o5 = ((c5 * o1) + (o0 * s5));
+    let o7 = (o5 + p4_1);
+    let o9 = ((c3 * o6) + p3_0 - (o7 * s3));
+    let o14 = ((c2 * o10) + (o9 * s2));
+    let o12 = ((c2 * o9) - (o10 * s2));
+    let o11 = ((c3 * o7) + (o6 * s3));
+    let o13 = (p2_1 - o11);
+    let o15 = ((c1 * o12) - (o13 * s1));
+    let o17 = ((c0 * o15) - (o14 * s0));
+    let o18 = ((c0 * o14) + (o15 * s0));
+    let o16 = (0.0 - (c1 * o13) - (o12 * s1));
+    let o19 = (o16 + p0_2);
+    out[0] = o17;
+    out[1] = o18;
+    out[2] = o19;
+    out
+}
+
+/// Length of the model's kernel constants ([`constants`]).
+pub(crate) const CONSTANTS: usize = 273;
+
+/// The kernels' terms that depend on the model's parameters only (inertias, armature,
+/// placements, gravity), into `k` (length [`CONSTANTS`]).
+pub(crate) fn constants(model: &Model, k: &mut [f64]) {
+    {
+        let gravity = model.gravity();
+        let arm0 = model.armature[0];
+        let arm1 = model.armature[1];
+        let arm2 = model.armature[2];
+        let arm3 = model.armature[3];
+        let arm4 = model.armature[4];
+        let arm5 = model.armature[5];
+        let arm6 = model.armature[6];
+        let g2 = gravity[2];
+        let h1_0 = model.inertias[1].h[0];
+        let h1_1 = model.inertias[1].h[1];
+        let h1_2 = model.inertias[1].h[2];
+        let h2_0 = model.inertias[2].h[0];
+        let h2_1 = model.inertias[2].h[1];
+        let h2_2 = model.inertias[2].h[2];
+        let h3_0 = model.inertias[3].h[0];
+        let h3_1 = model.inertias[3].h[1];
+        let h3_2 = model.inertias[3].h[2];
+        let h4_0 = model.inertias[4].h[0];
+        let h4_1 = model.inertias[4].h[1];
+        let h4_2 = model.inertias[4].h[2];
+        let h5_0 = model.inertias[5].h[0];
+        let h5_1 = model.inertias[5].h[1];
+        let h5_2 = model.inertias[5].h[2];
+        let h6_0 = model.inertias[6].h[0];
+        let h6_1 = model.inertias[6].h[1];
+        let h6_2 = model.inertias[6].h[2];
+        let i0_22 = model.inertias[0].i_o[(2, 2)];
+        let i1_00 = model.inertias[1].i_o[(0, 0)];
+        let i1_01 = model.inertias[1].i_o[(0, 1)];
+        let i1_02 = model.inertias[1].i_o[(0, 2)];
+        let i1_11 = model.inertias[1].i_o[(1, 1)];
+        let i1_12 = model.inertias[1].i_o[(1, 2)];
+        let i1_22 = model.inertias[1].i_o[(2, 2)];
+        let i2_00 = model.inertias[2].i_o[(0, 0)];
+        let i2_01 = model.inertias[2].i_o[(0, 1)];
+        let i2_02 = model.inertias[2].i_o[(0, 2)];
+        let i2_11 = model.inertias[2].i_o[(1, 1)];
+        let i2_12 = model.inertias[2].i_o[(1, 2)];
+        let i2_22 = model.inertias[2].i_o[(2, 2)];
+        let i3_00 = model.inertias[3].i_o[(0, 0)];
+        let i3_01 = model.inertias[3].i_o[(0, 1)];
+        let i3_02 = model.inertias[3].i_o[(0, 2)];
+        let i3_11 = model.inertias[3].i_o[(1, 1)];
+        let i3_12 = model.inertias[3].i_o[(1, 2)];
+        let i3_22 = model.inertias[3].i_o[(2, 2)];
+        let i4_00 = model.inertias[4].i_o[(0, 0)];
+        let i4_01 = model.inertias[4].i_o[(0, 1)];
+        let i4_02 = model.inertias[4].i_o[(0, 2)];
+        let i4_11 = model.inertias[4].i_o[(1, 1)];
+        let i4_12 = model.inertias[4].i_o[(1, 2)];
+        let i4_22 = model.inertias[4].i_o[(2, 2)];
+        let i5_00 = model.inertias[5].i_o[(0, 0)];
+        let i5_01 = model.inertias[5].i_o[(0, 1)];
+        let i5_02 = model.inertias[5].i_o[(0, 2)];
+        let i5_11 = model.inertias[5].i_o[(1, 1)];
+        let i5_12 = model.inertias[5].i_o[(1, 2)];
+        let i5_22 = model.inertias[5].i_o[(2, 2)];
+        let i6_00 = model.inertias[6].i_o[(0, 0)];
+        let i6_01 = model.inertias[6].i_o[(0, 1)];
+        let i6_02 = model.inertias[6].i_o[(0, 2)];
+        let i6_11 = model.inertias[6].i_o[(1, 1)];
+        let i6_12 = model.inertias[6].i_o[(1, 2)];
+        let i6_22 = model.inertias[6].i_o[(2, 2)];
+        let m2 = model.inertias[2].mass;
+        let m3 = model.inertias[3].mass;
+        let m4 = model.inertias[4].mass;
+        let m5 = model.inertias[5].mass;
+        let m6 = model.inertias[6].mass;
+        let p2_1 = model.placements[2].trans[1];
+        let p3_0 = model.placements[3].trans[0];
+        let p4_0 = model.placements[4].trans[0];
+        let p4_1 = model.placements[4].trans[1];
+        let p6_0 = model.placements[6].trans[0];
+        let d6 = (arm6 + i6_22);
+        let x7 = (1.0 / d6);
+        let a134 = (m6 - ((h6_1 * h6_1) * x7));
+        let x8 = (h6_1 * x7);
+        let x9 = (h6_0 * x8);
+        let a136 = x9;
+        let a135 = x9;
+        let a137 = (m6 - ((h6_0 * h6_0) * x7));
+        let a138 = (i6_02 * x8);
+        let x10 = (h6_0 * x7);
+        let a141 = (0.0 - h6_2 - (i6_02 * x10));
+        let a139 = (h6_2 + (i6_12 * x8));
+        let a142 = (-(i6_12 * x10));
+        let a144 = (-h6_0);
+        let a145 = (i6_00 - ((i6_02 * i6_02) * x7));
+        let x11 = (i6_02 * x7);
+        let x12 = (i6_01 - (i6_12 * x11));
+        let a148 = x12;
+        let a146 = x12;
+        let a149 = (i6_11 - ((i6_12 * i6_12) * x7));
+        let x30 = (2.0 * p6_0);
+        let x31 = (p6_0 * p6_0);
+        let i175 = (m5 + m6);
+        let a140 = ((h6_1 * i6_22 * x7) - h6_1);
+        let a143 = (h6_0 - (i6_22 * x10));
+        let x13 = (i6_02 - (i6_22 * x11));
+        let a151 = x13;
+        let x14 = (i6_12 * x7);
+        let x15 = (i6_12 - (i6_22 * x14));
+        let a152 = x15;
+        let a147 = x13;
+        let a150 = x15;
+        let a153 = (i6_22 - ((i6_22 * i6_22) * x7));
+        let x93 = (2.0 * p4_1);
+        let x97 = (2.0 * p4_0);
+        let x94 = (p4_1 * p4_1);
+        let x98 = (p4_0 * p4_0);
+        let x132 = (2.0 * p3_0);
+        let x133 = (p3_0 * p3_0);
+        let x162 = (2.0 * p2_1);
+        let x163 = (p2_1 * p2_1);
+        let b616 = (-g2);
+        k[0] = d6;
+        k[1] = a134;
+        k[2] = x9;
+        k[3] = a137;
+        k[4] = m5;
+        k[5] = a138;
+        k[6] = a141;
+        k[7] = a139;
+        k[8] = a142;
+        k[9] = h5_1;
+        k[10] = a144;
+        k[11] = h6_1;
+        k[12] = a145;
+        k[13] = x12;
+        k[14] = a149;
+        k[15] = i5_22;
+        k[16] = m6;
+        k[17] = x30;
+        k[18] = x31;
+        k[19] = arm5;
+        k[20] = h5_0;
+        k[21] = p6_0;
+        k[22] = i175;
+        k[23] = m4;
+        k[24] = i5_02;
+        k[25] = h5_2;
+        k[26] = a140;
+        k[27] = a143;
+        k[28] = x13;
+        k[29] = x15;
+        k[30] = i5_12;
+        k[31] = h4_1;
+        k[32] = i5_00;
+        k[33] = i5_01;
+        k[34] = a153;
+        k[35] = i5_11;
+        k[36] = i4_22;
+        k[37] = arm4;
+        k[38] = h4_0;
+        k[39] = m3;
+        k[40] = i4_02;
+        k[41] = h4_2;
+        k[42] = i4_12;
+        k[43] = p4_1;
+        k[44] = h3_1;
+        k[45] = p4_0;
+        k[46] = i4_00;
+        k[47] = i4_01;
+        k[48] = i4_11;
+        k[49] = i3_22;
+        k[50] = x93;
+        k[51] = x97;
+        k[52] = arm3;
+        k[53] = h3_0;
+        k[54] = m2;
+        k[55] = i3_02;
+        k[56] = x94;
+        k[57] = h3_2;
+        k[58] = i3_12;
+        k[59] = x98;
+        k[60] = h2_1;
+        k[61] = p3_0;
+        k[62] = i3_00;
+        k[63] = i3_01;
+        k[64] = i3_11;
+        k[65] = i2_22;
+        k[66] = x132;
+        k[67] = x133;
+        k[68] = arm2;
+        k[69] = h2_0;
+        k[70] = i2_02;
+        k[71] = h2_2;
+        k[72] = i2_12;
+        k[73] = i2_00;
+        k[74] = i2_01;
+        k[75] = i2_11;
+        k[76] = i1_00;
+        k[77] = x162;
+        k[78] = x163;
+        k[79] = i1_02;
+        k[80] = p2_1;
+        k[81] = i1_22;
+        k[82] = arm1;
+        k[83] = i1_01;
+        k[84] = i1_12;
+        k[85] = i1_11;
+        k[86] = i0_22;
+        k[87] = arm0;
+        k[88] = h6_0;
+        k[89] = h6_2;
+        k[90] = i6_01;
+        k[91] = i6_11;
+        k[92] = i6_12;
+        k[93] = i6_02;
+        k[94] = i6_22;
+        k[95] = i6_00;
+        k[96] = x11;
+        k[97] = x14;
+        k[98] = x7;
+        k[99] = x8;
+        k[100] = x10;
+        k[101] = h1_1;
+        k[102] = h1_2;
+        k[103] = h1_0;
+        k[104] = g2;
+        k[105] = b616;
+    }
+    {
+        let gravity = model.gravity();
+        let arm0 = model.armature[0];
+        let arm1 = model.armature[1];
+        let arm2 = model.armature[2];
+        let arm3 = model.armature[3];
+        let arm4 = model.armature[4];
+        let arm5 = model.armature[5];
+        let arm6 = model.armature[6];
+        let g2 = gravity[2];
+        let h1_0 = model.inertias[1].h[0];
+        let h1_1 = model.inertias[1].h[1];
+        let h1_2 = model.inertias[1].h[2];
+        let h2_0 = model.inertias[2].h[0];
+        let h2_1 = model.inertias[2].h[1];
+        let h2_2 = model.inertias[2].h[2];
+        let h3_0 = model.inertias[3].h[0];
+        let h3_1 = model.inertias[3].h[1];
+        let h3_2 = model.inertias[3].h[2];
+        let h4_0 = model.inertias[4].h[0];
+        let h4_1 = model.inertias[4].h[1];
+        let h4_2 = model.inertias[4].h[2];
+        let h5_0 = model.inertias[5].h[0];
+        let h5_1 = model.inertias[5].h[1];
+        let h5_2 = model.inertias[5].h[2];
+        let h6_0 = model.inertias[6].h[0];
+        let h6_1 = model.inertias[6].h[1];
+        let h6_2 = model.inertias[6].h[2];
+        let i0_22 = model.inertias[0].i_o[(2, 2)];
+        let i1_00 = model.inertias[1].i_o[(0, 0)];
+        let i1_01 = model.inertias[1].i_o[(0, 1)];
+        let i1_02 = model.inertias[1].i_o[(0, 2)];
+        let i1_11 = model.inertias[1].i_o[(1, 1)];
+        let i1_12 = model.inertias[1].i_o[(1, 2)];
+        let i1_22 = model.inertias[1].i_o[(2, 2)];
+        let i2_00 = model.inertias[2].i_o[(0, 0)];
+        let i2_01 = model.inertias[2].i_o[(0, 1)];
+        let i2_02 = model.inertias[2].i_o[(0, 2)];
+        let i2_11 = model.inertias[2].i_o[(1, 1)];
+        let i2_12 = model.inertias[2].i_o[(1, 2)];
+        let i2_22 = model.inertias[2].i_o[(2, 2)];
+        let i3_00 = model.inertias[3].i_o[(0, 0)];
+        let i3_01 = model.inertias[3].i_o[(0, 1)];
+        let i3_02 = model.inertias[3].i_o[(0, 2)];
+        let i3_11 = model.inertias[3].i_o[(1, 1)];
+        let i3_12 = model.inertias[3].i_o[(1, 2)];
+        let i3_22 = model.inertias[3].i_o[(2, 2)];
+        let i4_00 = model.inertias[4].i_o[(0, 0)];
+        let i4_01 = model.inertias[4].i_o[(0, 1)];
+        let i4_02 = model.inertias[4].i_o[(0, 2)];
+        let i4_11 = model.inertias[4].i_o[(1, 1)];
+        let i4_12 = model.inertias[4].i_o[(1, 2)];
+        let i4_22 = model.inertias[4].i_o[(2, 2)];
+        let i5_00 = model.inertias[5].i_o[(0, 0)];
+        let i5_01 = model.inertias[5].i_o[(0, 1)];
+        let i5_02 = model.inertias[5].i_o[(0, 2)];
+        let i5_11 = model.inertias[5].i_o[(1, 1)];
+        let i5_12 = model.inertias[5].i_o[(1, 2)];
+        let i5_22 = model.inertias[5].i_o[(2, 2)];
+        let i6_00 = model.inertias[6].i_o[(0, 0)];
+        let i6_01 = model.inertias[6].i_o[(0, 1)];
+        let i6_02 = model.inertias[6].i_o[(0, 2)];
+        let i6_11 = model.inertias[6].i_o[(1, 1)];
+        let i6_12 = model.inertias[6].i_o[(1, 2)];
+        let i6_22 = model.inertias[6].i_o[(2, 2)];
+        let m2 = model.inertias[2].mass;
+        let m3 = model.inertias[3].mass;
+        let m4 = model.inertias[4].mass;
+        let m5 = model.inertias[5].mass;
+        let m6 = model.inertias[6].mass;
+        let p2_1 = model.placements[2].trans[1];
+        let p3_0 = model.placements[3].trans[0];
+        let p4_0 = model.placements[4].trans[0];
+        let p4_1 = model.placements[4].trans[1];
+        let p6_0 = model.placements[6].trans[0];
+        let k184 = (-h6_2);
+        let k195 = (h5_1 + k184);
+        let k373 = (-k195);
+        let k400 = (-h6_1);
+        let d6 = (arm6 + i6_22);
+        let x110 = (1.0 / d6);
+        let x31 = (i5_01 - (k184 * p6_0));
+        let x50 = (m4 + m5 + m6);
+        let x51 = (p4_0 * x50);
+        let x65 = (m3 + x50);
+        let x77 = (m2 + x65);
+        let b31 = (-g2);
+        k[106] = i6_01;
+        k[107] = i6_00;
+        k[108] = i6_11;
+        k[109] = h6_0;
+        k[110] = h6_1;
+        k[111] = i5_02;
+        k[112] = p6_0;
+        k[113] = i6_02;
+        k[114] = i6_12;
+        k[115] = i5_12;
+        k[116] = m6;
+        k[117] = i5_22;
+        k[118] = h5_0;
+        k[119] = k373;
+        k[120] = p4_1;
+        k[121] = p4_0;
+        k[122] = p3_0;
+        k[123] = p2_1;
+        k[124] = k400;
+        k[125] = i6_22;
+        k[126] = d6;
+        k[127] = x110;
+        k[128] = i5_00;
+        k[129] = x31;
+        k[130] = i5_11;
+        k[131] = i4_02;
+        k[132] = i4_12;
+        k[133] = h5_2;
+        k[134] = h4_1;
+        k[135] = k195;
+        k[136] = h4_0;
+        k[137] = i4_22;
+        k[138] = arm5;
+        k[139] = i4_00;
+        k[140] = i4_01;
+        k[141] = i4_11;
+        k[142] = i3_02;
+        k[143] = i3_12;
+        k[144] = h4_2;
+        k[145] = x50;
+        k[146] = i3_22;
+        k[147] = h3_1;
+        k[148] = h3_0;
+        k[149] = x51;
+        k[150] = arm4;
+        k[151] = i3_00;
+        k[152] = i3_01;
+        k[153] = i3_11;
+        k[154] = i2_02;
+        k[155] = i2_12;
+        k[156] = h3_2;
+        k[157] = h2_1;
+        k[158] = h2_0;
+        k[159] = x65;
+        k[160] = i2_22;
+        k[161] = arm3;
+        k[162] = i2_00;
+        k[163] = i2_01;
+        k[164] = i2_11;
+        k[165] = i1_02;
+        k[166] = i1_12;
+        k[167] = arm2;
+        k[168] = h2_2;
+        k[169] = x77;
+        k[170] = i1_00;
+        k[171] = i1_01;
+        k[172] = i1_11;
+        k[173] = i0_22;
+        k[174] = arm0;
+        k[175] = i1_22;
+        k[176] = arm1;
+        k[177] = b31;
+        k[178] = m4;
+        k[179] = m5;
+        k[180] = h5_1;
+        k[181] = i5_01;
+        k[182] = h6_2;
+        k[183] = m3;
+        k[184] = h1_2;
+        k[185] = m2;
+        k[186] = h1_0;
+        k[187] = h1_1;
+    }
+    {
+        let gravity = model.gravity();
+        let arm0 = model.armature[0];
+        let arm1 = model.armature[1];
+        let arm2 = model.armature[2];
+        let arm3 = model.armature[3];
+        let arm4 = model.armature[4];
+        let arm5 = model.armature[5];
+        let arm6 = model.armature[6];
+        let g2 = gravity[2];
+        let h1_0 = model.inertias[1].h[0];
+        let h1_1 = model.inertias[1].h[1];
+        let h1_2 = model.inertias[1].h[2];
+        let h2_0 = model.inertias[2].h[0];
+        let h2_1 = model.inertias[2].h[1];
+        let h2_2 = model.inertias[2].h[2];
+        let h3_0 = model.inertias[3].h[0];
+        let h3_1 = model.inertias[3].h[1];
+        let h3_2 = model.inertias[3].h[2];
+        let h4_0 = model.inertias[4].h[0];
+        let h4_1 = model.inertias[4].h[1];
+        let h4_2 = model.inertias[4].h[2];
+        let h5_0 = model.inertias[5].h[0];
+        let h5_1 = model.inertias[5].h[1];
+        let h5_2 = model.inertias[5].h[2];
+        let h6_0 = model.inertias[6].h[0];
+        let h6_1 = model.inertias[6].h[1];
+        let h6_2 = model.inertias[6].h[2];
+        let i0_22 = model.inertias[0].i_o[(2, 2)];
+        let i1_00 = model.inertias[1].i_o[(0, 0)];
+        let i1_01 = model.inertias[1].i_o[(0, 1)];
+        let i1_02 = model.inertias[1].i_o[(0, 2)];
+        let i1_11 = model.inertias[1].i_o[(1, 1)];
+        let i1_12 = model.inertias[1].i_o[(1, 2)];
+        let i1_22 = model.inertias[1].i_o[(2, 2)];
+        let i2_00 = model.inertias[2].i_o[(0, 0)];
+        let i2_01 = model.inertias[2].i_o[(0, 1)];
+        let i2_02 = model.inertias[2].i_o[(0, 2)];
+        let i2_11 = model.inertias[2].i_o[(1, 1)];
+        let i2_12 = model.inertias[2].i_o[(1, 2)];
+        let i2_22 = model.inertias[2].i_o[(2, 2)];
+        let i3_00 = model.inertias[3].i_o[(0, 0)];
+        let i3_01 = model.inertias[3].i_o[(0, 1)];
+        let i3_02 = model.inertias[3].i_o[(0, 2)];
+        let i3_11 = model.inertias[3].i_o[(1, 1)];
+        let i3_12 = model.inertias[3].i_o[(1, 2)];
+        let i3_22 = model.inertias[3].i_o[(2, 2)];
+        let i4_00 = model.inertias[4].i_o[(0, 0)];
+        let i4_01 = model.inertias[4].i_o[(0, 1)];
+        let i4_02 = model.inertias[4].i_o[(0, 2)];
+        let i4_11 = model.inertias[4].i_o[(1, 1)];
+        let i4_12 = model.inertias[4].i_o[(1, 2)];
+        let i4_22 = model.inertias[4].i_o[(2, 2)];
+        let i5_00 = model.inertias[5].i_o[(0, 0)];
+        let i5_01 = model.inertias[5].i_o[(0, 1)];
+        let i5_02 = model.inertias[5].i_o[(0, 2)];
+        let i5_11 = model.inertias[5].i_o[(1, 1)];
+        let i5_12 = model.inertias[5].i_o[(1, 2)];
+        let i5_22 = model.inertias[5].i_o[(2, 2)];
+        let i6_00 = model.inertias[6].i_o[(0, 0)];
+        let i6_01 = model.inertias[6].i_o[(0, 1)];
+        let i6_02 = model.inertias[6].i_o[(0, 2)];
+        let i6_11 = model.inertias[6].i_o[(1, 1)];
+        let i6_12 = model.inertias[6].i_o[(1, 2)];
+        let i6_22 = model.inertias[6].i_o[(2, 2)];
+        let m2 = model.inertias[2].mass;
+        let m3 = model.inertias[3].mass;
+        let m4 = model.inertias[4].mass;
+        let m5 = model.inertias[5].mass;
+        let m6 = model.inertias[6].mass;
+        let p2_1 = model.placements[2].trans[1];
+        let p3_0 = model.placements[3].trans[0];
+        let p4_0 = model.placements[4].trans[0];
+        let p4_1 = model.placements[4].trans[1];
+        let p6_0 = model.placements[6].trans[0];
+        let b31 = (-g2);
+        k[188] = p2_1;
+        k[189] = p3_0;
+        k[190] = p4_1;
+        k[191] = p4_0;
+        k[192] = b31;
+        k[193] = h4_0;
+        k[194] = h4_2;
+        k[195] = m4;
+        k[196] = h4_1;
+        k[197] = i4_01;
+        k[198] = i4_11;
+        k[199] = i4_12;
+        k[200] = i4_02;
+        k[201] = i4_22;
+        k[202] = i4_00;
+        k[203] = h5_0;
+        k[204] = h5_2;
+        k[205] = m5;
+        k[206] = h5_1;
+        k[207] = i5_01;
+        k[208] = i5_11;
+        k[209] = i5_12;
+        k[210] = i5_02;
+        k[211] = i5_22;
+        k[212] = i5_00;
+        k[213] = p6_0;
+        k[214] = h6_0;
+        k[215] = h6_2;
+        k[216] = m6;
+        k[217] = h6_1;
+        k[218] = i6_01;
+        k[219] = i6_11;
+        k[220] = i6_12;
+        k[221] = i6_02;
+        k[222] = i6_22;
+        k[223] = i6_00;
+        k[224] = h3_0;
+        k[225] = h3_2;
+        k[226] = m3;
+        k[227] = h3_1;
+        k[228] = i3_01;
+        k[229] = i3_11;
+        k[230] = i3_12;
+        k[231] = i3_02;
+        k[232] = i3_22;
+        k[233] = i3_00;
+        k[234] = h2_0;
+        k[235] = h2_1;
+        k[236] = h2_2;
+        k[237] = i2_01;
+        k[238] = i2_11;
+        k[239] = i2_12;
+        k[240] = i2_02;
+        k[241] = i2_22;
+        k[242] = i2_00;
+        k[243] = i1_01;
+        k[244] = i1_11;
+        k[245] = i1_12;
+        k[246] = i1_02;
+        k[247] = i1_22;
+        k[248] = h1_2;
+        k[249] = i1_00;
+        k[250] = m2;
+        k[251] = i0_22;
+        k[252] = h1_0;
+        k[253] = h1_1;
+        k[254] = arm0;
+        k[255] = arm1;
+        k[256] = arm2;
+        k[257] = arm3;
+        k[258] = arm4;
+        k[259] = arm5;
+        k[260] = arm6;
+    }
+    {
+        let p0_2 = model.placements[0].trans[2];
+        let p2_1 = model.placements[2].trans[1];
+        let p3_0 = model.placements[3].trans[0];
+        let p4_0 = model.placements[4].trans[0];
+        let p4_1 = model.placements[4].trans[1];
+        let p6_0 = model.placements[6].trans[0];
+        k[261] = p2_1;
+        k[262] = p0_2;
+        k[263] = p3_0;
+        k[264] = p4_0;
+        k[265] = p4_1;
+        k[266] = p6_0;
+    }
+    {
+        let p0_2 = model.placements[0].trans[2];
+        let p2_1 = model.placements[2].trans[1];
+        let p3_0 = model.placements[3].trans[0];
+        let p4_0 = model.placements[4].trans[0];
+        let p4_1 = model.placements[4].trans[1];
+        let p6_0 = model.placements[6].trans[0];
+        k[267] = p6_0;
+        k[268] = p4_0;
+        k[269] = p4_1;
+        k[270] = p3_0;
+        k[271] = p2_1;
+        k[272] = p0_2;
+    }
 }

@@ -8,16 +8,31 @@
 //!   > crates/core/src/dynamics/generated/puma560.rs
 //! ```
 //!
-//! Arithmetic operations per call (sympy's count after common-subexpression elimination):
-//! forward dynamics 1868, inverse dynamics 819, forward kinematics 113; at most
-//! 6 `sin_cos` each.
+//! Arithmetic operations per call (sympy's count after common-subexpression elimination), and
+//! in [`constants`], on each parameter change, for what depends on the parameters only:
+//!
+//! | function | per call | per parameter change |
+//! |---|---|---|
+//! | `forward_dynamics` | 1815 | 53 |
+//! | `forward_dynamics_crba` | 1360 | 12 |
+//! | `inverse_dynamics` | 818 | 1 |
+//! | `forward_kinematics` | 113 | 0 |
+//! | `last_body_point` | 44 | 0 |
+//!
+//! Each takes at most 6 `sin_cos`, at once in SIMD lanes.
 
-#![allow(clippy::all, clippy::pedantic, unused_variables, unused_parens)]
+#![allow(
+    clippy::all,
+    clippy::pedantic,
+    unused_imports,
+    unused_variables,
+    unused_parens
+)]
 
 use super::near;
 use crate::dynamics::kinematics::KinematicsWs;
 use crate::model::{AxisKind, Model, BASE};
-use crate::sin_cos::sin_cos;
+use crate::sin_cos::{sin_cos, sin_cos_n};
 
 /// Whether `model` has the structure these kernels were generated for.
 pub(crate) fn matches(model: &Model) -> bool {
@@ -115,8 +130,7 @@ pub(crate) fn matches(model: &Model) -> bool {
         && near(gravity[1], 0.0)
 }
 
-/// Forward dynamics: `qdd` from `(q, qd, tau)`; `Err((joint, D))` when a joint's
-/// articulated inertia `D` is not positive. Slice lengths are the caller's to check.
+/// Forward dynamics by the articulated-body algorithm: `qdd` from `(q, qd, tau)`; `Err((joint, D))` when a joint's articulated inertia `D` is not positive. Slice lengths are the caller's to check.
 pub(crate) fn forward_dynamics(
     model: &Model,
     q: &[f64],
@@ -124,73 +138,68 @@ pub(crate) fn forward_dynamics(
     tau: &[f64],
     qdd: &mut [f64],
 ) -> Result<(), (usize, f64)> {
-    let gravity = model.gravity();
-    let (s1, c1) = sin_cos(q[1]);
-    let (s2, c2) = sin_cos(q[2]);
-    let (s3, c3) = sin_cos(q[3]);
-    let (s4, c4) = sin_cos(q[4]);
-    let (s5, c5) = sin_cos(q[5]);
-    let arm0 = model.armature[0];
-    let arm1 = model.armature[1];
-    let arm2 = model.armature[2];
-    let arm3 = model.armature[3];
-    let arm4 = model.armature[4];
-    let arm5 = model.armature[5];
-    let g2 = gravity[2];
-    let h1_0 = model.inertias[1].h[0];
-    let h1_1 = model.inertias[1].h[1];
-    let h1_2 = model.inertias[1].h[2];
-    let h2_0 = model.inertias[2].h[0];
-    let h2_1 = model.inertias[2].h[1];
-    let h2_2 = model.inertias[2].h[2];
-    let h3_0 = model.inertias[3].h[0];
-    let h3_1 = model.inertias[3].h[1];
-    let h3_2 = model.inertias[3].h[2];
-    let h4_0 = model.inertias[4].h[0];
-    let h4_1 = model.inertias[4].h[1];
-    let h4_2 = model.inertias[4].h[2];
-    let h5_0 = model.inertias[5].h[0];
-    let h5_1 = model.inertias[5].h[1];
-    let h5_2 = model.inertias[5].h[2];
-    let i0_22 = model.inertias[0].i_o[(2, 2)];
-    let i1_00 = model.inertias[1].i_o[(0, 0)];
-    let i1_01 = model.inertias[1].i_o[(0, 1)];
-    let i1_02 = model.inertias[1].i_o[(0, 2)];
-    let i1_11 = model.inertias[1].i_o[(1, 1)];
-    let i1_12 = model.inertias[1].i_o[(1, 2)];
-    let i1_22 = model.inertias[1].i_o[(2, 2)];
-    let i2_00 = model.inertias[2].i_o[(0, 0)];
-    let i2_01 = model.inertias[2].i_o[(0, 1)];
-    let i2_02 = model.inertias[2].i_o[(0, 2)];
-    let i2_11 = model.inertias[2].i_o[(1, 1)];
-    let i2_12 = model.inertias[2].i_o[(1, 2)];
-    let i2_22 = model.inertias[2].i_o[(2, 2)];
-    let i3_00 = model.inertias[3].i_o[(0, 0)];
-    let i3_01 = model.inertias[3].i_o[(0, 1)];
-    let i3_02 = model.inertias[3].i_o[(0, 2)];
-    let i3_11 = model.inertias[3].i_o[(1, 1)];
-    let i3_12 = model.inertias[3].i_o[(1, 2)];
-    let i3_22 = model.inertias[3].i_o[(2, 2)];
-    let i4_00 = model.inertias[4].i_o[(0, 0)];
-    let i4_01 = model.inertias[4].i_o[(0, 1)];
-    let i4_02 = model.inertias[4].i_o[(0, 2)];
-    let i4_11 = model.inertias[4].i_o[(1, 1)];
-    let i4_12 = model.inertias[4].i_o[(1, 2)];
-    let i4_22 = model.inertias[4].i_o[(2, 2)];
-    let i5_00 = model.inertias[5].i_o[(0, 0)];
-    let i5_01 = model.inertias[5].i_o[(0, 1)];
-    let i5_02 = model.inertias[5].i_o[(0, 2)];
-    let i5_11 = model.inertias[5].i_o[(1, 1)];
-    let i5_12 = model.inertias[5].i_o[(1, 2)];
-    let i5_22 = model.inertias[5].i_o[(2, 2)];
-    let m2 = model.inertias[2].mass;
-    let m3 = model.inertias[3].mass;
-    let m4 = model.inertias[4].mass;
-    let m5 = model.inertias[5].mass;
-    let p2_0 = model.placements[2].trans[0];
-    let p2_2 = model.placements[2].trans[2];
-    let p3_0 = model.placements[3].trans[0];
-    let p3_1 = model.placements[3].trans[1];
+    let k = &model.kernel_constants[0..92];
+    let ([s1, s2, s3, s4, s5], [c1, c2, c3, c4, c5]) = sin_cos_n([q[1], q[2], q[3], q[4], q[5]]);
+    let arm0 = k[71];
+    let arm1 = k[66];
+    let arm2 = k[47];
+    let arm3 = k[32];
+    let arm4 = k[14];
+    let g2 = k[90];
+    let h1_0 = k[89];
+    let h1_1 = k[87];
+    let h1_2 = k[88];
+    let h2_0 = k[48];
+    let h2_1 = k[39];
+    let h2_2 = k[51];
+    let h3_0 = k[33];
+    let h3_1 = k[27];
+    let h3_2 = k[36];
+    let h4_0 = k[17];
+    let h4_1 = k[9];
+    let h4_2 = k[21];
+    let h5_0 = k[72];
+    let h5_1 = k[16];
+    let h5_2 = k[73];
+    let i0_22 = k[70];
+    let i1_00 = k[57];
+    let i1_01 = k[67];
+    let i1_02 = k[61];
+    let i1_11 = k[69];
+    let i1_12 = k[68];
+    let i1_22 = k[63];
+    let i2_00 = k[54];
+    let i2_01 = k[55];
+    let i2_02 = k[49];
+    let i2_11 = k[56];
+    let i2_12 = k[52];
+    let i2_22 = k[44];
+    let i3_00 = k[41];
+    let i3_01 = k[42];
+    let i3_02 = k[35];
+    let i3_11 = k[43];
+    let i3_12 = k[37];
+    let i3_22 = k[31];
+    let i4_00 = k[28];
+    let i4_01 = k[29];
+    let i4_02 = k[20];
+    let i4_11 = k[83];
+    let i4_12 = k[26];
+    let i4_22 = k[13];
+    let i5_00 = k[80];
+    let i5_01 = k[75];
+    let i5_02 = k[78];
+    let i5_11 = k[76];
+    let i5_12 = k[77];
+    let i5_22 = k[79];
+    let m2 = k[34];
+    let m3 = k[19];
+    let m4 = k[4];
+    let m5 = k[74];
+    let p2_0 = k[62];
+    let p2_2 = k[60];
+    let p3_0 = k[40];
+    let p3_1 = k[38];
     let qd0 = qd[0];
     let qd1 = qd[1];
     let qd2 = qd[2];
@@ -203,37 +212,35 @@ pub(crate) fn forward_dynamics(
     let tau3 = tau[3];
     let tau4 = tau[4];
     let tau5 = tau[5];
-    let d5 = (arm5 + i5_22);
+    let d5 = k[0];
     if !(d5 > 0.0) {
         return Err((5, d5));
     }
-    let x5 = (1.0 / d5);
-    let a112 = (m5 - ((h5_1 * h5_1) * x5));
-    let x6 = (h5_1 * x5);
-    let x7 = (h5_0 * x6);
-    let a114 = x7;
+    let x5 = k[84];
+    let a112 = k[1];
+    let x6 = k[85];
+    let a114 = k[2];
     let x14 = ((a112 * c5) - (a114 * s5));
-    let a113 = x7;
-    let a115 = (m5 - ((h5_0 * h5_0) * x5));
+    let a113 = k[2];
+    let a115 = k[3];
     let x15 = ((a113 * c5) - (a115 * s5));
     let r132 = ((c5 * x14) - (s5 * x15));
     let i152 = (m4 + r132);
-    let a116 = (i5_02 * x6);
-    let x8 = (h5_0 * x5);
-    let a119 = (0.0 - h5_2 - (i5_02 * x8));
+    let a116 = k[5];
+    let x8 = k[86];
+    let a119 = k[6];
     let x18 = ((a116 * c5) - (a119 * s5));
-    let a117 = (h5_2 + (i5_12 * x6));
-    let a120 = (-(i5_12 * x8));
+    let a117 = k[7];
+    let a120 = k[8];
     let x19 = ((a117 * c5) - (a120 * s5));
     let r138 = (0.0 - (c5 * x19) - (s5 * x18));
     let i156 = (r138 - h4_1);
-    let a123 = (i5_00 - ((i5_02 * i5_02) * x5));
-    let x9 = (i5_02 * x5);
-    let x10 = (i5_01 - (i5_12 * x9));
-    let a126 = x10;
+    let a123 = k[10];
+    let x9 = k[81];
+    let a126 = k[11];
     let x24 = (0.0 - (a123 * s5) - (a126 * c5));
-    let a124 = x10;
-    let a127 = (i5_11 - ((i5_12 * i5_12) * x5));
+    let a124 = k[11];
+    let a127 = k[12];
     let x25 = (0.0 - (a124 * s5) - (a127 * c5));
     let r151 = (0.0 - (c5 * x25) - (s5 * x24));
     let i169 = (i4_22 + r151);
@@ -243,7 +250,7 @@ pub(crate) fn forward_dynamics(
     }
     let x28 = (1.0 / d4);
     let a182 = (i152 - ((i156 * i156) * x28));
-    let a122 = (-h5_0);
+    let a122 = k[15];
     let r140 = (0.0 - (a122 * c5) - (h5_1 * s5));
     let i158 = (h4_0 + r140);
     let x29 = (i156 * x28);
@@ -251,7 +258,7 @@ pub(crate) fn forward_dynamics(
     let a185 = x30;
     let x40 = ((a182 * c4) - (a185 * s4));
     let a183 = x30;
-    let i153 = (m4 + m5);
+    let i153 = k[18];
     let a186 = (i153 - ((i158 * i158) * x28));
     let x41 = ((a183 * c4) - (a186 * s4));
     let r209 = ((c4 * x40) - (s4 * x41));
@@ -267,15 +274,13 @@ pub(crate) fn forward_dynamics(
     let x32 = (i158 * x28);
     let a194 = (i157 - (i163 * x32));
     let x44 = ((a191 * c4) - (a194 * s4));
-    let a118 = ((h5_1 * i5_22 * x5) - h5_1);
-    let a121 = (h5_0 - (i5_22 * x8));
+    let a118 = k[22];
+    let a121 = k[23];
     let r137 = ((a118 * c5) - (a121 * s5));
     let i155 = (h4_2 + r137);
-    let x11 = (i5_02 - (i5_22 * x9));
-    let a129 = x11;
-    let x12 = (i5_12 * x5);
-    let x13 = (i5_12 - (i5_22 * x12));
-    let a130 = x13;
+    let a129 = k[24];
+    let x12 = k[82];
+    let a130 = k[25];
     let r148 = (0.0 - (a129 * s5) - (a130 * c5));
     let i166 = (i4_12 + r148);
     let a192 = (i155 - (i166 * x29));
@@ -292,13 +297,12 @@ pub(crate) fn forward_dynamics(
     let x36 = (-(i166 * x35));
     let a203 = (i164 + x36);
     let x50 = ((a200 * s4) + (a203 * c4));
-    let a125 = x11;
-    let a128 = x13;
+    let a125 = k[24];
+    let a128 = k[25];
     let r145 = ((a125 * c5) - (a128 * s5));
     let i162 = (i4_01 + r145);
     let a201 = (i162 + x36);
-    let a131 = (i5_22 - ((i5_22 * i5_22) * x5));
-    let i165 = (a131 + i4_11);
+    let i165 = k[30];
     let a204 = (i165 - ((i166 * i166) * x28));
     let x51 = ((a201 * s4) + (a204 * c4));
     let r232 = ((c4 * x51) + (s4 * x50));
@@ -427,8 +431,8 @@ pub(crate) fn forward_dynamics(
     let i235 = (m3 + r216);
     let a271 = (i235 - ((r224 * r224) * x54));
     let x81 = (a271 * p3_0);
-    let x85 = (2.0 * p3_1);
-    let x89 = (2.0 * p3_0);
+    let x85 = k[45];
+    let x89 = k[46];
     let i334 = (i2_22 + (p3_0 * (x81 - (p3_1 * r291))) + (r302 * x89) + r313
         - (p3_1 * ((p3_0 * r293) - x79))
         - (r300 * x85));
@@ -460,7 +464,7 @@ pub(crate) fn forward_dynamics(
     let r308 = (0.0 - (c3 * x75) - (s3 * x74));
     let r296 = (0.0 - (a265 * s3) - (a268 * c3));
     let x83 = (p3_0 * r296);
-    let x86 = (p3_1 * p3_1);
+    let x86 = k[50];
     let r301 = ((a278 * c3) - (a279 * s3));
     let x72 = (0.0 - (a272 * s3) - (a275 * c3));
     let x73 = (0.0 - (a273 * s3) - (a276 * c3));
@@ -488,7 +492,7 @@ pub(crate) fn forward_dynamics(
     let a288 = (i249 + x65);
     let r310 = (0.0 - (a287 * s3) - (a288 * c3));
     let x84 = (p3_1 * r295);
-    let x90 = (p3_0 * p3_0);
+    let x90 = k[53];
     let a280 = (r224 - (i250 * x60));
     let x91 = ((a280 * p3_0) + i2_12 - (p3_0 * r305) - (p3_1 * r299));
     let i331 = ((p3_0 * x84) + r310 + x91 - (r296 * x90));
@@ -522,8 +526,8 @@ pub(crate) fn forward_dynamics(
     let a369 = (i330 - ((i331 * i331) * x98));
     let x119 = ((a366 * c2) - (a369 * s2));
     let r390 = ((c2 * x118) - (s2 * x119));
-    let x128 = (2.0 * p2_2);
-    let x129 = (p2_2 * p2_2);
+    let x128 = k[58];
+    let x129 = k[59];
     let i410 = (i1_00 + (r378 * x129) + r390 - (r385 * x128));
     let x107 = (-(i334 * x105));
     let a367 = (i328 + x107);
@@ -538,8 +542,8 @@ pub(crate) fn forward_dynamics(
     let x131 = (i1_02 + (p2_0 * r385) - (p2_0 * x123) - (p2_2 * r387));
     let i412 = (r392 + x131);
     let a373 = (i334 - ((i334 * i334) * x98));
-    let x133 = (2.0 * p2_0);
-    let x135 = (p2_0 * p2_0);
+    let x133 = k[64];
+    let x135 = k[65];
     let i418 = (a373 + i1_22 + (r378 * x135) + (r387 * x133));
     let d1 = (arm1 + i418);
     if !(d1 > 0.0) {
@@ -805,7 +809,7 @@ pub(crate) fn forward_dynamics(
     let x159 = ((a441 * s1) + (a444 * c1));
     let r473 = ((c1 * x159) + (s1 * x158));
     let x166 = (((g2 * r473) + tau0 - p511) / d0);
-    let b512 = (-g2);
+    let b512 = k[91];
     let x167 = (b512 * s1);
     let x168 = (b512 * c1);
     let q513 = x166;
@@ -894,76 +898,655 @@ pub(crate) fn forward_dynamics(
     Ok(())
 }
 
-/// Inverse dynamics: `tau = M qdd + C qd + g` (armature included). Slice lengths are the
-/// caller's to check.
+/// Forward dynamics by the composite-rigid-body algorithm: `M qdd = tau - h` with `M = L^T D L` factorised from the last joint back; `Err((joint, D))` on a non-positive pivot `D` (the ABA's articulated inertia). Slice lengths are the caller's to check.
+pub(crate) fn forward_dynamics_crba(
+    model: &Model,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    qdd: &mut [f64],
+) -> Result<(), (usize, f64)> {
+    let k = &model.kernel_constants[92..162];
+    let ([s1, s2, s3, s4, s5], [c1, c2, c3, c4, c5]) = sin_cos_n([q[1], q[2], q[3], q[4], q[5]]);
+    let arm0 = k[56];
+    let arm1 = k[58];
+    let arm2 = k[47];
+    let arm3 = k[41];
+    let arm4 = k[30];
+    let h1_0 = k[68];
+    let h1_1 = k[69];
+    let h1_2 = k[67];
+    let h2_0 = k[39];
+    let h2_1 = k[37];
+    let h2_2 = k[42];
+    let h3_0 = k[28];
+    let h3_1 = k[26];
+    let h3_2 = k[36];
+    let h4_0 = k[10];
+    let h4_1 = k[61];
+    let h4_2 = k[25];
+    let h5_0 = k[8];
+    let h5_1 = k[9];
+    let h5_2 = k[63];
+    let i0_22 = k[55];
+    let i1_00 = k[52];
+    let i1_01 = k[53];
+    let i1_02 = k[43];
+    let i1_11 = k[54];
+    let i1_12 = k[45];
+    let i1_22 = k[57];
+    let i2_00 = k[48];
+    let i2_01 = k[49];
+    let i2_02 = k[34];
+    let i2_11 = k[50];
+    let i2_12 = k[35];
+    let i2_22 = k[46];
+    let i3_00 = k[31];
+    let i3_01 = k[32];
+    let i3_02 = k[23];
+    let i3_11 = k[33];
+    let i3_12 = k[24];
+    let i3_22 = k[29];
+    let i4_00 = k[20];
+    let i4_01 = k[21];
+    let i4_02 = k[3];
+    let i4_11 = k[62];
+    let i4_12 = k[6];
+    let i4_22 = k[7];
+    let i5_00 = k[1];
+    let i5_01 = k[0];
+    let i5_02 = k[4];
+    let i5_11 = k[2];
+    let i5_12 = k[5];
+    let i5_22 = k[16];
+    let m2 = k[66];
+    let m3 = k[65];
+    let m4 = k[60];
+    let m5 = k[64];
+    let p2_0 = k[15];
+    let p2_2 = k[14];
+    let p3_0 = k[13];
+    let p3_1 = k[12];
+    let qd0 = qd[0];
+    let qd1 = qd[1];
+    let qd2 = qd[2];
+    let qd3 = qd[3];
+    let qd4 = qd[4];
+    let qd5 = qd[5];
+    let tau0 = tau[0];
+    let tau1 = tau[1];
+    let tau2 = tau[2];
+    let tau3 = tau[3];
+    let tau4 = tau[4];
+    let tau5 = tau[5];
+    let x15 = (i5_01 * s5);
+    let x16 = ((c5 * i5_00) - x15);
+    let x17 = (c5 * i5_01);
+    let x18 = (x17 - (i5_11 * s5));
+    let k153 = (0.0 - (c5 * x18) - (s5 * x16));
+    let k164 = (i4_02 + k153);
+    let x20 = (0.0 - (c5 * i5_12) - (i5_02 * s5));
+    let k155 = x20;
+    let k167 = (i4_12 + k155);
+    let x27 = ((c4 * k164) - (k167 * s4));
+    let k299 = x27;
+    let x21 = (0.0 - (i5_00 * s5) - x17);
+    let x22 = (0.0 - (c5 * i5_11) - x15);
+    let k158 = (0.0 - (c5 * x22) - (s5 * x21));
+    let k170 = (i4_22 + k158);
+    let k300 = (-k170);
+    let k160 = k[27];
+    let k296 = k[11];
+    let x13 = (c5 * h5_0);
+    let k149 = (x13 - (h5_1 * s5));
+    let k159 = (h4_0 + k149);
+    let x24 = (k159 * s4);
+    let k297 = ((c4 * k296) - x24);
+    let x76 = (k297 * s3);
+    let k304 = ((c3 * k299) - (k300 * s3) - (p3_1 * x76));
+    let x30 = ((c4 * k167) + (k164 * s4));
+    let k301 = x30;
+    let k305 = (k301 + (p3_0 * x76));
+    let x23 = (c4 * k159);
+    let k298 = ((k296 * s4) + x23);
+    let x75 = (c3 * k297);
+    let k302 = x75;
+    let x78 = ((c2 * k298) + (k302 * s2));
+    let k309 = ((c2 * k304) - (k305 * s2) - (p2_2 * x78));
+    let k303 = (-x76);
+    let x77 = ((c2 * k302) - (k298 * s2));
+    let k310 = ((c2 * k305) + (k304 * s2) + (p2_2 * x77) - (k303 * p2_0));
+    let k317 = ((c1 * k310) + (k309 * s1));
+    let x19 = ((c5 * i5_02) - (i5_12 * s5));
+    let k321 = x19;
+    let k326 = ((c4 * k321) - (i5_22 * s4));
+    let k322 = x20;
+    let k327 = (-k322);
+    let k318 = k[17];
+    let x14 = (h5_0 * s5);
+    let k319 = ((c5 * k318) - x14);
+    let k323 = (c4 * k319);
+    let k320 = (0.0 - (k318 * s5) - x13);
+    let k324 = (-k320);
+    let x80 = (0.0 - (c3 * k324) - (k323 * s3));
+    let k331 = ((c3 * k326) + (p3_1 * x80) - (k327 * s3));
+    let k328 = ((c4 * i5_22) + (k321 * s4));
+    let k332 = (k328 - (p3_0 * x80));
+    let k325 = (k319 * s4);
+    let x79 = ((c3 * k323) - (k324 * s3));
+    let k329 = x79;
+    let x82 = ((c2 * k325) + (k329 * s2));
+    let k336 = ((c2 * k331) - (k332 * s2) - (p2_2 * x82));
+    let k330 = x80;
+    let x81 = ((c2 * k329) - (k325 * s2));
+    let k337 = ((c2 * k332) + (k331 * s2) + (p2_2 * x81) - (k330 * p2_0));
+    let k344 = ((c1 * k337) + (k336 * s1));
+    let d5 = k[18];
+    if !(d5 > 0.0) {
+        return Err((5, d5));
+    }
+    let x83 = k[19];
+    let l345 = (k322 * x83);
+    let l350 = (k317 - (k344 * l345));
+    let k151 = ((c5 * x16) - (s5 * x18));
+    let k162 = (i4_00 + k151);
+    let k154 = x19;
+    let k165 = (i4_01 + k154);
+    let x25 = ((c4 * k162) - (k165 * s4));
+    let k152 = x19;
+    let k163 = (i4_01 + k152);
+    let k166 = k[22];
+    let x26 = ((c4 * k163) - (k166 * s4));
+    let k176 = ((c4 * x26) + (s4 * x25));
+    let k187 = (i3_02 + k176);
+    let k156 = ((c5 * x21) - (s5 * x22));
+    let k168 = (i4_02 + k156);
+    let k157 = x20;
+    let k169 = (i4_12 + k157);
+    let k178 = (0.0 - (c4 * k169) - (k168 * s4));
+    let k190 = (i3_12 + k178);
+    let x35 = ((c3 * k187) - (k190 * s3));
+    let k150 = (0.0 - (c5 * h5_1) - x14);
+    let k161 = (h4_2 + k150);
+    let k172 = (-k161);
+    let k183 = (h3_1 + k172);
+    let k279 = (-k183);
+    let k171 = (x23 - (k160 * s4));
+    let k182 = (h3_0 + k171);
+    let x31 = (c3 * k182);
+    let x72 = (0.0 - (k279 * s3) - x31);
+    let k282 = ((p3_1 * x72) + x35);
+    let x28 = ((c4 * k165) + (k162 * s4));
+    let x29 = ((c4 * k166) + (k163 * s4));
+    let k181 = ((c4 * x29) + (s4 * x28));
+    let k193 = (i3_22 + k181);
+    let k283 = (k193 - (p3_0 * x72));
+    let x32 = (k182 * s3);
+    let x71 = ((c3 * k279) - x32);
+    let k280 = x71;
+    let x74 = (k280 * s2);
+    let k287 = ((c2 * k282) - (k283 * s2) - (p2_2 * x74));
+    let k281 = x72;
+    let x73 = (c2 * k280);
+    let k288 = ((c2 * k283) + (k282 * s2) + (p2_2 * x73) - (k281 * p2_0));
+    let k295 = ((c1 * k288) + (k287 * s1));
+    let l351 = (k328 * x83);
+    let l355 = (k295 - (k344 * l351));
+    let l347 = (k301 - (k328 * l345));
+    let l346 = (arm4 + k170 - (k322 * l345));
+    let d4 = l346;
+    if !(d4 > 0.0) {
+        return Err((4, d4));
+    }
+    let x84 = (1.0 / d4);
+    let l365 = (l347 * x84);
+    let l369 = (l355 - (l350 * l365));
+    let k174 = ((c4 * x25) - (s4 * x26));
+    let k185 = (i3_00 + k174);
+    let k177 = ((k169 * s4) - (c4 * k168));
+    let k188 = (i3_01 + k177);
+    let x33 = ((c3 * k185) - (k188 * s3));
+    let k175 = (-x27);
+    let k186 = (i3_01 + k175);
+    let k189 = (i3_11 + k170);
+    let x34 = ((c3 * k186) - (k189 * s3));
+    let k198 = (0.0 - (c3 * x34) - (s3 * x33));
+    let k195 = (0.0 - (c3 * k183) - x32);
+    let x43 = (i2_02 - (k195 * p3_0));
+    let k209 = (k198 + x43);
+    let k179 = ((c4 * x28) - (s4 * x29));
+    let k191 = (i3_02 + k179);
+    let k180 = (-x30);
+    let k192 = (i3_12 + k180);
+    let k200 = (0.0 - (c3 * k192) - (k191 * s3));
+    let x45 = (i2_12 - (k195 * p3_1));
+    let k212 = (k200 + x45);
+    let x50 = (k212 * s2);
+    let k173 = ((c4 * k160) + x24);
+    let k184 = (h3_2 + k173);
+    let x39 = k[38];
+    let k205 = (h2_1 + k184 + (p3_1 * x39));
+    let k268 = (-k205);
+    let k194 = (x31 - (k183 * s3));
+    let x40 = k[40];
+    let k204 = (h2_0 + k194 + x40);
+    let x46 = (c2 * k204);
+    let x70 = ((k268 * s2) + x46);
+    let k271 = ((c2 * k209) - (p2_2 * x70) - x50);
+    let x53 = ((c2 * k212) + (k209 * s2));
+    let x47 = (k204 * s2);
+    let x69 = ((c2 * k268) - x47);
+    let k272 = ((p2_2 * x69) + x53);
+    let k278 = ((c1 * k272) + (k271 * s1));
+    let k333 = ((k325 * p3_0) - (c3 * k327) - (k326 * s3) - (p3_1 * x79));
+    let l356 = (k333 * x83);
+    let l359 = (k278 - (k344 * l356));
+    let k306 = ((k298 * p3_0) - (c3 * k300) - (k299 * s3) - (p3_1 * x75));
+    let l348 = (k306 - (k333 * l345));
+    let l370 = (l348 * x84);
+    let l373 = (l359 - (l350 * l370));
+    let x38 = ((c3 * k190) + (k187 * s3));
+    let k284 = (0.0 - (p3_1 * x71) - x38);
+    let l353 = (k284 - (k333 * l351));
+    let l367 = (l353 - (l348 * l365));
+    let l352 = (arm3 + k193 - (k328 * l351));
+    let l366 = (l352 - (l347 * l365));
+    let d3 = l366;
+    if !(d3 > 0.0) {
+        return Err((3, d3));
+    }
+    let x85 = (1.0 / d3);
+    let l379 = (l367 * x85);
+    let l382 = (l373 - (l369 * l379));
+    let k220 = ((c2 * k209) - x50);
+    let k206 = (h2_2 + k195);
+    let k216 = (x46 - (k205 * s2));
+    let x54 = k[51];
+    let x55 = k[44];
+    let x58 = ((k206 * p2_0) + (k216 * p2_2) + (p2_2 * x55) - i1_02);
+    let k231 = (k220 - x58);
+    let k223 = x53;
+    let k217 = ((c2 * k205) + x47);
+    let x60 = (i1_12 - (k217 * p2_2));
+    let k234 = (k223 + x60);
+    let x68 = ((c1 * k234) + (k231 * s1));
+    let k267 = x68;
+    let k338 = (k333 + (p2_0 * x82));
+    let l360 = (k338 * x83);
+    let l362 = (k267 - (k344 * l360));
+    let k311 = (k306 + (p2_0 * x78));
+    let l349 = (k311 - (k338 * l345));
+    let l374 = (l349 * x84);
+    let l376 = (l362 - (l350 * l374));
+    let k289 = (k284 + (p2_0 * x74));
+    let l354 = (k289 - (k338 * l351));
+    let l368 = (l354 - (l349 * l365));
+    let l383 = (l368 * x85);
+    let l385 = (l376 - (l369 * l383));
+    let x36 = (0.0 - (c3 * k188) - (k185 * s3));
+    let x37 = (0.0 - (c3 * k189) - (k186 * s3));
+    let k203 = (0.0 - (c3 * x37) - (s3 * x36));
+    let x41 = ((2.0 * k184 * p3_1) + ((p3_1 * p3_1) * x39));
+    let x44 = ((2.0 * k194 * p3_0) + ((p3_0 * p3_0) * x39));
+    let k215 = (i2_22 + k203 + x41 + x44);
+    let k273 = (k215 + (p2_0 * x70));
+    let l358 = (k273 - (k338 * l356));
+    let l372 = (l358 - (l349 * l370));
+    let l381 = (l372 - (l368 * l379));
+    let l357 = (arm2 + k215 - (k333 * l356));
+    let l371 = (l357 - (l348 * l370));
+    let l380 = (l371 - (l367 * l379));
+    let d2 = l380;
+    if !(d2 > 0.0) {
+        return Err((2, d2));
+    }
+    let x86 = (1.0 / d2);
+    let l388 = (l381 * x86);
+    let l390 = (l385 - (l382 * l388));
+    let k196 = ((c3 * x33) - (s3 * x34));
+    let k207 = (i2_00 + k196 + x41);
+    let k199 = ((c3 * k191) - (k192 * s3));
+    let x42 = ((k184 * p3_0) + (k194 * p3_1) + (p3_1 * x40) - i2_01);
+    let k210 = (k199 - x42);
+    let x48 = ((c2 * k207) - (k210 * s2));
+    let k197 = x35;
+    let k208 = (k197 - x42);
+    let k211 = (i2_11 + k193 + x44);
+    let x49 = ((c2 * k208) - (k211 * s2));
+    let k218 = ((c2 * x48) - (s2 * x49));
+    let x56 = ((2.0 * k206 * p2_2) + ((p2_2 * p2_2) * x54));
+    let k229 = (i1_00 + k218 + x56);
+    let x51 = ((c2 * k210) + (k207 * s2));
+    let x52 = ((c2 * k211) + (k208 * s2));
+    let k221 = ((c2 * x51) - (s2 * x52));
+    let x57 = (i1_01 - (k217 * p2_0));
+    let k232 = (k221 + x57);
+    let x66 = ((c1 * k232) + (k229 * s1));
+    let k219 = ((c2 * x49) + (s2 * x48));
+    let k230 = (k219 + x57);
+    let k222 = ((c2 * x52) + (s2 * x51));
+    let x59 = ((2.0 * k216 * p2_0) + ((p2_0 * p2_0) * x54));
+    let k233 = (i1_11 + k222 + x56 + x59);
+    let x67 = ((c1 * k233) + (k230 * s1));
+    let k248 = ((c1 * x67) + (s1 * x66));
+    let k260 = (i0_22 + k248);
+    let l363 = (k344 * x83);
+    let l364 = (arm0 + k260 - (k344 * l363));
+    let l377 = (l350 * x84);
+    let l378 = (l364 - (l350 * l377));
+    let l386 = (l369 * x85);
+    let l387 = (l378 - (l369 * l386));
+    let l391 = (l382 * x86);
+    let l392 = (l387 - (l382 * l391));
+    let k237 = (i1_22 + k215 + x59);
+    let l361 = (arm1 + k237 - (k338 * l360));
+    let l375 = (l361 - (l349 * l374));
+    let l384 = (l375 - (l368 * l383));
+    let l389 = (l384 - (l381 * l388));
+    let d1 = l389;
+    if !(d1 > 0.0) {
+        return Err((1, d1));
+    }
+    let x87 = (1.0 / d1);
+    let l393 = (l390 * x87);
+    let l394 = (l392 - (l390 * l393));
+    let d0 = l394;
+    if !(d0 > 0.0) {
+        return Err((0, d0));
+    }
+    let v1 = (c1 * qd0);
+    let x0 = (c2 * v1);
+    let v0 = (qd0 * s1);
+    let x1 = ((p2_0 * qd1) - (p2_2 * v0));
+    let v2 = ((p2_2 * x0) + (s2 * x1));
+    let b25 = k[59];
+    let b36 = (b25 * s1);
+    let b39 = (-(qd1 * v0));
+    let x5 = (b36 + (b39 * p2_2));
+    let b37 = (b25 * c1);
+    let b38 = (qd1 * v1);
+    let x6 = (b37 - (b38 * p2_2));
+    let b53 = ((c2 * x6) - (qd2 * v2) - (s2 * x5));
+    let x2 = (s2 * v1);
+    let v3 = ((c2 * x1) - (p2_2 * x2));
+    let b52 = ((c2 * x5) + (qd2 * v3) + (s2 * x6));
+    let v7 = (qd1 + qd2);
+    let x3 = (v2 - (p3_1 * v7));
+    let v4 = (-(p2_0 * v1));
+    let v5 = ((c2 * v0) + x2);
+    let v6 = (x0 - (s2 * v0));
+    let x4 = ((p3_1 * v5) + v4 - (p3_0 * v6));
+    let v9 = (0.0 - (c3 * x4) - (s3 * x3));
+    let b54 = (-(b39 * p2_0));
+    let b55 = ((b38 * c2) + (b39 * s2) + (qd2 * v6));
+    let b56 = ((b39 * c2) - (b38 * s2) - (qd2 * v5));
+    let x7 = (b54 + (b55 * p3_1) - (b56 * p3_0));
+    let b69 = ((b52 * c3) + (qd3 * v9) - (s3 * x7));
+    let v10 = ((p3_0 * v7) + v3);
+    let v8 = ((c3 * x3) - (s3 * x4));
+    let v14 = ((c4 * v8) + (s4 * v10));
+    let b86 = ((b53 * c4) - (b69 * s4) - (qd4 * v14));
+    let b70 = (0.0 - (b52 * s3) - (c3 * x7) - (qd3 * v8));
+    let b87 = (-b70);
+    let v12 = (0.0 - (c3 * v7) - (s3 * v5));
+    let b71 = ((b55 * c3) + (qd3 * v12));
+    let v11 = ((c3 * v5) - (s3 * v7));
+    let v13 = (qd3 + v6);
+    let v18 = ((c4 * v13) - (s4 * v11));
+    let b88 = ((b56 * s4) + (b71 * c4) + (qd4 * v18));
+    let v17 = ((c4 * v11) + (s4 * v13));
+    let b89 = ((b56 * c4) - (b71 * s4) - (qd4 * v17));
+    let b72 = (0.0 - (b55 * s3) - (qd3 * v11));
+    let b90 = (-b72);
+    let v15 = ((c4 * v10) - (s4 * v8));
+    let v19 = (qd4 - v12);
+    let f92 = ((h4_0 * v19) + (m4 * v15) - (h4_2 * v17));
+    let v16 = (-v9);
+    let f93 = ((h4_1 * v17) + (m4 * v16) - (h4_0 * v18));
+    let f95 = ((h4_2 * v14) + (i4_01 * v17) + (i4_11 * v18) + (i4_12 * v19) - (h4_0 * v16));
+    let f96 = ((h4_0 * v15) + (i4_02 * v17) + (i4_12 * v18) + (i4_22 * v19) - (h4_1 * v14));
+    let w100 =
+        ((b87 * h4_1) + (b88 * i4_00) + (b89 * i4_01) + (b90 * i4_02) + (f93 * v15) + (f96 * v18)
+            - (b86 * h4_2)
+            - (f92 * v16)
+            - (f95 * v19));
+    let b85 = ((b53 * s4) + (b69 * c4) + (qd4 * v15));
+    let v20 = ((c5 * v14) - (s5 * v16));
+    let b104 = (0.0 - (b85 * s5) - (b87 * c5) - (qd5 * v20));
+    let v23 = (0.0 - (c5 * v19) - (s5 * v17));
+    let b105 = ((b88 * c5) + (qd5 * v23) - (b90 * s5));
+    let v22 = ((c5 * v17) - (s5 * v19));
+    let b106 = (0.0 - (b88 * s5) - (b90 * c5) - (qd5 * v22));
+    let v21 = (0.0 - (c5 * v16) - (s5 * v14));
+    let v24 = (qd5 + v18);
+    let f108 = ((h5_0 * v24) + (m5 * v21) - (h5_2 * v22));
+    let f109 = ((h5_1 * v22) + (m5 * v15) - (h5_0 * v23));
+    let f111 = ((h5_2 * v20) + (i5_01 * v22) + (i5_11 * v23) + (i5_12 * v24) - (h5_0 * v15));
+    let f112 = ((h5_0 * v21) + (i5_02 * v22) + (i5_12 * v23) + (i5_22 * v24) - (h5_1 * v20));
+    let w116 = ((b105 * i5_00)
+        + (b106 * i5_01)
+        + (b86 * h5_1)
+        + (b89 * i5_02)
+        + (f109 * v21)
+        + (f112 * v23)
+        - (b104 * h5_2)
+        - (f108 * v15)
+        - (f111 * v24));
+    let b103 = ((b85 * c5) + (qd5 * v21) - (b87 * s5));
+    let f107 = ((h5_2 * v23) + (m5 * v20) - (h5_1 * v24));
+    let f110 = ((h5_1 * v15) + (i5_00 * v22) + (i5_01 * v23) + (i5_02 * v24) - (h5_2 * v21));
+    let w117 = ((b103 * h5_2)
+        + (b105 * i5_01)
+        + (b106 * i5_11)
+        + (b89 * i5_12)
+        + (f107 * v15)
+        + (f110 * v24)
+        - (b86 * h5_0)
+        - (f109 * v20)
+        - (f112 * v22));
+    let w122 = ((c5 * w116) + w100 - (s5 * w117));
+    let f91 = ((h4_2 * v18) + (m4 * v14) - (h4_1 * v19));
+    let f94 = ((h4_1 * v16) + (i4_00 * v17) + (i4_01 * v18) + (i4_02 * v19) - (h4_2 * v15));
+    let w101 =
+        ((b85 * h4_2) + (b88 * i4_01) + (b89 * i4_11) + (b90 * i4_12) + (f91 * v16) + (f94 * v19)
+            - (b87 * h4_0)
+            - (f93 * v14)
+            - (f96 * v17));
+    let w118 = ((b104 * h5_0)
+        + (b105 * i5_02)
+        + (b106 * i5_12)
+        + (b89 * i5_22)
+        + (f108 * v20)
+        + (f111 * v22)
+        - (b103 * h5_1)
+        - (f107 * v21)
+        - (f110 * v23));
+    let w123 = (w101 + w118);
+    let f74 = ((h3_0 * v13) + (m3 * v9) - (h3_2 * v11));
+    let f75 = ((h3_1 * v11) + (m3 * v10) - (h3_0 * v12));
+    let f77 = ((h3_2 * v8) + (i3_01 * v11) + (i3_11 * v12) + (i3_12 * v13) - (h3_0 * v10));
+    let f78 = ((h3_0 * v9) + (i3_02 * v11) + (i3_12 * v12) + (i3_22 * v13) - (h3_1 * v8));
+    let w82 =
+        ((b53 * h3_1) + (b56 * i3_02) + (b71 * i3_00) + (b72 * i3_01) + (f75 * v9) + (f78 * v12)
+            - (b70 * h3_2)
+            - (f74 * v10)
+            - (f77 * v13));
+    let w128 = ((c4 * w122) + w82 - (s4 * w123));
+    let w102 =
+        ((b86 * h4_0) + (b88 * i4_02) + (b89 * i4_12) + (b90 * i4_22) + (f92 * v14) + (f95 * v17)
+            - (b85 * h4_1)
+            - (f91 * v15)
+            - (f94 * v18));
+    let w124 = (w102 - (c5 * w117) - (s5 * w116));
+    let f73 = ((h3_2 * v12) + (m3 * v8) - (h3_1 * v13));
+    let f76 = ((h3_1 * v10) + (i3_00 * v11) + (i3_01 * v12) + (i3_02 * v13) - (h3_2 * v9));
+    let w83 =
+        ((b56 * i3_12) + (b69 * h3_2) + (b71 * i3_01) + (b72 * i3_11) + (f73 * v10) + (f76 * v13)
+            - (b53 * h3_0)
+            - (f75 * v8)
+            - (f78 * v11));
+    let w129 = (w83 - w124);
+    let f58 = ((h2_0 * v7) + (m2 * v3) - (h2_2 * v5));
+    let f59 = ((h2_1 * v5) + (m2 * v4) - (h2_0 * v6));
+    let f61 = ((h2_2 * v2) + (i2_01 * v5) + (i2_11 * v6) + (i2_12 * v7) - (h2_0 * v4));
+    let f62 = ((h2_0 * v3) + (i2_02 * v5) + (i2_12 * v6) + (i2_22 * v7) - (h2_1 * v2));
+    let w66 = ((b54 * h2_1) + (b55 * i2_00) + (b56 * i2_01) + (f59 * v3) + (f62 * v6)
+        - (b53 * h2_2)
+        - (f58 * v4)
+        - (f61 * v7));
+    let w113 = ((b103 * m5) + (b106 * h5_2) + (f109 * v23) - (b89 * h5_1) - (f108 * v24));
+    let w114 = ((b104 * m5) + (b89 * h5_0) + (f107 * v24) - (b105 * h5_2) - (f109 * v22));
+    let w97 = ((b85 * m4) + (b89 * h4_2) + (f93 * v18) - (b90 * h4_1) - (f92 * v19));
+    let w119 = ((c5 * w113) + w97 - (s5 * w114));
+    let w115 = ((b105 * h5_1) + (b86 * m5) + (f108 * v22) - (b106 * h5_0) - (f107 * v23));
+    let w98 = ((b86 * m4) + (b90 * h4_0) + (f91 * v19) - (b88 * h4_2) - (f93 * v17));
+    let w120 = (w115 + w98);
+    let w79 = ((b69 * m3) + (b72 * h3_2) + (f75 * v12) - (b56 * h3_1) - (f74 * v13));
+    let w125 = ((c4 * w119) + w79 - (s4 * w120));
+    let w99 = ((b87 * m4) + (b88 * h4_1) + (f92 * v17) - (b89 * h4_0) - (f91 * v18));
+    let w121 = (w99 - (c5 * w114) - (s5 * w113));
+    let w80 = ((b56 * h3_0) + (b70 * m3) + (f73 * v13) - (b71 * h3_2) - (f75 * v11));
+    let w126 = (w80 - w121);
+    let x9 = ((c3 * w126) + (s3 * w125));
+    let x10 = (-x9);
+    let w134 = ((c3 * w128) + (p3_1 * x10) + w66 - (s3 * w129));
+    let w84 =
+        ((b56 * i3_22) + (b70 * h3_0) + (b71 * i3_02) + (b72 * i3_12) + (f74 * v8) + (f77 * v11)
+            - (b69 * h3_1)
+            - (f73 * v9)
+            - (f76 * v12));
+    let w130 = ((c4 * w123) + (s4 * w122) + w84);
+    let f57 = ((h2_2 * v6) + (m2 * v2) - (h2_1 * v7));
+    let f60 = ((h2_1 * v4) + (i2_00 * v5) + (i2_01 * v6) + (i2_02 * v7) - (h2_2 * v3));
+    let w67 = ((b52 * h2_2) + (b55 * i2_01) + (b56 * i2_11) + (f57 * v4) + (f60 * v7)
+        - (b54 * h2_0)
+        - (f59 * v2)
+        - (f62 * v5));
+    let w135 = (w130 + w67 - (p3_0 * x10));
+    let f44 = ((i1_01 * v0) + (i1_11 * v1) + (i1_12 * qd1));
+    let f45 = ((i1_02 * v0) + (i1_12 * v1) + (i1_22 * qd1));
+    let w49 = ((b38 * i1_00) + (b39 * i1_01) + (f45 * v1) - (b37 * h1_2) - (f44 * qd1));
+    let w63 = ((b52 * m2) + (b56 * h2_2) + (f59 * v6) - (f58 * v7));
+    let x8 = ((c3 * w125) - (s3 * w126));
+    let w131 = (w63 + x8);
+    let w81 = ((b53 * m3) + (b71 * h3_1) + (f74 * v11) - (b72 * h3_0) - (f73 * v12));
+    let w127 = ((c4 * w120) + (s4 * w119) + w81);
+    let w64 = ((b53 * m2) + (f57 * v7) - (b55 * h2_2) - (f59 * v5));
+    let w132 = (w127 + w64);
+    let x12 = ((c2 * w132) + (s2 * w131));
+    let w140 = ((c2 * w134) + w49 - (p2_2 * x12) - (s2 * w135));
+    let w65 = ((b54 * m2) + (b55 * h2_1) + (f58 * v5) - (b56 * h2_0) - (f57 * v6));
+    let w133 = (w65 - x9);
+    let f43 = ((i1_00 * v0) + (i1_01 * v1) + (i1_02 * qd1));
+    let w50 = ((b36 * h1_2) + (b38 * i1_01) + (b39 * i1_11) + (f43 * qd1) - (f45 * v0));
+    let x11 = ((c2 * w131) - (s2 * w132));
+    let w141 = ((c2 * w135) + (p2_2 * x11) + (s2 * w134) + w50 - (p2_0 * w133));
+    let w148 = ((c1 * w141) + (s1 * w140));
+    let y395 = (tau5 - w118);
+    let y396 = (tau4 - (l345 * y395) - w124);
+    let y397 = (tau3 - (l351 * y395) - (l365 * y396) - w130);
+    let w68 = ((b53 * h2_0) + (b55 * i2_02) + (b56 * i2_12) + (f58 * v2) + (f61 * v5)
+        - (b52 * h2_1)
+        - (f57 * v3)
+        - (f60 * v6));
+    let w136 = ((p3_0 * w127) + w68 - (c3 * w129) - (p3_1 * x8) - (s3 * w128));
+    let y398 = (tau2 - (l356 * y395) - (l370 * y396) - (l379 * y397) - w136);
+    let w51 =
+        ((b37 * h1_0) + (b38 * i1_02) + (b39 * i1_12) + (f44 * v0) - (b36 * h1_1) - (f43 * v1));
+    let w142 = ((p2_0 * x12) + w136 + w51);
+    let y399 = (tau1 - (l360 * y395) - (l374 * y396) - (l383 * y397) - (l388 * y398) - w142);
+    let y400 = (tau0
+        - (l363 * y395)
+        - (l377 * y396)
+        - (l386 * y397)
+        - (l391 * y398)
+        - (l393 * y399)
+        - w148);
+    let y401 = (y400 / d0);
+    let y402 = (x87 * y399);
+    let y407 = (y402 - (l393 * y401));
+    let y403 = (x86 * y398);
+    let y408 = (y403 - (l388 * y407) - (l391 * y401));
+    let y404 = (x85 * y397);
+    let y409 = (y404 - (l379 * y408) - (l383 * y407) - (l386 * y401));
+    let y405 = (x84 * y396);
+    let y410 = (y405 - (l365 * y409) - (l370 * y408) - (l374 * y407) - (l377 * y401));
+    let y406 = (x83 * y395);
+    let y411 =
+        (y406 - (l345 * y410) - (l351 * y409) - (l356 * y408) - (l360 * y407) - (l363 * y401));
+    qdd[0] = y401;
+    qdd[1] = y407;
+    qdd[2] = y408;
+    qdd[3] = y409;
+    qdd[4] = y410;
+    qdd[5] = y411;
+    Ok(())
+}
+
+/// Inverse dynamics: `tau = M qdd + C qd + g` (armature included). Slice lengths are the caller's to check.
 pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
-    let gravity = model.gravity();
-    let (s1, c1) = sin_cos(q[1]);
-    let (s2, c2) = sin_cos(q[2]);
-    let (s3, c3) = sin_cos(q[3]);
-    let (s4, c4) = sin_cos(q[4]);
-    let (s5, c5) = sin_cos(q[5]);
-    let arm0 = model.armature[0];
-    let arm1 = model.armature[1];
-    let arm2 = model.armature[2];
-    let arm3 = model.armature[3];
-    let arm4 = model.armature[4];
-    let arm5 = model.armature[5];
-    let g2 = gravity[2];
-    let h1_0 = model.inertias[1].h[0];
-    let h1_1 = model.inertias[1].h[1];
-    let h1_2 = model.inertias[1].h[2];
-    let h2_0 = model.inertias[2].h[0];
-    let h2_1 = model.inertias[2].h[1];
-    let h2_2 = model.inertias[2].h[2];
-    let h3_0 = model.inertias[3].h[0];
-    let h3_1 = model.inertias[3].h[1];
-    let h3_2 = model.inertias[3].h[2];
-    let h4_0 = model.inertias[4].h[0];
-    let h4_1 = model.inertias[4].h[1];
-    let h4_2 = model.inertias[4].h[2];
-    let h5_0 = model.inertias[5].h[0];
-    let h5_1 = model.inertias[5].h[1];
-    let h5_2 = model.inertias[5].h[2];
-    let i0_22 = model.inertias[0].i_o[(2, 2)];
-    let i1_00 = model.inertias[1].i_o[(0, 0)];
-    let i1_01 = model.inertias[1].i_o[(0, 1)];
-    let i1_02 = model.inertias[1].i_o[(0, 2)];
-    let i1_11 = model.inertias[1].i_o[(1, 1)];
-    let i1_12 = model.inertias[1].i_o[(1, 2)];
-    let i1_22 = model.inertias[1].i_o[(2, 2)];
-    let i2_00 = model.inertias[2].i_o[(0, 0)];
-    let i2_01 = model.inertias[2].i_o[(0, 1)];
-    let i2_02 = model.inertias[2].i_o[(0, 2)];
-    let i2_11 = model.inertias[2].i_o[(1, 1)];
-    let i2_12 = model.inertias[2].i_o[(1, 2)];
-    let i2_22 = model.inertias[2].i_o[(2, 2)];
-    let i3_00 = model.inertias[3].i_o[(0, 0)];
-    let i3_01 = model.inertias[3].i_o[(0, 1)];
-    let i3_02 = model.inertias[3].i_o[(0, 2)];
-    let i3_11 = model.inertias[3].i_o[(1, 1)];
-    let i3_12 = model.inertias[3].i_o[(1, 2)];
-    let i3_22 = model.inertias[3].i_o[(2, 2)];
-    let i4_00 = model.inertias[4].i_o[(0, 0)];
-    let i4_01 = model.inertias[4].i_o[(0, 1)];
-    let i4_02 = model.inertias[4].i_o[(0, 2)];
-    let i4_11 = model.inertias[4].i_o[(1, 1)];
-    let i4_12 = model.inertias[4].i_o[(1, 2)];
-    let i4_22 = model.inertias[4].i_o[(2, 2)];
-    let i5_00 = model.inertias[5].i_o[(0, 0)];
-    let i5_01 = model.inertias[5].i_o[(0, 1)];
-    let i5_02 = model.inertias[5].i_o[(0, 2)];
-    let i5_11 = model.inertias[5].i_o[(1, 1)];
-    let i5_12 = model.inertias[5].i_o[(1, 2)];
-    let i5_22 = model.inertias[5].i_o[(2, 2)];
-    let m2 = model.inertias[2].mass;
-    let m3 = model.inertias[3].mass;
-    let m4 = model.inertias[4].mass;
-    let m5 = model.inertias[5].mass;
-    let p2_0 = model.placements[2].trans[0];
-    let p2_2 = model.placements[2].trans[2];
-    let p3_0 = model.placements[3].trans[0];
-    let p3_1 = model.placements[3].trans[1];
+    let k = &model.kernel_constants[162..223];
+    let ([s1, s2, s3, s4, s5], [c1, c2, c3, c4, c5]) = sin_cos_n([q[1], q[2], q[3], q[4], q[5]]);
+    let arm0 = k[55];
+    let arm1 = k[56];
+    let arm2 = k[57];
+    let arm3 = k[58];
+    let arm4 = k[59];
+    let arm5 = k[60];
+    let h1_0 = k[53];
+    let h1_1 = k[54];
+    let h1_2 = k[50];
+    let h2_0 = k[35];
+    let h2_1 = k[38];
+    let h2_2 = k[36];
+    let h3_0 = k[25];
+    let h3_1 = k[28];
+    let h3_2 = k[26];
+    let h4_0 = k[5];
+    let h4_1 = k[6];
+    let h4_2 = k[10];
+    let h5_0 = k[15];
+    let h5_1 = k[18];
+    let h5_2 = k[16];
+    let i0_22 = k[52];
+    let i1_00 = k[51];
+    let i1_01 = k[45];
+    let i1_02 = k[48];
+    let i1_11 = k[46];
+    let i1_12 = k[47];
+    let i1_22 = k[49];
+    let i2_00 = k[44];
+    let i2_01 = k[39];
+    let i2_02 = k[42];
+    let i2_11 = k[40];
+    let i2_12 = k[41];
+    let i2_22 = k[43];
+    let i3_00 = k[34];
+    let i3_01 = k[29];
+    let i3_02 = k[32];
+    let i3_11 = k[30];
+    let i3_12 = k[31];
+    let i3_22 = k[33];
+    let i4_00 = k[14];
+    let i4_01 = k[12];
+    let i4_02 = k[7];
+    let i4_11 = k[13];
+    let i4_12 = k[8];
+    let i4_22 = k[9];
+    let i5_00 = k[24];
+    let i5_01 = k[19];
+    let i5_02 = k[22];
+    let i5_11 = k[20];
+    let i5_12 = k[21];
+    let i5_22 = k[23];
+    let m2 = k[37];
+    let m3 = k[27];
+    let m4 = k[11];
+    let m5 = k[17];
+    let p2_0 = k[0];
+    let p2_2 = k[1];
+    let p3_0 = k[3];
+    let p3_1 = k[2];
     let qd0 = qd[0];
     let qd1 = qd[1];
     let qd2 = qd[2];
@@ -990,7 +1573,7 @@ pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]
     let y4 = ((p3_1 * v5) + v4 - (p3_0 * v6));
     let v9 = (0.0 - (c3 * y4) - (s3 * y3));
     let v3 = ((c2 * y1) - (p2_2 * y2));
-    let b25 = (-g2);
+    let b25 = k[4];
     let b37 = (b25 * s1);
     let b40 = ((c1 * qdd0) - (qd1 * v0));
     let y5 = (b37 + (b40 * p2_2));
@@ -1192,19 +1775,15 @@ pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]
     tau[5] = ((arm5 * qdd5) + w123);
 }
 
-/// Forward kinematics: every body's pose in its parent (`ws.li`) and in the world (`ws.o`).
-/// The caller has checked the lengths.
+/// Forward kinematics: every body's pose in its parent (`ws.li`) and in the world (`ws.o`). The caller has checked the lengths.
 pub(crate) fn forward_kinematics(model: &Model, q: &[f64], ws: &mut KinematicsWs) {
-    let (s0, c0) = sin_cos(q[0]);
-    let (s1, c1) = sin_cos(q[1]);
-    let (s2, c2) = sin_cos(q[2]);
-    let (s3, c3) = sin_cos(q[3]);
-    let (s4, c4) = sin_cos(q[4]);
-    let (s5, c5) = sin_cos(q[5]);
-    let p2_0 = model.placements[2].trans[0];
-    let p2_2 = model.placements[2].trans[2];
-    let p3_0 = model.placements[3].trans[0];
-    let p3_1 = model.placements[3].trans[1];
+    let k = &model.kernel_constants[223..227];
+    let ([s0, s1, s2, s3, s4, s5], [c0, c1, c2, c3, c4, c5]) =
+        sin_cos_n([q[0], q[1], q[2], q[3], q[4], q[5]]);
+    let p2_0 = k[0];
+    let p2_2 = k[1];
+    let p3_0 = k[2];
+    let p3_1 = k[3];
     let z0 = (-s0);
     let o0 = (c0 * c1);
     let o1 = (-(c0 * s1));
@@ -1390,4 +1969,535 @@ pub(crate) fn forward_kinematics(model: &Model, q: &[f64], ws: &mut KinematicsWs
     ws.o[5].trans[0] = o20;
     ws.o[5].trans[1] = o21;
     ws.o[5].trans[2] = o22;
+}
+
+/// World position of a point of the last body, `point` in that body's frame.
+pub(crate) fn last_body_point(model: &Model, q: &[f64], point: &[f64; 3]) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    let k = &model.kernel_constants[227..231];
+    let ([s0, s1, s2, s3, s4, s5], [c0, c1, c2, c3, c4, c5]) =
+        sin_cos_n([q[0], q[1], q[2], q[3], q[4], q[5]]);
+    let p2_0 = k[2];
+    let p2_2 = k[3];
+    let p3_0 = k[0];
+    let p3_1 = k[1];
+    let point0 = point[0];
+    let point1 = point[1];
+    let point2 = point[2];
+    let o0 = ((c5 * point0) - (point1 * s5));
+    let o2 = ((c4 * o0) - (point2 * s4));
+    let o1 = (0.0 - (c5 * point1) - (point0 * s5));
+    let o3 = (-o1);
+    let o5 = ((c3 * o2) + p3_0 - (o3 * s3));
+    let o4 = ((c4 * point2) + (o0 * s4));
+    let o6 = (o4 + p3_1);
+    let o8 = ((c2 * o5) + p2_0 - (o6 * s2));
+    let o9 = ((c2 * o6) + (o5 * s2));
+    let o11 = ((c1 * o8) - (o9 * s1));
+    let o7 = (0.0 - (c3 * o3) - (o2 * s3));
+    let o10 = (o7 + p2_2);
+    let o12 = (-o10);
+    let o14 = ((c0 * o11) - (o12 * s0));
+    let o15 = ((c0 * o12) + (o11 * s0));
+    let o13 = ((c1 * o9) + (o8 * s1));
+    out[0] = o14;
+    out[1] = o15;
+    out[2] = o13;
+    out
+}
+
+/// Length of the model's kernel constants ([`constants`]).
+pub(crate) const CONSTANTS: usize = 231;
+
+/// The kernels' terms that depend on the model's parameters only (inertias, armature,
+/// placements, gravity), into `k` (length [`CONSTANTS`]).
+pub(crate) fn constants(model: &Model, k: &mut [f64]) {
+    {
+        let gravity = model.gravity();
+        let arm0 = model.armature[0];
+        let arm1 = model.armature[1];
+        let arm2 = model.armature[2];
+        let arm3 = model.armature[3];
+        let arm4 = model.armature[4];
+        let arm5 = model.armature[5];
+        let g2 = gravity[2];
+        let h1_0 = model.inertias[1].h[0];
+        let h1_1 = model.inertias[1].h[1];
+        let h1_2 = model.inertias[1].h[2];
+        let h2_0 = model.inertias[2].h[0];
+        let h2_1 = model.inertias[2].h[1];
+        let h2_2 = model.inertias[2].h[2];
+        let h3_0 = model.inertias[3].h[0];
+        let h3_1 = model.inertias[3].h[1];
+        let h3_2 = model.inertias[3].h[2];
+        let h4_0 = model.inertias[4].h[0];
+        let h4_1 = model.inertias[4].h[1];
+        let h4_2 = model.inertias[4].h[2];
+        let h5_0 = model.inertias[5].h[0];
+        let h5_1 = model.inertias[5].h[1];
+        let h5_2 = model.inertias[5].h[2];
+        let i0_22 = model.inertias[0].i_o[(2, 2)];
+        let i1_00 = model.inertias[1].i_o[(0, 0)];
+        let i1_01 = model.inertias[1].i_o[(0, 1)];
+        let i1_02 = model.inertias[1].i_o[(0, 2)];
+        let i1_11 = model.inertias[1].i_o[(1, 1)];
+        let i1_12 = model.inertias[1].i_o[(1, 2)];
+        let i1_22 = model.inertias[1].i_o[(2, 2)];
+        let i2_00 = model.inertias[2].i_o[(0, 0)];
+        let i2_01 = model.inertias[2].i_o[(0, 1)];
+        let i2_02 = model.inertias[2].i_o[(0, 2)];
+        let i2_11 = model.inertias[2].i_o[(1, 1)];
+        let i2_12 = model.inertias[2].i_o[(1, 2)];
+        let i2_22 = model.inertias[2].i_o[(2, 2)];
+        let i3_00 = model.inertias[3].i_o[(0, 0)];
+        let i3_01 = model.inertias[3].i_o[(0, 1)];
+        let i3_02 = model.inertias[3].i_o[(0, 2)];
+        let i3_11 = model.inertias[3].i_o[(1, 1)];
+        let i3_12 = model.inertias[3].i_o[(1, 2)];
+        let i3_22 = model.inertias[3].i_o[(2, 2)];
+        let i4_00 = model.inertias[4].i_o[(0, 0)];
+        let i4_01 = model.inertias[4].i_o[(0, 1)];
+        let i4_02 = model.inertias[4].i_o[(0, 2)];
+        let i4_11 = model.inertias[4].i_o[(1, 1)];
+        let i4_12 = model.inertias[4].i_o[(1, 2)];
+        let i4_22 = model.inertias[4].i_o[(2, 2)];
+        let i5_00 = model.inertias[5].i_o[(0, 0)];
+        let i5_01 = model.inertias[5].i_o[(0, 1)];
+        let i5_02 = model.inertias[5].i_o[(0, 2)];
+        let i5_11 = model.inertias[5].i_o[(1, 1)];
+        let i5_12 = model.inertias[5].i_o[(1, 2)];
+        let i5_22 = model.inertias[5].i_o[(2, 2)];
+        let m2 = model.inertias[2].mass;
+        let m3 = model.inertias[3].mass;
+        let m4 = model.inertias[4].mass;
+        let m5 = model.inertias[5].mass;
+        let p2_0 = model.placements[2].trans[0];
+        let p2_2 = model.placements[2].trans[2];
+        let p3_0 = model.placements[3].trans[0];
+        let p3_1 = model.placements[3].trans[1];
+        let d5 = (arm5 + i5_22);
+        let x5 = (1.0 / d5);
+        let a112 = (m5 - ((h5_1 * h5_1) * x5));
+        let x6 = (h5_1 * x5);
+        let x7 = (h5_0 * x6);
+        let a114 = x7;
+        let a113 = x7;
+        let a115 = (m5 - ((h5_0 * h5_0) * x5));
+        let a116 = (i5_02 * x6);
+        let x8 = (h5_0 * x5);
+        let a119 = (0.0 - h5_2 - (i5_02 * x8));
+        let a117 = (h5_2 + (i5_12 * x6));
+        let a120 = (-(i5_12 * x8));
+        let a123 = (i5_00 - ((i5_02 * i5_02) * x5));
+        let x9 = (i5_02 * x5);
+        let x10 = (i5_01 - (i5_12 * x9));
+        let a126 = x10;
+        let a124 = x10;
+        let a127 = (i5_11 - ((i5_12 * i5_12) * x5));
+        let a122 = (-h5_0);
+        let i153 = (m4 + m5);
+        let a118 = ((h5_1 * i5_22 * x5) - h5_1);
+        let a121 = (h5_0 - (i5_22 * x8));
+        let x11 = (i5_02 - (i5_22 * x9));
+        let a129 = x11;
+        let x12 = (i5_12 * x5);
+        let x13 = (i5_12 - (i5_22 * x12));
+        let a130 = x13;
+        let a125 = x11;
+        let a128 = x13;
+        let a131 = (i5_22 - ((i5_22 * i5_22) * x5));
+        let i165 = (a131 + i4_11);
+        let x85 = (2.0 * p3_1);
+        let x89 = (2.0 * p3_0);
+        let x86 = (p3_1 * p3_1);
+        let x90 = (p3_0 * p3_0);
+        let x128 = (2.0 * p2_2);
+        let x129 = (p2_2 * p2_2);
+        let x133 = (2.0 * p2_0);
+        let x135 = (p2_0 * p2_0);
+        let b512 = (-g2);
+        k[0] = d5;
+        k[1] = a112;
+        k[2] = x7;
+        k[3] = a115;
+        k[4] = m4;
+        k[5] = a116;
+        k[6] = a119;
+        k[7] = a117;
+        k[8] = a120;
+        k[9] = h4_1;
+        k[10] = a123;
+        k[11] = x10;
+        k[12] = a127;
+        k[13] = i4_22;
+        k[14] = arm4;
+        k[15] = a122;
+        k[16] = h5_1;
+        k[17] = h4_0;
+        k[18] = i153;
+        k[19] = m3;
+        k[20] = i4_02;
+        k[21] = h4_2;
+        k[22] = a118;
+        k[23] = a121;
+        k[24] = x11;
+        k[25] = x13;
+        k[26] = i4_12;
+        k[27] = h3_1;
+        k[28] = i4_00;
+        k[29] = i4_01;
+        k[30] = i165;
+        k[31] = i3_22;
+        k[32] = arm3;
+        k[33] = h3_0;
+        k[34] = m2;
+        k[35] = i3_02;
+        k[36] = h3_2;
+        k[37] = i3_12;
+        k[38] = p3_1;
+        k[39] = h2_1;
+        k[40] = p3_0;
+        k[41] = i3_00;
+        k[42] = i3_01;
+        k[43] = i3_11;
+        k[44] = i2_22;
+        k[45] = x85;
+        k[46] = x89;
+        k[47] = arm2;
+        k[48] = h2_0;
+        k[49] = i2_02;
+        k[50] = x86;
+        k[51] = h2_2;
+        k[52] = i2_12;
+        k[53] = x90;
+        k[54] = i2_00;
+        k[55] = i2_01;
+        k[56] = i2_11;
+        k[57] = i1_00;
+        k[58] = x128;
+        k[59] = x129;
+        k[60] = p2_2;
+        k[61] = i1_02;
+        k[62] = p2_0;
+        k[63] = i1_22;
+        k[64] = x133;
+        k[65] = x135;
+        k[66] = arm1;
+        k[67] = i1_01;
+        k[68] = i1_12;
+        k[69] = i1_11;
+        k[70] = i0_22;
+        k[71] = arm0;
+        k[72] = h5_0;
+        k[73] = h5_2;
+        k[74] = m5;
+        k[75] = i5_01;
+        k[76] = i5_11;
+        k[77] = i5_12;
+        k[78] = i5_02;
+        k[79] = i5_22;
+        k[80] = i5_00;
+        k[81] = x9;
+        k[82] = x12;
+        k[83] = i4_11;
+        k[84] = x5;
+        k[85] = x6;
+        k[86] = x8;
+        k[87] = h1_1;
+        k[88] = h1_2;
+        k[89] = h1_0;
+        k[90] = g2;
+        k[91] = b512;
+    }
+    {
+        let gravity = model.gravity();
+        let arm0 = model.armature[0];
+        let arm1 = model.armature[1];
+        let arm2 = model.armature[2];
+        let arm3 = model.armature[3];
+        let arm4 = model.armature[4];
+        let arm5 = model.armature[5];
+        let g2 = gravity[2];
+        let h1_0 = model.inertias[1].h[0];
+        let h1_1 = model.inertias[1].h[1];
+        let h1_2 = model.inertias[1].h[2];
+        let h2_0 = model.inertias[2].h[0];
+        let h2_1 = model.inertias[2].h[1];
+        let h2_2 = model.inertias[2].h[2];
+        let h3_0 = model.inertias[3].h[0];
+        let h3_1 = model.inertias[3].h[1];
+        let h3_2 = model.inertias[3].h[2];
+        let h4_0 = model.inertias[4].h[0];
+        let h4_1 = model.inertias[4].h[1];
+        let h4_2 = model.inertias[4].h[2];
+        let h5_0 = model.inertias[5].h[0];
+        let h5_1 = model.inertias[5].h[1];
+        let h5_2 = model.inertias[5].h[2];
+        let i0_22 = model.inertias[0].i_o[(2, 2)];
+        let i1_00 = model.inertias[1].i_o[(0, 0)];
+        let i1_01 = model.inertias[1].i_o[(0, 1)];
+        let i1_02 = model.inertias[1].i_o[(0, 2)];
+        let i1_11 = model.inertias[1].i_o[(1, 1)];
+        let i1_12 = model.inertias[1].i_o[(1, 2)];
+        let i1_22 = model.inertias[1].i_o[(2, 2)];
+        let i2_00 = model.inertias[2].i_o[(0, 0)];
+        let i2_01 = model.inertias[2].i_o[(0, 1)];
+        let i2_02 = model.inertias[2].i_o[(0, 2)];
+        let i2_11 = model.inertias[2].i_o[(1, 1)];
+        let i2_12 = model.inertias[2].i_o[(1, 2)];
+        let i2_22 = model.inertias[2].i_o[(2, 2)];
+        let i3_00 = model.inertias[3].i_o[(0, 0)];
+        let i3_01 = model.inertias[3].i_o[(0, 1)];
+        let i3_02 = model.inertias[3].i_o[(0, 2)];
+        let i3_11 = model.inertias[3].i_o[(1, 1)];
+        let i3_12 = model.inertias[3].i_o[(1, 2)];
+        let i3_22 = model.inertias[3].i_o[(2, 2)];
+        let i4_00 = model.inertias[4].i_o[(0, 0)];
+        let i4_01 = model.inertias[4].i_o[(0, 1)];
+        let i4_02 = model.inertias[4].i_o[(0, 2)];
+        let i4_11 = model.inertias[4].i_o[(1, 1)];
+        let i4_12 = model.inertias[4].i_o[(1, 2)];
+        let i4_22 = model.inertias[4].i_o[(2, 2)];
+        let i5_00 = model.inertias[5].i_o[(0, 0)];
+        let i5_01 = model.inertias[5].i_o[(0, 1)];
+        let i5_02 = model.inertias[5].i_o[(0, 2)];
+        let i5_11 = model.inertias[5].i_o[(1, 1)];
+        let i5_12 = model.inertias[5].i_o[(1, 2)];
+        let i5_22 = model.inertias[5].i_o[(2, 2)];
+        let m2 = model.inertias[2].mass;
+        let m3 = model.inertias[3].mass;
+        let m4 = model.inertias[4].mass;
+        let m5 = model.inertias[5].mass;
+        let p2_0 = model.placements[2].trans[0];
+        let p2_2 = model.placements[2].trans[2];
+        let p3_0 = model.placements[3].trans[0];
+        let p3_1 = model.placements[3].trans[1];
+        let k160 = (h4_1 + h5_2);
+        let k296 = (-k160);
+        let k318 = (-h5_1);
+        let d5 = (arm5 + i5_22);
+        let x83 = (1.0 / d5);
+        let k166 = (i4_11 + i5_22);
+        let x39 = (m3 + m4 + m5);
+        let x40 = (p3_0 * x39);
+        let x54 = (m2 + x39);
+        let x55 = (p2_0 * x54);
+        let b25 = (-g2);
+        k[92] = i5_01;
+        k[93] = i5_00;
+        k[94] = i5_11;
+        k[95] = i4_02;
+        k[96] = i5_02;
+        k[97] = i5_12;
+        k[98] = i4_12;
+        k[99] = i4_22;
+        k[100] = h5_0;
+        k[101] = h5_1;
+        k[102] = h4_0;
+        k[103] = k296;
+        k[104] = p3_1;
+        k[105] = p3_0;
+        k[106] = p2_2;
+        k[107] = p2_0;
+        k[108] = i5_22;
+        k[109] = k318;
+        k[110] = d5;
+        k[111] = x83;
+        k[112] = i4_00;
+        k[113] = i4_01;
+        k[114] = k166;
+        k[115] = i3_02;
+        k[116] = i3_12;
+        k[117] = h4_2;
+        k[118] = h3_1;
+        k[119] = k160;
+        k[120] = h3_0;
+        k[121] = i3_22;
+        k[122] = arm4;
+        k[123] = i3_00;
+        k[124] = i3_01;
+        k[125] = i3_11;
+        k[126] = i2_02;
+        k[127] = i2_12;
+        k[128] = h3_2;
+        k[129] = h2_1;
+        k[130] = x39;
+        k[131] = h2_0;
+        k[132] = x40;
+        k[133] = arm3;
+        k[134] = h2_2;
+        k[135] = i1_02;
+        k[136] = x55;
+        k[137] = i1_12;
+        k[138] = i2_22;
+        k[139] = arm2;
+        k[140] = i2_00;
+        k[141] = i2_01;
+        k[142] = i2_11;
+        k[143] = x54;
+        k[144] = i1_00;
+        k[145] = i1_01;
+        k[146] = i1_11;
+        k[147] = i0_22;
+        k[148] = arm0;
+        k[149] = i1_22;
+        k[150] = arm1;
+        k[151] = b25;
+        k[152] = m4;
+        k[153] = h4_1;
+        k[154] = i4_11;
+        k[155] = h5_2;
+        k[156] = m5;
+        k[157] = m3;
+        k[158] = m2;
+        k[159] = h1_2;
+        k[160] = h1_0;
+        k[161] = h1_1;
+    }
+    {
+        let gravity = model.gravity();
+        let arm0 = model.armature[0];
+        let arm1 = model.armature[1];
+        let arm2 = model.armature[2];
+        let arm3 = model.armature[3];
+        let arm4 = model.armature[4];
+        let arm5 = model.armature[5];
+        let g2 = gravity[2];
+        let h1_0 = model.inertias[1].h[0];
+        let h1_1 = model.inertias[1].h[1];
+        let h1_2 = model.inertias[1].h[2];
+        let h2_0 = model.inertias[2].h[0];
+        let h2_1 = model.inertias[2].h[1];
+        let h2_2 = model.inertias[2].h[2];
+        let h3_0 = model.inertias[3].h[0];
+        let h3_1 = model.inertias[3].h[1];
+        let h3_2 = model.inertias[3].h[2];
+        let h4_0 = model.inertias[4].h[0];
+        let h4_1 = model.inertias[4].h[1];
+        let h4_2 = model.inertias[4].h[2];
+        let h5_0 = model.inertias[5].h[0];
+        let h5_1 = model.inertias[5].h[1];
+        let h5_2 = model.inertias[5].h[2];
+        let i0_22 = model.inertias[0].i_o[(2, 2)];
+        let i1_00 = model.inertias[1].i_o[(0, 0)];
+        let i1_01 = model.inertias[1].i_o[(0, 1)];
+        let i1_02 = model.inertias[1].i_o[(0, 2)];
+        let i1_11 = model.inertias[1].i_o[(1, 1)];
+        let i1_12 = model.inertias[1].i_o[(1, 2)];
+        let i1_22 = model.inertias[1].i_o[(2, 2)];
+        let i2_00 = model.inertias[2].i_o[(0, 0)];
+        let i2_01 = model.inertias[2].i_o[(0, 1)];
+        let i2_02 = model.inertias[2].i_o[(0, 2)];
+        let i2_11 = model.inertias[2].i_o[(1, 1)];
+        let i2_12 = model.inertias[2].i_o[(1, 2)];
+        let i2_22 = model.inertias[2].i_o[(2, 2)];
+        let i3_00 = model.inertias[3].i_o[(0, 0)];
+        let i3_01 = model.inertias[3].i_o[(0, 1)];
+        let i3_02 = model.inertias[3].i_o[(0, 2)];
+        let i3_11 = model.inertias[3].i_o[(1, 1)];
+        let i3_12 = model.inertias[3].i_o[(1, 2)];
+        let i3_22 = model.inertias[3].i_o[(2, 2)];
+        let i4_00 = model.inertias[4].i_o[(0, 0)];
+        let i4_01 = model.inertias[4].i_o[(0, 1)];
+        let i4_02 = model.inertias[4].i_o[(0, 2)];
+        let i4_11 = model.inertias[4].i_o[(1, 1)];
+        let i4_12 = model.inertias[4].i_o[(1, 2)];
+        let i4_22 = model.inertias[4].i_o[(2, 2)];
+        let i5_00 = model.inertias[5].i_o[(0, 0)];
+        let i5_01 = model.inertias[5].i_o[(0, 1)];
+        let i5_02 = model.inertias[5].i_o[(0, 2)];
+        let i5_11 = model.inertias[5].i_o[(1, 1)];
+        let i5_12 = model.inertias[5].i_o[(1, 2)];
+        let i5_22 = model.inertias[5].i_o[(2, 2)];
+        let m2 = model.inertias[2].mass;
+        let m3 = model.inertias[3].mass;
+        let m4 = model.inertias[4].mass;
+        let m5 = model.inertias[5].mass;
+        let p2_0 = model.placements[2].trans[0];
+        let p2_2 = model.placements[2].trans[2];
+        let p3_0 = model.placements[3].trans[0];
+        let p3_1 = model.placements[3].trans[1];
+        let b25 = (-g2);
+        k[162] = p2_0;
+        k[163] = p2_2;
+        k[164] = p3_1;
+        k[165] = p3_0;
+        k[166] = b25;
+        k[167] = h4_0;
+        k[168] = h4_1;
+        k[169] = i4_02;
+        k[170] = i4_12;
+        k[171] = i4_22;
+        k[172] = h4_2;
+        k[173] = m4;
+        k[174] = i4_01;
+        k[175] = i4_11;
+        k[176] = i4_00;
+        k[177] = h5_0;
+        k[178] = h5_2;
+        k[179] = m5;
+        k[180] = h5_1;
+        k[181] = i5_01;
+        k[182] = i5_11;
+        k[183] = i5_12;
+        k[184] = i5_02;
+        k[185] = i5_22;
+        k[186] = i5_00;
+        k[187] = h3_0;
+        k[188] = h3_2;
+        k[189] = m3;
+        k[190] = h3_1;
+        k[191] = i3_01;
+        k[192] = i3_11;
+        k[193] = i3_12;
+        k[194] = i3_02;
+        k[195] = i3_22;
+        k[196] = i3_00;
+        k[197] = h2_0;
+        k[198] = h2_2;
+        k[199] = m2;
+        k[200] = h2_1;
+        k[201] = i2_01;
+        k[202] = i2_11;
+        k[203] = i2_12;
+        k[204] = i2_02;
+        k[205] = i2_22;
+        k[206] = i2_00;
+        k[207] = i1_01;
+        k[208] = i1_11;
+        k[209] = i1_12;
+        k[210] = i1_02;
+        k[211] = i1_22;
+        k[212] = h1_2;
+        k[213] = i1_00;
+        k[214] = i0_22;
+        k[215] = h1_0;
+        k[216] = h1_1;
+        k[217] = arm0;
+        k[218] = arm1;
+        k[219] = arm2;
+        k[220] = arm3;
+        k[221] = arm4;
+        k[222] = arm5;
+    }
+    {
+        let p2_0 = model.placements[2].trans[0];
+        let p2_2 = model.placements[2].trans[2];
+        let p3_0 = model.placements[3].trans[0];
+        let p3_1 = model.placements[3].trans[1];
+        k[223] = p2_0;
+        k[224] = p2_2;
+        k[225] = p3_0;
+        k[226] = p3_1;
+    }
+    {
+        let p2_0 = model.placements[2].trans[0];
+        let p2_2 = model.placements[2].trans[2];
+        let p3_0 = model.placements[3].trans[0];
+        let p3_1 = model.placements[3].trans[1];
+        k[227] = p3_0;
+        k[228] = p3_1;
+        k[229] = p2_0;
+        k[230] = p2_2;
+    }
 }

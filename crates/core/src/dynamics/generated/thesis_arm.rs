@@ -4,20 +4,38 @@
 //!
 //! ```text
 //! cargo run --release -q -p sacm -- model structure thesis-arm \
-//!   | python3 scripts/codegen_dynamics.py --module thesis_arm \
+//!   | python3 scripts/codegen_dynamics.py --module thesis_arm --symmetric \
 //!   > crates/core/src/dynamics/generated/thesis_arm.rs
 //! ```
 //!
-//! Arithmetic operations per call (sympy's count after common-subexpression elimination):
-//! forward dynamics 460, inverse dynamics 245, forward kinematics 32; at most
-//! 3 `sin_cos` each.
+//! Arithmetic operations per call (sympy's count after common-subexpression elimination), and
+//! in [`constants`], on each parameter change, for what depends on the parameters only:
+//!
+//! | function | per call | per parameter change |
+//! |---|---|---|
+//! | `forward_dynamics` | 415 | 45 |
+//! | `forward_dynamics_crba` | 316 | 6 |
+//! | `inverse_dynamics` | 244 | 1 |
+//! | `forward_dynamics_symmetric` | 269 | 23 |
+//! | `forward_dynamics_crba_symmetric` | 241 | 4 |
+//! | `inverse_dynamics_symmetric` | 192 | 1 |
+//! | `forward_kinematics` | 32 | 0 |
+//! | `last_body_point` | 20 | 0 |
+//!
+//! Each takes at most 3 `sin_cos`, at once in SIMD lanes.
 
-#![allow(clippy::all, clippy::pedantic, unused_variables, unused_parens)]
+#![allow(
+    clippy::all,
+    clippy::pedantic,
+    unused_imports,
+    unused_variables,
+    unused_parens
+)]
 
 use super::near;
 use crate::dynamics::kinematics::KinematicsWs;
 use crate::model::{AxisKind, Model, BASE};
-use crate::sin_cos::sin_cos;
+use crate::sin_cos::{sin_cos, sin_cos_n};
 
 /// Whether `model` has the structure these kernels were generated for.
 pub(crate) fn matches(model: &Model) -> bool {
@@ -73,8 +91,7 @@ pub(crate) fn matches(model: &Model) -> bool {
         && near(gravity[1], 0.0)
 }
 
-/// Forward dynamics: `qdd` from `(q, qd, tau)`; `Err((joint, D))` when a joint's
-/// articulated inertia `D` is not positive. Slice lengths are the caller's to check.
+/// Forward dynamics by the articulated-body algorithm: `qdd` from `(q, qd, tau)`; `Err((joint, D))` when a joint's articulated inertia `D` is not positive. Slice lengths are the caller's to check.
 pub(crate) fn forward_dynamics(
     model: &Model,
     q: &[f64],
@@ -82,86 +99,80 @@ pub(crate) fn forward_dynamics(
     tau: &[f64],
     qdd: &mut [f64],
 ) -> Result<(), (usize, f64)> {
-    let gravity = model.gravity();
-    let (s1, c1) = sin_cos(q[1]);
-    let (s2, c2) = sin_cos(q[2]);
-    let arm0 = model.armature[0];
-    let arm1 = model.armature[1];
-    let arm2 = model.armature[2];
-    let g2 = gravity[2];
-    let h1_0 = model.inertias[1].h[0];
-    let h1_1 = model.inertias[1].h[1];
-    let h1_2 = model.inertias[1].h[2];
-    let h2_0 = model.inertias[2].h[0];
-    let h2_1 = model.inertias[2].h[1];
-    let h2_2 = model.inertias[2].h[2];
-    let i0_22 = model.inertias[0].i_o[(2, 2)];
-    let i1_00 = model.inertias[1].i_o[(0, 0)];
-    let i1_01 = model.inertias[1].i_o[(0, 1)];
-    let i1_02 = model.inertias[1].i_o[(0, 2)];
-    let i1_11 = model.inertias[1].i_o[(1, 1)];
-    let i1_12 = model.inertias[1].i_o[(1, 2)];
-    let i1_22 = model.inertias[1].i_o[(2, 2)];
-    let i2_00 = model.inertias[2].i_o[(0, 0)];
-    let i2_01 = model.inertias[2].i_o[(0, 1)];
-    let i2_02 = model.inertias[2].i_o[(0, 2)];
-    let i2_11 = model.inertias[2].i_o[(1, 1)];
-    let i2_12 = model.inertias[2].i_o[(1, 2)];
-    let i2_22 = model.inertias[2].i_o[(2, 2)];
-    let m2 = model.inertias[2].mass;
-    let p2_0 = model.placements[2].trans[0];
+    let k = &model.kernel_constants[0..49];
+    let ([s1, s2], [c1, c2]) = sin_cos_n([q[1], q[2]]);
+    let arm0 = k[30];
+    let arm1 = k[22];
+    let g2 = k[47];
+    let h1_0 = k[46];
+    let h1_1 = k[44];
+    let h1_2 = k[45];
+    let h2_0 = k[31];
+    let h2_1 = k[24];
+    let h2_2 = k[32];
+    let i0_22 = k[29];
+    let i1_00 = k[4];
+    let i1_01 = k[25];
+    let i1_02 = k[11];
+    let i1_11 = k[27];
+    let i1_12 = k[26];
+    let i1_22 = k[19];
+    let i2_00 = k[38];
+    let i2_01 = k[33];
+    let i2_02 = k[36];
+    let i2_11 = k[34];
+    let i2_12 = k[35];
+    let i2_22 = k[37];
+    let m2 = k[28];
+    let p2_0 = k[12];
     let qd0 = qd[0];
     let qd1 = qd[1];
     let qd2 = qd[2];
     let tau0 = tau[0];
     let tau1 = tau[1];
     let tau2 = tau[2];
-    let d2 = (arm2 + i2_22);
+    let d2 = k[0];
     if !(d2 > 0.0) {
         return Err((2, d2));
     }
-    let x1 = (1.0 / d2);
-    let a58 = (i2_00 - ((i2_02 * i2_02) * x1));
-    let x5 = (i2_02 * x1);
-    let x6 = (i2_01 - (i2_12 * x5));
-    let a61 = x6;
+    let x1 = k[41];
+    let a58 = k[1];
+    let x5 = k[39];
+    let a61 = k[2];
     let x18 = ((a58 * c2) - (a61 * s2));
-    let a59 = x6;
-    let a62 = (i2_11 - ((i2_12 * i2_12) * x1));
+    let a59 = k[2];
+    let a62 = k[3];
     let x19 = ((a59 * c2) - (a62 * s2));
     let r79 = ((c2 * x18) - (s2 * x19));
     let i96 = (i1_00 + r79);
-    let x7 = (i2_02 - (i2_22 * x5));
-    let a60 = x7;
-    let x8 = (i2_12 * x1);
-    let x9 = (i2_12 - (i2_22 * x8));
-    let a63 = x9;
+    let a60 = k[5];
+    let x8 = k[40];
+    let a63 = k[6];
     let r81 = ((a60 * c2) - (a63 * s2));
-    let x2 = (h2_1 * x1);
-    let a51 = (i2_02 * x2);
-    let x4 = (h2_0 * x1);
-    let a54 = (0.0 - h2_2 - (i2_02 * x4));
+    let x2 = k[42];
+    let a51 = k[7];
+    let x4 = k[43];
+    let a54 = k[8];
     let x16 = ((a51 * s2) + (a54 * c2));
-    let a52 = (h2_2 + (i2_12 * x2));
-    let a55 = (-(i2_12 * x4));
+    let a52 = k[9];
+    let a55 = k[10];
     let x17 = ((a52 * s2) + (a55 * c2));
     let r74 = ((c2 * x16) - (s2 * x17));
     let x23 = (i1_02 + (p2_0 * r74));
     let i98 = (r81 + x23);
-    let a66 = (i2_22 - ((i2_22 * i2_22) * x1));
-    let a47 = (m2 - ((h2_1 * h2_1) * x1));
-    let x3 = (h2_0 * x2);
-    let a49 = x3;
+    let a66 = k[18];
+    let a47 = k[13];
+    let a49 = k[14];
     let x12 = ((a47 * s2) + (a49 * c2));
-    let a48 = x3;
-    let a50 = (m2 - ((h2_0 * h2_0) * x1));
+    let a48 = k[14];
+    let a50 = k[15];
     let x13 = ((a48 * s2) + (a50 * c2));
     let r70 = ((c2 * x13) + (s2 * x12));
-    let a53 = ((h2_1 * i2_22 * x1) - h2_1);
-    let a56 = (h2_0 - (i2_22 * x4));
+    let a53 = k[16];
+    let a56 = k[17];
     let r76 = ((a53 * s2) + (a56 * c2));
-    let x24 = (2.0 * p2_0);
-    let x25 = (p2_0 * p2_0);
+    let x24 = k[20];
+    let x25 = k[21];
     let i104 = (a66 + i1_22 + (r70 * x25) + (r76 * x24));
     let d1 = (arm1 + i104);
     if !(d1 > 0.0) {
@@ -172,7 +183,7 @@ pub(crate) fn forward_dynamics(
     let x20 = ((a58 * s2) + (a61 * c2));
     let x21 = ((a59 * s2) + (a62 * c2));
     let r82 = ((c2 * x20) - (s2 * x21));
-    let a57 = (-h2_0);
+    let a57 = k[23];
     let r77 = ((c2 * h2_1) - (a57 * s2));
     let x22 = (i1_01 - (p2_0 * r77));
     let i99 = (r82 + x22);
@@ -230,8 +241,8 @@ pub(crate) fn forward_dynamics(
     let f24 = ((i1_02 * v0) + (i1_12 * v1) + (i1_22 * qd1));
     let p28 = ((f24 * v1) - (f23 * qd1));
     let p114 = ((c2 * f108) + p28 - (f109 * s2));
-    let a64 = x7;
-    let a65 = x9;
+    let a64 = k[5];
+    let a65 = k[6];
     let f110 = ((a53 * c31) + (a56 * c32) + (a64 * c33) + (a65 * c34) + (i2_22 * x1 * x28) + p46);
     let f22 = ((i1_00 * v0) + (i1_01 * v1) + (i1_02 * qd1));
     let p30 = ((f23 * v0) - (f22 * v1));
@@ -273,7 +284,7 @@ pub(crate) fn forward_dynamics(
     let x46 = ((a122 * s1) + (a125 * c1));
     let r147 = ((c1 * x46) + (s1 * x45));
     let x53 = (((g2 * r147) + tau0 - p185) / d0);
-    let b186 = (-g2);
+    let b186 = k[48];
     let x54 = (b186 * s1);
     let x55 = (b186 * c1);
     let q187 = x53;
@@ -298,37 +309,200 @@ pub(crate) fn forward_dynamics(
     Ok(())
 }
 
-/// Inverse dynamics: `tau = M qdd + C qd + g` (armature included). Slice lengths are the
-/// caller's to check.
+/// Forward dynamics by the composite-rigid-body algorithm: `M qdd = tau - h` with `M = L^T D L` factorised from the last joint back; `Err((joint, D))` on a non-positive pivot `D` (the ABA's articulated inertia). Slice lengths are the caller's to check.
+pub(crate) fn forward_dynamics_crba(
+    model: &Model,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    qdd: &mut [f64],
+) -> Result<(), (usize, f64)> {
+    let k = &model.kernel_constants[49..77];
+    let ([s1, s2], [c1, c2]) = sin_cos_n([q[1], q[2]]);
+    let arm0 = k[19];
+    let arm1 = k[21];
+    let h1_0 = k[26];
+    let h1_1 = k[27];
+    let h1_2 = k[24];
+    let h2_0 = k[4];
+    let h2_1 = k[14];
+    let h2_2 = k[25];
+    let i0_22 = k[18];
+    let i1_00 = k[13];
+    let i1_01 = k[15];
+    let i1_02 = k[23];
+    let i1_11 = k[17];
+    let i1_12 = k[3];
+    let i1_22 = k[20];
+    let i2_00 = k[11];
+    let i2_01 = k[10];
+    let i2_02 = k[0];
+    let i2_11 = k[12];
+    let i2_12 = k[1];
+    let i2_22 = k[6];
+    let m2 = k[16];
+    let p2_0 = k[7];
+    let qd0 = qd[0];
+    let qd1 = qd[1];
+    let qd2 = qd[2];
+    let tau0 = tau[0];
+    let tau1 = tau[1];
+    let tau2 = tau[2];
+    let x8 = ((c2 * i2_02) - (i2_12 * s2));
+    let k68 = x8;
+    let x13 = k[2];
+    let k79 = (k68 + x13);
+    let x11 = ((c2 * i2_12) + (i2_02 * s2));
+    let k71 = x11;
+    let k82 = (i1_12 + k71);
+    let x22 = ((c1 * k82) + (k79 * s1));
+    let k115 = x22;
+    let k119 = x8;
+    let k120 = x11;
+    let k126 = ((c1 * k120) + (k119 * s1));
+    let k116 = k[5];
+    let x2 = (c2 * h2_0);
+    let x23 = ((k116 * s2) + x2);
+    let k121 = (i2_22 + (p2_0 * x23));
+    let d2 = k[8];
+    if !(d2 > 0.0) {
+        return Err((2, d2));
+    }
+    let x24 = k[9];
+    let l127 = (k121 * x24);
+    let l129 = (k115 - (k126 * l127));
+    let x4 = (i2_01 * s2);
+    let x5 = ((c2 * i2_00) - x4);
+    let x6 = (c2 * i2_01);
+    let x7 = (x6 - (i2_11 * s2));
+    let k66 = ((c2 * x5) - (s2 * x7));
+    let k77 = (i1_00 + k66);
+    let x10 = ((c2 * i2_11) + x4);
+    let x9 = ((i2_00 * s2) + x6);
+    let k69 = ((c2 * x9) - (s2 * x10));
+    let x3 = (h2_0 * s2);
+    let k65 = ((c2 * h2_1) + x3);
+    let x12 = (i1_01 - (k65 * p2_0));
+    let k80 = (k69 + x12);
+    let x20 = ((c1 * k80) + (k77 * s1));
+    let k67 = ((c2 * x7) + (s2 * x5));
+    let k78 = (k67 + x12);
+    let k70 = ((c2 * x10) + (s2 * x9));
+    let k64 = (x2 - (h2_1 * s2));
+    let x14 = ((2.0 * k64 * p2_0) + (m2 * (p2_0 * p2_0)));
+    let k81 = (i1_11 + k70 + x14);
+    let x21 = ((c1 * k81) + (k78 * s1));
+    let k96 = ((c1 * x21) + (s1 * x20));
+    let k108 = (i0_22 + k96);
+    let l130 = (k126 * x24);
+    let l131 = (arm0 + k108 - (k126 * l130));
+    let k85 = (i1_22 + i2_22 + x14);
+    let l128 = (arm1 + k85 - (k121 * l127));
+    let d1 = l128;
+    if !(d1 > 0.0) {
+        return Err((1, d1));
+    }
+    let x25 = (1.0 / d1);
+    let l132 = (l129 * x25);
+    let l133 = (l131 - (l129 * l132));
+    let d0 = l133;
+    if !(d0 > 0.0) {
+        return Err((0, d0));
+    }
+    let b8 = k[22];
+    let b20 = (b8 * c1);
+    let v1 = (c1 * qd0);
+    let b21 = (qd1 * v1);
+    let v0 = (qd0 * s1);
+    let b22 = (-(qd1 * v0));
+    let f27 = ((i1_01 * v0) + (i1_11 * v1) + (i1_12 * qd1));
+    let f28 = ((i1_02 * v0) + (i1_12 * v1) + (i1_22 * qd1));
+    let w32 = ((b21 * i1_00) + (b22 * i1_01) + (f28 * v1) - (b20 * h1_2) - (f27 * qd1));
+    let b19 = (b8 * s1);
+    let x0 = (p2_0 * qd1);
+    let v2 = (s2 * x0);
+    let b36 = ((b20 * c2) - (b19 * s2) - (qd2 * v2));
+    let b37 = (-(b22 * p2_0));
+    let v6 = ((c2 * v1) - (s2 * v0));
+    let b38 = ((b21 * c2) + (b22 * s2) + (qd2 * v6));
+    let v5 = ((c2 * v0) + (s2 * v1));
+    let b39 = ((b22 * c2) - (b21 * s2) - (qd2 * v5));
+    let v3 = (c2 * x0);
+    let v7 = (qd1 + qd2);
+    let f41 = ((h2_0 * v7) + (m2 * v3) - (h2_2 * v5));
+    let v4 = (-(p2_0 * v1));
+    let f42 = ((h2_1 * v5) + (m2 * v4) - (h2_0 * v6));
+    let f44 = ((h2_2 * v2) + (i2_01 * v5) + (i2_11 * v6) + (i2_12 * v7) - (h2_0 * v4));
+    let f45 = ((h2_0 * v3) + (i2_02 * v5) + (i2_12 * v6) + (i2_22 * v7) - (h2_1 * v2));
+    let w49 = ((b37 * h2_1) + (b38 * i2_00) + (b39 * i2_01) + (f42 * v3) + (f45 * v6)
+        - (b36 * h2_2)
+        - (f41 * v4)
+        - (f44 * v7));
+    let b35 = ((b19 * c2) + (b20 * s2) + (qd2 * v3));
+    let f40 = ((h2_2 * v6) + (m2 * v2) - (h2_1 * v7));
+    let f43 = ((h2_1 * v4) + (i2_00 * v5) + (i2_01 * v6) + (i2_02 * v7) - (h2_2 * v3));
+    let w50 = ((b35 * h2_2) + (b38 * i2_01) + (b39 * i2_11) + (f40 * v4) + (f43 * v7)
+        - (b37 * h2_0)
+        - (f42 * v2)
+        - (f45 * v5));
+    let w55 = ((c2 * w49) + w32 - (s2 * w50));
+    let f26 = ((i1_00 * v0) + (i1_01 * v1) + (i1_02 * qd1));
+    let w33 = ((b19 * h1_2) + (b21 * i1_01) + (b22 * i1_11) + (f26 * qd1) - (f28 * v0));
+    let w48 = ((b37 * m2) + (b38 * h2_1) + (f41 * v5) - (b39 * h2_0) - (f40 * v6));
+    let w56 = ((c2 * w50) + (s2 * w49) + w33 - (p2_0 * w48));
+    let w63 = ((c1 * w56) + (s1 * w55));
+    let w51 = ((b36 * h2_0) + (b38 * i2_02) + (b39 * i2_12) + (f41 * v2) + (f44 * v5)
+        - (b35 * h2_1)
+        - (f40 * v3)
+        - (f43 * v6));
+    let y134 = (tau2 - w51);
+    let w34 =
+        ((b20 * h1_0) + (b21 * i1_02) + (b22 * i1_12) + (f27 * v0) - (b19 * h1_1) - (f26 * v1));
+    let w46 = ((b35 * m2) + (b39 * h2_2) + (f42 * v6) - (f41 * v7));
+    let w47 = ((b36 * m2) + (f40 * v7) - (b38 * h2_2) - (f42 * v5));
+    let x1 = ((c2 * w47) + (s2 * w46));
+    let w57 = ((p2_0 * x1) + w34 + w51);
+    let y135 = (tau1 - (l127 * y134) - w57);
+    let y136 = (tau0 - (l130 * y134) - (l132 * y135) - w63);
+    let y137 = (y136 / d0);
+    let y138 = (x25 * y135);
+    let y140 = (y138 - (l132 * y137));
+    let y139 = (x24 * y134);
+    let y141 = (y139 - (l127 * y140) - (l130 * y137));
+    qdd[0] = y137;
+    qdd[1] = y140;
+    qdd[2] = y141;
+    Ok(())
+}
+
+/// Inverse dynamics: `tau = M qdd + C qd + g` (armature included). Slice lengths are the caller's to check.
 pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
-    let gravity = model.gravity();
-    let (s1, c1) = sin_cos(q[1]);
-    let (s2, c2) = sin_cos(q[2]);
-    let arm0 = model.armature[0];
-    let arm1 = model.armature[1];
-    let arm2 = model.armature[2];
-    let g2 = gravity[2];
-    let h1_0 = model.inertias[1].h[0];
-    let h1_1 = model.inertias[1].h[1];
-    let h1_2 = model.inertias[1].h[2];
-    let h2_0 = model.inertias[2].h[0];
-    let h2_1 = model.inertias[2].h[1];
-    let h2_2 = model.inertias[2].h[2];
-    let i0_22 = model.inertias[0].i_o[(2, 2)];
-    let i1_00 = model.inertias[1].i_o[(0, 0)];
-    let i1_01 = model.inertias[1].i_o[(0, 1)];
-    let i1_02 = model.inertias[1].i_o[(0, 2)];
-    let i1_11 = model.inertias[1].i_o[(1, 1)];
-    let i1_12 = model.inertias[1].i_o[(1, 2)];
-    let i1_22 = model.inertias[1].i_o[(2, 2)];
-    let i2_00 = model.inertias[2].i_o[(0, 0)];
-    let i2_01 = model.inertias[2].i_o[(0, 1)];
-    let i2_02 = model.inertias[2].i_o[(0, 2)];
-    let i2_11 = model.inertias[2].i_o[(1, 1)];
-    let i2_12 = model.inertias[2].i_o[(1, 2)];
-    let i2_22 = model.inertias[2].i_o[(2, 2)];
-    let m2 = model.inertias[2].mass;
-    let p2_0 = model.placements[2].trans[0];
+    let k = &model.kernel_constants[77..102];
+    let ([s1, s2], [c1, c2]) = sin_cos_n([q[1], q[2]]);
+    let arm0 = k[22];
+    let arm1 = k[23];
+    let arm2 = k[24];
+    let h1_0 = k[20];
+    let h1_1 = k[21];
+    let h1_2 = k[7];
+    let h2_0 = k[10];
+    let h2_1 = k[13];
+    let h2_2 = k[11];
+    let i0_22 = k[0];
+    let i1_00 = k[8];
+    let i1_01 = k[2];
+    let i1_02 = k[5];
+    let i1_11 = k[3];
+    let i1_12 = k[4];
+    let i1_22 = k[6];
+    let i2_00 = k[19];
+    let i2_01 = k[14];
+    let i2_02 = k[17];
+    let i2_11 = k[15];
+    let i2_12 = k[16];
+    let i2_22 = k[18];
+    let m2 = k[12];
+    let p2_0 = k[9];
     let qd0 = qd[0];
     let qd1 = qd[1];
     let qd2 = qd[2];
@@ -336,7 +510,7 @@ pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]
     let qdd1 = qdd[1];
     let qdd2 = qdd[2];
     let w19 = (i0_22 * qdd0);
-    let b8 = (-g2);
+    let b8 = k[1];
     let b21 = (b8 * c1);
     let v1 = (c1 * qd0);
     let b22 = ((qd1 * v1) + (qdd0 * s1));
@@ -401,13 +575,398 @@ pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]
     tau[2] = ((arm2 * qdd2) + w53);
 }
 
-/// Forward kinematics: every body's pose in its parent (`ws.li`) and in the world (`ws.o`).
-/// The caller has checked the lengths.
+/// Forward dynamics by the articulated-body algorithm: `qdd` from `(q, qd, tau)`; `Err((joint, D))` when a joint's articulated inertia `D` is not positive. For bodies symmetric about their frame's x-y plane (`h_z = I_xz = I_yz = 0`). Slice lengths are the caller's to check.
+pub(crate) fn forward_dynamics_symmetric(
+    model: &Model,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    qdd: &mut [f64],
+) -> Result<(), (usize, f64)> {
+    let k = &model.kernel_constants[102..133];
+    let ([s1, s2], [c1, c2]) = sin_cos_n([q[1], q[2]]);
+    let arm0 = k[13];
+    let arm1 = k[22];
+    let h1_0 = k[26];
+    let h1_1 = k[25];
+    let h2_0 = k[23];
+    let h2_1 = k[5];
+    let i0_22 = k[12];
+    let i1_00 = k[3];
+    let i1_01 = k[6];
+    let i1_11 = k[8];
+    let i1_22 = k[21];
+    let i2_00 = k[1];
+    let i2_01 = k[0];
+    let i2_11 = k[2];
+    let i2_22 = k[24];
+    let m2 = k[9];
+    let p2_0 = k[7];
+    let qd0 = qd[0];
+    let qd1 = qd[1];
+    let qd2 = qd[2];
+    let tau0 = tau[0];
+    let tau1 = tau[1];
+    let tau2 = tau[2];
+    let x9 = (i2_01 * s2);
+    let x10 = ((c2 * i2_00) - x9);
+    let x11 = (c2 * i2_01);
+    let x12 = (x11 - (i2_11 * s2));
+    let r59 = ((c2 * x10) - (s2 * x12));
+    let i70 = (i1_00 + r59);
+    let x13 = ((i2_00 * s2) + x11);
+    let x14 = ((c2 * i2_11) + x9);
+    let r61 = ((c2 * x13) - (s2 * x14));
+    let a49 = k[4];
+    let r57 = ((c2 * h2_1) - (a49 * s2));
+    let x15 = (i1_01 - (p2_0 * r57));
+    let i72 = (r61 + x15);
+    let x31 = ((c1 * i72) + (i70 * s1));
+    let r60 = ((c2 * x12) + (s2 * x10));
+    let i71 = (r60 + x15);
+    let r58 = ((a49 * c2) + (h2_1 * s2));
+    let r62 = ((c2 * x14) + (s2 * x13));
+    let x16 = k[10];
+    let x17 = k[11];
+    let i73 = (i1_11 + (m2 * x17) + r62 - (r58 * x16));
+    let x32 = ((c1 * i73) + (i71 * s1));
+    let r105 = ((c1 * x32) + (s1 * x31));
+    let i114 = (i0_22 + r105);
+    let d0 = (arm0 + i114);
+    if !(d0 > 0.0) {
+        return Err((0, d0));
+    }
+    let d2 = k[14];
+    if !(d2 > 0.0) {
+        return Err((2, d2));
+    }
+    let x1 = k[27];
+    let a50 = k[20];
+    let a43 = k[15];
+    let x2 = k[28];
+    let a45 = k[16];
+    let x7 = ((a43 * s2) + (a45 * c2));
+    let a44 = k[16];
+    let a46 = k[17];
+    let x8 = ((a44 * s2) + (a46 * c2));
+    let r54 = ((c2 * x8) + (s2 * x7));
+    let a47 = k[18];
+    let x4 = k[29];
+    let a48 = k[19];
+    let r56 = ((a47 * s2) + (a48 * c2));
+    let i74 = (a50 + i1_22 + (r54 * x17) + (r56 * x16));
+    let d1 = (arm1 + i74);
+    if !(d1 > 0.0) {
+        return Err((1, d1));
+    }
+    let v1 = (c1 * qd0);
+    let c13 = (qd1 * v1);
+    let v0 = (qd0 * s1);
+    let c14 = (-(qd1 * v0));
+    let v6 = ((c2 * v1) - (s2 * v0));
+    let c29 = (qd2 * v6);
+    let v5 = ((c2 * v0) + (s2 * v1));
+    let c30 = (-(qd2 * v5));
+    let x0 = (p2_0 * qd1);
+    let v3 = (c2 * x0);
+    let v7 = (qd1 + qd2);
+    let f32 = ((h2_0 * v7) + (m2 * v3));
+    let v4 = (-(p2_0 * v1));
+    let f33 = ((h2_1 * v5) + (m2 * v4) - (h2_0 * v6));
+    let f35 = ((i2_01 * v5) + (i2_11 * v6) - (h2_0 * v4));
+    let v2 = (s2 * x0);
+    let f36 = ((h2_0 * v3) + (i2_22 * v7) - (h2_1 * v2));
+    let p40 = ((f33 * v3) + (f36 * v6) - (f32 * v4) - (f35 * v7));
+    let f78 = ((c29 * i2_00) + (c30 * i2_01) + p40);
+    let f31 = ((m2 * v2) - (h2_1 * v7));
+    let f34 = ((h2_1 * v4) + (i2_00 * v5) + (i2_01 * v6));
+    let p41 = ((f31 * v4) + (f34 * v7) - (f33 * v2) - (f36 * v5));
+    let f79 = ((c29 * i2_01) + (c30 * i2_11) + p41);
+    let f19 = ((i1_01 * v0) + (i1_11 * v1));
+    let f20 = (i1_22 * qd1);
+    let p24 = ((f20 * v1) - (f19 * qd1));
+    let p84 = ((c2 * f78) + p24 - (f79 * s2));
+    let f118 = ((c13 * i70) + (c14 * i71) + p84);
+    let p39 = ((f32 * v5) - (f31 * v6));
+    let f77 = ((a49 * c30) + (c29 * h2_1) + p39);
+    let f18 = ((i1_00 * v0) + (i1_01 * v1));
+    let p25 = ((f18 * qd1) - (f20 * v0));
+    let p85 = ((c2 * f79) + (f78 * s2) + p25 - (f77 * p2_0));
+    let f119 = ((c13 * i72) + (c14 * i73) + p85);
+    let p126 = ((c1 * f119) + (f118 * s1));
+    let x35 = ((tau0 - p126) / d0);
+    let x5 = ((a43 * c2) - (a45 * s2));
+    let x6 = ((a44 * c2) - (a46 * s2));
+    let r52 = ((c2 * x6) + (s2 * x5));
+    let r55 = ((a47 * c2) - (a48 * s2));
+    let i66 = ((p2_0 * r52) + r55 - h1_1);
+    let i67 = (h1_0 + (p2_0 * r54) + r56);
+    let x21 = (1.0 / d1);
+    let c27 = (qd2 * v3);
+    let c28 = (-(qd2 * v2));
+    let p42 = ((f32 * v2) + (f35 * v5) - (f31 * v3) - (f34 * v6));
+    let x18 = (p42 - tau2);
+    let x19 = (-x18);
+    let f80 = ((a47 * c27) + (a48 * c28) + (i2_22 * x1 * x19) + p42);
+    let p26 = ((f19 * v0) - (f18 * v1));
+    let p37 = ((f33 * v6) - (f32 * v7));
+    let f75 = ((a43 * c27) + (a44 * c28) + p37 - (x19 * x2));
+    let p38 = ((f31 * v7) - (f33 * v5));
+    let f76 = ((a45 * c27) + (a46 * c28) + p38 + (x19 * x4));
+    let x20 = ((c2 * f76) + (f75 * s2));
+    let p86 = (f80 + p26 + (p2_0 * x20));
+    let x33 = (p86 - tau1);
+    let b127 = k[30];
+    let x36 = (b127 * s1);
+    let x37 = (b127 * c1);
+    let x38 = (x21 * (0.0 - (i66 * x36) - (i67 * x37) - x33));
+    let q131 = x38;
+    let b129 = x36;
+    let b130 = x37;
+    let x39 = (b130 + (p2_0 * q131));
+    let x40 = ((b129 * c2) + c27 + (s2 * x39));
+    let x41 = ((c2 * x39) + c28 - (b129 * s2));
+    let x42 = (x1 * ((h2_1 * x40) - (h2_0 * x41) - (i2_22 * q131) - x18));
+    qdd[0] = x35;
+    qdd[1] = x38;
+    qdd[2] = x42;
+    Ok(())
+}
+
+/// Forward dynamics by the composite-rigid-body algorithm: `M qdd = tau - h` with `M = L^T D L` factorised from the last joint back; `Err((joint, D))` on a non-positive pivot `D` (the ABA's articulated inertia). For bodies symmetric about their frame's x-y plane (`h_z = I_xz = I_yz = 0`). Slice lengths are the caller's to check.
+pub(crate) fn forward_dynamics_crba_symmetric(
+    model: &Model,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    qdd: &mut [f64],
+) -> Result<(), (usize, f64)> {
+    let k = &model.kernel_constants[133..154];
+    let ([s1, s2], [c1, c2]) = sin_cos_n([q[1], q[2]]);
+    let arm0 = k[11];
+    let arm1 = k[17];
+    let h1_0 = k[19];
+    let h1_1 = k[20];
+    let h2_0 = k[4];
+    let h2_1 = k[5];
+    let i0_22 = k[10];
+    let i1_00 = k[3];
+    let i1_01 = k[6];
+    let i1_11 = k[9];
+    let i1_22 = k[12];
+    let i2_00 = k[1];
+    let i2_01 = k[0];
+    let i2_11 = k[2];
+    let i2_22 = k[13];
+    let m2 = k[8];
+    let p2_0 = k[7];
+    let qd0 = qd[0];
+    let qd1 = qd[1];
+    let qd2 = qd[2];
+    let tau0 = tau[0];
+    let tau1 = tau[1];
+    let tau2 = tau[2];
+    let x4 = (i2_01 * s2);
+    let x5 = ((c2 * i2_00) - x4);
+    let x6 = (c2 * i2_01);
+    let x7 = (x6 - (i2_11 * s2));
+    let k64 = ((c2 * x5) - (s2 * x7));
+    let k70 = (i1_00 + k64);
+    let x8 = ((i2_00 * s2) + x6);
+    let x9 = ((c2 * i2_11) + x4);
+    let k66 = ((c2 * x8) - (s2 * x9));
+    let x3 = (h2_0 * s2);
+    let k63 = ((c2 * h2_1) + x3);
+    let x10 = (i1_01 - (k63 * p2_0));
+    let k72 = (k66 + x10);
+    let x16 = ((c1 * k72) + (k70 * s1));
+    let k65 = ((c2 * x7) + (s2 * x5));
+    let k71 = (k65 + x10);
+    let k67 = ((c2 * x9) + (s2 * x8));
+    let x2 = (c2 * h2_0);
+    let k62 = (x2 - (h2_1 * s2));
+    let x11 = ((2.0 * k62 * p2_0) + (m2 * (p2_0 * p2_0)));
+    let k73 = (i1_11 + k67 + x11);
+    let x17 = ((c1 * k73) + (k71 * s1));
+    let k80 = ((c1 * x17) + (s1 * x16));
+    let k84 = (i0_22 + k80);
+    let l99 = (arm0 + k84);
+    let d0 = l99;
+    if !(d0 > 0.0) {
+        return Err((0, d0));
+    }
+    let k74 = (i1_22 + i2_22 + x11);
+    let k90 = k[14];
+    let x18 = ((k90 * s2) + x2);
+    let k93 = (i2_22 + (p2_0 * x18));
+    let d2 = k[15];
+    if !(d2 > 0.0) {
+        return Err((2, d2));
+    }
+    let x19 = k[16];
+    let l97 = (k93 * x19);
+    let l98 = (arm1 + k74 - (k93 * l97));
+    let d1 = l98;
+    if !(d1 > 0.0) {
+        return Err((1, d1));
+    }
+    let v1 = (c1 * qd0);
+    let b19 = (qd1 * v1);
+    let v0 = (qd0 * s1);
+    let b20 = (-(qd1 * v0));
+    let f25 = ((i1_01 * v0) + (i1_11 * v1));
+    let f26 = (i1_22 * qd1);
+    let w30 = ((b19 * i1_00) + (b20 * i1_01) + (f26 * v1) - (f25 * qd1));
+    let b35 = (-(b20 * p2_0));
+    let v6 = ((c2 * v1) - (s2 * v0));
+    let b36 = ((b19 * c2) + (b20 * s2) + (qd2 * v6));
+    let v5 = ((c2 * v0) + (s2 * v1));
+    let b37 = ((b20 * c2) - (b19 * s2) - (qd2 * v5));
+    let x0 = (p2_0 * qd1);
+    let v3 = (c2 * x0);
+    let v7 = (qd1 + qd2);
+    let f39 = ((h2_0 * v7) + (m2 * v3));
+    let v4 = (-(p2_0 * v1));
+    let f40 = ((h2_1 * v5) + (m2 * v4) - (h2_0 * v6));
+    let f42 = ((i2_01 * v5) + (i2_11 * v6) - (h2_0 * v4));
+    let v2 = (s2 * x0);
+    let f43 = ((h2_0 * v3) + (i2_22 * v7) - (h2_1 * v2));
+    let w47 = ((b35 * h2_1) + (b36 * i2_00) + (b37 * i2_01) + (f40 * v3) + (f43 * v6)
+        - (f39 * v4)
+        - (f42 * v7));
+    let f38 = ((m2 * v2) - (h2_1 * v7));
+    let f41 = ((h2_1 * v4) + (i2_00 * v5) + (i2_01 * v6));
+    let w48 = ((b36 * i2_01) + (b37 * i2_11) + (f38 * v4) + (f41 * v7)
+        - (b35 * h2_0)
+        - (f40 * v2)
+        - (f43 * v5));
+    let w53 = ((c2 * w47) + w30 - (s2 * w48));
+    let f24 = ((i1_00 * v0) + (i1_01 * v1));
+    let w31 = ((b19 * i1_01) + (b20 * i1_11) + (f24 * qd1) - (f26 * v0));
+    let w46 = ((b35 * m2) + (b36 * h2_1) + (f39 * v5) - (b37 * h2_0) - (f38 * v6));
+    let w54 = ((c2 * w48) + (s2 * w47) + w31 - (p2_0 * w46));
+    let w61 = ((c1 * w54) + (s1 * w53));
+    let y102 = (tau0 - w61);
+    let y103 = (y102 / d0);
+    let b8 = k[18];
+    let b17 = (b8 * s1);
+    let b18 = (b8 * c1);
+    let w32 = ((b18 * h1_0) + (f25 * v0) - (b17 * h1_1) - (f24 * v1));
+    let b33 = ((b17 * c2) + (b18 * s2) + (qd2 * v3));
+    let b34 = ((b18 * c2) - (b17 * s2) - (qd2 * v2));
+    let w49 = ((b34 * h2_0) + (f39 * v2) + (f42 * v5) - (b33 * h2_1) - (f38 * v3) - (f41 * v6));
+    let w44 = ((b33 * m2) + (f40 * v6) - (f39 * v7));
+    let w45 = ((b34 * m2) + (f38 * v7) - (f40 * v5));
+    let x1 = ((c2 * w45) + (s2 * w44));
+    let w55 = ((p2_0 * x1) + w32 + w49);
+    let y100 = (tau2 - w49);
+    let y101 = (tau1 - (l97 * y100) - w55);
+    let y104 = (y101 / d1);
+    let y105 = (x19 * y100);
+    let y106 = (y105 - (l97 * y104));
+    qdd[0] = y103;
+    qdd[1] = y104;
+    qdd[2] = y106;
+    Ok(())
+}
+
+/// Inverse dynamics: `tau = M qdd + C qd + g` (armature included). For bodies symmetric about their frame's x-y plane (`h_z = I_xz = I_yz = 0`). Slice lengths are the caller's to check.
+pub(crate) fn inverse_dynamics_symmetric(
+    model: &Model,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    tau: &mut [f64],
+) {
+    let k = &model.kernel_constants[154..173];
+    let ([s1, s2], [c1, c2]) = sin_cos_n([q[1], q[2]]);
+    let arm0 = k[16];
+    let arm1 = k[17];
+    let arm2 = k[18];
+    let h1_0 = k[14];
+    let h1_1 = k[15];
+    let h2_0 = k[6];
+    let h2_1 = k[8];
+    let i0_22 = k[0];
+    let i1_00 = k[4];
+    let i1_01 = k[1];
+    let i1_11 = k[2];
+    let i1_22 = k[3];
+    let i2_00 = k[12];
+    let i2_01 = k[9];
+    let i2_11 = k[10];
+    let i2_22 = k[11];
+    let m2 = k[7];
+    let p2_0 = k[5];
+    let qd0 = qd[0];
+    let qd1 = qd[1];
+    let qd2 = qd[2];
+    let qdd0 = qdd[0];
+    let qdd1 = qdd[1];
+    let qdd2 = qdd[2];
+    let w17 = (i0_22 * qdd0);
+    let v1 = (c1 * qd0);
+    let b20 = ((qd1 * v1) + (qdd0 * s1));
+    let v0 = (qd0 * s1);
+    let b21 = ((c1 * qdd0) - (qd1 * v0));
+    let f26 = ((i1_01 * v0) + (i1_11 * v1));
+    let f27 = (i1_22 * qd1);
+    let w31 = ((b20 * i1_00) + (b21 * i1_01) + (f27 * v1) - (f26 * qd1));
+    let b36 = (-(b21 * p2_0));
+    let v6 = ((c2 * v1) - (s2 * v0));
+    let b37 = ((b20 * c2) + (b21 * s2) + (qd2 * v6));
+    let v5 = ((c2 * v0) + (s2 * v1));
+    let b38 = ((b21 * c2) - (b20 * s2) - (qd2 * v5));
+    let y0 = (p2_0 * qd1);
+    let v3 = (c2 * y0);
+    let v7 = (qd1 + qd2);
+    let f41 = ((h2_0 * v7) + (m2 * v3));
+    let v4 = (-(p2_0 * v1));
+    let f42 = ((h2_1 * v5) + (m2 * v4) - (h2_0 * v6));
+    let f44 = ((i2_01 * v5) + (i2_11 * v6) - (h2_0 * v4));
+    let v2 = (s2 * y0);
+    let f45 = ((h2_0 * v3) + (i2_22 * v7) - (h2_1 * v2));
+    let w49 = ((b36 * h2_1) + (b37 * i2_00) + (b38 * i2_01) + (f42 * v3) + (f45 * v6)
+        - (f41 * v4)
+        - (f44 * v7));
+    let f40 = ((m2 * v2) - (h2_1 * v7));
+    let f43 = ((h2_1 * v4) + (i2_00 * v5) + (i2_01 * v6));
+    let w50 = ((b37 * i2_01) + (b38 * i2_11) + (f40 * v4) + (f43 * v7)
+        - (b36 * h2_0)
+        - (f42 * v2)
+        - (f45 * v5));
+    let w55 = ((c2 * w49) + w31 - (s2 * w50));
+    let f25 = ((i1_00 * v0) + (i1_01 * v1));
+    let w32 = ((b20 * i1_01) + (b21 * i1_11) + (f25 * qd1) - (f27 * v0));
+    let w48 = ((b36 * m2) + (b37 * h2_1) + (f41 * v5) - (b38 * h2_0) - (f40 * v6));
+    let w56 = ((c2 * w50) + (s2 * w49) + w32 - (p2_0 * w48));
+    let w63 = ((c1 * w56) + (s1 * w55) + w17);
+    let b8 = k[13];
+    let b18 = (b8 * s1);
+    let b19 = (b8 * c1);
+    let w33 = ((b19 * h1_0) + (f26 * v0) + (i1_22 * qdd1) - (b18 * h1_1) - (f25 * v1));
+    let y1 = (b19 + (p2_0 * qdd1));
+    let b34 = ((b18 * c2) + (qd2 * v3) + (s2 * y1));
+    let b35 = ((c2 * y1) - (b18 * s2) - (qd2 * v2));
+    let b39 = (qdd1 + qdd2);
+    let w51 = ((b35 * h2_0) + (b39 * i2_22) + (f41 * v2) + (f44 * v5)
+        - (b34 * h2_1)
+        - (f40 * v3)
+        - (f43 * v6));
+    let w46 = ((b34 * m2) + (f42 * v6) - (b39 * h2_1) - (f41 * v7));
+    let w47 = ((b35 * m2) + (b39 * h2_0) + (f40 * v7) - (f42 * v5));
+    let y2 = ((c2 * w47) + (s2 * w46));
+    let w57 = ((p2_0 * y2) + w33 + w51);
+    tau[0] = ((arm0 * qdd0) + w63);
+    tau[1] = ((arm1 * qdd1) + w57);
+    tau[2] = ((arm2 * qdd2) + w51);
+}
+
+/// Forward kinematics: every body's pose in its parent (`ws.li`) and in the world (`ws.o`). The caller has checked the lengths.
 pub(crate) fn forward_kinematics(model: &Model, q: &[f64], ws: &mut KinematicsWs) {
-    let (s0, c0) = sin_cos(q[0]);
-    let (s1, c1) = sin_cos(q[1]);
-    let (s2, c2) = sin_cos(q[2]);
-    let p2_0 = model.placements[2].trans[0];
+    let k = &model.kernel_constants[173..174];
+    let ([s0, s1, s2], [c0, c1, c2]) = sin_cos_n([q[0], q[1], q[2]]);
+    let p2_0 = k[0];
     let z0 = (-s0);
     let o0 = (c0 * c1);
     let o1 = (-(c0 * s1));
@@ -495,4 +1054,425 @@ pub(crate) fn forward_kinematics(model: &Model, q: &[f64], ws: &mut KinematicsWs
     ws.o[2].trans[0] = o11;
     ws.o[2].trans[1] = o12;
     ws.o[2].trans[2] = o13;
+}
+
+/// World position of a point of the last body, `point` in that body's frame.
+pub(crate) fn last_body_point(model: &Model, q: &[f64], point: &[f64; 3]) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    let k = &model.kernel_constants[174..175];
+    let ([s0, s1, s2], [c0, c1, c2]) = sin_cos_n([q[0], q[1], q[2]]);
+    let p2_0 = k[0];
+    let point0 = point[0];
+    let point1 = point[1];
+    let point2 = point[2];
+    let o0 = ((c2 * point0) + p2_0 - (point1 * s2));
+    let o1 = ((c2 * point1) + (point0 * s2));
+    let o2 = ((c1 * o0) - (o1 * s1));
+    let o3 = (-point2);
+    let o5 = ((c0 * o2) - (o3 * s0));
+    let o6 = ((c0 * o3) + (o2 * s0));
+    let o4 = ((c1 * o1) + (o0 * s1));
+    out[0] = o5;
+    out[1] = o6;
+    out[2] = o4;
+    out
+}
+
+/// Length of the model's kernel constants ([`constants`]).
+pub(crate) const CONSTANTS: usize = 175;
+
+/// The kernels' terms that depend on the model's parameters only (inertias, armature,
+/// placements, gravity), into `k` (length [`CONSTANTS`]).
+pub(crate) fn constants(model: &Model, k: &mut [f64]) {
+    {
+        let gravity = model.gravity();
+        let arm0 = model.armature[0];
+        let arm1 = model.armature[1];
+        let arm2 = model.armature[2];
+        let g2 = gravity[2];
+        let h1_0 = model.inertias[1].h[0];
+        let h1_1 = model.inertias[1].h[1];
+        let h1_2 = model.inertias[1].h[2];
+        let h2_0 = model.inertias[2].h[0];
+        let h2_1 = model.inertias[2].h[1];
+        let h2_2 = model.inertias[2].h[2];
+        let i0_22 = model.inertias[0].i_o[(2, 2)];
+        let i1_00 = model.inertias[1].i_o[(0, 0)];
+        let i1_01 = model.inertias[1].i_o[(0, 1)];
+        let i1_02 = model.inertias[1].i_o[(0, 2)];
+        let i1_11 = model.inertias[1].i_o[(1, 1)];
+        let i1_12 = model.inertias[1].i_o[(1, 2)];
+        let i1_22 = model.inertias[1].i_o[(2, 2)];
+        let i2_00 = model.inertias[2].i_o[(0, 0)];
+        let i2_01 = model.inertias[2].i_o[(0, 1)];
+        let i2_02 = model.inertias[2].i_o[(0, 2)];
+        let i2_11 = model.inertias[2].i_o[(1, 1)];
+        let i2_12 = model.inertias[2].i_o[(1, 2)];
+        let i2_22 = model.inertias[2].i_o[(2, 2)];
+        let m2 = model.inertias[2].mass;
+        let p2_0 = model.placements[2].trans[0];
+        let d2 = (arm2 + i2_22);
+        let x1 = (1.0 / d2);
+        let a58 = (i2_00 - ((i2_02 * i2_02) * x1));
+        let x5 = (i2_02 * x1);
+        let x6 = (i2_01 - (i2_12 * x5));
+        let a61 = x6;
+        let a59 = x6;
+        let a62 = (i2_11 - ((i2_12 * i2_12) * x1));
+        let x7 = (i2_02 - (i2_22 * x5));
+        let a60 = x7;
+        let x8 = (i2_12 * x1);
+        let x9 = (i2_12 - (i2_22 * x8));
+        let a63 = x9;
+        let x2 = (h2_1 * x1);
+        let a51 = (i2_02 * x2);
+        let x4 = (h2_0 * x1);
+        let a54 = (0.0 - h2_2 - (i2_02 * x4));
+        let a52 = (h2_2 + (i2_12 * x2));
+        let a55 = (-(i2_12 * x4));
+        let a66 = (i2_22 - ((i2_22 * i2_22) * x1));
+        let a47 = (m2 - ((h2_1 * h2_1) * x1));
+        let x3 = (h2_0 * x2);
+        let a49 = x3;
+        let a48 = x3;
+        let a50 = (m2 - ((h2_0 * h2_0) * x1));
+        let a53 = ((h2_1 * i2_22 * x1) - h2_1);
+        let a56 = (h2_0 - (i2_22 * x4));
+        let x24 = (2.0 * p2_0);
+        let x25 = (p2_0 * p2_0);
+        let a57 = (-h2_0);
+        let a64 = x7;
+        let a65 = x9;
+        let b186 = (-g2);
+        k[0] = d2;
+        k[1] = a58;
+        k[2] = x6;
+        k[3] = a62;
+        k[4] = i1_00;
+        k[5] = x7;
+        k[6] = x9;
+        k[7] = a51;
+        k[8] = a54;
+        k[9] = a52;
+        k[10] = a55;
+        k[11] = i1_02;
+        k[12] = p2_0;
+        k[13] = a47;
+        k[14] = x3;
+        k[15] = a50;
+        k[16] = a53;
+        k[17] = a56;
+        k[18] = a66;
+        k[19] = i1_22;
+        k[20] = x24;
+        k[21] = x25;
+        k[22] = arm1;
+        k[23] = a57;
+        k[24] = h2_1;
+        k[25] = i1_01;
+        k[26] = i1_12;
+        k[27] = i1_11;
+        k[28] = m2;
+        k[29] = i0_22;
+        k[30] = arm0;
+        k[31] = h2_0;
+        k[32] = h2_2;
+        k[33] = i2_01;
+        k[34] = i2_11;
+        k[35] = i2_12;
+        k[36] = i2_02;
+        k[37] = i2_22;
+        k[38] = i2_00;
+        k[39] = x5;
+        k[40] = x8;
+        k[41] = x1;
+        k[42] = x2;
+        k[43] = x4;
+        k[44] = h1_1;
+        k[45] = h1_2;
+        k[46] = h1_0;
+        k[47] = g2;
+        k[48] = b186;
+    }
+    {
+        let gravity = model.gravity();
+        let arm0 = model.armature[0];
+        let arm1 = model.armature[1];
+        let arm2 = model.armature[2];
+        let g2 = gravity[2];
+        let h1_0 = model.inertias[1].h[0];
+        let h1_1 = model.inertias[1].h[1];
+        let h1_2 = model.inertias[1].h[2];
+        let h2_0 = model.inertias[2].h[0];
+        let h2_1 = model.inertias[2].h[1];
+        let h2_2 = model.inertias[2].h[2];
+        let i0_22 = model.inertias[0].i_o[(2, 2)];
+        let i1_00 = model.inertias[1].i_o[(0, 0)];
+        let i1_01 = model.inertias[1].i_o[(0, 1)];
+        let i1_02 = model.inertias[1].i_o[(0, 2)];
+        let i1_11 = model.inertias[1].i_o[(1, 1)];
+        let i1_12 = model.inertias[1].i_o[(1, 2)];
+        let i1_22 = model.inertias[1].i_o[(2, 2)];
+        let i2_00 = model.inertias[2].i_o[(0, 0)];
+        let i2_01 = model.inertias[2].i_o[(0, 1)];
+        let i2_02 = model.inertias[2].i_o[(0, 2)];
+        let i2_11 = model.inertias[2].i_o[(1, 1)];
+        let i2_12 = model.inertias[2].i_o[(1, 2)];
+        let i2_22 = model.inertias[2].i_o[(2, 2)];
+        let m2 = model.inertias[2].mass;
+        let p2_0 = model.placements[2].trans[0];
+        let x13 = (i1_02 - (h2_2 * p2_0));
+        let k116 = (-h2_1);
+        let d2 = (arm2 + i2_22);
+        let x24 = (1.0 / d2);
+        let b8 = (-g2);
+        k[49] = i2_02;
+        k[50] = i2_12;
+        k[51] = x13;
+        k[52] = i1_12;
+        k[53] = h2_0;
+        k[54] = k116;
+        k[55] = i2_22;
+        k[56] = p2_0;
+        k[57] = d2;
+        k[58] = x24;
+        k[59] = i2_01;
+        k[60] = i2_00;
+        k[61] = i2_11;
+        k[62] = i1_00;
+        k[63] = h2_1;
+        k[64] = i1_01;
+        k[65] = m2;
+        k[66] = i1_11;
+        k[67] = i0_22;
+        k[68] = arm0;
+        k[69] = i1_22;
+        k[70] = arm1;
+        k[71] = b8;
+        k[72] = i1_02;
+        k[73] = h1_2;
+        k[74] = h2_2;
+        k[75] = h1_0;
+        k[76] = h1_1;
+    }
+    {
+        let gravity = model.gravity();
+        let arm0 = model.armature[0];
+        let arm1 = model.armature[1];
+        let arm2 = model.armature[2];
+        let g2 = gravity[2];
+        let h1_0 = model.inertias[1].h[0];
+        let h1_1 = model.inertias[1].h[1];
+        let h1_2 = model.inertias[1].h[2];
+        let h2_0 = model.inertias[2].h[0];
+        let h2_1 = model.inertias[2].h[1];
+        let h2_2 = model.inertias[2].h[2];
+        let i0_22 = model.inertias[0].i_o[(2, 2)];
+        let i1_00 = model.inertias[1].i_o[(0, 0)];
+        let i1_01 = model.inertias[1].i_o[(0, 1)];
+        let i1_02 = model.inertias[1].i_o[(0, 2)];
+        let i1_11 = model.inertias[1].i_o[(1, 1)];
+        let i1_12 = model.inertias[1].i_o[(1, 2)];
+        let i1_22 = model.inertias[1].i_o[(2, 2)];
+        let i2_00 = model.inertias[2].i_o[(0, 0)];
+        let i2_01 = model.inertias[2].i_o[(0, 1)];
+        let i2_02 = model.inertias[2].i_o[(0, 2)];
+        let i2_11 = model.inertias[2].i_o[(1, 1)];
+        let i2_12 = model.inertias[2].i_o[(1, 2)];
+        let i2_22 = model.inertias[2].i_o[(2, 2)];
+        let m2 = model.inertias[2].mass;
+        let p2_0 = model.placements[2].trans[0];
+        let b8 = (-g2);
+        k[77] = i0_22;
+        k[78] = b8;
+        k[79] = i1_01;
+        k[80] = i1_11;
+        k[81] = i1_12;
+        k[82] = i1_02;
+        k[83] = i1_22;
+        k[84] = h1_2;
+        k[85] = i1_00;
+        k[86] = p2_0;
+        k[87] = h2_0;
+        k[88] = h2_2;
+        k[89] = m2;
+        k[90] = h2_1;
+        k[91] = i2_01;
+        k[92] = i2_11;
+        k[93] = i2_12;
+        k[94] = i2_02;
+        k[95] = i2_22;
+        k[96] = i2_00;
+        k[97] = h1_0;
+        k[98] = h1_1;
+        k[99] = arm0;
+        k[100] = arm1;
+        k[101] = arm2;
+    }
+    {
+        let gravity = model.gravity();
+        let arm0 = model.armature[0];
+        let arm1 = model.armature[1];
+        let arm2 = model.armature[2];
+        let g2 = gravity[2];
+        let h1_0 = model.inertias[1].h[0];
+        let h1_1 = model.inertias[1].h[1];
+        let h2_0 = model.inertias[2].h[0];
+        let h2_1 = model.inertias[2].h[1];
+        let i0_22 = model.inertias[0].i_o[(2, 2)];
+        let i1_00 = model.inertias[1].i_o[(0, 0)];
+        let i1_01 = model.inertias[1].i_o[(0, 1)];
+        let i1_11 = model.inertias[1].i_o[(1, 1)];
+        let i1_22 = model.inertias[1].i_o[(2, 2)];
+        let i2_00 = model.inertias[2].i_o[(0, 0)];
+        let i2_01 = model.inertias[2].i_o[(0, 1)];
+        let i2_11 = model.inertias[2].i_o[(1, 1)];
+        let i2_22 = model.inertias[2].i_o[(2, 2)];
+        let m2 = model.inertias[2].mass;
+        let p2_0 = model.placements[2].trans[0];
+        let a49 = (-h2_0);
+        let x16 = (2.0 * p2_0);
+        let x17 = (p2_0 * p2_0);
+        let d2 = (arm2 + i2_22);
+        let x1 = (1.0 / d2);
+        let a50 = (i2_22 - ((i2_22 * i2_22) * x1));
+        let a43 = (m2 - ((h2_1 * h2_1) * x1));
+        let x2 = (h2_1 * x1);
+        let x3 = (h2_0 * x2);
+        let a45 = x3;
+        let a44 = x3;
+        let a46 = (m2 - ((h2_0 * h2_0) * x1));
+        let a47 = ((h2_1 * i2_22 * x1) - h2_1);
+        let x4 = (h2_0 * x1);
+        let a48 = (h2_0 - (i2_22 * x4));
+        let b127 = (-g2);
+        k[102] = i2_01;
+        k[103] = i2_00;
+        k[104] = i2_11;
+        k[105] = i1_00;
+        k[106] = a49;
+        k[107] = h2_1;
+        k[108] = i1_01;
+        k[109] = p2_0;
+        k[110] = i1_11;
+        k[111] = m2;
+        k[112] = x16;
+        k[113] = x17;
+        k[114] = i0_22;
+        k[115] = arm0;
+        k[116] = d2;
+        k[117] = a43;
+        k[118] = x3;
+        k[119] = a46;
+        k[120] = a47;
+        k[121] = a48;
+        k[122] = a50;
+        k[123] = i1_22;
+        k[124] = arm1;
+        k[125] = h2_0;
+        k[126] = i2_22;
+        k[127] = h1_1;
+        k[128] = h1_0;
+        k[129] = x1;
+        k[130] = x2;
+        k[131] = x4;
+        k[132] = b127;
+    }
+    {
+        let gravity = model.gravity();
+        let arm0 = model.armature[0];
+        let arm1 = model.armature[1];
+        let arm2 = model.armature[2];
+        let g2 = gravity[2];
+        let h1_0 = model.inertias[1].h[0];
+        let h1_1 = model.inertias[1].h[1];
+        let h2_0 = model.inertias[2].h[0];
+        let h2_1 = model.inertias[2].h[1];
+        let i0_22 = model.inertias[0].i_o[(2, 2)];
+        let i1_00 = model.inertias[1].i_o[(0, 0)];
+        let i1_01 = model.inertias[1].i_o[(0, 1)];
+        let i1_11 = model.inertias[1].i_o[(1, 1)];
+        let i1_22 = model.inertias[1].i_o[(2, 2)];
+        let i2_00 = model.inertias[2].i_o[(0, 0)];
+        let i2_01 = model.inertias[2].i_o[(0, 1)];
+        let i2_11 = model.inertias[2].i_o[(1, 1)];
+        let i2_22 = model.inertias[2].i_o[(2, 2)];
+        let m2 = model.inertias[2].mass;
+        let p2_0 = model.placements[2].trans[0];
+        let k90 = (-h2_1);
+        let d2 = (arm2 + i2_22);
+        let x19 = (1.0 / d2);
+        let b8 = (-g2);
+        k[133] = i2_01;
+        k[134] = i2_00;
+        k[135] = i2_11;
+        k[136] = i1_00;
+        k[137] = h2_0;
+        k[138] = h2_1;
+        k[139] = i1_01;
+        k[140] = p2_0;
+        k[141] = m2;
+        k[142] = i1_11;
+        k[143] = i0_22;
+        k[144] = arm0;
+        k[145] = i1_22;
+        k[146] = i2_22;
+        k[147] = k90;
+        k[148] = d2;
+        k[149] = x19;
+        k[150] = arm1;
+        k[151] = b8;
+        k[152] = h1_0;
+        k[153] = h1_1;
+    }
+    {
+        let gravity = model.gravity();
+        let arm0 = model.armature[0];
+        let arm1 = model.armature[1];
+        let arm2 = model.armature[2];
+        let g2 = gravity[2];
+        let h1_0 = model.inertias[1].h[0];
+        let h1_1 = model.inertias[1].h[1];
+        let h2_0 = model.inertias[2].h[0];
+        let h2_1 = model.inertias[2].h[1];
+        let i0_22 = model.inertias[0].i_o[(2, 2)];
+        let i1_00 = model.inertias[1].i_o[(0, 0)];
+        let i1_01 = model.inertias[1].i_o[(0, 1)];
+        let i1_11 = model.inertias[1].i_o[(1, 1)];
+        let i1_22 = model.inertias[1].i_o[(2, 2)];
+        let i2_00 = model.inertias[2].i_o[(0, 0)];
+        let i2_01 = model.inertias[2].i_o[(0, 1)];
+        let i2_11 = model.inertias[2].i_o[(1, 1)];
+        let i2_22 = model.inertias[2].i_o[(2, 2)];
+        let m2 = model.inertias[2].mass;
+        let p2_0 = model.placements[2].trans[0];
+        let b8 = (-g2);
+        k[154] = i0_22;
+        k[155] = i1_01;
+        k[156] = i1_11;
+        k[157] = i1_22;
+        k[158] = i1_00;
+        k[159] = p2_0;
+        k[160] = h2_0;
+        k[161] = m2;
+        k[162] = h2_1;
+        k[163] = i2_01;
+        k[164] = i2_11;
+        k[165] = i2_22;
+        k[166] = i2_00;
+        k[167] = b8;
+        k[168] = h1_0;
+        k[169] = h1_1;
+        k[170] = arm0;
+        k[171] = arm1;
+        k[172] = arm2;
+    }
+    {
+        let p2_0 = model.placements[2].trans[0];
+        k[173] = p2_0;
+    }
+    {
+        let p2_0 = model.placements[2].trans[0];
+        k[174] = p2_0;
+    }
 }

@@ -8,16 +8,31 @@
 //!   > crates/core/src/dynamics/generated/ur5.rs
 //! ```
 //!
-//! Arithmetic operations per call (sympy's count after common-subexpression elimination):
-//! forward dynamics 1997, inverse dynamics 911, forward kinematics 126; at most
-//! 6 `sin_cos` each.
+//! Arithmetic operations per call (sympy's count after common-subexpression elimination), and
+//! in [`constants`], on each parameter change, for what depends on the parameters only:
+//!
+//! | function | per call | per parameter change |
+//! |---|---|---|
+//! | `forward_dynamics` | 1941 | 56 |
+//! | `forward_dynamics_crba` | 1452 | 13 |
+//! | `inverse_dynamics` | 910 | 1 |
+//! | `forward_kinematics` | 126 | 0 |
+//! | `last_body_point` | 63 | 0 |
+//!
+//! Each takes at most 6 `sin_cos`, at once in SIMD lanes.
 
-#![allow(clippy::all, clippy::pedantic, unused_variables, unused_parens)]
+#![allow(
+    clippy::all,
+    clippy::pedantic,
+    unused_imports,
+    unused_variables,
+    unused_parens
+)]
 
 use super::near;
 use crate::dynamics::kinematics::KinematicsWs;
 use crate::model::{AxisKind, Model, BASE};
-use crate::sin_cos::sin_cos;
+use crate::sin_cos::{sin_cos, sin_cos_n};
 
 /// Whether `model` has the structure these kernels were generated for.
 pub(crate) fn matches(model: &Model) -> bool {
@@ -108,8 +123,7 @@ pub(crate) fn matches(model: &Model) -> bool {
         && near(gravity[1], 0.0)
 }
 
-/// Forward dynamics: `qdd` from `(q, qd, tau)`; `Err((joint, D))` when a joint's
-/// articulated inertia `D` is not positive. Slice lengths are the caller's to check.
+/// Forward dynamics by the articulated-body algorithm: `qdd` from `(q, qd, tau)`; `Err((joint, D))` when a joint's articulated inertia `D` is not positive. Slice lengths are the caller's to check.
 pub(crate) fn forward_dynamics(
     model: &Model,
     q: &[f64],
@@ -117,86 +131,81 @@ pub(crate) fn forward_dynamics(
     tau: &[f64],
     qdd: &mut [f64],
 ) -> Result<(), (usize, f64)> {
-    let gravity = model.gravity();
-    let (s1, c1) = sin_cos(q[1]);
-    let (s2, c2) = sin_cos(q[2]);
-    let (s3, c3) = sin_cos(q[3]);
-    let (s4, c4) = sin_cos(q[4]);
-    let (s5, c5) = sin_cos(q[5]);
-    let arm0 = model.armature[0];
-    let arm1 = model.armature[1];
-    let arm2 = model.armature[2];
-    let arm3 = model.armature[3];
-    let arm4 = model.armature[4];
-    let arm5 = model.armature[5];
-    let g2 = gravity[2];
-    let h1_0 = model.inertias[1].h[0];
-    let h1_1 = model.inertias[1].h[1];
-    let h1_2 = model.inertias[1].h[2];
-    let h2_0 = model.inertias[2].h[0];
-    let h2_1 = model.inertias[2].h[1];
-    let h2_2 = model.inertias[2].h[2];
-    let h3_0 = model.inertias[3].h[0];
-    let h3_1 = model.inertias[3].h[1];
-    let h3_2 = model.inertias[3].h[2];
-    let h4_0 = model.inertias[4].h[0];
-    let h4_1 = model.inertias[4].h[1];
-    let h4_2 = model.inertias[4].h[2];
-    let h5_0 = model.inertias[5].h[0];
-    let h5_1 = model.inertias[5].h[1];
-    let h5_2 = model.inertias[5].h[2];
-    let i0_22 = model.inertias[0].i_o[(2, 2)];
-    let i1_00 = model.inertias[1].i_o[(0, 0)];
-    let i1_01 = model.inertias[1].i_o[(0, 1)];
-    let i1_02 = model.inertias[1].i_o[(0, 2)];
-    let i1_11 = model.inertias[1].i_o[(1, 1)];
-    let i1_12 = model.inertias[1].i_o[(1, 2)];
-    let i1_22 = model.inertias[1].i_o[(2, 2)];
-    let i2_00 = model.inertias[2].i_o[(0, 0)];
-    let i2_01 = model.inertias[2].i_o[(0, 1)];
-    let i2_02 = model.inertias[2].i_o[(0, 2)];
-    let i2_11 = model.inertias[2].i_o[(1, 1)];
-    let i2_12 = model.inertias[2].i_o[(1, 2)];
-    let i2_22 = model.inertias[2].i_o[(2, 2)];
-    let i3_00 = model.inertias[3].i_o[(0, 0)];
-    let i3_01 = model.inertias[3].i_o[(0, 1)];
-    let i3_02 = model.inertias[3].i_o[(0, 2)];
-    let i3_11 = model.inertias[3].i_o[(1, 1)];
-    let i3_12 = model.inertias[3].i_o[(1, 2)];
-    let i3_22 = model.inertias[3].i_o[(2, 2)];
-    let i4_00 = model.inertias[4].i_o[(0, 0)];
-    let i4_01 = model.inertias[4].i_o[(0, 1)];
-    let i4_02 = model.inertias[4].i_o[(0, 2)];
-    let i4_11 = model.inertias[4].i_o[(1, 1)];
-    let i4_12 = model.inertias[4].i_o[(1, 2)];
-    let i4_22 = model.inertias[4].i_o[(2, 2)];
-    let i5_00 = model.inertias[5].i_o[(0, 0)];
-    let i5_01 = model.inertias[5].i_o[(0, 1)];
-    let i5_02 = model.inertias[5].i_o[(0, 2)];
-    let i5_11 = model.inertias[5].i_o[(1, 1)];
-    let i5_12 = model.inertias[5].i_o[(1, 2)];
-    let i5_22 = model.inertias[5].i_o[(2, 2)];
-    let m1 = model.inertias[1].mass;
-    let m2 = model.inertias[2].mass;
-    let m3 = model.inertias[3].mass;
-    let m4 = model.inertias[4].mass;
-    let m5 = model.inertias[5].mass;
-    let p1_1 = model.placements[1].trans[1];
-    let p2_1 = model.placements[2].trans[1];
-    let p2_2 = model.placements[2].trans[2];
-    let p3_2 = model.placements[3].trans[2];
-    let p4_1 = model.placements[4].trans[1];
-    let p5_2 = model.placements[5].trans[2];
+    let k = &model.kernel_constants[0..103];
+    let ([s1, s2, s3, s4, s5], [c1, c2, c3, c4, c5]) = sin_cos_n([q[1], q[2], q[3], q[4], q[5]]);
+    let arm0 = k[86];
+    let arm1 = k[56];
+    let arm2 = k[47];
+    let arm3 = k[37];
+    let arm4 = k[15];
+    let g2 = k[101];
+    let h1_0 = k[50];
+    let h1_1 = k[65];
+    let h1_2 = k[52];
+    let h2_0 = k[49];
+    let h2_1 = k[63];
+    let h2_2 = k[42];
+    let h3_0 = k[26];
+    let h3_1 = k[58];
+    let h3_2 = k[29];
+    let h4_0 = k[18];
+    let h4_1 = k[10];
+    let h4_2 = k[27];
+    let h5_0 = k[17];
+    let h5_1 = k[89];
+    let h5_2 = k[88];
+    let i0_22 = k[83];
+    let i1_00 = k[82];
+    let i1_01 = k[68];
+    let i1_02 = k[78];
+    let i1_11 = k[53];
+    let i1_12 = k[67];
+    let i1_22 = k[79];
+    let i2_00 = k[75];
+    let i2_01 = k[62];
+    let i2_02 = k[76];
+    let i2_11 = k[44];
+    let i2_12 = k[64];
+    let i2_22 = k[77];
+    let i3_00 = k[74];
+    let i3_01 = k[61];
+    let i3_02 = k[70];
+    let i3_11 = k[36];
+    let i3_12 = k[60];
+    let i3_22 = k[72];
+    let i4_00 = k[30];
+    let i4_01 = k[33];
+    let i4_02 = k[19];
+    let i4_11 = k[35];
+    let i4_12 = k[25];
+    let i4_22 = k[14];
+    let i5_00 = k[90];
+    let i5_01 = k[91];
+    let i5_02 = k[92];
+    let i5_11 = k[97];
+    let i5_12 = k[93];
+    let i5_22 = k[94];
+    let m1 = k[57];
+    let m2 = k[41];
+    let m3 = k[39];
+    let m4 = k[38];
+    let m5 = k[28];
+    let p1_1 = k[87];
+    let p2_1 = k[66];
+    let p2_2 = k[51];
+    let p3_2 = k[43];
+    let p4_1 = k[59];
+    let p5_2 = k[20];
     let qd0 = qd[0];
     let qd1 = qd[1];
     let qd2 = qd[2];
     let qd3 = qd[3];
     let qd4 = qd[4];
     let qd5 = qd[5];
-    let r1_00 = model.placements[1].rot[(0, 0)];
-    let r1_22 = model.placements[1].rot[(2, 2)];
-    let r3_00 = model.placements[3].rot[(0, 0)];
-    let r3_22 = model.placements[3].rot[(2, 2)];
+    let r1_00 = k[0];
+    let r1_22 = k[69];
+    let r3_00 = k[1];
+    let r3_22 = k[48];
     let tau0 = tau[0];
     let tau1 = tau[1];
     let tau2 = tau[2];
@@ -208,39 +217,37 @@ pub(crate) fn forward_dynamics(
     let x10 = (-s3);
     let x11 = ((c3 * r3_00) + x10);
     let x13 = (c3 + (r3_00 * s3));
-    let d5 = (arm5 + i5_11);
+    let d5 = k[2];
     if !(d5 > 0.0) {
         return Err((5, d5));
     }
-    let x16 = (1.0 / d5);
-    let a117 = (m5 - ((h5_2 * h5_2) * x16));
-    let x17 = (h5_2 * x16);
-    let x18 = (h5_0 * x17);
-    let a119 = x18;
+    let x16 = k[99];
+    let a117 = k[3];
+    let x17 = k[95];
+    let a119 = k[4];
     let x25 = ((a117 * c5) + (a119 * s5));
-    let a118 = x18;
-    let a120 = (m5 - ((h5_0 * h5_0) * x16));
+    let a118 = k[4];
+    let a120 = k[5];
     let x26 = ((a118 * c5) + (a120 * s5));
     let r138 = ((c5 * x26) - (s5 * x25));
-    let a121 = (-(i5_01 * x17));
-    let x19 = (h5_0 * x16);
-    let a125 = (h5_1 + (i5_01 * x19));
+    let a121 = k[6];
+    let x19 = k[96];
+    let a125 = k[7];
     let x31 = ((a125 * c5) - (a121 * s5));
-    let a123 = (0.0 - h5_1 - (i5_12 * x17));
-    let a127 = (i5_12 * x19);
+    let a123 = k[8];
+    let a127 = k[9];
     let x32 = ((a127 * c5) - (a123 * s5));
     let r148 = ((c5 * x32) - (s5 * x31));
     let x29 = ((a121 * c5) + (a125 * s5));
     let x30 = ((a123 * c5) + (a127 * s5));
     let r143 = ((c5 * x30) - (s5 * x29));
     let i161 = (r143 - h4_1);
-    let a128 = (i5_00 - ((i5_01 * i5_01) * x16));
-    let x20 = (i5_01 * x16);
-    let x22 = (i5_02 - (i5_12 * x20));
-    let a134 = x22;
+    let a128 = k[11];
+    let x20 = k[98];
+    let a134 = k[12];
     let x35 = ((a134 * c5) - (a128 * s5));
-    let a130 = x22;
-    let a136 = (i5_22 - ((i5_12 * i5_12) * x16));
+    let a130 = k[12];
+    let a136 = k[13];
     let x36 = ((a136 * c5) - (a130 * s5));
     let r156 = ((c5 * x36) - (s5 * x35));
     let i174 = (i4_22 + r156);
@@ -252,7 +259,7 @@ pub(crate) fn forward_dynamics(
     let x46 = (i161 * x45);
     let x48 = (-(r148 * x46));
     let a189 = (r138 + x48);
-    let a124 = (-h5_2);
+    let a124 = k[16];
     let r145 = ((c5 * h5_0) - (a124 * s5));
     let i163 = (h4_0 + r145);
     let x49 = (i163 * x45);
@@ -271,15 +278,13 @@ pub(crate) fn forward_dynamics(
     let x27 = ((a119 * c5) - (a117 * s5));
     let x28 = ((a120 * c5) - (a118 * s5));
     let r139 = ((c5 * x27) + (s5 * x28));
-    let a122 = (h5_2 - (i5_11 * x17));
-    let a126 = ((h5_0 * i5_11 * x16) - h5_0);
+    let a122 = k[21];
+    let a126 = k[22];
     let r147 = ((a126 * c5) - (a122 * s5));
     let i165 = ((p5_2 * r139) + r147 - h4_0);
-    let x21 = (i5_01 - (i5_11 * x20));
-    let a131 = x21;
-    let x23 = (i5_11 * x16);
-    let x24 = (i5_12 - (i5_12 * x23));
-    let a133 = x24;
+    let a131 = k[23];
+    let x23 = k[100];
+    let a133 = k[24];
     let r153 = ((a133 * c5) - (a131 * s5));
     let x41 = (i4_12 + (p5_2 * r143));
     let i171 = (r153 + x41);
@@ -301,8 +306,8 @@ pub(crate) fn forward_dynamics(
     let r223 = ((c4 * x62) + (s4 * x61));
     let i242 = (h3_2 + r223);
     let r149 = ((c5 * x33) + (s5 * x34));
-    let x37 = (2.0 * p5_2);
-    let x38 = (p5_2 * p5_2);
+    let x37 = k[31];
+    let x38 = k[32];
     let i166 = (i4_00 + (m5 * x38) + r149 - (r144 * x37));
     let a205 = (i166 - ((i168 * i168) * x45));
     let r152 = ((a131 * c5) + (a133 * s5));
@@ -312,12 +317,12 @@ pub(crate) fn forward_dynamics(
     let x53 = (-(i171 * x52));
     let a208 = (i169 + x53);
     let x67 = ((a205 * s4) + (a208 * c4));
-    let a129 = x21;
-    let a135 = x24;
+    let a129 = k[23];
+    let a135 = k[24];
     let r150 = ((a129 * c5) + (a135 * s5));
     let i167 = (r150 + x39);
     let a206 = (i167 + x53);
-    let a132 = (i5_11 - ((i5_11 * i5_11) * x16));
+    let a132 = k[34];
     let i170 = (a132 + i4_11 + (r137 * x38) + (r142 * x37));
     let a209 = (i170 - ((i171 * i171) * x45));
     let x68 = ((a206 * s4) + (a209 * c4));
@@ -343,7 +348,7 @@ pub(crate) fn forward_dynamics(
     let a190 = x47;
     let x57 = ((a187 * c4) - (a190 * s4));
     let a188 = x47;
-    let i158 = (m4 + m5);
+    let i158 = k[40];
     let a191 = (i158 - ((i163 * i163) * x45));
     let x58 = ((a188 * c4) - (a191 * s4));
     let r214 = ((c4 * x57) - (s4 * x58));
@@ -362,8 +367,8 @@ pub(crate) fn forward_dynamics(
     let r306 = ((a280 * x11) + (a286 * x13));
     let i325 = (h2_2 + (p3_2 * r297) + r306);
     let a292 = (i253 - ((i253 * i253) * x77));
-    let x101 = (2.0 * p3_2);
-    let x102 = (p3_2 * p3_2);
+    let x101 = k[45];
+    let x102 = k[46];
     let i336 = (a292 + i2_11 + (r297 * x102) + (r306 * x101));
     let d2 = (arm2 + i336);
     if !(d2 > 0.0) {
@@ -402,8 +407,8 @@ pub(crate) fn forward_dynamics(
     let x135 = (p2_2 * r380);
     let i408 = (h1_2 + r389 + x135);
     let a375 = (i336 - ((i336 * i336) * x109));
-    let x141 = (2.0 * p2_2);
-    let x145 = (p2_2 * p2_2);
+    let x141 = k[54];
+    let x145 = k[55];
     let i420 = (a375 + i1_11 + (r380 * x145) + (r389 * x141));
     let d1 = (arm1 + i420);
     if !(d1 > 0.0) {
@@ -567,13 +572,13 @@ pub(crate) fn forward_dynamics(
     let a207 = (i168 + x54);
     let a210 = (i171 + x56);
     let r232 = ((a207 * c4) - (a210 * s4));
-    let x70 = (p4_1 * p4_1);
+    let x70 = k[71];
     let x72 = ((a204 * p4_1) + i3_02 - (p4_1 * r222));
     let i251 = (r232 + x72 - (r220 * x70));
     let x86 = (-(i256 * x84));
     let a290 = (i251 + x86);
     let a213 = (i174 - ((i174 * i174) * x45));
-    let x69 = (2.0 * p4_1);
+    let x69 = k[73];
     let i257 = (a213 + i3_22 + (r214 * x70) - (r224 * x69));
     let a296 = (i257 - ((i256 * i256) * x77));
     let x97 = ((a290 * x11) + (a296 * x13));
@@ -617,8 +622,8 @@ pub(crate) fn forward_dynamics(
     let x131 = ((a377 * c2) - (a371 * s2));
     let x132 = ((a379 * c2) - (a373 * s2));
     let r403 = ((c2 * x132) - (s2 * x131));
-    let x140 = (2.0 * p2_1);
-    let x147 = (p2_1 * p2_1);
+    let x140 = k[80];
+    let x147 = k[81];
     let i424 = (i1_22 + (r380 * x147) + r403 - (r390 * x140));
     let a463 = (i424 - ((i423 * i423) * x152));
     let x174 = ((a457 * x4) + (a463 * x5));
@@ -637,8 +642,8 @@ pub(crate) fn forward_dynamics(
     let a461 = (i422 + x161);
     let x175 = ((a455 * x4) + (a461 * x5));
     let r487 = ((x174 * x5) + (x175 * x4));
-    let x176 = (2.0 * p1_1);
-    let x177 = (p1_1 * p1_1);
+    let x176 = k[84];
+    let x177 = k[85];
     let i507 = (i0_22 + (r464 * x177) + r487 - (r474 * x176));
     let d0 = (arm0 + i507);
     if !(d0 > 0.0) {
@@ -854,7 +859,7 @@ pub(crate) fn forward_dynamics(
     let x183 = ((f508 * x1) + (f510 * x3));
     let p519 = ((f511 * x4) + (f513 * x5) - (p1_1 * x183));
     let x185 = (((g2 * i498) + tau0 - p519) / d0);
-    let b520 = (-g2);
+    let b520 = k[102];
     let q521 = x185;
     let x186 = (p1_1 * q521);
     let x187 = ((b520 * x4) + c37 - (x1 * x186));
@@ -948,79 +953,706 @@ pub(crate) fn forward_dynamics(
     Ok(())
 }
 
-/// Inverse dynamics: `tau = M qdd + C qd + g` (armature included). Slice lengths are the
-/// caller's to check.
+/// Forward dynamics by the composite-rigid-body algorithm: `M qdd = tau - h` with `M = L^T D L` factorised from the last joint back; `Err((joint, D))` on a non-positive pivot `D` (the ABA's articulated inertia). Slice lengths are the caller's to check.
+pub(crate) fn forward_dynamics_crba(
+    model: &Model,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    qdd: &mut [f64],
+) -> Result<(), (usize, f64)> {
+    let k = &model.kernel_constants[103..181];
+    let ([s1, s2, s3, s4, s5], [c1, c2, c3, c4, c5]) = sin_cos_n([q[1], q[2], q[3], q[4], q[5]]);
+    let arm0 = k[67];
+    let arm1 = k[69];
+    let arm2 = k[54];
+    let arm3 = k[45];
+    let arm4 = k[36];
+    let h1_0 = k[52];
+    let h1_1 = k[64];
+    let h1_2 = k[50];
+    let h2_0 = k[41];
+    let h2_1 = k[47];
+    let h2_2 = k[42];
+    let h3_0 = k[35];
+    let h3_1 = k[38];
+    let h3_2 = k[34];
+    let h4_0 = k[2];
+    let h4_1 = k[72];
+    let h4_2 = k[32];
+    let h5_0 = k[1];
+    let h5_1 = k[73];
+    let h5_2 = k[0];
+    let i0_22 = k[66];
+    let i1_00 = k[63];
+    let i1_01 = k[46];
+    let i1_02 = k[61];
+    let i1_11 = k[68];
+    let i1_12 = k[48];
+    let i1_22 = k[62];
+    let i2_00 = k[58];
+    let i2_01 = k[37];
+    let i2_02 = k[59];
+    let i2_11 = k[53];
+    let i2_12 = k[40];
+    let i2_22 = k[60];
+    let i3_00 = k[57];
+    let i3_01 = k[31];
+    let i3_02 = k[55];
+    let i3_11 = k[44];
+    let i3_12 = k[33];
+    let i3_22 = k[56];
+    let i4_00 = k[27];
+    let i4_01 = k[28];
+    let i4_02 = k[7];
+    let i4_11 = k[29];
+    let i4_12 = k[76];
+    let i4_22 = k[12];
+    let i5_00 = k[5];
+    let i5_01 = k[9];
+    let i5_02 = k[4];
+    let i5_11 = k[23];
+    let i5_12 = k[10];
+    let i5_22 = k[6];
+    let m1 = k[77];
+    let m2 = k[75];
+    let m3 = k[74];
+    let m4 = k[71];
+    let m5 = k[26];
+    let p1_1 = k[21];
+    let p2_1 = k[17];
+    let p2_2 = k[18];
+    let p3_2 = k[15];
+    let p4_1 = k[13];
+    let p5_2 = k[8];
+    let qd0 = qd[0];
+    let qd1 = qd[1];
+    let qd2 = qd[2];
+    let qd3 = qd[3];
+    let qd4 = qd[4];
+    let qd5 = qd[5];
+    let r1_00 = k[19];
+    let r1_22 = k[20];
+    let r3_00 = k[14];
+    let r3_22 = k[16];
+    let tau0 = tau[0];
+    let tau1 = tau[1];
+    let tau2 = tau[2];
+    let tau3 = tau[3];
+    let tau4 = tau[4];
+    let tau5 = tau[5];
+    let k164 = k[30];
+    let k294 = k[3];
+    let x27 = (h5_2 * s5);
+    let k153 = ((c5 * h5_0) + x27);
+    let k163 = (h4_0 + k153);
+    let x40 = (c4 * k163);
+    let k296 = ((k294 * s4) + x40);
+    let x29 = (i5_02 * s5);
+    let x30 = ((c5 * i5_00) + x29);
+    let x31 = (c5 * i5_02);
+    let x32 = ((i5_22 * s5) + x31);
+    let k157 = ((c5 * x32) - (s5 * x30));
+    let x38 = (i4_02 - (k153 * p5_2));
+    let k168 = (k157 + x38);
+    let x34 = ((c5 * i5_12) - (i5_01 * s5));
+    let k159 = x34;
+    let x39 = k[11];
+    let k171 = (k159 + x39);
+    let x44 = ((c4 * k168) - (k171 * s4));
+    let k297 = x44;
+    let x35 = (x31 - (i5_00 * s5));
+    let x36 = ((c5 * i5_22) - x29);
+    let k162 = ((c5 * x36) - (s5 * x35));
+    let k174 = (i4_22 + k162);
+    let x41 = (k163 * s4);
+    let x98 = ((c4 * k294) - x41);
+    let k299 = (k174 - (p4_1 * x98));
+    let x10 = (-s3);
+    let x11 = ((c3 * r3_00) + x10);
+    let x13 = (c3 + (r3_00 * s3));
+    let k302 = ((k297 * x11) + (k299 * x13) - (k296 * p3_2));
+    let x12 = ((c3 * r3_22) + x10);
+    let x8 = (0.0 - c3 - (r3_22 * s3));
+    let k304 = ((k297 * x8) + (k299 * x12));
+    let k295 = x98;
+    let x99 = (k295 * x11);
+    let k300 = x99;
+    let k301 = (k295 * x8);
+    let x101 = ((c2 * k301) - (k300 * s2));
+    let k307 = ((c2 * k302) + (k304 * s2) + (p2_1 * x101) - (k296 * p2_2));
+    let x100 = ((c2 * k300) + (k301 * s2));
+    let k309 = ((c2 * k304) - (k302 * s2) - (p2_1 * x100));
+    let k305 = x100;
+    let k306 = x101;
+    let x0 = (-s1);
+    let x1 = ((c1 * r1_00) + x0);
+    let x3 = (c1 + (r1_00 * s1));
+    let x102 = ((k305 * x1) + (k306 * x3));
+    let x4 = (0.0 - c1 - (r1_22 * s1));
+    let x5 = ((c1 * r1_22) + x0);
+    let k313 = ((k307 * x4) + (k309 * x5) - (p1_1 * x102));
+    let k314 = k[22];
+    let x28 = (c5 * h5_2);
+    let x104 = ((k314 * s5) + x28);
+    let k315 = x104;
+    let k321 = (k315 * s4);
+    let k316 = ((c5 * k314) - x27);
+    let x33 = ((c5 * i5_01) + (i5_12 * s5));
+    let k317 = x33;
+    let k318 = (i5_11 + (p5_2 * x104));
+    let k322 = ((c4 * k317) + (k316 * p4_1) - (k318 * s4));
+    let k319 = x34;
+    let x105 = (c4 * k315);
+    let k324 = (k319 - (p4_1 * x105));
+    let k327 = ((k322 * x11) + (k324 * x13) - (k321 * p3_2));
+    let k329 = ((k322 * x8) + (k324 * x12));
+    let k320 = x105;
+    let x106 = ((k316 * x13) + (k320 * x11));
+    let k325 = x106;
+    let k326 = ((k316 * x12) + (k320 * x8));
+    let x108 = ((c2 * k326) - (k325 * s2));
+    let k332 = ((c2 * k327) + (k329 * s2) + (p2_1 * x108) - (k321 * p2_2));
+    let x107 = ((c2 * k325) + (k326 * s2));
+    let k334 = ((c2 * k329) - (k327 * s2) - (p2_1 * x107));
+    let k330 = x107;
+    let k331 = x108;
+    let x109 = ((k330 * x1) + (k331 * x3));
+    let k338 = ((k332 * x4) + (k334 * x5) - (p1_1 * x109));
+    let d5 = k[24];
+    if !(d5 > 0.0) {
+        return Err((5, d5));
+    }
+    let x111 = k[25];
+    let l339 = (k319 * x111);
+    let l344 = (k313 - (k338 * l339));
+    let k155 = ((c5 * x30) + (s5 * x32));
+    let k154 = (x28 - (h5_0 * s5));
+    let x37 = ((2.0 * k154 * p5_2) + (m5 * (p5_2 * p5_2)));
+    let k166 = (i4_00 + k155 + x37);
+    let k158 = x33;
+    let k169 = (i4_01 + k158);
+    let x42 = ((c4 * k166) - (k169 * s4));
+    let k156 = x33;
+    let k167 = (i4_01 + k156);
+    let k170 = (i4_11 + i5_11 + x37);
+    let x43 = ((c4 * k167) - (k170 * s4));
+    let k178 = ((c4 * x43) + (s4 * x42));
+    let k175 = (x40 - (k164 * s4));
+    let x50 = (i3_01 - (k175 * p4_1));
+    let k189 = (k178 + x50);
+    let k160 = ((c5 * x35) + (s5 * x36));
+    let k172 = (k160 + x38);
+    let k161 = x34;
+    let k173 = (k161 + x39);
+    let k184 = ((c4 * k173) + (k172 * s4));
+    let k165 = (h4_2 + k154 + (m5 * p5_2));
+    let x51 = (i3_12 - (k165 * p4_1));
+    let k195 = (k184 + x51);
+    let x54 = ((k189 * x11) + (k195 * x13));
+    let k282 = x54;
+    let x57 = ((k189 * x8) + (k195 * x12));
+    let k284 = x57;
+    let k187 = (h3_2 + k165);
+    let k185 = (h3_0 + k175);
+    let k279 = (-k185);
+    let x93 = ((k187 * x11) + (k279 * x13));
+    let k280 = x93;
+    let k281 = ((k187 * x8) + (k279 * x12));
+    let x95 = ((c2 * k281) - (k280 * s2));
+    let k287 = ((c2 * k282) + (k284 * s2) + (p2_1 * x95));
+    let x94 = ((c2 * k280) + (k281 * s2));
+    let k289 = ((c2 * k284) - (k282 * s2) - (p2_1 * x94));
+    let k285 = x94;
+    let k286 = x95;
+    let x96 = ((k285 * x1) + (k286 * x3));
+    let k293 = ((k287 * x4) + (k289 * x5) - (p1_1 * x96));
+    let k323 = ((c4 * k318) + (k317 * s4));
+    let l345 = (k323 * x111);
+    let l349 = (k293 - (k338 * l345));
+    let x47 = ((c4 * k171) + (k168 * s4));
+    let k298 = x47;
+    let l341 = (k298 - (k323 * l339));
+    let l340 = (arm4 + k174 - (k319 * l339));
+    let d4 = l340;
+    if !(d4 > 0.0) {
+        return Err((4, d4));
+    }
+    let x112 = (1.0 / d4);
+    let l359 = (l341 * x112);
+    let l363 = (l349 - (l344 * l359));
+    let k200 = x54;
+    let k211 = (i2_01 + k200);
+    let k205 = x57;
+    let k176 = ((c4 * k164) + x41);
+    let x48 = k[39];
+    let k186 = (h3_1 + k176 + (p4_1 * x48));
+    let x61 = (i2_12 - (k186 * p3_2));
+    let k217 = (k205 + x61);
+    let x66 = ((c2 * k211) + (k217 * s2));
+    let k197 = ((k185 * x11) + (k187 * x13));
+    let k207 = (h2_0 + k197);
+    let k269 = (-k207);
+    let k198 = ((k185 * x8) + (k187 * x12));
+    let x58 = k[43];
+    let k209 = (h2_2 + k198 + (p3_2 * x58));
+    let x62 = (k209 * s2);
+    let x90 = ((c2 * k269) - x62);
+    let k272 = ((p2_1 * x90) + x66);
+    let x69 = (k211 * s2);
+    let x63 = (c2 * k209);
+    let x89 = ((k269 * s2) + x63);
+    let k274 = ((c2 * k217) - (p2_1 * x89) - x69);
+    let k270 = x89;
+    let k271 = x90;
+    let x91 = ((k270 * x1) + (k271 * x3));
+    let k278 = ((k272 * x4) + (k274 * x5) - (p1_1 * x91));
+    let k328 = (k323 + (p3_2 * x106));
+    let l350 = (k328 * x111);
+    let l353 = (k278 - (k338 * l350));
+    let k303 = (k298 + (p3_2 * x99));
+    let l342 = (k303 - (k328 * l339));
+    let l364 = (l342 * x112);
+    let l367 = (l353 - (l344 * l364));
+    let x45 = ((c4 * k169) + (k166 * s4));
+    let x46 = ((c4 * k170) + (k167 * s4));
+    let k181 = ((c4 * x46) + (s4 * x45));
+    let k192 = (i3_11 + k181);
+    let k283 = (k192 + (p3_2 * x93));
+    let l347 = (k283 - (k328 * l345));
+    let l361 = (l347 - (l342 * l359));
+    let l346 = (arm3 + k192 - (k323 * l345));
+    let l360 = (l346 - (l341 * l359));
+    let d3 = l360;
+    if !(d3 > 0.0) {
+        return Err((3, d3));
+    }
+    let x113 = (1.0 / d3);
+    let l373 = (l361 * x113);
+    let l376 = (l367 - (l363 * l373));
+    let k222 = x66;
+    let k219 = ((c2 * k207) + x62);
+    let x74 = (i1_01 - (k219 * p2_1));
+    let k233 = (k222 + x74);
+    let k227 = ((c2 * k217) - x69);
+    let k208 = (h2_1 + k186);
+    let k220 = (x63 - (k207 * s2));
+    let x70 = k[51];
+    let x71 = k[49];
+    let x76 = ((k208 * p2_2) + (k220 * p2_1) + (p2_2 * x71) - i1_12);
+    let k239 = (k227 - x76);
+    let x82 = ((k233 * x4) + (k239 * x5));
+    let k231 = (h1_2 + k220 + (p2_2 * x70));
+    let k229 = (h1_0 + k219);
+    let k264 = (-k229);
+    let x87 = ((k231 * x1) + (k264 * x3));
+    let k268 = (x82 - (p1_1 * x87));
+    let k333 = (k328 + (p2_2 * x107));
+    let l354 = (k333 * x111);
+    let l356 = (k268 - (k338 * l354));
+    let k308 = (k303 + (p2_2 * x100));
+    let l343 = (k308 - (k333 * l339));
+    let l368 = (l343 * x112);
+    let l370 = (l356 - (l344 * l368));
+    let k288 = (k283 + (p2_2 * x94));
+    let l348 = (k288 - (k333 * l345));
+    let l362 = (l348 - (l343 * l359));
+    let l377 = (l362 * x113);
+    let l379 = (l370 - (l363 * l377));
+    let x59 = ((2.0 * k198 * p3_2) + ((p3_2 * p3_2) * x58));
+    let k214 = (i2_11 + k192 + x59);
+    let k273 = (k214 + (p2_2 * x89));
+    let l352 = (k273 - (k333 * l350));
+    let l366 = (l352 - (l343 * l364));
+    let l375 = (l366 - (l362 * l373));
+    let l351 = (arm2 + k214 - (k328 * l350));
+    let l365 = (l351 - (l342 * l364));
+    let l374 = (l365 - (l361 * l373));
+    let d2 = l374;
+    if !(d2 > 0.0) {
+        return Err((2, d2));
+    }
+    let x114 = (1.0 / d2);
+    let l382 = (l375 * x114);
+    let l384 = (l379 - (l376 * l382));
+    let k179 = x44;
+    let k190 = (i3_02 + k179);
+    let x49 = ((2.0 * k176 * p4_1) + ((p4_1 * p4_1) * x48));
+    let k196 = (i3_22 + k174 + x49);
+    let x52 = ((k190 * x11) + (k196 * x13));
+    let k177 = ((c4 * x42) - (s4 * x43));
+    let k188 = (i3_00 + k177 + x49);
+    let k183 = ((c4 * k172) - (k173 * s4));
+    let k194 = (i3_02 + k183);
+    let x53 = ((k188 * x11) + (k194 * x13));
+    let k199 = ((x11 * x53) + (x13 * x52));
+    let k210 = (i2_00 + k199 + x59);
+    let x55 = ((k190 * x8) + (k196 * x12));
+    let x56 = ((k188 * x8) + (k194 * x12));
+    let k204 = ((x11 * x56) + (x13 * x55));
+    let x60 = (i2_02 - (k197 * p3_2));
+    let k216 = (k204 + x60);
+    let x64 = ((c2 * k210) + (k216 * s2));
+    let k201 = ((x12 * x52) + (x53 * x8));
+    let k212 = (k201 + x60);
+    let k206 = ((x12 * x55) + (x56 * x8));
+    let k218 = (i2_22 + k206);
+    let x65 = ((c2 * k212) + (k218 * s2));
+    let k223 = ((c2 * x65) - (s2 * x64));
+    let x75 = (i1_02 - (k219 * p2_2));
+    let k234 = (k223 + x75);
+    let x67 = ((c2 * k216) - (k210 * s2));
+    let x68 = ((c2 * k218) - (k212 * s2));
+    let k228 = ((c2 * x68) - (s2 * x67));
+    let x73 = ((2.0 * k208 * p2_1) + ((p2_1 * p2_1) * x70));
+    let k240 = (i1_22 + k228 + x73);
+    let x80 = ((k234 * x4) + (k240 * x5));
+    let k221 = ((c2 * x64) + (s2 * x65));
+    let x72 = ((2.0 * k220 * p2_2) + ((p2_2 * p2_2) * x70));
+    let k232 = (i1_00 + k221 + x72 + x73);
+    let k226 = ((c2 * x67) + (s2 * x68));
+    let k238 = (k226 + x75);
+    let x81 = ((k232 * x4) + (k238 * x5));
+    let k250 = ((x4 * x81) + (x5 * x80));
+    let k230 = (h1_1 + k208 + x71);
+    let x83 = k[65];
+    let x84 = ((2.0 * k230 * p1_1) + ((p1_1 * p1_1) * x83));
+    let k262 = (i0_22 + k250 + x84);
+    let l357 = (k338 * x111);
+    let l358 = (arm0 + k262 - (k338 * l357));
+    let l371 = (l344 * x112);
+    let l372 = (l358 - (l344 * l371));
+    let l380 = (l363 * x113);
+    let l381 = (l372 - (l363 * l380));
+    let l385 = (l376 * x114);
+    let l386 = (l381 - (l376 * l385));
+    let k236 = (i1_11 + k214 + x72);
+    let l355 = (arm1 + k236 - (k333 * l354));
+    let l369 = (l355 - (l343 * l368));
+    let l378 = (l369 - (l362 * l377));
+    let l383 = (l378 - (l375 * l382));
+    let d1 = l383;
+    if !(d1 > 0.0) {
+        return Err((1, d1));
+    }
+    let x115 = (1.0 / d1);
+    let l387 = (l384 * x115);
+    let l388 = (l386 - (l384 * l387));
+    let d0 = l388;
+    if !(d0 > 0.0) {
+        return Err((0, d0));
+    }
+    let v3 = (qd0 * x5);
+    let b41 = (-(qd1 * v3));
+    let v2 = (qd0 * x4);
+    let b42 = (qd1 * v2);
+    let v9 = ((c2 * v3) + (s2 * v2));
+    let b58 = ((b41 * c2) - (b42 * s2) - (qd2 * v9));
+    let v7 = ((c2 * v2) - (s2 * v3));
+    let b59 = ((b41 * s2) + (b42 * c2) + (qd2 * v7));
+    let v13 = ((v7 * x11) + (v9 * x8));
+    let b76 = ((b58 * x13) + (b59 * x12) + (qd3 * v13));
+    let b56 = (-(b41 * p2_2));
+    let b73 = (b56 - (b58 * p3_2));
+    let v5 = (-(p2_2 * v2));
+    let v11 = (v5 - (p3_2 * v7));
+    let x2 = (p1_1 * qd0);
+    let v1 = (-(x2 * x3));
+    let x6 = ((p2_1 * v2) + v1);
+    let v0 = (-(x1 * x2));
+    let x7 = ((p2_2 * qd1) + v0 - (p2_1 * v3));
+    let v6 = ((c2 * x6) + (s2 * x7));
+    let v4 = ((c2 * x7) - (s2 * x6));
+    let v8 = (qd1 + qd2);
+    let x9 = ((p3_2 * v8) + v4);
+    let v10 = ((v6 * x8) + (x11 * x9));
+    let v15 = ((v7 * x13) + (v9 * x12));
+    let x14 = (v10 - (p4_1 * v15));
+    let v17 = ((c4 * v11) - (s4 * x14));
+    let b28 = k[70];
+    let b40 = ((b28 * x5) + (qd1 * v0));
+    let x16 = (b40 + (b41 * p2_1));
+    let b39 = ((b28 * x4) - (qd1 * v1));
+    let x17 = (b39 - (b42 * p2_1));
+    let b55 = ((c2 * x17) - (qd2 * v6) - (s2 * x16));
+    let b57 = ((c2 * x16) + (qd2 * v4) + (s2 * x17));
+    let v12 = ((v6 * x12) + (x13 * x9));
+    let b72 = ((b55 * x11) + (b57 * x8) - (qd3 * v12));
+    let x18 = (b72 - (b76 * p4_1));
+    let b89 = ((b73 * s4) + (c4 * x18) + (qd4 * v17));
+    let b75 = ((b58 * x11) + (b59 * x8) - (qd3 * v15));
+    let v14 = (qd3 + v8);
+    let v19 = ((c4 * v13) + (s4 * v14));
+    let b93 = (0.0 - (b75 * s4) - (qd4 * v19));
+    let v21 = (qd4 + v15);
+    let f95 = ((h4_0 * v21) + (m4 * v17) - (h4_2 * v19));
+    let v18 = ((p4_1 * v13) + v12);
+    let v20 = ((c4 * v14) - (s4 * v13));
+    let f96 = ((h4_1 * v19) + (m4 * v18) - (h4_0 * v20));
+    let w100 = ((b89 * m4) + (b93 * h4_2) + (f96 * v20) - (b76 * h4_1) - (f95 * v21));
+    let b74 = ((b55 * x13) + (b57 * x12) + (qd3 * v10));
+    let b91 = (b74 + (b75 * p4_1));
+    let v16 = ((c4 * x14) + (s4 * v11));
+    let x15 = ((p5_2 * v20) + v16);
+    let v24 = ((c5 * v18) + (s5 * x15));
+    let x19 = (b89 + (b93 * p5_2));
+    let b106 = ((c5 * x19) - (b91 * s5) - (qd5 * v24));
+    let b92 = ((b75 * c4) + (qd4 * v20));
+    let v25 = ((c5 * v19) - (s5 * v21));
+    let b110 = ((b76 * c5) + (b92 * s5) + (qd5 * v25));
+    let v23 = (v17 - (p5_2 * v19));
+    let v27 = ((c5 * v21) + (s5 * v19));
+    let f112 = ((h5_0 * v27) + (m5 * v23) - (h5_2 * v25));
+    let v26 = (qd5 + v20);
+    let f113 = ((h5_1 * v25) + (m5 * v24) - (h5_0 * v26));
+    let w117 = ((b106 * m5) + (b93 * h5_2) + (f113 * v26) - (b110 * h5_1) - (f112 * v27));
+    let v22 = ((c5 * x15) - (s5 * v18));
+    let b108 = ((b91 * c5) + (qd5 * v22) + (s5 * x19));
+    let b109 = ((b92 * c5) - (b76 * s5) - (qd5 * v27));
+    let f111 = ((h5_2 * v26) + (m5 * v22) - (h5_1 * v27));
+    let w119 = ((b108 * m5) + (b109 * h5_1) + (f112 * v25) - (b93 * h5_0) - (f111 * v26));
+    let x20 = ((c5 * w117) + (s5 * w119));
+    let w123 = (w100 + x20);
+    let b90 = ((b73 * c4) - (qd4 * v16) - (s4 * x18));
+    let f94 = ((h4_2 * v20) + (m4 * v16) - (h4_1 * v21));
+    let w101 = ((b76 * h4_0) + (b90 * m4) + (f94 * v21) - (b92 * h4_2) - (f96 * v19));
+    let b107 = (b90 - (b92 * p5_2));
+    let w118 = ((b107 * m5) + (b110 * h5_0) + (f111 * v27) - (b109 * h5_2) - (f113 * v25));
+    let w124 = (w101 + w118);
+    let f77 = ((h3_2 * v14) + (m3 * v10) - (h3_1 * v15));
+    let f79 = ((h3_1 * v13) + (m3 * v12) - (h3_0 * v14));
+    let w84 = ((b73 * m3) + (b76 * h3_0) + (f77 * v15) - (b75 * h3_2) - (f79 * v13));
+    let w130 = ((c4 * w124) + (s4 * w123) + w84);
+    let f60 = ((h2_2 * v8) + (m2 * v4) - (h2_1 * v9));
+    let f62 = ((h2_1 * v7) + (m2 * v6) - (h2_0 * v8));
+    let w67 = ((b56 * m2) + (b59 * h2_0) + (f60 * v9) - (b58 * h2_2) - (f62 * v7));
+    let w136 = (w130 + w67);
+    let w102 = ((b91 * m4) + (b92 * h4_1) + (f95 * v19) - (b93 * h4_0) - (f94 * v20));
+    let w125 = ((c5 * w119) + w102 - (s5 * w117));
+    let f98 = ((h4_2 * v16) + (i4_01 * v19) + (i4_11 * v20) + (i4_12 * v21) - (h4_0 * v18));
+    let f99 = ((h4_0 * v17) + (i4_02 * v19) + (i4_12 * v20) + (i4_22 * v21) - (h4_1 * v16));
+    let w103 =
+        ((b76 * i4_02) + (b91 * h4_1) + (b92 * i4_00) + (b93 * i4_01) + (f96 * v17) + (f99 * v20)
+            - (b90 * h4_2)
+            - (f95 * v18)
+            - (f98 * v21));
+    let f115 = ((h5_2 * v22) + (i5_01 * v25) + (i5_11 * v26) + (i5_12 * v27) - (h5_0 * v24));
+    let f116 = ((h5_0 * v23) + (i5_02 * v25) + (i5_12 * v26) + (i5_22 * v27) - (h5_1 * v22));
+    let w120 = ((b108 * h5_1)
+        + (b109 * i5_00)
+        + (b110 * i5_02)
+        + (b93 * i5_01)
+        + (f113 * v23)
+        + (f116 * v26)
+        - (b107 * h5_2)
+        - (f112 * v24)
+        - (f115 * v27));
+    let f114 = ((h5_1 * v24) + (i5_00 * v25) + (i5_01 * v26) + (i5_02 * v27) - (h5_2 * v23));
+    let w122 = ((b107 * h5_0)
+        + (b109 * i5_02)
+        + (b110 * i5_22)
+        + (b93 * i5_12)
+        + (f112 * v22)
+        + (f115 * v25)
+        - (b106 * h5_1)
+        - (f111 * v23)
+        - (f114 * v26));
+    let w126 = ((c5 * w120) + (s5 * w122) + w103 - (p5_2 * w118));
+    let f97 = ((h4_1 * v18) + (i4_00 * v19) + (i4_01 * v20) + (i4_02 * v21) - (h4_2 * v17));
+    let w104 =
+        ((b76 * i4_12) + (b89 * h4_2) + (b92 * i4_01) + (b93 * i4_11) + (f94 * v18) + (f97 * v21)
+            - (b91 * h4_0)
+            - (f96 * v16)
+            - (f99 * v19));
+    let w121 = ((b106 * h5_2)
+        + (b109 * i5_01)
+        + (b110 * i5_12)
+        + (b93 * i5_11)
+        + (f111 * v24)
+        + (f114 * v27)
+        - (b108 * h5_0)
+        - (f113 * v22)
+        - (f116 * v25));
+    let w127 = ((p5_2 * x20) + w104 + w121);
+    let f78 = ((h3_0 * v15) + (m3 * v11) - (h3_2 * v13));
+    let f81 = ((h3_2 * v10) + (i3_01 * v13) + (i3_11 * v14) + (i3_12 * v15) - (h3_0 * v12));
+    let f82 = ((h3_0 * v11) + (i3_02 * v13) + (i3_12 * v14) + (i3_22 * v15) - (h3_1 * v10));
+    let w86 = ((b74 * h3_1) + (b75 * i3_00) + (b76 * i3_02) + (f79 * v11) + (f82 * v14)
+        - (b73 * h3_2)
+        - (f78 * v12)
+        - (f81 * v15));
+    let w132 = ((c4 * w126) + (p4_1 * w125) + w86 - (s4 * w127));
+    let w105 =
+        ((b76 * i4_22) + (b90 * h4_0) + (b92 * i4_02) + (b93 * i4_12) + (f95 * v16) + (f98 * v19)
+            - (b89 * h4_1)
+            - (f94 * v17)
+            - (f97 * v20));
+    let w128 = ((c5 * w122) + w105 - (s5 * w120));
+    let f80 = ((h3_1 * v12) + (i3_00 * v13) + (i3_01 * v14) + (i3_02 * v15) - (h3_2 * v11));
+    let w88 = ((b73 * h3_0) + (b75 * i3_02) + (b76 * i3_22) + (f78 * v10) + (f81 * v13)
+        - (b72 * h3_1)
+        - (f77 * v11)
+        - (f80 * v14));
+    let x21 = ((c4 * w123) - (s4 * w124));
+    let w134 = (w128 + w88 - (p4_1 * x21));
+    let f61 = ((h2_0 * v9) + (m2 * v5) - (h2_2 * v7));
+    let f64 = ((h2_2 * v4) + (i2_01 * v7) + (i2_11 * v8) + (i2_12 * v9) - (h2_0 * v6));
+    let f65 = ((h2_0 * v5) + (i2_02 * v7) + (i2_12 * v8) + (i2_22 * v9) - (h2_1 * v4));
+    let w69 = ((b57 * h2_1) + (b58 * i2_00) + (b59 * i2_02) + (f62 * v5) + (f65 * v8)
+        - (b56 * h2_2)
+        - (f61 * v6)
+        - (f64 * v9));
+    let w138 = ((w132 * x11) + (w134 * x13) + w69 - (p3_2 * w130));
+    let f63 = ((h2_1 * v6) + (i2_00 * v7) + (i2_01 * v8) + (i2_02 * v9) - (h2_2 * v5));
+    let w71 = ((b56 * h2_0) + (b58 * i2_02) + (b59 * i2_22) + (f61 * v4) + (f64 * v7)
+        - (b55 * h2_1)
+        - (f60 * v5)
+        - (f63 * v8));
+    let w140 = ((w132 * x8) + (w134 * x12) + w71);
+    let f44 = ((h1_0 * v3) - (h1_2 * v2));
+    let f47 = ((h1_2 * v0) + (i1_01 * v2) + (i1_11 * qd1) + (i1_12 * v3) - (h1_0 * v1));
+    let f48 = ((i1_02 * v2) + (i1_12 * qd1) + (i1_22 * v3) - (h1_1 * v0));
+    let w52 =
+        ((b40 * h1_1) + (b41 * i1_00) + (b42 * i1_02) + (f48 * qd1) - (f44 * v1) - (f47 * v3));
+    let w66 = ((b55 * m2) + (f62 * v8) - (b59 * h2_1) - (f61 * v9));
+    let w83 = ((b72 * m3) + (f79 * v14) - (b76 * h3_1) - (f78 * v15));
+    let w129 = (w83 + x21);
+    let w85 = ((b74 * m3) + (b75 * h3_1) + (f78 * v13) - (f77 * v14));
+    let w131 = (w125 + w85);
+    let x22 = ((w129 * x11) + (w131 * x13));
+    let w135 = (w66 + x22);
+    let w68 = ((b57 * m2) + (b58 * h2_1) + (f61 * v7) - (f60 * v8));
+    let w137 = ((w129 * x8) + (w131 * x12) + w68);
+    let x24 = ((c2 * w137) - (s2 * w135));
+    let w144 = ((c2 * w138) + (p2_1 * x24) + (s2 * w140) + w52 - (p2_2 * w136));
+    let f46 = ((h1_1 * v1) + (i1_00 * v2) + (i1_01 * qd1) + (i1_02 * v3));
+    let w54 =
+        ((b41 * i1_02) + (b42 * i1_22) + (f44 * v0) + (f47 * v2) - (b39 * h1_1) - (f46 * qd1));
+    let x23 = ((c2 * w135) + (s2 * w137));
+    let w146 = ((c2 * w140) + w54 - (p2_1 * x23) - (s2 * w138));
+    let f45 = ((h1_1 * v2) + (m1 * v1) - (h1_0 * qd1));
+    let w49 = ((b39 * m1) + (f45 * qd1) - (b42 * h1_1) - (f44 * v3));
+    let w141 = (w49 + x23);
+    let f43 = ((h1_2 * qd1) + (m1 * v0) - (h1_1 * v3));
+    let w51 = ((b40 * m1) + (b41 * h1_1) + (f44 * v2) - (f43 * qd1));
+    let w143 = (w51 + x24);
+    let x25 = ((w141 * x1) + (w143 * x3));
+    let w152 = ((w144 * x4) + (w146 * x5) - (p1_1 * x25));
+    let y389 = (tau5 - w121);
+    let y390 = (tau4 - (l339 * y389) - w128);
+    let w87 = ((b72 * h3_2) + (b75 * i3_01) + (b76 * i3_12) + (f77 * v12) + (f80 * v15)
+        - (b74 * h3_0)
+        - (f79 * v10)
+        - (f82 * v13));
+    let w133 = ((c4 * w127) + (s4 * w126) + w87);
+    let y391 = (tau3 - (l345 * y389) - (l359 * y390) - w133);
+    let w70 = ((b55 * h2_2) + (b58 * i2_01) + (b59 * i2_12) + (f60 * v6) + (f63 * v9)
+        - (b57 * h2_0)
+        - (f62 * v4)
+        - (f65 * v7));
+    let w139 = ((p3_2 * x22) + w133 + w70);
+    let y392 = (tau2 - (l350 * y389) - (l364 * y390) - (l373 * y391) - w139);
+    let w53 = ((b39 * h1_2) + (b41 * i1_01) + (b42 * i1_12) + (f43 * v1) + (f46 * v3)
+        - (b40 * h1_0)
+        - (f45 * v0)
+        - (f48 * v2));
+    let w145 = ((p2_2 * x23) + w139 + w53);
+    let y393 = (tau1 - (l354 * y389) - (l368 * y390) - (l377 * y391) - (l382 * y392) - w145);
+    let y394 = (tau0
+        - (l357 * y389)
+        - (l371 * y390)
+        - (l380 * y391)
+        - (l385 * y392)
+        - (l387 * y393)
+        - w152);
+    let y395 = (y394 / d0);
+    let y396 = (x115 * y393);
+    let y401 = (y396 - (l387 * y395));
+    let y397 = (x114 * y392);
+    let y402 = (y397 - (l382 * y401) - (l385 * y395));
+    let y398 = (x113 * y391);
+    let y403 = (y398 - (l373 * y402) - (l377 * y401) - (l380 * y395));
+    let y399 = (x112 * y390);
+    let y404 = (y399 - (l359 * y403) - (l364 * y402) - (l368 * y401) - (l371 * y395));
+    let y400 = (x111 * y389);
+    let y405 =
+        (y400 - (l339 * y404) - (l345 * y403) - (l350 * y402) - (l354 * y401) - (l357 * y395));
+    qdd[0] = y395;
+    qdd[1] = y401;
+    qdd[2] = y402;
+    qdd[3] = y403;
+    qdd[4] = y404;
+    qdd[5] = y405;
+    Ok(())
+}
+
+/// Inverse dynamics: `tau = M qdd + C qd + g` (armature included). Slice lengths are the caller's to check.
 pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
-    let gravity = model.gravity();
-    let (s1, c1) = sin_cos(q[1]);
-    let (s2, c2) = sin_cos(q[2]);
-    let (s3, c3) = sin_cos(q[3]);
-    let (s4, c4) = sin_cos(q[4]);
-    let (s5, c5) = sin_cos(q[5]);
-    let arm0 = model.armature[0];
-    let arm1 = model.armature[1];
-    let arm2 = model.armature[2];
-    let arm3 = model.armature[3];
-    let arm4 = model.armature[4];
-    let arm5 = model.armature[5];
-    let g2 = gravity[2];
-    let h1_0 = model.inertias[1].h[0];
-    let h1_1 = model.inertias[1].h[1];
-    let h1_2 = model.inertias[1].h[2];
-    let h2_0 = model.inertias[2].h[0];
-    let h2_1 = model.inertias[2].h[1];
-    let h2_2 = model.inertias[2].h[2];
-    let h3_0 = model.inertias[3].h[0];
-    let h3_1 = model.inertias[3].h[1];
-    let h3_2 = model.inertias[3].h[2];
-    let h4_0 = model.inertias[4].h[0];
-    let h4_1 = model.inertias[4].h[1];
-    let h4_2 = model.inertias[4].h[2];
-    let h5_0 = model.inertias[5].h[0];
-    let h5_1 = model.inertias[5].h[1];
-    let h5_2 = model.inertias[5].h[2];
-    let i0_22 = model.inertias[0].i_o[(2, 2)];
-    let i1_00 = model.inertias[1].i_o[(0, 0)];
-    let i1_01 = model.inertias[1].i_o[(0, 1)];
-    let i1_02 = model.inertias[1].i_o[(0, 2)];
-    let i1_11 = model.inertias[1].i_o[(1, 1)];
-    let i1_12 = model.inertias[1].i_o[(1, 2)];
-    let i1_22 = model.inertias[1].i_o[(2, 2)];
-    let i2_00 = model.inertias[2].i_o[(0, 0)];
-    let i2_01 = model.inertias[2].i_o[(0, 1)];
-    let i2_02 = model.inertias[2].i_o[(0, 2)];
-    let i2_11 = model.inertias[2].i_o[(1, 1)];
-    let i2_12 = model.inertias[2].i_o[(1, 2)];
-    let i2_22 = model.inertias[2].i_o[(2, 2)];
-    let i3_00 = model.inertias[3].i_o[(0, 0)];
-    let i3_01 = model.inertias[3].i_o[(0, 1)];
-    let i3_02 = model.inertias[3].i_o[(0, 2)];
-    let i3_11 = model.inertias[3].i_o[(1, 1)];
-    let i3_12 = model.inertias[3].i_o[(1, 2)];
-    let i3_22 = model.inertias[3].i_o[(2, 2)];
-    let i4_00 = model.inertias[4].i_o[(0, 0)];
-    let i4_01 = model.inertias[4].i_o[(0, 1)];
-    let i4_02 = model.inertias[4].i_o[(0, 2)];
-    let i4_11 = model.inertias[4].i_o[(1, 1)];
-    let i4_12 = model.inertias[4].i_o[(1, 2)];
-    let i4_22 = model.inertias[4].i_o[(2, 2)];
-    let i5_00 = model.inertias[5].i_o[(0, 0)];
-    let i5_01 = model.inertias[5].i_o[(0, 1)];
-    let i5_02 = model.inertias[5].i_o[(0, 2)];
-    let i5_11 = model.inertias[5].i_o[(1, 1)];
-    let i5_12 = model.inertias[5].i_o[(1, 2)];
-    let i5_22 = model.inertias[5].i_o[(2, 2)];
-    let m1 = model.inertias[1].mass;
-    let m2 = model.inertias[2].mass;
-    let m3 = model.inertias[3].mass;
-    let m4 = model.inertias[4].mass;
-    let m5 = model.inertias[5].mass;
-    let p1_1 = model.placements[1].trans[1];
-    let p2_1 = model.placements[2].trans[1];
-    let p2_2 = model.placements[2].trans[2];
-    let p3_2 = model.placements[3].trans[2];
-    let p4_1 = model.placements[4].trans[1];
-    let p5_2 = model.placements[5].trans[2];
+    let k = &model.kernel_constants[181..249];
+    let ([s1, s2, s3, s4, s5], [c1, c2, c3, c4, c5]) = sin_cos_n([q[1], q[2], q[3], q[4], q[5]]);
+    let arm0 = k[62];
+    let arm1 = k[63];
+    let arm2 = k[64];
+    let arm3 = k[65];
+    let arm4 = k[66];
+    let arm5 = k[67];
+    let h1_0 = k[51];
+    let h1_1 = k[56];
+    let h1_2 = k[52];
+    let h2_0 = k[26];
+    let h2_1 = k[23];
+    let h2_2 = k[24];
+    let h3_0 = k[22];
+    let h3_1 = k[19];
+    let h3_2 = k[20];
+    let h4_0 = k[10];
+    let h4_1 = k[11];
+    let h4_2 = k[13];
+    let h5_0 = k[15];
+    let h5_1 = k[18];
+    let h5_2 = k[16];
+    let i0_22 = k[60];
+    let i1_00 = k[59];
+    let i1_01 = k[53];
+    let i1_02 = k[57];
+    let i1_11 = k[54];
+    let i1_12 = k[55];
+    let i1_22 = k[58];
+    let i2_00 = k[50];
+    let i2_01 = k[45];
+    let i2_02 = k[48];
+    let i2_11 = k[46];
+    let i2_12 = k[47];
+    let i2_22 = k[49];
+    let i3_00 = k[44];
+    let i3_01 = k[39];
+    let i3_02 = k[42];
+    let i3_11 = k[40];
+    let i3_12 = k[41];
+    let i3_22 = k[43];
+    let i4_00 = k[32];
+    let i4_01 = k[27];
+    let i4_02 = k[30];
+    let i4_11 = k[28];
+    let i4_12 = k[29];
+    let i4_22 = k[31];
+    let i5_00 = k[38];
+    let i5_01 = k[33];
+    let i5_02 = k[36];
+    let i5_11 = k[34];
+    let i5_12 = k[35];
+    let i5_22 = k[37];
+    let m1 = k[61];
+    let m2 = k[25];
+    let m3 = k[21];
+    let m4 = k[12];
+    let m5 = k[17];
+    let p1_1 = k[3];
+    let p2_1 = k[5];
+    let p2_2 = k[1];
+    let p3_2 = k[2];
+    let p4_1 = k[8];
+    let p5_2 = k[14];
     let qd0 = qd[0];
     let qd1 = qd[1];
     let qd2 = qd[2];
@@ -1033,10 +1665,10 @@ pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]
     let qdd3 = qdd[3];
     let qdd4 = qdd[4];
     let qdd5 = qdd[5];
-    let r1_00 = model.placements[1].rot[(0, 0)];
-    let r1_22 = model.placements[1].rot[(2, 2)];
-    let r3_00 = model.placements[3].rot[(0, 0)];
-    let r3_22 = model.placements[3].rot[(2, 2)];
+    let r1_00 = k[4];
+    let r1_22 = k[0];
+    let r3_00 = k[6];
+    let r3_22 = k[7];
     let y0 = (-s1);
     let y5 = ((c1 * r1_22) + y0);
     let v3 = (qd0 * y5);
@@ -1071,7 +1703,7 @@ pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]
     let v15 = ((v7 * y13) + (v9 * y12));
     let y14 = (v10 - (p4_1 * v15));
     let v17 = ((c4 * v11) - (s4 * y14));
-    let b28 = (-g2);
+    let b28 = k[9];
     let y16 = (p1_1 * qdd0);
     let b41 = ((b28 * y5) + (qd1 * v0) - (y16 * y3));
     let y17 = (b41 + (b42 * p2_1));
@@ -1286,26 +1918,22 @@ pub(crate) fn inverse_dynamics(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]
     tau[5] = ((arm5 * qdd5) + w126);
 }
 
-/// Forward kinematics: every body's pose in its parent (`ws.li`) and in the world (`ws.o`).
-/// The caller has checked the lengths.
+/// Forward kinematics: every body's pose in its parent (`ws.li`) and in the world (`ws.o`). The caller has checked the lengths.
 pub(crate) fn forward_kinematics(model: &Model, q: &[f64], ws: &mut KinematicsWs) {
-    let (s0, c0) = sin_cos(q[0]);
-    let (s1, c1) = sin_cos(q[1]);
-    let (s2, c2) = sin_cos(q[2]);
-    let (s3, c3) = sin_cos(q[3]);
-    let (s4, c4) = sin_cos(q[4]);
-    let (s5, c5) = sin_cos(q[5]);
-    let p0_2 = model.placements[0].trans[2];
-    let p1_1 = model.placements[1].trans[1];
-    let p2_1 = model.placements[2].trans[1];
-    let p2_2 = model.placements[2].trans[2];
-    let p3_2 = model.placements[3].trans[2];
-    let p4_1 = model.placements[4].trans[1];
-    let p5_2 = model.placements[5].trans[2];
-    let r1_00 = model.placements[1].rot[(0, 0)];
-    let r1_22 = model.placements[1].rot[(2, 2)];
-    let r3_00 = model.placements[3].rot[(0, 0)];
-    let r3_22 = model.placements[3].rot[(2, 2)];
+    let k = &model.kernel_constants[249..260];
+    let ([s0, s1, s2, s3, s4, s5], [c0, c1, c2, c3, c4, c5]) =
+        sin_cos_n([q[0], q[1], q[2], q[3], q[4], q[5]]);
+    let p0_2 = k[5];
+    let p1_1 = k[2];
+    let p2_1 = k[3];
+    let p2_2 = k[4];
+    let p3_2 = k[8];
+    let p4_1 = k[9];
+    let p5_2 = k[10];
+    let r1_00 = k[0];
+    let r1_22 = k[1];
+    let r3_00 = k[6];
+    let r3_22 = k[7];
     let z2 = (-s0);
     let z0 = (-s1);
     let z1 = ((c1 * r1_00) + z0);
@@ -1505,4 +2133,622 @@ pub(crate) fn forward_kinematics(model: &Model, q: &[f64], ws: &mut KinematicsWs
     ws.o[5].trans[0] = o41;
     ws.o[5].trans[1] = o42;
     ws.o[5].trans[2] = o43;
+}
+
+/// World position of a point of the last body, `point` in that body's frame.
+pub(crate) fn last_body_point(model: &Model, q: &[f64], point: &[f64; 3]) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    let k = &model.kernel_constants[260..271];
+    let ([s0, s1, s2, s3, s4, s5], [c0, c1, c2, c3, c4, c5]) =
+        sin_cos_n([q[0], q[1], q[2], q[3], q[4], q[5]]);
+    let p0_2 = k[10];
+    let p1_1 = k[2];
+    let p2_1 = k[1];
+    let p2_2 = k[7];
+    let p3_2 = k[5];
+    let p4_1 = k[0];
+    let p5_2 = k[3];
+    let point0 = point[0];
+    let point1 = point[1];
+    let point2 = point[2];
+    let r1_00 = k[8];
+    let r1_22 = k[9];
+    let r3_00 = k[4];
+    let r3_22 = k[6];
+    let o0 = ((c5 * point0) + (point2 * s5));
+    let o3 = ((c4 * point1) + (o0 * s4) + p4_1);
+    let o7 = (o3 + p2_1);
+    let o10 = (o7 + p1_1);
+    let o1 = ((c5 * point2) + p5_2 - (point0 * s5));
+    let o2 = ((c4 * o0) - (point1 * s4));
+    let u0 = (-s3);
+    let o4 = ((o1 * (c3 + (r3_00 * s3))) + (o2 * ((c3 * r3_00) + u0)));
+    let o5 = ((o1 * ((c3 * r3_22) + u0)) + (o2 * (0.0 - c3 - (r3_22 * s3))) + p3_2);
+    let o6 = ((c2 * o4) + (o5 * s2));
+    let o8 = ((c2 * o5) + p2_2 - (o4 * s2));
+    let u1 = (-s1);
+    let o9 = ((o6 * ((c1 * r1_00) + u1)) + (o8 * (c1 + (r1_00 * s1))));
+    let o12 = ((c0 * o9) - (o10 * s0));
+    let o13 = ((c0 * o10) + (o9 * s0));
+    let o11 = ((o6 * (0.0 - c1 - (r1_22 * s1))) + (o8 * ((c1 * r1_22) + u1)));
+    let o14 = (o11 + p0_2);
+    out[0] = o12;
+    out[1] = o13;
+    out[2] = o14;
+    out
+}
+
+/// Length of the model's kernel constants ([`constants`]).
+pub(crate) const CONSTANTS: usize = 271;
+
+/// The kernels' terms that depend on the model's parameters only (inertias, armature,
+/// placements, gravity), into `k` (length [`CONSTANTS`]).
+pub(crate) fn constants(model: &Model, k: &mut [f64]) {
+    {
+        let gravity = model.gravity();
+        let arm0 = model.armature[0];
+        let arm1 = model.armature[1];
+        let arm2 = model.armature[2];
+        let arm3 = model.armature[3];
+        let arm4 = model.armature[4];
+        let arm5 = model.armature[5];
+        let g2 = gravity[2];
+        let h1_0 = model.inertias[1].h[0];
+        let h1_1 = model.inertias[1].h[1];
+        let h1_2 = model.inertias[1].h[2];
+        let h2_0 = model.inertias[2].h[0];
+        let h2_1 = model.inertias[2].h[1];
+        let h2_2 = model.inertias[2].h[2];
+        let h3_0 = model.inertias[3].h[0];
+        let h3_1 = model.inertias[3].h[1];
+        let h3_2 = model.inertias[3].h[2];
+        let h4_0 = model.inertias[4].h[0];
+        let h4_1 = model.inertias[4].h[1];
+        let h4_2 = model.inertias[4].h[2];
+        let h5_0 = model.inertias[5].h[0];
+        let h5_1 = model.inertias[5].h[1];
+        let h5_2 = model.inertias[5].h[2];
+        let i0_22 = model.inertias[0].i_o[(2, 2)];
+        let i1_00 = model.inertias[1].i_o[(0, 0)];
+        let i1_01 = model.inertias[1].i_o[(0, 1)];
+        let i1_02 = model.inertias[1].i_o[(0, 2)];
+        let i1_11 = model.inertias[1].i_o[(1, 1)];
+        let i1_12 = model.inertias[1].i_o[(1, 2)];
+        let i1_22 = model.inertias[1].i_o[(2, 2)];
+        let i2_00 = model.inertias[2].i_o[(0, 0)];
+        let i2_01 = model.inertias[2].i_o[(0, 1)];
+        let i2_02 = model.inertias[2].i_o[(0, 2)];
+        let i2_11 = model.inertias[2].i_o[(1, 1)];
+        let i2_12 = model.inertias[2].i_o[(1, 2)];
+        let i2_22 = model.inertias[2].i_o[(2, 2)];
+        let i3_00 = model.inertias[3].i_o[(0, 0)];
+        let i3_01 = model.inertias[3].i_o[(0, 1)];
+        let i3_02 = model.inertias[3].i_o[(0, 2)];
+        let i3_11 = model.inertias[3].i_o[(1, 1)];
+        let i3_12 = model.inertias[3].i_o[(1, 2)];
+        let i3_22 = model.inertias[3].i_o[(2, 2)];
+        let i4_00 = model.inertias[4].i_o[(0, 0)];
+        let i4_01 = model.inertias[4].i_o[(0, 1)];
+        let i4_02 = model.inertias[4].i_o[(0, 2)];
+        let i4_11 = model.inertias[4].i_o[(1, 1)];
+        let i4_12 = model.inertias[4].i_o[(1, 2)];
+        let i4_22 = model.inertias[4].i_o[(2, 2)];
+        let i5_00 = model.inertias[5].i_o[(0, 0)];
+        let i5_01 = model.inertias[5].i_o[(0, 1)];
+        let i5_02 = model.inertias[5].i_o[(0, 2)];
+        let i5_11 = model.inertias[5].i_o[(1, 1)];
+        let i5_12 = model.inertias[5].i_o[(1, 2)];
+        let i5_22 = model.inertias[5].i_o[(2, 2)];
+        let m1 = model.inertias[1].mass;
+        let m2 = model.inertias[2].mass;
+        let m3 = model.inertias[3].mass;
+        let m4 = model.inertias[4].mass;
+        let m5 = model.inertias[5].mass;
+        let p1_1 = model.placements[1].trans[1];
+        let p2_1 = model.placements[2].trans[1];
+        let p2_2 = model.placements[2].trans[2];
+        let p3_2 = model.placements[3].trans[2];
+        let p4_1 = model.placements[4].trans[1];
+        let p5_2 = model.placements[5].trans[2];
+        let r1_00 = model.placements[1].rot[(0, 0)];
+        let r1_22 = model.placements[1].rot[(2, 2)];
+        let r3_00 = model.placements[3].rot[(0, 0)];
+        let r3_22 = model.placements[3].rot[(2, 2)];
+        let d5 = (arm5 + i5_11);
+        let x16 = (1.0 / d5);
+        let a117 = (m5 - ((h5_2 * h5_2) * x16));
+        let x17 = (h5_2 * x16);
+        let x18 = (h5_0 * x17);
+        let a119 = x18;
+        let a118 = x18;
+        let a120 = (m5 - ((h5_0 * h5_0) * x16));
+        let a121 = (-(i5_01 * x17));
+        let x19 = (h5_0 * x16);
+        let a125 = (h5_1 + (i5_01 * x19));
+        let a123 = (0.0 - h5_1 - (i5_12 * x17));
+        let a127 = (i5_12 * x19);
+        let a128 = (i5_00 - ((i5_01 * i5_01) * x16));
+        let x20 = (i5_01 * x16);
+        let x22 = (i5_02 - (i5_12 * x20));
+        let a134 = x22;
+        let a130 = x22;
+        let a136 = (i5_22 - ((i5_12 * i5_12) * x16));
+        let a124 = (-h5_2);
+        let a122 = (h5_2 - (i5_11 * x17));
+        let a126 = ((h5_0 * i5_11 * x16) - h5_0);
+        let x21 = (i5_01 - (i5_11 * x20));
+        let a131 = x21;
+        let x23 = (i5_11 * x16);
+        let x24 = (i5_12 - (i5_12 * x23));
+        let a133 = x24;
+        let x37 = (2.0 * p5_2);
+        let x38 = (p5_2 * p5_2);
+        let a129 = x21;
+        let a135 = x24;
+        let a132 = (i5_11 - ((i5_11 * i5_11) * x16));
+        let i158 = (m4 + m5);
+        let x101 = (2.0 * p3_2);
+        let x102 = (p3_2 * p3_2);
+        let x141 = (2.0 * p2_2);
+        let x145 = (p2_2 * p2_2);
+        let x70 = (p4_1 * p4_1);
+        let x69 = (2.0 * p4_1);
+        let x140 = (2.0 * p2_1);
+        let x147 = (p2_1 * p2_1);
+        let x176 = (2.0 * p1_1);
+        let x177 = (p1_1 * p1_1);
+        let b520 = (-g2);
+        k[0] = r1_00;
+        k[1] = r3_00;
+        k[2] = d5;
+        k[3] = a117;
+        k[4] = x18;
+        k[5] = a120;
+        k[6] = a121;
+        k[7] = a125;
+        k[8] = a123;
+        k[9] = a127;
+        k[10] = h4_1;
+        k[11] = a128;
+        k[12] = x22;
+        k[13] = a136;
+        k[14] = i4_22;
+        k[15] = arm4;
+        k[16] = a124;
+        k[17] = h5_0;
+        k[18] = h4_0;
+        k[19] = i4_02;
+        k[20] = p5_2;
+        k[21] = a122;
+        k[22] = a126;
+        k[23] = x21;
+        k[24] = x24;
+        k[25] = i4_12;
+        k[26] = h3_0;
+        k[27] = h4_2;
+        k[28] = m5;
+        k[29] = h3_2;
+        k[30] = i4_00;
+        k[31] = x37;
+        k[32] = x38;
+        k[33] = i4_01;
+        k[34] = a132;
+        k[35] = i4_11;
+        k[36] = i3_11;
+        k[37] = arm3;
+        k[38] = m4;
+        k[39] = m3;
+        k[40] = i158;
+        k[41] = m2;
+        k[42] = h2_2;
+        k[43] = p3_2;
+        k[44] = i2_11;
+        k[45] = x101;
+        k[46] = x102;
+        k[47] = arm2;
+        k[48] = r3_22;
+        k[49] = h2_0;
+        k[50] = h1_0;
+        k[51] = p2_2;
+        k[52] = h1_2;
+        k[53] = i1_11;
+        k[54] = x141;
+        k[55] = x145;
+        k[56] = arm1;
+        k[57] = m1;
+        k[58] = h3_1;
+        k[59] = p4_1;
+        k[60] = i3_12;
+        k[61] = i3_01;
+        k[62] = i2_01;
+        k[63] = h2_1;
+        k[64] = i2_12;
+        k[65] = h1_1;
+        k[66] = p2_1;
+        k[67] = i1_12;
+        k[68] = i1_01;
+        k[69] = r1_22;
+        k[70] = i3_02;
+        k[71] = x70;
+        k[72] = i3_22;
+        k[73] = x69;
+        k[74] = i3_00;
+        k[75] = i2_00;
+        k[76] = i2_02;
+        k[77] = i2_22;
+        k[78] = i1_02;
+        k[79] = i1_22;
+        k[80] = x140;
+        k[81] = x147;
+        k[82] = i1_00;
+        k[83] = i0_22;
+        k[84] = x176;
+        k[85] = x177;
+        k[86] = arm0;
+        k[87] = p1_1;
+        k[88] = h5_2;
+        k[89] = h5_1;
+        k[90] = i5_00;
+        k[91] = i5_01;
+        k[92] = i5_02;
+        k[93] = i5_12;
+        k[94] = i5_22;
+        k[95] = x17;
+        k[96] = x19;
+        k[97] = i5_11;
+        k[98] = x20;
+        k[99] = x16;
+        k[100] = x23;
+        k[101] = g2;
+        k[102] = b520;
+    }
+    {
+        let gravity = model.gravity();
+        let arm0 = model.armature[0];
+        let arm1 = model.armature[1];
+        let arm2 = model.armature[2];
+        let arm3 = model.armature[3];
+        let arm4 = model.armature[4];
+        let arm5 = model.armature[5];
+        let g2 = gravity[2];
+        let h1_0 = model.inertias[1].h[0];
+        let h1_1 = model.inertias[1].h[1];
+        let h1_2 = model.inertias[1].h[2];
+        let h2_0 = model.inertias[2].h[0];
+        let h2_1 = model.inertias[2].h[1];
+        let h2_2 = model.inertias[2].h[2];
+        let h3_0 = model.inertias[3].h[0];
+        let h3_1 = model.inertias[3].h[1];
+        let h3_2 = model.inertias[3].h[2];
+        let h4_0 = model.inertias[4].h[0];
+        let h4_1 = model.inertias[4].h[1];
+        let h4_2 = model.inertias[4].h[2];
+        let h5_0 = model.inertias[5].h[0];
+        let h5_1 = model.inertias[5].h[1];
+        let h5_2 = model.inertias[5].h[2];
+        let i0_22 = model.inertias[0].i_o[(2, 2)];
+        let i1_00 = model.inertias[1].i_o[(0, 0)];
+        let i1_01 = model.inertias[1].i_o[(0, 1)];
+        let i1_02 = model.inertias[1].i_o[(0, 2)];
+        let i1_11 = model.inertias[1].i_o[(1, 1)];
+        let i1_12 = model.inertias[1].i_o[(1, 2)];
+        let i1_22 = model.inertias[1].i_o[(2, 2)];
+        let i2_00 = model.inertias[2].i_o[(0, 0)];
+        let i2_01 = model.inertias[2].i_o[(0, 1)];
+        let i2_02 = model.inertias[2].i_o[(0, 2)];
+        let i2_11 = model.inertias[2].i_o[(1, 1)];
+        let i2_12 = model.inertias[2].i_o[(1, 2)];
+        let i2_22 = model.inertias[2].i_o[(2, 2)];
+        let i3_00 = model.inertias[3].i_o[(0, 0)];
+        let i3_01 = model.inertias[3].i_o[(0, 1)];
+        let i3_02 = model.inertias[3].i_o[(0, 2)];
+        let i3_11 = model.inertias[3].i_o[(1, 1)];
+        let i3_12 = model.inertias[3].i_o[(1, 2)];
+        let i3_22 = model.inertias[3].i_o[(2, 2)];
+        let i4_00 = model.inertias[4].i_o[(0, 0)];
+        let i4_01 = model.inertias[4].i_o[(0, 1)];
+        let i4_02 = model.inertias[4].i_o[(0, 2)];
+        let i4_11 = model.inertias[4].i_o[(1, 1)];
+        let i4_12 = model.inertias[4].i_o[(1, 2)];
+        let i4_22 = model.inertias[4].i_o[(2, 2)];
+        let i5_00 = model.inertias[5].i_o[(0, 0)];
+        let i5_01 = model.inertias[5].i_o[(0, 1)];
+        let i5_02 = model.inertias[5].i_o[(0, 2)];
+        let i5_11 = model.inertias[5].i_o[(1, 1)];
+        let i5_12 = model.inertias[5].i_o[(1, 2)];
+        let i5_22 = model.inertias[5].i_o[(2, 2)];
+        let m1 = model.inertias[1].mass;
+        let m2 = model.inertias[2].mass;
+        let m3 = model.inertias[3].mass;
+        let m4 = model.inertias[4].mass;
+        let m5 = model.inertias[5].mass;
+        let p1_1 = model.placements[1].trans[1];
+        let p2_1 = model.placements[2].trans[1];
+        let p2_2 = model.placements[2].trans[2];
+        let p3_2 = model.placements[3].trans[2];
+        let p4_1 = model.placements[4].trans[1];
+        let p5_2 = model.placements[5].trans[2];
+        let r1_00 = model.placements[1].rot[(0, 0)];
+        let r1_22 = model.placements[1].rot[(2, 2)];
+        let r3_00 = model.placements[3].rot[(0, 0)];
+        let r3_22 = model.placements[3].rot[(2, 2)];
+        let k164 = (h4_1 + h5_1);
+        let k294 = (-k164);
+        let x39 = (i4_12 - (h5_1 * p5_2));
+        let k314 = (-h5_0);
+        let d5 = (arm5 + i5_11);
+        let x111 = (1.0 / d5);
+        let x48 = (m4 + m5);
+        let x58 = (m3 + x48);
+        let x70 = (m2 + x58);
+        let x71 = (p2_1 * x70);
+        let x83 = (m1 + x70);
+        let b28 = (-g2);
+        k[103] = h5_2;
+        k[104] = h5_0;
+        k[105] = h4_0;
+        k[106] = k294;
+        k[107] = i5_02;
+        k[108] = i5_00;
+        k[109] = i5_22;
+        k[110] = i4_02;
+        k[111] = p5_2;
+        k[112] = i5_01;
+        k[113] = i5_12;
+        k[114] = x39;
+        k[115] = i4_22;
+        k[116] = p4_1;
+        k[117] = r3_00;
+        k[118] = p3_2;
+        k[119] = r3_22;
+        k[120] = p2_1;
+        k[121] = p2_2;
+        k[122] = r1_00;
+        k[123] = r1_22;
+        k[124] = p1_1;
+        k[125] = k314;
+        k[126] = i5_11;
+        k[127] = d5;
+        k[128] = x111;
+        k[129] = m5;
+        k[130] = i4_00;
+        k[131] = i4_01;
+        k[132] = i4_11;
+        k[133] = k164;
+        k[134] = i3_01;
+        k[135] = h4_2;
+        k[136] = i3_12;
+        k[137] = h3_2;
+        k[138] = h3_0;
+        k[139] = arm4;
+        k[140] = i2_01;
+        k[141] = h3_1;
+        k[142] = x48;
+        k[143] = i2_12;
+        k[144] = h2_0;
+        k[145] = h2_2;
+        k[146] = x58;
+        k[147] = i3_11;
+        k[148] = arm3;
+        k[149] = i1_01;
+        k[150] = h2_1;
+        k[151] = i1_12;
+        k[152] = x71;
+        k[153] = h1_2;
+        k[154] = x70;
+        k[155] = h1_0;
+        k[156] = i2_11;
+        k[157] = arm2;
+        k[158] = i3_02;
+        k[159] = i3_22;
+        k[160] = i3_00;
+        k[161] = i2_00;
+        k[162] = i2_02;
+        k[163] = i2_22;
+        k[164] = i1_02;
+        k[165] = i1_22;
+        k[166] = i1_00;
+        k[167] = h1_1;
+        k[168] = x83;
+        k[169] = i0_22;
+        k[170] = arm0;
+        k[171] = i1_11;
+        k[172] = arm1;
+        k[173] = b28;
+        k[174] = m4;
+        k[175] = h4_1;
+        k[176] = h5_1;
+        k[177] = m3;
+        k[178] = m2;
+        k[179] = i4_12;
+        k[180] = m1;
+    }
+    {
+        let gravity = model.gravity();
+        let arm0 = model.armature[0];
+        let arm1 = model.armature[1];
+        let arm2 = model.armature[2];
+        let arm3 = model.armature[3];
+        let arm4 = model.armature[4];
+        let arm5 = model.armature[5];
+        let g2 = gravity[2];
+        let h1_0 = model.inertias[1].h[0];
+        let h1_1 = model.inertias[1].h[1];
+        let h1_2 = model.inertias[1].h[2];
+        let h2_0 = model.inertias[2].h[0];
+        let h2_1 = model.inertias[2].h[1];
+        let h2_2 = model.inertias[2].h[2];
+        let h3_0 = model.inertias[3].h[0];
+        let h3_1 = model.inertias[3].h[1];
+        let h3_2 = model.inertias[3].h[2];
+        let h4_0 = model.inertias[4].h[0];
+        let h4_1 = model.inertias[4].h[1];
+        let h4_2 = model.inertias[4].h[2];
+        let h5_0 = model.inertias[5].h[0];
+        let h5_1 = model.inertias[5].h[1];
+        let h5_2 = model.inertias[5].h[2];
+        let i0_22 = model.inertias[0].i_o[(2, 2)];
+        let i1_00 = model.inertias[1].i_o[(0, 0)];
+        let i1_01 = model.inertias[1].i_o[(0, 1)];
+        let i1_02 = model.inertias[1].i_o[(0, 2)];
+        let i1_11 = model.inertias[1].i_o[(1, 1)];
+        let i1_12 = model.inertias[1].i_o[(1, 2)];
+        let i1_22 = model.inertias[1].i_o[(2, 2)];
+        let i2_00 = model.inertias[2].i_o[(0, 0)];
+        let i2_01 = model.inertias[2].i_o[(0, 1)];
+        let i2_02 = model.inertias[2].i_o[(0, 2)];
+        let i2_11 = model.inertias[2].i_o[(1, 1)];
+        let i2_12 = model.inertias[2].i_o[(1, 2)];
+        let i2_22 = model.inertias[2].i_o[(2, 2)];
+        let i3_00 = model.inertias[3].i_o[(0, 0)];
+        let i3_01 = model.inertias[3].i_o[(0, 1)];
+        let i3_02 = model.inertias[3].i_o[(0, 2)];
+        let i3_11 = model.inertias[3].i_o[(1, 1)];
+        let i3_12 = model.inertias[3].i_o[(1, 2)];
+        let i3_22 = model.inertias[3].i_o[(2, 2)];
+        let i4_00 = model.inertias[4].i_o[(0, 0)];
+        let i4_01 = model.inertias[4].i_o[(0, 1)];
+        let i4_02 = model.inertias[4].i_o[(0, 2)];
+        let i4_11 = model.inertias[4].i_o[(1, 1)];
+        let i4_12 = model.inertias[4].i_o[(1, 2)];
+        let i4_22 = model.inertias[4].i_o[(2, 2)];
+        let i5_00 = model.inertias[5].i_o[(0, 0)];
+        let i5_01 = model.inertias[5].i_o[(0, 1)];
+        let i5_02 = model.inertias[5].i_o[(0, 2)];
+        let i5_11 = model.inertias[5].i_o[(1, 1)];
+        let i5_12 = model.inertias[5].i_o[(1, 2)];
+        let i5_22 = model.inertias[5].i_o[(2, 2)];
+        let m1 = model.inertias[1].mass;
+        let m2 = model.inertias[2].mass;
+        let m3 = model.inertias[3].mass;
+        let m4 = model.inertias[4].mass;
+        let m5 = model.inertias[5].mass;
+        let p1_1 = model.placements[1].trans[1];
+        let p2_1 = model.placements[2].trans[1];
+        let p2_2 = model.placements[2].trans[2];
+        let p3_2 = model.placements[3].trans[2];
+        let p4_1 = model.placements[4].trans[1];
+        let p5_2 = model.placements[5].trans[2];
+        let r1_00 = model.placements[1].rot[(0, 0)];
+        let r1_22 = model.placements[1].rot[(2, 2)];
+        let r3_00 = model.placements[3].rot[(0, 0)];
+        let r3_22 = model.placements[3].rot[(2, 2)];
+        let b28 = (-g2);
+        k[181] = r1_22;
+        k[182] = p2_2;
+        k[183] = p3_2;
+        k[184] = p1_1;
+        k[185] = r1_00;
+        k[186] = p2_1;
+        k[187] = r3_00;
+        k[188] = r3_22;
+        k[189] = p4_1;
+        k[190] = b28;
+        k[191] = h4_0;
+        k[192] = h4_1;
+        k[193] = m4;
+        k[194] = h4_2;
+        k[195] = p5_2;
+        k[196] = h5_0;
+        k[197] = h5_2;
+        k[198] = m5;
+        k[199] = h5_1;
+        k[200] = h3_1;
+        k[201] = h3_2;
+        k[202] = m3;
+        k[203] = h3_0;
+        k[204] = h2_1;
+        k[205] = h2_2;
+        k[206] = m2;
+        k[207] = h2_0;
+        k[208] = i4_01;
+        k[209] = i4_11;
+        k[210] = i4_12;
+        k[211] = i4_02;
+        k[212] = i4_22;
+        k[213] = i4_00;
+        k[214] = i5_01;
+        k[215] = i5_11;
+        k[216] = i5_12;
+        k[217] = i5_02;
+        k[218] = i5_22;
+        k[219] = i5_00;
+        k[220] = i3_01;
+        k[221] = i3_11;
+        k[222] = i3_12;
+        k[223] = i3_02;
+        k[224] = i3_22;
+        k[225] = i3_00;
+        k[226] = i2_01;
+        k[227] = i2_11;
+        k[228] = i2_12;
+        k[229] = i2_02;
+        k[230] = i2_22;
+        k[231] = i2_00;
+        k[232] = h1_0;
+        k[233] = h1_2;
+        k[234] = i1_01;
+        k[235] = i1_11;
+        k[236] = i1_12;
+        k[237] = h1_1;
+        k[238] = i1_02;
+        k[239] = i1_22;
+        k[240] = i1_00;
+        k[241] = i0_22;
+        k[242] = m1;
+        k[243] = arm0;
+        k[244] = arm1;
+        k[245] = arm2;
+        k[246] = arm3;
+        k[247] = arm4;
+        k[248] = arm5;
+    }
+    {
+        let p0_2 = model.placements[0].trans[2];
+        let p1_1 = model.placements[1].trans[1];
+        let p2_1 = model.placements[2].trans[1];
+        let p2_2 = model.placements[2].trans[2];
+        let p3_2 = model.placements[3].trans[2];
+        let p4_1 = model.placements[4].trans[1];
+        let p5_2 = model.placements[5].trans[2];
+        let r1_00 = model.placements[1].rot[(0, 0)];
+        let r1_22 = model.placements[1].rot[(2, 2)];
+        let r3_00 = model.placements[3].rot[(0, 0)];
+        let r3_22 = model.placements[3].rot[(2, 2)];
+        k[249] = r1_00;
+        k[250] = r1_22;
+        k[251] = p1_1;
+        k[252] = p2_1;
+        k[253] = p2_2;
+        k[254] = p0_2;
+        k[255] = r3_00;
+        k[256] = r3_22;
+        k[257] = p3_2;
+        k[258] = p4_1;
+        k[259] = p5_2;
+    }
+    {
+        let p0_2 = model.placements[0].trans[2];
+        let p1_1 = model.placements[1].trans[1];
+        let p2_1 = model.placements[2].trans[1];
+        let p2_2 = model.placements[2].trans[2];
+        let p3_2 = model.placements[3].trans[2];
+        let p4_1 = model.placements[4].trans[1];
+        let p5_2 = model.placements[5].trans[2];
+        let r1_00 = model.placements[1].rot[(0, 0)];
+        let r1_22 = model.placements[1].rot[(2, 2)];
+        let r3_00 = model.placements[3].rot[(0, 0)];
+        let r3_22 = model.placements[3].rot[(2, 2)];
+        k[260] = p4_1;
+        k[261] = p2_1;
+        k[262] = p1_1;
+        k[263] = p5_2;
+        k[264] = r3_00;
+        k[265] = p3_2;
+        k[266] = r3_22;
+        k[267] = p2_2;
+        k[268] = r1_00;
+        k[269] = r1_22;
+        k[270] = p0_2;
+    }
 }
