@@ -348,6 +348,20 @@ def trace_kinematics(st):
     return out
 
 
+def trace_point_pair(st):
+    """`trace_point` at two configurations, `q` and `qb` (the second's sines and cosines are
+    `sb{i}` and `cb{i}`): six coordinates whose joint angles share the SIMD lanes."""
+    first = trace_point(st)
+    swap = {sp.Symbol(f"{t}{i}"): sp.Symbol(f"{t}b{i}") for t in "cs" for i in range(st.n)}
+    second = [e.xreplace(swap) for e in first]
+    # The named intermediates of the first trace, renamed for the second.
+    for name in [k for k in st.defs if k.startswith("o")]:
+        e = st.defs[name].xreplace(swap)
+        st.defs[name + "b"] = e.xreplace({sp.Symbol(k): sp.Symbol(k + "b") for k in st.defs if k.startswith("o")})
+    ren = {sp.Symbol(k): sp.Symbol(k + "b") for k in list(st.defs) if k.startswith("o") and not k.endswith("b")}
+    return first + [e.xreplace(ren) for e in second]
+
+
 def trace_point(st):
     """World position of a point `point` of the last body, from the body outwards in:
     `x <- R_i x + t_i` along the chain (matrix-vector products only)."""
@@ -449,14 +463,17 @@ def emit_body(st, w, checked, outputs, out_name, prefix, off, cw):
             cw(f"        k[{off + slot[name]}] = {name};")
         cw("    }")
         w(f"    let k = &model.kernel_constants[{off}..{off + len(loads)}];")
-    angles = [i for i in range(st.n) if f"c{i}" in runtime_reads or f"s{i}" in runtime_reads]
-    arg = lambda i: f"{'' if st.sign[i] > 0 else '-'}q[{i}]"
+    # Joint angles: `c{i}`/`s{i}` of `q[i]`, and `cb{i}`/`sb{i}` of a second configuration `qb[i]`.
+    angles = [(suffix, src, i) for suffix, src in (("", "q"), ("b", "qb")) for i in range(st.n)
+              if f"c{suffix}{i}" in runtime_reads or f"s{suffix}{i}" in runtime_reads]
+    arg = lambda a: f"{'' if st.sign[a[2]] > 0 else '-'}{a[1]}[{a[2]}]"
     if len(angles) == 1:
-        w(f"    let (s{angles[0]}, c{angles[0]}) = sin_cos({arg(angles[0])});")
+        a = angles[0]
+        w(f"    let (s{a[0]}{a[2]}, c{a[0]}{a[2]}) = sin_cos({arg(a)});")
     elif angles:
         # All the joint angles at once, in SIMD lanes.
-        w(f"    let ([{', '.join(f's{i}' for i in angles)}], [{', '.join(f'c{i}' for i in angles)}]) =")
-        w(f"        sin_cos_n([{', '.join(arg(i) for i in angles)}]);")
+        w(f"    let ([{', '.join(f's{a[0]}{a[2]}' for a in angles)}], [{', '.join(f'c{a[0]}{a[2]}' for a in angles)}]) =")
+        w(f"        sin_cos_n([{', '.join(arg(a) for a in angles)}]);")
     for name in sorted(runtime_reads):
         if name in st.reads:
             w(f"    let {name} = k[{slot[name]}];")
@@ -557,6 +574,15 @@ def generate(js, module, variants):
     fns.append(("World position of a point of the last body, `point` in that body's frame.",
                 "pub(crate) fn last_body_point(model: &Model, q: &[f64], point: &[f64; 3]) -> [f64; 3] {",
                 body, "    out"))
+    st_pp = Structure(js)
+    body = ["    let mut out = [0.0; 6];"]
+    o, r, k = emit_body(st_pp, body.append, {}, trace_point_pair(st_pp), "out", "u", off, consts.append)
+    off += k
+    ops["last_body_point_pair"] = (o, r)
+    fns.append(("[`last_body_point`] at `q` (`out[..3]`) and at `qb` (`out[3..]`), their joint angles in the"
+                " same SIMD lanes.",
+                "pub(crate) fn last_body_point_pair(model: &Model, q: &[f64], qb: &[f64], point: &[f64; 3])"
+                " -> [f64; 6] {", body, "    out"))
     st = Structure(js)
     lines = []
     w = lines.append

@@ -7,6 +7,7 @@ use std::time::Instant;
 use clap::Args;
 use nalgebra::DMatrix;
 use sacm_core::dynamics::base_parameters::random_states;
+use sacm_core::dynamics::generated::GeneratedForward;
 use sacm_core::dynamics::*;
 
 use crate::{load, CliError};
@@ -115,8 +116,13 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         }
     });
     println!("jacobian {jac_ns:.1} ns");
-    if let Some(kernel) = with_kernels.generated_kernel() {
+    if let Some(name) = with_kernels.generated_kernel() {
         let model = &with_kernels;
+        let kernel = if model.generated_symmetric_variant() {
+            format!("{name}, variant for symmetric bodies")
+        } else {
+            name.to_string()
+        };
         let ns_rnea = median_ns(r, ns, || {
             for (q, qd, qdd) in &states {
                 rnea(model, &mut ws.rnea, q, qd, qdd, &mut tau).unwrap();
@@ -124,13 +130,21 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
             }
         });
         println!("rnea-generated {ns_rnea:.1} ns (kernel {kernel})");
-        let ns_aba = median_ns(r, ns, || {
-            for ((q, qd, _), t) in states.iter().zip(&taus) {
-                aba(model, &mut ws.aba, q, qd, t, &mut out).unwrap();
-                black_box(&out);
-            }
-        });
-        println!("aba-generated {ns_aba:.1} ns (kernel {kernel})");
+        // Both traced forward dynamics, the default (CRBA) first.
+        for method in [GeneratedForward::Crba, GeneratedForward::Aba] {
+            let mut m = model.clone();
+            m.set_generated_forward(method);
+            let ns_fd = median_ns(r, ns, || {
+                for ((q, qd, _), t) in states.iter().zip(&taus) {
+                    aba(&m, &mut ws.aba, q, qd, t, &mut out).unwrap();
+                    black_box(&out);
+                }
+            });
+            println!(
+                "fd-generated-{} {ns_fd:.1} ns (kernel {kernel})",
+                method.name()
+            );
+        }
         let ns_fk = median_ns(r, ns, || {
             for (q, _, _) in &states {
                 forward_kinematics(model, &mut ws.kinematics, q).unwrap();

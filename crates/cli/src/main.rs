@@ -66,6 +66,10 @@ enum BenchCommand {
     Control(bench::ControlBenchArgs),
 }
 
+/// mimalloc keeps the pages a run freed for the next (see BENCHMARKS.md, "Allocator").
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {

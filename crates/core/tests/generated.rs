@@ -10,7 +10,9 @@ use common::{random_inertia, random_state, random_tree, rng, scale};
 use nalgebra::{Matrix3, Vector3};
 use rand::RngExt;
 use sacm_core::dynamics::generated::GeneratedForward;
-use sacm_core::dynamics::kinematics::{frame_position, frame_position_at, KinematicsWs};
+use sacm_core::dynamics::kinematics::{
+    frame_position, frame_position_at, frame_positions_at, KinematicsWs,
+};
 use sacm_core::dynamics::{aba, forward_kinematics, rnea, DynError, Workspace};
 use sacm_core::model::builtin::builtin;
 use sacm_core::model::dh::{model_from_dh, DhConvention, DhLink};
@@ -63,10 +65,19 @@ fn compare_with(model: &Model, seed: u64) -> (f64, f64) {
         forward_kinematics(&generic, &mut kin_generic, &st.q).unwrap();
         let tip = model.tip_frame();
         let p = frame_position_at(model, &mut kin, &st.q, tip).unwrap();
-        let d = (p - frame_position(&generic, &kin_generic, tip))
-            .abs()
-            .max();
+        let p_generic = frame_position(&generic, &kin_generic, tip);
+        let d = (p - p_generic).abs().max();
         assert!(d < 1e-14, "{}: tip position differs by {d:e}", model.name());
+        // Two configurations at once (the state's accelerations serve as a second one).
+        let [pa, pb] = frame_positions_at(model, &mut kin, &st.q, &st.qdd, tip).unwrap();
+        forward_kinematics(&generic, &mut kin_generic, &st.qdd).unwrap();
+        let d = (pa - p_generic).abs().max().max(
+            (pb - frame_position(&generic, &kin_generic, tip))
+                .abs()
+                .max(),
+        );
+        assert!(d < 1e-14, "{}: tip pair differs by {d:e}", model.name());
+        forward_kinematics(&generic, &mut kin_generic, &st.q).unwrap();
         forward_kinematics(model, &mut kin, &st.q).unwrap();
         for i in 0..n {
             for (x, y) in [

@@ -78,7 +78,7 @@ pub fn frame_position(model: &Model, ws: &KinematicsWs, frame: usize) -> Vector3
 /// can: a frame of the last body takes the generated kernel of the model's structure (about
 /// 20 operations and 3 `sin_cos` for the thesis arm), any other frame [`forward_kinematics`]
 /// and [`frame_position`]. `ws` is scratch: its poses afterwards are not specified.
-#[inline]
+#[inline(always)]
 pub fn frame_position_at(
     model: &Model,
     ws: &mut KinematicsWs,
@@ -86,15 +86,50 @@ pub fn frame_position_at(
     frame: usize,
 ) -> Result<Vector3<f64>, DynError> {
     let n = model.dof();
-    check_len("q", q, n)?;
     let f = &model.frames()[frame];
-    if let Some(k) = model.kernel {
-        if f.body + 1 == n {
-            let t = &f.placement.trans;
-            let p = super::generated::last_body_point(k, model, q, &[t.x, t.y, t.z]);
-            return Ok(Vector3::new(p[0], p[1], p[2]));
-        }
+    if let (Some(k), true, true) = (model.kernel, f.body + 1 == n, q.len() == n) {
+        let t = &f.placement.trans;
+        let p = super::generated::last_body_point(k, model, q, &[t.x, t.y, t.z]);
+        return Ok(Vector3::new(p[0], p[1], p[2]));
     }
+    frame_position_by_kinematics(model, ws, q, frame)
+}
+
+/// [`frame_position_at`] at two configurations, `q` and `qb` (say the actual and the desired
+/// one): a frame of the last body takes the kernel's two-configuration variant, whose joint
+/// angles share the SIMD lanes of one `sin_cos_n`.
+#[inline(always)]
+pub fn frame_positions_at(
+    model: &Model,
+    ws: &mut KinematicsWs,
+    q: &[f64],
+    qb: &[f64],
+    frame: usize,
+) -> Result<[Vector3<f64>; 2], DynError> {
+    let n = model.dof();
+    let f = &model.frames()[frame];
+    if let (Some(k), true, true) = (model.kernel, f.body + 1 == n, q.len() == n && qb.len() == n) {
+        let t = &f.placement.trans;
+        let p = super::generated::last_body_point_pair(k, model, q, qb, &[t.x, t.y, t.z]);
+        return Ok([
+            Vector3::new(p[0], p[1], p[2]),
+            Vector3::new(p[3], p[4], p[5]),
+        ]);
+    }
+    Ok([
+        frame_position_by_kinematics(model, ws, q, frame)?,
+        frame_position_by_kinematics(model, ws, qb, frame)?,
+    ])
+}
+
+/// [`frame_position_at`] without a kernel: [`forward_kinematics`], then [`frame_position`].
+#[inline(never)]
+fn frame_position_by_kinematics(
+    model: &Model,
+    ws: &mut KinematicsWs,
+    q: &[f64],
+    frame: usize,
+) -> Result<Vector3<f64>, DynError> {
     forward_kinematics(model, ws, q)?;
     Ok(frame_position(model, ws, frame))
 }

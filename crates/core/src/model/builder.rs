@@ -249,6 +249,7 @@ impl ModelBuilder {
                 k = joints[k].parent;
             }
         }
+        let frictionless = super::frictionless(&joints);
         let mut model = Model {
             name: self.name,
             joints,
@@ -272,6 +273,7 @@ impl ModelBuilder {
             generated_enabled: true,
             generated_forward: Default::default(),
             kernel_symmetric: false,
+            frictionless,
         };
         model.find_kernel();
         Ok(model)

@@ -223,6 +223,13 @@ pub struct Model {
     /// The kernel's variant for symmetric bodies applies (its structure has one and the
     /// current inertias fit it); refreshed with the constants.
     pub(crate) kernel_symmetric: bool,
+    frictionless: bool,
+}
+
+pub(crate) fn frictionless(joints: &[Joint]) -> bool {
+    joints
+        .iter()
+        .all(|j| j.friction.viscous == 0.0 && j.friction.coulomb == 0.0)
 }
 
 impl Model {
@@ -505,7 +512,13 @@ impl Model {
             }
         }
         self.joints[joint].friction = f;
+        self.frictionless = frictionless(&self.joints);
         Ok(())
+    }
+    /// No joint has friction (every coefficient zero): [`Model::friction_torque`] is zero.
+    #[inline]
+    pub fn frictionless(&self) -> bool {
+        self.frictionless
     }
 
     fn check_body(&self, i: usize) -> Result<(), ModelError> {

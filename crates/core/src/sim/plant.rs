@@ -53,10 +53,17 @@ impl Rhs for Plant {
         let n = self.dof();
         let (q, qd) = x.split_at(n);
         let (dq, dqd) = dx.split_at_mut(n);
-        self.model.friction_torque(qd, &mut self.fric);
-        for i in 0..n {
-            dq[i] = qd[i];
-            self.input[i] = self.tau[i] - self.fric[i];
+        if self.model.frictionless() {
+            for i in 0..n {
+                dq[i] = qd[i];
+                self.input[i] = self.tau[i];
+            }
+        } else {
+            self.model.friction_torque(qd, &mut self.fric);
+            for i in 0..n {
+                dq[i] = qd[i];
+                self.input[i] = self.tau[i] - self.fric[i];
+            }
         }
         aba(&self.model, &mut self.ws, q, qd, &self.input, dqd)
     }

@@ -11,12 +11,12 @@ use super::events::{Drift, Event};
 use super::integrator::{DormandPrince, Rk4};
 use super::plant::Plant;
 use super::sensors::Sensors;
-use super::tape::{EventRecord, Tape};
+use super::tape::{EventRecord, RowBlock, Tape};
 use super::trajectory::{Trajectory, TrajectoryError};
 use crate::control::{
     parameter_unit, ControlError, Controller, ControllerCounters, Measurement, Reference,
 };
-use crate::dynamics::kinematics::{frame_position_at, KinematicsWs};
+use crate::dynamics::kinematics::{frame_positions_at, KinematicsWs};
 use crate::dynamics::DynError;
 use crate::model::ModelError;
 
@@ -188,6 +188,7 @@ impl Simulation {
         }
         let mut tape = Tape::with_columns(joints, &cols, steps + 1);
         let mut row = vec![0.0; cols.len()];
+        let mut block = RowBlock::new(cols.len());
         let mut records = Vec::new();
 
         let mut x = vec![0.0; 2 * n];
@@ -285,8 +286,7 @@ impl Simulation {
             self.disturbance.sample(t, qd, &mut dist);
             // Tip of the actual and of the desired configuration (kinematics are exact).
             let model = &self.plant.model;
-            let p = frame_position_at(model, &mut kin, q, tip).unwrap_or_default();
-            let pd = frame_position_at(model, &mut kin, &qr, tip).unwrap_or_default();
+            let [p, pd] = frame_positions_at(model, &mut kin, q, &qr, tip).unwrap_or_default();
             row[0] = t;
             for i in 0..n {
                 row[1 + i] = q[i];
@@ -306,7 +306,7 @@ impl Simulation {
             if let Some(p) = &truth {
                 p.theta_of(&self.plant.model, &mut row[truth_at..]);
             }
-            tape.push_row(&row);
+            block.push(&row, &mut tape);
             if k % report_every == 0 {
                 progress(t);
             }
@@ -359,6 +359,7 @@ impl Simulation {
                 break;
             }
         }
+        block.flush(&mut tape);
         if !stop.is_horizon() {
             let t = match &stop {
                 StopReason::Diverged { t, .. } | StopReason::Failed { t, .. } => *t,

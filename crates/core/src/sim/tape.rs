@@ -76,3 +76,43 @@ impl Tape {
         }
     }
 }
+
+/// Rows gathered row-major and moved into a [`Tape`]'s columns a block at a time. Pushing a
+/// row straight into the tape touches every column's vector (its length, capacity and end)
+/// once per row; the block touches them once per [`RowBlock::ROWS`] rows, so that recording
+/// a step costs a copy of one contiguous row. [`RowBlock::flush`] moves what is left.
+#[derive(Clone, Debug)]
+pub struct RowBlock {
+    cols: usize,
+    buf: Vec<f64>,
+}
+
+impl RowBlock {
+    /// Rows per block (a block of 32 columns is 16 KiB).
+    pub const ROWS: usize = 64;
+    pub fn new(cols: usize) -> Self {
+        Self {
+            cols,
+            buf: Vec::with_capacity(cols * Self::ROWS),
+        }
+    }
+    /// Appends one row (values in column order); a full block goes to `tape`. Allocation-free.
+    #[inline]
+    pub fn push(&mut self, row: &[f64], tape: &mut Tape) {
+        debug_assert_eq!(row.len(), self.cols);
+        self.buf.extend_from_slice(row);
+        if self.buf.len() == self.cols * Self::ROWS {
+            self.flush(tape);
+        }
+    }
+    /// Moves the gathered rows into `tape`'s columns.
+    pub fn flush(&mut self, tape: &mut Tape) {
+        if self.cols > 0 {
+            for (j, c) in tape.columns.iter_mut().enumerate() {
+                c.values
+                    .extend(self.buf.iter().skip(j).step_by(self.cols).copied());
+            }
+        }
+        self.buf.clear();
+    }
+}

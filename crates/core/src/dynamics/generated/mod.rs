@@ -44,6 +44,7 @@ type Forward = fn(&Model, &[f64], &[f64], &[f64], &mut [f64]) -> Result<(), (usi
 type Inverse = fn(&Model, &[f64], &[f64], &[f64], &mut [f64]);
 type Kinematics = fn(&Model, &[f64], &mut KinematicsWs);
 type Point = fn(&Model, &[f64], &[f64; 3]) -> [f64; 3];
+type PointPair = fn(&Model, &[f64], &[f64], &[f64; 3]) -> [f64; 6];
 
 /// The inertia-dependent kernels of one variant.
 struct Dynamics {
@@ -65,6 +66,7 @@ struct Kernels {
     symmetric: Option<Dynamics>,
     kinematics: Kinematics,
     last_body_point: Point,
+    last_body_point_pair: PointPair,
     constants: fn(&Model, &mut [f64]),
     n_constants: usize,
 }
@@ -93,6 +95,7 @@ macro_rules! kernels {
             symmetric: $symmetric,
             kinematics: $m::forward_kinematics,
             last_body_point: $m::last_body_point,
+            last_body_point_pair: $m::last_body_point_pair,
             constants: $m::constants,
             n_constants: $m::CONSTANTS,
         }
@@ -217,6 +220,18 @@ pub(crate) fn forward_kinematics(k: usize, model: &Model, q: &[f64], ws: &mut Ki
 #[inline]
 pub(crate) fn last_body_point(k: usize, model: &Model, q: &[f64], point: &[f64; 3]) -> [f64; 3] {
     (KERNELS[k].last_body_point)(model, q, point)
+}
+
+/// [`last_body_point`] at `q` and at `qb` at once (`[p(q), p(qb)]` flattened).
+#[inline]
+pub(crate) fn last_body_point_pair(
+    k: usize,
+    model: &Model,
+    q: &[f64],
+    qb: &[f64],
+    point: &[f64; 3],
+) -> [f64; 6] {
+    (KERNELS[k].last_body_point_pair)(model, q, qb, point)
 }
 
 /// Writes kernel `k`'s parameter-only terms of `model` into `out`, resized to their count

@@ -18,6 +18,7 @@
 //! | `inverse_dynamics` | 989 | 1 |
 //! | `forward_kinematics` | 149 | 0 |
 //! | `last_body_point` | 53 | 0 |
+//! | `last_body_point_pair` | 107 | 1 |
 //!
 //! Each takes at most 7 `sin_cos`, at once in SIMD lanes.
 
@@ -2536,8 +2537,82 @@ pub(crate) fn last_body_point(model: &Model, q: &[f64], point: &[f64; 3]) -> [f6
     out
 }
 
+/// [`last_body_point`] at `q` (`out[..3]`) and at `qb` (`out[3..]`), their joint angles in the same SIMD lanes.
+pub(crate) fn last_body_point_pair(
+    model: &Model,
+    q: &[f64],
+    qb: &[f64],
+    point: &[f64; 3],
+) -> [f64; 6] {
+    let mut out = [0.0; 6];
+    let k = &model.kernel_constants[273..279];
+    let (
+        [s0, s1, s2, s3, s4, s5, s6, sb0, sb1, sb2, sb3, sb4, sb5, sb6],
+        [c0, c1, c2, c3, c4, c5, c6, cb0, cb1, cb2, cb3, cb4, cb5, cb6],
+    ) = sin_cos_n([
+        q[0], q[1], q[2], q[3], q[4], q[5], q[6], qb[0], qb[1], qb[2], qb[3], qb[4], qb[5], qb[6],
+    ]);
+    let p0_2 = k[5];
+    let p3_0 = k[3];
+    let p4_0 = k[1];
+    let p4_1 = k[2];
+    let p6_0 = k[0];
+    let point0 = point[0];
+    let point1 = point[1];
+    let point2 = point[2];
+    let o0 = ((c6 * point0) + p6_0 - (point1 * s6));
+    let u0 = (-point2);
+    let o1 = u0;
+    let o3 = ((c5 * o0) - (o1 * s5));
+    let o2 = ((c6 * point1) + (point0 * s6));
+    let o4 = (-o2);
+    let o8 = (0.0 - (c4 * o4) - (o3 * s4));
+    let o10 = (-o8);
+    let o6 = ((c4 * o3) + p4_0 - (o4 * s4));
+    let o5 = ((c5 * o1) + (o0 * s5));
+    let o7 = (o5 + p4_1);
+    let o9 = ((c3 * o6) + p3_0 - (o7 * s3));
+    let o14 = ((c2 * o10) + (o9 * s2));
+    let o12 = ((c2 * o9) - (o10 * s2));
+    let o11 = ((c3 * o7) + (o6 * s3));
+    let u1 = k[4];
+    let o13 = (0.0 - o11 - u1);
+    let o15 = ((c1 * o12) - (o13 * s1));
+    let o17 = ((c0 * o15) - (o14 * s0));
+    let o18 = ((c0 * o14) + (o15 * s0));
+    let o16 = (0.0 - (c1 * o13) - (o12 * s1));
+    let o19 = (o16 + p0_2);
+    let o0b = ((cb6 * point0) + p6_0 - (point1 * sb6));
+    let o1b = u0;
+    let o3b = ((cb5 * o0b) - (o1b * sb5));
+    let o2b = ((cb6 * point1) + (point0 * sb6));
+    let o4b = (-o2b);
+    let o8b = (0.0 - (cb4 * o4b) - (o3b * sb4));
+    let o10b = (-o8b);
+    let o6b = ((cb4 * o3b) + p4_0 - (o4b * sb4));
+    let o5b = ((cb5 * o1b) + (o0b * sb5));
+    let o7b = (o5b + p4_1);
+    let o9b = ((cb3 * o6b) + p3_0 - (o7b * sb3));
+    let o14b = ((cb2 * o10b) + (o9b * sb2));
+    let o12b = ((cb2 * o9b) - (o10b * sb2));
+    let o11b = ((cb3 * o7b) + (o6b * sb3));
+    let o13b = (0.0 - o11b - u1);
+    let o15b = ((cb1 * o12b) - (o13b * sb1));
+    let o17b = ((cb0 * o15b) - (o14b * sb0));
+    let o18b = ((cb0 * o14b) + (o15b * sb0));
+    let o16b = (0.0 - (cb1 * o13b) - (o12b * sb1));
+    let o19b = (o16b + p0_2);
+    out[0] = o17;
+    out[1] = o18;
+    out[2] = o19;
+    out[3] = o17b;
+    out[4] = o18b;
+    out[5] = o19b;
+    out
+}
+
 /// Length of the model's kernel constants ([`constants`]).
-pub(crate) const CONSTANTS: usize = 273;
+pub(crate) const CONSTANTS: usize = 279;
 
 /// The kernels' terms that depend on the model's parameters only (inertias, armature,
 /// placements, gravity), into `k` (length [`CONSTANTS`]).
@@ -3113,5 +3188,20 @@ pub(crate) fn constants(model: &Model, k: &mut [f64]) {
         k[270] = p3_0;
         k[271] = p2_1;
         k[272] = p0_2;
+    }
+    {
+        let p0_2 = model.placements[0].trans[2];
+        let p2_1 = model.placements[2].trans[1];
+        let p3_0 = model.placements[3].trans[0];
+        let p4_0 = model.placements[4].trans[0];
+        let p4_1 = model.placements[4].trans[1];
+        let p6_0 = model.placements[6].trans[0];
+        let u1 = (-p2_1);
+        k[273] = p6_0;
+        k[274] = p4_0;
+        k[275] = p4_1;
+        k[276] = p3_0;
+        k[277] = u1;
+        k[278] = p0_2;
     }
 }

@@ -18,6 +18,7 @@
 //! | `inverse_dynamics` | 818 | 1 |
 //! | `forward_kinematics` | 113 | 0 |
 //! | `last_body_point` | 44 | 0 |
+//! | `last_body_point_pair` | 88 | 0 |
 //!
 //! Each takes at most 6 `sin_cos`, at once in SIMD lanes.
 
@@ -2006,8 +2007,71 @@ pub(crate) fn last_body_point(model: &Model, q: &[f64], point: &[f64; 3]) -> [f6
     out
 }
 
+/// [`last_body_point`] at `q` (`out[..3]`) and at `qb` (`out[3..]`), their joint angles in the same SIMD lanes.
+pub(crate) fn last_body_point_pair(
+    model: &Model,
+    q: &[f64],
+    qb: &[f64],
+    point: &[f64; 3],
+) -> [f64; 6] {
+    let mut out = [0.0; 6];
+    let k = &model.kernel_constants[231..235];
+    let (
+        [s0, s1, s2, s3, s4, s5, sb0, sb1, sb2, sb3, sb4, sb5],
+        [c0, c1, c2, c3, c4, c5, cb0, cb1, cb2, cb3, cb4, cb5],
+    ) = sin_cos_n([
+        q[0], q[1], q[2], q[3], q[4], q[5], qb[0], qb[1], qb[2], qb[3], qb[4], qb[5],
+    ]);
+    let p2_0 = k[2];
+    let p2_2 = k[3];
+    let p3_0 = k[0];
+    let p3_1 = k[1];
+    let point0 = point[0];
+    let point1 = point[1];
+    let point2 = point[2];
+    let o0 = ((c5 * point0) - (point1 * s5));
+    let o2 = ((c4 * o0) - (point2 * s4));
+    let o1 = (0.0 - (c5 * point1) - (point0 * s5));
+    let o3 = (-o1);
+    let o5 = ((c3 * o2) + p3_0 - (o3 * s3));
+    let o4 = ((c4 * point2) + (o0 * s4));
+    let o6 = (o4 + p3_1);
+    let o8 = ((c2 * o5) + p2_0 - (o6 * s2));
+    let o9 = ((c2 * o6) + (o5 * s2));
+    let o11 = ((c1 * o8) - (o9 * s1));
+    let o7 = (0.0 - (c3 * o3) - (o2 * s3));
+    let o10 = (o7 + p2_2);
+    let o12 = (-o10);
+    let o14 = ((c0 * o11) - (o12 * s0));
+    let o15 = ((c0 * o12) + (o11 * s0));
+    let o13 = ((c1 * o9) + (o8 * s1));
+    let o0b = ((cb5 * point0) - (point1 * sb5));
+    let o2b = ((cb4 * o0b) - (point2 * sb4));
+    let o1b = (0.0 - (cb5 * point1) - (point0 * sb5));
+    let o3b = (-o1b);
+    let o5b = ((cb3 * o2b) + p3_0 - (o3b * sb3));
+    let o4b = ((cb4 * point2) + (o0b * sb4));
+    let o6b = (o4b + p3_1);
+    let o8b = ((cb2 * o5b) + p2_0 - (o6b * sb2));
+    let o9b = ((cb2 * o6b) + (o5b * sb2));
+    let o11b = ((cb1 * o8b) - (o9b * sb1));
+    let o7b = (0.0 - (cb3 * o3b) - (o2b * sb3));
+    let o10b = (o7b + p2_2);
+    let o12b = (-o10b);
+    let o14b = ((cb0 * o11b) - (o12b * sb0));
+    let o15b = ((cb0 * o12b) + (o11b * sb0));
+    let o13b = ((cb1 * o9b) + (o8b * sb1));
+    out[0] = o14;
+    out[1] = o15;
+    out[2] = o13;
+    out[3] = o14b;
+    out[4] = o15b;
+    out[5] = o13b;
+    out
+}
+
 /// Length of the model's kernel constants ([`constants`]).
-pub(crate) const CONSTANTS: usize = 231;
+pub(crate) const CONSTANTS: usize = 235;
 
 /// The kernels' terms that depend on the model's parameters only (inertias, armature,
 /// placements, gravity), into `k` (length [`CONSTANTS`]).
@@ -2499,5 +2563,15 @@ pub(crate) fn constants(model: &Model, k: &mut [f64]) {
         k[228] = p3_1;
         k[229] = p2_0;
         k[230] = p2_2;
+    }
+    {
+        let p2_0 = model.placements[2].trans[0];
+        let p2_2 = model.placements[2].trans[2];
+        let p3_0 = model.placements[3].trans[0];
+        let p3_1 = model.placements[3].trans[1];
+        k[231] = p3_0;
+        k[232] = p3_1;
+        k[233] = p2_0;
+        k[234] = p2_2;
     }
 }

@@ -21,6 +21,7 @@
 //! | `inverse_dynamics_symmetric` | 192 | 1 |
 //! | `forward_kinematics` | 32 | 0 |
 //! | `last_body_point` | 20 | 0 |
+//! | `last_body_point_pair` | 39 | 0 |
 //!
 //! Each takes at most 3 `sin_cos`, at once in SIMD lanes.
 
@@ -1078,8 +1079,47 @@ pub(crate) fn last_body_point(model: &Model, q: &[f64], point: &[f64; 3]) -> [f6
     out
 }
 
+/// [`last_body_point`] at `q` (`out[..3]`) and at `qb` (`out[3..]`), their joint angles in the same SIMD lanes.
+pub(crate) fn last_body_point_pair(
+    model: &Model,
+    q: &[f64],
+    qb: &[f64],
+    point: &[f64; 3],
+) -> [f64; 6] {
+    let mut out = [0.0; 6];
+    let k = &model.kernel_constants[175..176];
+    let ([s0, s1, s2, sb0, sb1, sb2], [c0, c1, c2, cb0, cb1, cb2]) =
+        sin_cos_n([q[0], q[1], q[2], qb[0], qb[1], qb[2]]);
+    let p2_0 = k[0];
+    let point0 = point[0];
+    let point1 = point[1];
+    let point2 = point[2];
+    let o0 = ((c2 * point0) + p2_0 - (point1 * s2));
+    let o1 = ((c2 * point1) + (point0 * s2));
+    let o2 = ((c1 * o0) - (o1 * s1));
+    let u0 = (-point2);
+    let o3 = u0;
+    let o5 = ((c0 * o2) - (o3 * s0));
+    let o6 = ((c0 * o3) + (o2 * s0));
+    let o4 = ((c1 * o1) + (o0 * s1));
+    let o0b = ((cb2 * point0) + p2_0 - (point1 * sb2));
+    let o1b = ((cb2 * point1) + (point0 * sb2));
+    let o2b = ((cb1 * o0b) - (o1b * sb1));
+    let o3b = u0;
+    let o5b = ((cb0 * o2b) - (o3b * sb0));
+    let o6b = ((cb0 * o3b) + (o2b * sb0));
+    let o4b = ((cb1 * o1b) + (o0b * sb1));
+    out[0] = o5;
+    out[1] = o6;
+    out[2] = o4;
+    out[3] = o5b;
+    out[4] = o6b;
+    out[5] = o4b;
+    out
+}
+
 /// Length of the model's kernel constants ([`constants`]).
-pub(crate) const CONSTANTS: usize = 175;
+pub(crate) const CONSTANTS: usize = 176;
 
 /// The kernels' terms that depend on the model's parameters only (inertias, armature,
 /// placements, gravity), into `k` (length [`CONSTANTS`]).
@@ -1474,5 +1514,9 @@ pub(crate) fn constants(model: &Model, k: &mut [f64]) {
     {
         let p2_0 = model.placements[2].trans[0];
         k[174] = p2_0;
+    }
+    {
+        let p2_0 = model.placements[2].trans[0];
+        k[175] = p2_0;
     }
 }

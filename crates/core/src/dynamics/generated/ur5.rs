@@ -18,6 +18,7 @@
 //! | `inverse_dynamics` | 910 | 1 |
 //! | `forward_kinematics` | 126 | 0 |
 //! | `last_body_point` | 63 | 0 |
+//! | `last_body_point_pair` | 126 | 0 |
 //!
 //! Each takes at most 6 `sin_cos`, at once in SIMD lanes.
 
@@ -2178,8 +2179,80 @@ pub(crate) fn last_body_point(model: &Model, q: &[f64], point: &[f64; 3]) -> [f6
     out
 }
 
+/// [`last_body_point`] at `q` (`out[..3]`) and at `qb` (`out[3..]`), their joint angles in the same SIMD lanes.
+pub(crate) fn last_body_point_pair(
+    model: &Model,
+    q: &[f64],
+    qb: &[f64],
+    point: &[f64; 3],
+) -> [f64; 6] {
+    let mut out = [0.0; 6];
+    let k = &model.kernel_constants[271..282];
+    let (
+        [s0, s1, s2, s3, s4, s5, sb0, sb1, sb2, sb3, sb4, sb5],
+        [c0, c1, c2, c3, c4, c5, cb0, cb1, cb2, cb3, cb4, cb5],
+    ) = sin_cos_n([
+        q[0], q[1], q[2], q[3], q[4], q[5], qb[0], qb[1], qb[2], qb[3], qb[4], qb[5],
+    ]);
+    let p0_2 = k[10];
+    let p1_1 = k[2];
+    let p2_1 = k[1];
+    let p2_2 = k[7];
+    let p3_2 = k[5];
+    let p4_1 = k[0];
+    let p5_2 = k[3];
+    let point0 = point[0];
+    let point1 = point[1];
+    let point2 = point[2];
+    let r1_00 = k[8];
+    let r1_22 = k[9];
+    let r3_00 = k[4];
+    let r3_22 = k[6];
+    let o0 = ((c5 * point0) + (point2 * s5));
+    let o3 = ((c4 * point1) + (o0 * s4) + p4_1);
+    let o7 = (o3 + p2_1);
+    let o10 = (o7 + p1_1);
+    let o1 = ((c5 * point2) + p5_2 - (point0 * s5));
+    let o2 = ((c4 * o0) - (point1 * s4));
+    let u0 = (-s3);
+    let o4 = ((o1 * (c3 + (r3_00 * s3))) + (o2 * ((c3 * r3_00) + u0)));
+    let o5 = ((o1 * ((c3 * r3_22) + u0)) + (o2 * (0.0 - c3 - (r3_22 * s3))) + p3_2);
+    let o6 = ((c2 * o4) + (o5 * s2));
+    let o8 = ((c2 * o5) + p2_2 - (o4 * s2));
+    let u1 = (-s1);
+    let o9 = ((o6 * ((c1 * r1_00) + u1)) + (o8 * (c1 + (r1_00 * s1))));
+    let o12 = ((c0 * o9) - (o10 * s0));
+    let o13 = ((c0 * o10) + (o9 * s0));
+    let o11 = ((o6 * (0.0 - c1 - (r1_22 * s1))) + (o8 * ((c1 * r1_22) + u1)));
+    let o14 = (o11 + p0_2);
+    let o0b = ((cb5 * point0) + (point2 * sb5));
+    let o3b = ((cb4 * point1) + (o0b * sb4) + p4_1);
+    let o7b = (o3b + p2_1);
+    let o10b = (o7b + p1_1);
+    let o1b = ((cb5 * point2) + p5_2 - (point0 * sb5));
+    let o2b = ((cb4 * o0b) - (point1 * sb4));
+    let u2 = (-sb3);
+    let o4b = ((o1b * (cb3 + (r3_00 * sb3))) + (o2b * ((cb3 * r3_00) + u2)));
+    let o5b = ((o1b * ((cb3 * r3_22) + u2)) + (o2b * (0.0 - cb3 - (r3_22 * sb3))) + p3_2);
+    let o6b = ((cb2 * o4b) + (o5b * sb2));
+    let o8b = ((cb2 * o5b) + p2_2 - (o4b * sb2));
+    let u3 = (-sb1);
+    let o9b = ((o6b * ((cb1 * r1_00) + u3)) + (o8b * (cb1 + (r1_00 * sb1))));
+    let o12b = ((cb0 * o9b) - (o10b * sb0));
+    let o13b = ((cb0 * o10b) + (o9b * sb0));
+    let o11b = ((o6b * (0.0 - cb1 - (r1_22 * sb1))) + (o8b * ((cb1 * r1_22) + u3)));
+    let o14b = (o11b + p0_2);
+    out[0] = o12;
+    out[1] = o13;
+    out[2] = o14;
+    out[3] = o12b;
+    out[4] = o13b;
+    out[5] = o14b;
+    out
+}
+
 /// Length of the model's kernel constants ([`constants`]).
-pub(crate) const CONSTANTS: usize = 271;
+pub(crate) const CONSTANTS: usize = 282;
 
 /// The kernels' terms that depend on the model's parameters only (inertias, armature,
 /// placements, gravity), into `k` (length [`CONSTANTS`]).
@@ -2750,5 +2823,29 @@ pub(crate) fn constants(model: &Model, k: &mut [f64]) {
         k[268] = r1_00;
         k[269] = r1_22;
         k[270] = p0_2;
+    }
+    {
+        let p0_2 = model.placements[0].trans[2];
+        let p1_1 = model.placements[1].trans[1];
+        let p2_1 = model.placements[2].trans[1];
+        let p2_2 = model.placements[2].trans[2];
+        let p3_2 = model.placements[3].trans[2];
+        let p4_1 = model.placements[4].trans[1];
+        let p5_2 = model.placements[5].trans[2];
+        let r1_00 = model.placements[1].rot[(0, 0)];
+        let r1_22 = model.placements[1].rot[(2, 2)];
+        let r3_00 = model.placements[3].rot[(0, 0)];
+        let r3_22 = model.placements[3].rot[(2, 2)];
+        k[271] = p4_1;
+        k[272] = p2_1;
+        k[273] = p1_1;
+        k[274] = p5_2;
+        k[275] = r3_00;
+        k[276] = p3_2;
+        k[277] = r3_22;
+        k[278] = p2_2;
+        k[279] = r1_00;
+        k[280] = r1_22;
+        k[281] = p0_2;
     }
 }
