@@ -39,12 +39,20 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
         g.y,
         g.z
     );
-    println!(
-        "generated dynamics kernels: {}",
-        model
-            .generated_kernel()
-            .unwrap_or("none for this structure (generic recursions)")
-    );
+    match model.generated_kernel() {
+        Some(k) => println!(
+            "generated dynamics kernels: {k}{} (forward dynamics traced as the {})",
+            if model.generated_symmetric_variant() {
+                ", variant for bodies symmetric about their x-y plane"
+            } else {
+                ""
+            },
+            model.generated_forward().name().to_uppercase()
+        ),
+        None => {
+            println!("generated dynamics kernels: none for this structure (generic recursions)")
+        }
+    }
     println!();
     println!("joints (the order of q, tau and of every matrix):");
     println!(

@@ -1,11 +1,12 @@
 //! The generated kernels of the URDF arms (Panda with locked fingers, UR5) against the generic
-//! recursions and forward kinematics on random states, random armatures and the URDFs' own inertias. (The thesis arm
+//! recursions (both traced forward dynamics), forward kinematics and the tip position on random states, random armatures and the URDFs' own inertias. (The thesis arm
 //! and the PUMA 560 are checked in sacm-core's `tests/generated.rs`; every kernel is also
 //! checked against Pinocchio in `tests/pinocchio_oracle.rs`.)
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sacm_core::dynamics::kinematics::KinematicsWs;
+use sacm_core::dynamics::generated::GeneratedForward;
+use sacm_core::dynamics::kinematics::{frame_position, frame_position_at, KinematicsWs};
 use sacm_core::dynamics::{aba, forward_kinematics, rnea, Workspace};
 use sacm_core::Model;
 use sacm_io::urdf::{load_urdf_file, UrdfOptions};
@@ -17,6 +18,9 @@ fn repo(p: &str) -> String {
 fn largest_difference(model: &Model, seed: u64) -> (f64, f64) {
     let mut generic = model.clone();
     generic.set_generated_kernels(false);
+    // The default forward dynamics (the traced CRBA) and the traced ABA.
+    let mut traced_aba = model.clone();
+    traced_aba.set_generated_forward(GeneratedForward::Aba);
     let n = model.dof();
     let mut r = ChaCha8Rng::seed_from_u64(seed);
     let mut ws = Workspace::new(model);
@@ -35,6 +39,15 @@ fn largest_difference(model: &Model, seed: u64) -> (f64, f64) {
         aba(&generic, &mut ws.aba, &q, &qd, &tau, &mut a).unwrap();
         aba(model, &mut ws.aba, &q, &qd, &tau, &mut b).unwrap();
         fd = fd.max(rel(&a, &b));
+        aba(&traced_aba, &mut ws.aba, &q, &qd, &tau, &mut b).unwrap();
+        fd = fd.max(rel(&a, &b));
+        let tip = model.tip_frame();
+        let p = frame_position_at(model, &mut kin, &q, tip).unwrap();
+        forward_kinematics(&generic, &mut kin_generic, &q).unwrap();
+        let d = (p - frame_position(&generic, &kin_generic, tip))
+            .abs()
+            .max();
+        assert!(d < 1e-14, "tip position differs by {d:e}");
         rnea(&generic, &mut ws.rnea, &q, &qd, &qdd, &mut a).unwrap();
         rnea(model, &mut ws.rnea, &q, &qd, &qdd, &mut b).unwrap();
         id = id.max(rel(&a, &b));

@@ -1,8 +1,8 @@
 //! The plant: a model with its own true parameters and friction, driven by the held torque
 //! (applied + disturbance). State `x = [q; qd]`; `xdot = [qd; ABA(q, qd, tau - f(qd))]`,
 //! i.e. `M qdd + C qd + g + f(qd) = tau + d` (Eq. 4.19 with `D = -d`). [`aba`] runs the
-//! generated kernel of the model's structure when it has one (the thesis arm's is 3.6 times
-//! faster than the generic recursion), unless the model's
+//! generated kernel of the model's structure when it has one (the thesis arm's is 6 times
+//! faster than the generic recursion, BENCHMARKS.md), unless the model's
 //! [`set_generated_kernels`](Model::set_generated_kernels) turned that off.
 
 use crate::dynamics::aba::{aba, AbaWs};

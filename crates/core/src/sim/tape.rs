@@ -116,3 +116,33 @@ impl RowBlock {
         self.buf.clear();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tape(cols: usize, rows: usize) -> Tape {
+        let names: Vec<(String, String)> =
+            (0..cols).map(|j| (format!("c{j}"), "u".into())).collect();
+        Tape::with_columns(vec![], &names, rows)
+    }
+
+    /// The block gives the tape `push_row` gives, for row counts around the block size (the
+    /// last, partial block moved by `flush`, as the runner does when a run stops early).
+    #[test]
+    fn row_block_records_what_push_row_records() {
+        for rows in [0, 1, 63, 64, 65, 200] {
+            let cols = 5;
+            let (mut direct, mut blocked) = (tape(cols, rows), tape(cols, rows));
+            let mut block = RowBlock::new(cols);
+            for r in 0..rows {
+                let row: Vec<f64> = (0..cols).map(|j| (r * 10 + j) as f64 * 0.5).collect();
+                direct.push_row(&row);
+                block.push(&row, &mut blocked);
+            }
+            block.flush(&mut blocked);
+            assert_eq!(direct, blocked, "{rows} rows");
+            assert_eq!(blocked.len(), rows);
+        }
+    }
+}
