@@ -37,34 +37,38 @@ impl Plant {
     }
     /// Joint accelerations at state `(q, qd)` under the held torque.
     pub fn acceleration(&mut self, q: &[f64], qd: &[f64], qdd: &mut [f64]) -> Result<(), DynError> {
-        self.model.friction_torque(qd, &mut self.fric);
-        for i in 0..self.tau.len() {
-            self.input[i] = self.tau[i] - self.fric[i];
-        }
+        self.prepare_input(qd, None);
         aba(&self.model, &mut self.ws, q, qd, &self.input, qdd)
+    }
+    /// `input = tau - f(qd)` (no friction pass for a frictionless model), and `qd` copied
+    /// into `copy` in the same pass (a bare copy of a few numbers would be a `memcpy` call).
+    #[inline(always)]
+    fn prepare_input(&mut self, qd: &[f64], mut copy: Option<&mut [f64]>) {
+        let frictionless = self.model.frictionless();
+        if !frictionless {
+            self.model.friction_torque(qd, &mut self.fric);
+        }
+        for i in 0..qd.len() {
+            if let Some(c) = copy.as_deref_mut() {
+                c[i] = qd[i];
+            }
+            self.input[i] = if frictionless {
+                self.tau[i]
+            } else {
+                self.tau[i] - self.fric[i]
+            };
+        }
     }
 }
 
 impl Rhs for Plant {
     type Error = DynError;
-    /// `dx = [qd; qdd]`: the copy of `qd` and the friction share of the input in one pass (a
-    /// bare copy of a few numbers would be a call to `memcpy`).
+    /// `dx = [qd; qdd]`.
     fn rhs(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), DynError> {
         let n = self.dof();
         let (q, qd) = x.split_at(n);
         let (dq, dqd) = dx.split_at_mut(n);
-        if self.model.frictionless() {
-            for i in 0..n {
-                dq[i] = qd[i];
-                self.input[i] = self.tau[i];
-            }
-        } else {
-            self.model.friction_torque(qd, &mut self.fric);
-            for i in 0..n {
-                dq[i] = qd[i];
-                self.input[i] = self.tau[i] - self.fric[i];
-            }
-        }
+        self.prepare_input(qd, Some(dq));
         aba(&self.model, &mut self.ws, q, qd, &self.input, dqd)
     }
 }
