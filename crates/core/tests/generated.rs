@@ -14,6 +14,7 @@ use sacm_core::dynamics::kinematics::{
     frame_position, frame_position_at, frame_positions_at, KinematicsWs,
 };
 use sacm_core::dynamics::{aba, forward_kinematics, rnea, DynError, Workspace};
+use sacm_core::estimation::{FrictionColumns, Parameterization, Unknowns};
 use sacm_core::model::builtin::builtin;
 use sacm_core::model::dh::{model_from_dh, DhConvention, DhLink};
 use sacm_core::model::{Model, Payload};
@@ -210,6 +211,31 @@ fn hoisted_kernel_terms_follow_every_parameter_change() {
             "after {what}: differ by {fd:e} (forward), {id:e} (rnea)"
         );
     }
+}
+
+/// An adaptive law writes its estimates into its model through `Parameterization::apply`,
+/// which sets every estimated body and refreshes the kernel terms once after the last: the
+/// kernels must then agree with the generic recursions (here every body of the PUMA 560
+/// changes at once).
+#[test]
+fn hoisted_kernel_terms_follow_an_estimate_of_every_body() {
+    let mut model = builtin("puma560").unwrap();
+    let par =
+        Parameterization::new(&model, &Unknowns::AllBodies, FrictionColumns::default()).unwrap();
+    let mut theta = vec![0.0; par.count()];
+    par.theta_of(&model, &mut theta);
+    for (i, t) in theta.iter_mut().enumerate() {
+        *t *= 1.0 + 0.01 * (i % 7) as f64;
+    }
+    par.apply(&theta, &mut model);
+    let mut back = vec![0.0; par.count()];
+    par.theta_of(&model, &mut back);
+    assert_ne!(back, vec![0.0; par.count()]);
+    let (fd, id) = compare(&model, 70);
+    assert!(
+        fd < 1e-12 && id < 1e-12,
+        "after apply: differ by {fd:e} (forward), {id:e} (rnea)"
+    );
 }
 
 #[test]

@@ -288,8 +288,10 @@ impl Parameterization {
                     p[c % PARAMS_PER_BODY] = theta[i];
                 }
             }
-            model.set_body_parameters_unchecked(b, &p);
+            model.set_body_parameters_deferred(b, &p);
         }
+        // Once for all the estimated bodies (seven on the Panda), not once per body.
+        model.refresh_kernel_constants();
     }
 
     /// Completes a split begun by a regressor "of bodies" (which wrote the estimated bodies'

@@ -323,7 +323,7 @@ impl Model {
         self.refresh_kernel_constants();
     }
     /// Recomputes the kernel's parameter-only terms; allocation-free once sized.
-    fn refresh_kernel_constants(&mut self) {
+    pub(crate) fn refresh_kernel_constants(&mut self) {
         use crate::dynamics::generated as g;
         if let Some(k) = self.kernel {
             let mut c = std::mem::take(&mut self.kernel_constants);
@@ -407,6 +407,13 @@ impl Model {
     /// *estimates*, which may leave the physical set during adaptation. The body's own
     /// inertia absorbs the difference from its payloads.
     pub fn set_body_parameters_unchecked(&mut self, i: usize, p: &[f64]) {
+        self.set_body_parameters_deferred(i, p);
+        self.refresh_kernel_constants();
+    }
+    /// [`Model::set_body_parameters_unchecked`] without refreshing the kernel constants: for
+    /// updates of several bodies at once, which call [`Model::refresh_kernel_constants`] after
+    /// the last (the kernels read stale terms until then).
+    pub(crate) fn set_body_parameters_deferred(&mut self, i: usize, p: &[f64]) {
         let eff = Inertia::from_parameters(p);
         let mut own = eff;
         for pl in self.payloads.iter().filter(|pl| pl.body == i) {
@@ -414,7 +421,6 @@ impl Model {
         }
         self.own[i] = own;
         self.inertias[i] = eff;
-        self.refresh_kernel_constants();
     }
     /// Sets body `i`'s own inertia (payloads stay attached).
     pub fn set_body_inertia(&mut self, i: usize, inertia: Inertia) -> Result<(), ModelError> {
