@@ -344,13 +344,15 @@ fn without_the_reversal_mask_the_puma_raises_false_alarms() {
     assert!(sw.to_pd >= 1, "{sw:?}");
 }
 
-/// The thesis's algorithms on the PUMA 560: Eq. 5.34 hands the thesis law an estimate whose
-/// `H_hat` is not positive definite. The law's guard keeps the last valid estimate and the run
-/// goes on (it used to stop with an error at 17.84 s).
+/// The thesis's algorithms on the PUMA 560 run to the end. With the Toolbox's masses
+/// (links 4 and 5: 0.82 and 0.34 kg) Eq. 5.34 never lets the arm leave PD; with the masses
+/// once shifted by one link it handed the thesis law an estimate whose `H_hat` was not
+/// positive definite, which stopped the run at 17.84 s until the law's guard kept the last
+/// valid estimate (that guard is tested directly in crates/core/tests/embedding.rs,
+/// `a_handed_over_estimate_with_indefinite_inertia_is_guarded`).
 #[test]
-fn an_inconsistent_handed_over_estimate_does_not_stop_the_run() {
+fn the_faithful_puma_cycle_runs_to_the_end() {
     let (out, s) = run("cycle-puma/faithful", &[]);
-    let sw = s.switching.unwrap();
-    assert!(sw.to_adaptive >= 1, "{:?}", out.events);
+    assert!(s.switching.is_some(), "{:?}", out.events);
     assert!(out.tape.len() > 20_000);
 }
