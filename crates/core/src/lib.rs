@@ -29,6 +29,7 @@
 // Joint indices address parallel model and workspace arrays in tree order.
 #![allow(clippy::needless_range_loop)]
 
+pub mod config;
 pub mod control;
 pub mod dynamics;
 pub mod estimation;

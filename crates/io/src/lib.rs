@@ -4,6 +4,7 @@
 //! state files. Every error names the file, the field, the value and what was expected.
 
 pub mod control_bench;
+mod controller_toml;
 pub mod dh_toml;
 pub mod error;
 pub mod resolve;

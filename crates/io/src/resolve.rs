@@ -32,24 +32,6 @@ pub(crate) fn field(
     }
 }
 
-/// The option named `value`, or an error naming `name`, the value and every option
-/// (`"a", "b" or "c"`).
-pub(crate) fn one_of<T: Copy>(
-    name: impl Into<String>,
-    value: &str,
-    options: &[(&str, T)],
-) -> Result<T, LoadError> {
-    if let Some(&(_, v)) = options.iter().find(|(k, _)| *k == value) {
-        return Ok(v);
-    }
-    let quoted: Vec<String> = options.iter().map(|(k, _)| format!("\"{k}\"")).collect();
-    let expected = match quoted.split_last() {
-        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
-        _ => quoted.join(""),
-    };
-    Err(field(name, format!("'{value}'"), expected))
-}
-
 pub(crate) fn positive(name: &str, v: f64) -> Result<(), LoadError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
@@ -73,7 +55,7 @@ pub(crate) fn per_joint(name: &str, v: &[f64], n: usize) -> Result<(), LoadError
 }
 
 pub(crate) fn thesis_payload(model: &Model, p: &PayloadSpec) -> sacm_core::model::Inertia {
-    Payload::thesis("payload", model.dof() - 1, p.m, p.e, p.delta).inertia
+    sacm_core::config::payload_inertia(model, p)
 }
 
 /// The plant model of a scenario at `t = 0`.

@@ -1,6 +1,7 @@
 //! Scenario files: built-ins resolve and run; bad input names the field and value.
 
 use sacm_io::resolve::resolve;
+use sacm_io::scenario::LawKind;
 use sacm_io::scenario::{load_scenario, parse_scenario, BUILTIN_SCENARIOS};
 
 const BASE: &str = r#"
@@ -56,8 +57,8 @@ fn set_overrides_values_at_a_key_path() {
     )
     .unwrap();
     match s.controller {
-        sacm_io::scenario::ControllerSpec::ComputedTorque { lambda, .. } => {
-            assert_eq!(lambda, vec![12.0, 13.0, 14.0])
+        sacm_io::scenario::ControllerSpec::ComputedTorque(c) => {
+            assert_eq!(c.lambda, vec![12.0, 13.0, 14.0])
         }
         _ => panic!(),
     }
@@ -209,9 +210,9 @@ fn adaptive_builtins_run_with_each_law_and_pd_ls_with_each_estimator() {
             let s = load_scenario(name, &sets).unwrap();
             let r = resolve(&s).unwrap();
             if let sacm_io::scenario::ControllerSpec::Adaptive(a) = &r.scenario.controller {
-                match a.law.as_str() {
-                    "thesis" => assert!(a.p_a.is_some() && a.p_b.is_some()),
-                    "craig-hsu-sastry" => assert!(a.psi.is_some()),
+                match a.law {
+                    LawKind::Thesis => assert!(a.p_a.is_some() && a.p_b.is_some()),
+                    LawKind::CraigHsuSastry => assert!(a.psi.is_some()),
                     _ => assert!(a.kd.is_some()),
                 }
             }
@@ -387,16 +388,19 @@ fn bad_supervisor_settings_name_the_field_and_value() {
     for (set, wanted) in [
         (
             "controller.switch_back.criterion=\"lyapunov\"",
-            "controller.switch_back.criterion is 'lyapunov'",
+            "controller.switch_back.criterion: unknown variant `lyapunov`",
         ),
         (
             "controller.detection.signal=\"power\"",
-            "controller.detection.signal is 'power'",
+            "controller.detection.signal: unknown variant `power`",
         ),
-        ("controller.start=\"idle\"", "controller.start is 'idle'"),
+        (
+            "controller.start=\"idle\"",
+            "controller.start: unknown variant `idle`",
+        ),
         (
             "controller.hand_back=\"nobody\"",
-            "controller.hand_back is 'nobody'",
+            "controller.hand_back: unknown variant `nobody`",
         ),
         ("controller.blend=1.5", "controller.blend is 1.5"),
         (

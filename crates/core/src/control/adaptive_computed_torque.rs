@@ -373,6 +373,7 @@ impl Controller for AdaptiveComputedTorque {
         r: &Reference,
         tau: &mut [f64],
     ) -> Result<(), ControlError> {
+        super::check_step(self.u.len(), y, r, tau)?;
         let n = self.u.len();
         // Velocity filter for the acceleration estimate runs every servo period.
         if let AccelerationSource::Filtered { bandwidth } = self.cfg.acceleration {

@@ -56,6 +56,7 @@ impl Controller for ComputedTorque {
         r: &Reference,
         tau: &mut [f64],
     ) -> Result<(), ControlError> {
+        super::check_step(self.u.len(), y, r, tau)?;
         for i in 0..self.u.len() {
             self.u[i] =
                 r.qdd[i] + self.kv[i] * (r.qd[i] - y.qd[i]) + self.kp[i] * (r.q[i] - y.q[i]);

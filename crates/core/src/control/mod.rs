@@ -85,10 +85,50 @@ pub enum ControlError {
     },
     #[error(transparent)]
     Dynamics(#[from] DynError),
+    /// A slice passed to a step has the wrong length (no allocation on this path).
+    #[error("{what} has {len} entries, expected {expected} (one per joint)")]
+    Length {
+        what: &'static str,
+        len: usize,
+        expected: usize,
+    },
+}
+
+/// Checks the lengths of a step's slices against the controller's `n` joints: the
+/// measurement's `q`, `qd` (and `qdd`, `tau` when given), the reference's `q`, `qd`, `qdd`
+/// and the output `tau`. Allocates nothing, also when it fails.
+pub fn check_step(
+    n: usize,
+    y: &Measurement,
+    r: &Reference,
+    tau: &[f64],
+) -> Result<(), ControlError> {
+    let slices: [(&'static str, Option<&[f64]>); 8] = [
+        ("measurement.q", Some(y.q)),
+        ("measurement.qd", Some(y.qd)),
+        ("measurement.qdd", y.qdd),
+        ("measurement.tau", y.tau),
+        ("reference.q", Some(r.q)),
+        ("reference.qd", Some(r.qd)),
+        ("reference.qdd", Some(r.qdd)),
+        ("tau", Some(tau)),
+    ];
+    for (what, v) in slices {
+        if let Some(v) = v {
+            if v.len() != n {
+                return Err(ControlError::Length {
+                    what,
+                    len: v.len(),
+                    expected: n,
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A feedback law `tau = k(t, y, r)` with internal state.
-pub trait Controller: Send {
+pub trait Controller: Send + Sync {
     /// Short name for logs and plots.
     fn name(&self) -> &str;
     /// One control period: read measurement and reference, write the torque. No allocation.
@@ -150,6 +190,9 @@ impl AppliedTorque {
     pub(crate) fn record(&mut self, tau: &[f64]) {
         self.last.copy_from_slice(tau);
         self.have = true;
+    }
+    pub(crate) fn len(&self) -> usize {
+        self.last.len()
     }
     pub(crate) fn forget(&mut self) {
         self.have = false;

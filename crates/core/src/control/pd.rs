@@ -120,6 +120,7 @@ impl Controller for Pd {
         r: &Reference,
         tau: &mut [f64],
     ) -> Result<(), ControlError> {
+        super::check_step(self.z.len(), y, r, tau)?;
         if let Some((m, ws)) = &mut self.model {
             gravity_torque(m, ws, y.q, &mut self.g)?;
         }

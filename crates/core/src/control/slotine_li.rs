@@ -191,6 +191,7 @@ impl Controller for SlotineLi {
         r: &Reference,
         tau: &mut [f64],
     ) -> Result<(), ControlError> {
+        super::check_step(self.s.len(), y, r, tau)?;
         let n = self.s.len();
         for i in 0..n {
             let e = r.q[i] - y.q[i];

@@ -53,6 +53,8 @@ use crate::model::Model;
 
 /// The two modes of Eq. 3.6.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum Mode {
     Pd,
     Adaptive,
@@ -69,6 +71,8 @@ impl Mode {
 
 /// Which residual the change detector watches.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum DetectionSignal {
     /// `|edot + Lambda e|` (Euclidean norm), rad/s.
     Tracking,
@@ -89,6 +93,8 @@ pub enum DetectionSignal {
 
 /// Which estimate the estimator continues from when the arm comes back to PD.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum HandBack {
     /// Its own (it ran through the adaptive mode).
     Estimator,
@@ -842,6 +848,7 @@ impl Controller for Supervisor {
         r: &Reference,
         tau: &mut [f64],
     ) -> Result<(), ControlError> {
+        super::check_step(self.cfg.lambda.len(), y, r, tau)?;
         let n = tau.len();
         let applied = self.applied.get(y);
         let paused = self.paused();
@@ -905,6 +912,9 @@ impl Controller for Supervisor {
         self.row_ms.fill(0.0);
         self.row_scale_len = 0;
         self.ref_ready = false;
+        self.slow_since.fill(f64::NEG_INFINITY);
+        self.blend_w = 1.0;
+        self.signal = 0.0;
         self.snap_filled = 0;
         self.snap_next = 0;
         self.hold_count = 0;

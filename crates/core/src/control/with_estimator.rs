@@ -53,6 +53,7 @@ impl Controller for WithEstimator {
         r: &Reference,
         tau: &mut [f64],
     ) -> Result<(), ControlError> {
+        super::check_step(self.applied.len(), y, r, tau)?;
         let applied = self.applied.get(y);
         if let Some(a) = applied {
             self.estimator.update(y, a)?;

@@ -11,6 +11,8 @@ use crate::control::ControlError;
 
 /// How the bounds act.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum BoundsMode {
     None,
     Reset,

@@ -35,6 +35,8 @@ use crate::model::Model;
 
 /// How the continuous filter is discretised.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum EnergyDiscretisation {
     Increments,
     Thesis,

@@ -66,7 +66,7 @@ impl EstimatorConfig {
 }
 
 /// An on-line parameter estimator.
-pub trait Estimator: Send {
+pub trait Estimator: Send + Sync {
     fn name(&self) -> &str;
     /// One sample: the measurement at this instant and the torque applied over the control
     /// period that just ended. No allocation.

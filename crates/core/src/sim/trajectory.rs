@@ -26,7 +26,7 @@ pub enum TrajectoryError {
 }
 
 /// A desired motion `q_d(t)` with its first two derivatives.
-pub trait Trajectory: Send {
+pub trait Trajectory: Send + Sync {
     fn dof(&self) -> usize;
     /// Writes `q_d(t)`, `qd_d(t)`, `qdd_d(t)`; called with non-decreasing `t`.
     fn eval(

@@ -1,0 +1,576 @@
+//! Builders: a controller or estimator from its configuration and the plant's model, every
+//! default derived from the arm computed here (and written back into the configuration).
+
+use std::f64::consts::PI;
+
+use nalgebra::DMatrix;
+
+use super::specs::*;
+use super::supervisor_specs::*;
+use super::{BuildContext, ControllerSpec};
+use crate::control::{
+    parameter_unit, AccelerationSource, AdaptationSignal, AdaptiveComputedTorque, AdaptiveConfig,
+    AdaptiveLaw, CompositeConfig, ComputedTorque, ComputedTorqueConfig, ControlError, Controller,
+    DetectionSignal, DetectorConfig, IdentificationPhase, Pd, PdConfig, SlotineLi, SlotineLiConfig,
+    Supervisor, SupervisorConfig, SwitchCriterion, WithEstimator,
+};
+use crate::dynamics::crba::{crba, CrbaWs};
+use crate::estimation::{
+    Bounds, EnergyLs, Estimator, EstimatorConfig, Forgetting, FrictionColumns, LsGainConfig,
+    Parameterization, TorqueLs, Unknowns,
+};
+use crate::model::{Model, Payload};
+
+fn err(
+    field: impl Into<String>,
+    value: impl std::fmt::Display,
+    expected: impl Into<String>,
+) -> ControlError {
+    ControlError::Config {
+        field: field.into(),
+        value: value.to_string(),
+        expected: expected.into(),
+    }
+}
+
+/// A constructor's error re-rooted under `path` (the constructors name their fields
+/// `controller.X` or `estimator.X`; a nested part lives at, e.g., `controller.adaptive`).
+fn rooted(e: ControlError, path: &str) -> ControlError {
+    match e {
+        ControlError::Config {
+            field,
+            value,
+            expected,
+        } => {
+            let rest = field
+                .strip_prefix("controller.")
+                .or_else(|| field.strip_prefix("estimator."))
+                .unwrap_or(&field);
+            err(format!("{path}.{rest}"), value, expected)
+        }
+        other => other,
+    }
+}
+
+fn positive(name: &str, v: f64) -> Result<(), ControlError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(err(name, v, "a finite number > 0"))
+    }
+}
+
+fn per_joint(name: &str, v: &[f64], n: usize) -> Result<(), ControlError> {
+    if v.len() != n {
+        return Err(err(
+            name,
+            format!("{v:?} ({} entries)", v.len()),
+            format!("{n} entries (one per joint)"),
+        ));
+    }
+    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+        return Err(err(name, x, "finite numbers"));
+    }
+    Ok(())
+}
+
+fn frobenius(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// The thesis payload `(m, e, delta)` as the last body's inertia.
+pub fn payload_inertia(model: &Model, p: &PayloadSpec) -> crate::model::Inertia {
+    Payload::thesis("payload", model.dof() - 1, p.m, p.e, p.delta).inertia
+}
+
+/// The model a controller believes: the plant's, with `m`'s payload and scale.
+pub fn controller_model(
+    plant: &Model,
+    m: &ControllerModelSpec,
+    path: &str,
+) -> Result<Model, ControlError> {
+    let mut model = plant.clone();
+    let model_err = |e: crate::ModelError, f: &str| err(f, e, "a valid model change");
+    if let Some(p) = &m.payload {
+        positive(&format!("{path}.payload.m"), p.m)?;
+        let last = model.dof() - 1;
+        model
+            .set_body_inertia(last, payload_inertia(&model, p))
+            .map_err(|e| model_err(e, &format!("{path}.payload")))?;
+    }
+    if let Some(k) = m.scale {
+        positive(&format!("{path}.scale"), k)?;
+        let mut pi = model.parameters();
+        pi.iter_mut().for_each(|x| *x *= k);
+        model
+            .set_parameters(&pi)
+            .map_err(|e| model_err(e, &format!("{path}.scale")))?;
+    }
+    Ok(model)
+}
+
+fn unknowns(e: &EstimateSpec, what: &str) -> Result<Unknowns, ControlError> {
+    match e {
+        EstimateSpec::Named(s) if s == "last-body" => Ok(Unknowns::LastBody),
+        EstimateSpec::Named(s) if s == "all" => Ok(Unknowns::AllBodies),
+        EstimateSpec::Named(s) => Err(err(
+            what,
+            format!("'{s}'"),
+            "\"last-body\", \"all\" or a list of body names",
+        )),
+        EstimateSpec::Bodies(b) => Ok(Unknowns::Bodies(b.clone())),
+    }
+}
+
+fn friction(f: FrictionChoice) -> FrictionColumns {
+    let cols = |viscous, coulomb| FrictionColumns { viscous, coulomb };
+    match f {
+        FrictionChoice::None => cols(false, false),
+        FrictionChoice::Viscous => cols(true, false),
+        FrictionChoice::Coulomb => cols(false, true),
+        FrictionChoice::ViscousCoulomb => cols(true, true),
+    }
+}
+
+fn parameterization(
+    model: &Model,
+    estimate: &EstimateSpec,
+    f: FrictionChoice,
+    path: &str,
+) -> Result<Parameterization, ControlError> {
+    Parameterization::new(
+        model,
+        &unknowns(estimate, &format!("{path}.estimate"))?,
+        friction(f),
+    )
+    .map_err(|e| rooted(e, path))
+}
+
+fn bounds(
+    par: &Parameterization,
+    mode: crate::estimation::BoundsMode,
+    entries: &[BoundSpec],
+    path: &str,
+) -> Result<Bounds, ControlError> {
+    let e: Vec<(String, f64, f64)> = entries
+        .iter()
+        .map(|b| (b.param.clone(), b.lower, b.upper))
+        .collect();
+    Bounds::named(par.names(), &e, mode).map_err(|e| match e {
+        ControlError::Config {
+            field,
+            value,
+            expected,
+        } => err(format!("{path}.{field}"), value, expected),
+        other => other,
+    })
+}
+
+/// Per-parameter gains from a [`GainSpec`], each finite and `>= 0`.
+pub fn gains(g: &GainSpec, par: &Parameterization, what: &str) -> Result<Vec<f64>, ControlError> {
+    let p = par.count();
+    let v: Vec<f64> = match g {
+        GainSpec::Scalar(x) => vec![*x; p],
+        GainSpec::List(v) => {
+            if v.len() != p {
+                return Err(err(
+                    what,
+                    format!("{} entries", v.len()),
+                    format!(
+                        "{p} entries, one per estimated parameter ({})",
+                        par.names().join(", ")
+                    ),
+                ));
+            }
+            v.clone()
+        }
+        GainSpec::ByUnit(u) => par
+            .names()
+            .iter()
+            .map(|n| match parameter_unit(n) {
+                "kg" => u.kg,
+                "kg m" => u.kg_m,
+                "kg m^2" => u.kg_m2,
+                _ => u.friction.unwrap_or(u.kg),
+            })
+            .collect(),
+    };
+    for (i, x) in v.iter().enumerate() {
+        if !(x.is_finite() && *x >= 0.0) {
+            return Err(err(
+                format!("{what}[{i}] ({})", par.names()[i]),
+                x,
+                "a finite gain >= 0",
+            ));
+        }
+    }
+    Ok(v)
+}
+
+fn forgetting(kind: ForgettingKind, lambda0: f64, k0: f64) -> Forgetting {
+    match kind {
+        ForgettingKind::BoundedGain => Forgetting::BoundedGain {
+            rate: lambda0,
+            max_norm: k0,
+        },
+        ForgettingKind::Exponential => Forgetting::Exponential { rate: lambda0 },
+        ForgettingKind::None => Forgetting::None,
+    }
+}
+
+/// Slotine-Li's default `K_D = 2 lambda_i H_ii(q0)`: the bandwidth of the computed-torque
+/// laws, from the controller's model at the initial configuration.
+pub fn default_kd(model: &Model, lambda: &[f64], q0: &[f64]) -> Result<Vec<f64>, ControlError> {
+    let n = model.dof();
+    let mut h = DMatrix::zeros(n, n);
+    crba(model, &mut CrbaWs::new(model), q0, &mut h)?;
+    Ok((0..n).map(|i| 2.0 * lambda[i] * h[(i, i)]).collect())
+}
+
+/// Builds the estimator of `spec` at `path` on the controller's model, writing back its
+/// derived defaults (`k0`).
+pub fn build_estimator(
+    spec: &mut EstimatorSpec,
+    controller_model_: &Model,
+    period: f64,
+    path: &str,
+) -> Result<Box<dyn Estimator>, ControlError> {
+    let model = if spec.model.payload.is_some() {
+        controller_model(controller_model_, &spec.model, &format!("{path}.model"))?
+    } else {
+        controller_model_.clone()
+    };
+    let par = parameterization(&model, &spec.estimate, spec.friction, path)?;
+    positive(&format!("{path}.filter_hz"), spec.filter_hz)?;
+    let g0 = gains(&spec.gamma0, &par, &format!("{path}.gamma0"))?;
+    if let Some(i) = g0.iter().position(|x| *x <= 0.0) {
+        return Err(err(format!("{path}.gamma0[{i}]"), g0[i], "> 0"));
+    }
+    let k0 = *spec.k0.get_or_insert(100.0 * frobenius(&g0));
+    let cfg = EstimatorConfig {
+        filter_bandwidth: 2.0 * PI * spec.filter_hz,
+        gain: LsGainConfig {
+            initial: g0[0],
+            forgetting: forgetting(spec.forgetting, spec.lambda0, k0),
+        },
+        period,
+        bounds: bounds(&par, spec.bounds_mode, &spec.bounds, path)?,
+    };
+    let at = |e| rooted(e, path);
+    let mut est: Box<dyn Estimator> = match spec.kind {
+        EstimatorKind::Energy => {
+            let mut e = EnergyLs::new(cfg, spec.discretisation, par, model).map_err(at)?;
+            e.set_initial_gain(&g0).map_err(at)?;
+            Box::new(e)
+        }
+        EstimatorKind::Torque => {
+            let mut e = TorqueLs::new(cfg, par, model).map_err(at)?;
+            e.set_initial_gain(&g0).map_err(at)?;
+            Box::new(e)
+        }
+    };
+    est.reset();
+    Ok(est)
+}
+
+/// The PD regulator of Eq. 5.23 (gravity compensation from `own`, the controller's model),
+/// writing its defaults back.
+fn pd_regulator(
+    spec: &mut PdSpec,
+    own: &Model,
+    period: f64,
+    path: &str,
+) -> Result<Pd, ControlError> {
+    let n = own.dof();
+    let cfg = PdConfig {
+        kp: spec.kp.clone(),
+        kv: spec.kv.clone(),
+        ki: spec.ki.get_or_insert_with(|| vec![0.0; n]).clone(),
+        integral_limit: spec
+            .integral_limit
+            .get_or_insert_with(|| vec![0.0; n])
+            .clone(),
+        period,
+    };
+    Pd::new(cfg, n, spec.gravity_compensation.then(|| own.clone())).map_err(|e| rooted(e, path))
+}
+
+/// Builds the controller of `spec` for the arm `plant`; fills in the defaults it derives.
+/// Errors name the configuration's field under `controller` (e.g. `controller.pd.kp`).
+pub fn build_controller(
+    plant: &Model,
+    spec: &mut ControllerSpec,
+    ctx: &BuildContext,
+) -> Result<Box<dyn Controller>, ControlError> {
+    let n = plant.dof();
+    let path = "controller";
+    Ok(match spec {
+        ControllerSpec::Pd(c) => {
+            let own = controller_model(plant, &c.model, "controller.model")?;
+            let mut pd_spec = PdSpec {
+                kp: c.kp.clone(),
+                kv: c.kv.clone(),
+                ki: c.ki.take(),
+                integral_limit: c.integral_limit.take(),
+                gravity_compensation: c.gravity_compensation,
+            };
+            let pd = pd_regulator(&mut pd_spec, &own, ctx.period, path);
+            c.ki = pd_spec.ki;
+            c.integral_limit = pd_spec.integral_limit;
+            let pd = Box::new(pd?);
+            match &mut c.estimator {
+                None => pd,
+                Some(e) => Box::new(WithEstimator::new(
+                    pd,
+                    build_estimator(e, &own, ctx.period, "controller.estimator")?,
+                    n,
+                )),
+            }
+        }
+        ControllerSpec::ComputedTorque(c) => {
+            let own = controller_model(plant, &c.model, "controller.model")?;
+            let ct = ComputedTorque::new(
+                ComputedTorqueConfig {
+                    lambda: c.lambda.clone(),
+                },
+                own.clone(),
+            )
+            .map_err(|e| rooted(e, path))?;
+            match &mut c.estimator {
+                None => Box::new(ct),
+                Some(e) => Box::new(WithEstimator::new(
+                    Box::new(ct),
+                    build_estimator(e, &own, ctx.period, "controller.estimator")?,
+                    n,
+                )),
+            }
+        }
+        ControllerSpec::Adaptive(a) => build_adaptive_law(plant, a, ctx, path)?,
+        ControllerSpec::Supervisor(sv) => Box::new(build_supervisor(plant, sv, ctx)?),
+    })
+}
+
+/// Builds the switching supervisor of `sv` (at `controller`); fills in its derived defaults.
+pub fn build_supervisor(
+    plant: &Model,
+    sv: &mut SupervisorSpec,
+    ctx: &BuildContext,
+) -> Result<Supervisor, ControlError> {
+    let n = plant.dof();
+    let own = controller_model(plant, &sv.model, "controller.model")?;
+    let pd = pd_regulator(&mut sv.pd, &own, ctx.period, "controller.pd")?;
+    let est = build_estimator(&mut sv.estimator, &own, ctx.period, "controller.estimator")?;
+    // The adaptive law estimates what the estimator estimates (the hand-over passes the
+    // whole vector), and believes the same a priori model unless it says otherwise.
+    sv.adaptive.estimate = sv.estimator.estimate.clone();
+    sv.adaptive.friction = sv.estimator.friction;
+    if sv.adaptive.model == ControllerModelSpec::default() {
+        sv.adaptive.model = sv.model.clone();
+    }
+    let ad = build_adaptive_law(plant, &mut sv.adaptive, ctx, "controller.adaptive")?;
+    let par = est.parameterization().clone();
+    // Detection.
+    let d = &mut sv.detection;
+    let lambda = d
+        .lambda
+        .get_or_insert_with(|| sv.adaptive.lambda.clone())
+        .clone();
+    per_joint("controller.detection.lambda", &lambda, n)?;
+    let lmax = lambda.iter().cloned().fold(0.0, f64::max);
+    let detector = DetectorConfig {
+        window: d.window,
+        factor: d.factor,
+        floor: *d.floor.get_or_insert(match d.signal {
+            DetectionSignal::Tracking => 1.5e-3 * lmax,
+            _ => 0.0,
+        }),
+        baseline_time: d.baseline_time,
+    };
+    // Switch back.
+    let b = &mut sv.switch_back;
+    let tolerance = gains(&b.tolerance, &par, "controller.switch_back.tolerance")?;
+    let disturbance_bound = b
+        .disturbance_bound
+        .get_or_insert_with(|| vec![0.0; n])
+        .clone();
+    per_joint(
+        "controller.switch_back.disturbance_bound",
+        &disturbance_bound,
+        n,
+    )?;
+    let criterion = match b.criterion {
+        CriterionKind::None => SwitchCriterion::None,
+        CriterionKind::UltimateBound => SwitchCriterion::UltimateBound {
+            servo_tolerance: b.servo_tolerance,
+            confidence: b.confidence,
+        },
+        CriterionKind::Thesis => {
+            let (pa0, pb0) = (sv.adaptive.p_a.clone(), sv.adaptive.p_b.clone());
+            let p_a = b
+                .p_a
+                .get_or_insert_with(|| pa0.unwrap_or_else(|| vec![1.0; n]))
+                .clone();
+            let p_b = b
+                .p_b
+                .get_or_insert_with(|| pb0.unwrap_or_else(|| vec![0.01; n]))
+                .clone();
+            SwitchCriterion::Thesis {
+                lambda: sv.adaptive.lambda.clone(),
+                p_a,
+                p_b,
+                vdot_max: b.vdot_max,
+            }
+        }
+    };
+    let cfg = SupervisorConfig {
+        period: ctx.period,
+        lambda,
+        signal: d.signal,
+        reference_time: d.reference_time,
+        reversal_speed: d.reversal_speed,
+        reversal_hold: d.reversal_hold,
+        detector,
+        dwell_adaptive: d.dwell,
+        dwell_pd: b.dwell,
+        stationarity_window: b.window,
+        check_period: b.check_period,
+        tolerance,
+        residual_factor: b.residual_factor,
+        hold: b.hold,
+        criterion,
+        disturbance_bound,
+        blend: sv.blend,
+        identification: Some(IdentificationPhase {
+            duration: sv.identification.duration,
+            gain_scale: sv.identification.gain_scale,
+        }),
+        start: sv.start,
+        hand_back: sv.hand_back,
+        pause_estimator: sv.pause_estimator,
+    };
+    Supervisor::new(cfg, pd, est, ad, own).map_err(|e| rooted(e, "controller"))
+}
+
+/// Builds the adaptive law of `a` at `path` (`controller`, or `controller.adaptive` inside
+/// the supervisor); fills in its derived defaults.
+pub fn build_adaptive_law(
+    plant: &Model,
+    a: &mut AdaptiveSpec,
+    ctx: &BuildContext,
+    path: &str,
+) -> Result<Box<dyn AdaptiveLaw>, ControlError> {
+    let n = plant.dof();
+    let at = |f: &str| format!("{path}.{f}");
+    per_joint(&at("lambda"), &a.lambda, n)?;
+    let model = controller_model(plant, &a.model, &at("model"))?;
+    let par = parameterization(&model, &a.estimate, a.friction, path)?;
+    let gamma = gains(&a.gamma, &par, &at("gamma"))?;
+    let b = bounds(&par, a.bounds_mode, &a.bounds, path)?;
+    let root = |e| rooted(e, path);
+    let law: Box<dyn AdaptiveLaw> = match a.law {
+        LawKind::Thesis | LawKind::CraigHsuSastry => {
+            let signal = if a.law == LawKind::Thesis {
+                let p_a = a.p_a.get_or_insert_with(|| vec![1.0; n]).clone();
+                let p_b = a.p_b.get_or_insert_with(|| vec![0.01; n]).clone();
+                per_joint(&at("p_a"), &p_a, n)?;
+                per_joint(&at("p_b"), &p_b, n)?;
+                AdaptationSignal::Thesis { p_a, p_b }
+            } else {
+                let lambda = a.lambda.clone();
+                let psi = a
+                    .psi
+                    .get_or_insert_with(|| lambda.iter().map(|l| 0.5 * l).collect())
+                    .clone();
+                per_joint(&at("psi"), &psi, n)?;
+                AdaptationSignal::CraigHsuSastry { psi }
+            };
+            let acceleration = match a.acceleration {
+                AccelerationChoice::Measured => {
+                    if !ctx.acceleration_measured {
+                        return Err(err(
+                            at("acceleration"),
+                            "'measured'",
+                            "'filtered', or sensors.acceleration = true (ideal sensors)",
+                        ));
+                    }
+                    AccelerationSource::Measured
+                }
+                AccelerationChoice::Filtered => {
+                    let f = *a.acceleration_filter_hz.get_or_insert(20.0);
+                    positive(&at("acceleration_filter_hz"), f)?;
+                    AccelerationSource::Filtered {
+                        bandwidth: 2.0 * PI * f,
+                    }
+                }
+            };
+            Box::new(
+                AdaptiveComputedTorque::new(
+                    AdaptiveConfig {
+                        lambda: a.lambda.clone(),
+                        signal,
+                        gamma,
+                        acceleration,
+                        period: ctx.period,
+                        adapt_every: a.adapt_every,
+                        bounds: b,
+                    },
+                    par,
+                    model,
+                )
+                .map_err(root)?,
+            )
+        }
+        LawKind::SlotineLi | LawKind::Composite => {
+            let kd = match &a.kd {
+                Some(kd) => kd.clone(),
+                None => {
+                    let kd = default_kd(&model, &a.lambda, ctx.q0)?;
+                    a.kd = Some(kd.clone());
+                    kd
+                }
+            };
+            per_joint(&at("kd"), &kd, n)?;
+            let composite = if a.law == LawKind::Composite {
+                let c = a.composite.get_or_insert_with(CompositeSpec::default);
+                positive(&at("composite.filter_hz"), c.filter_hz)?;
+                let k0 = *c.k0.get_or_insert(10.0 * frobenius(&gamma));
+                let initial = gamma
+                    .iter()
+                    .cloned()
+                    .fold(f64::INFINITY, f64::min)
+                    .max(1e-300);
+                Some(CompositeConfig {
+                    estimator: EstimatorConfig {
+                        filter_bandwidth: 2.0 * PI * c.filter_hz,
+                        gain: LsGainConfig {
+                            initial,
+                            forgetting: forgetting(c.forgetting, c.lambda0, k0),
+                        },
+                        period: ctx.period,
+                        bounds: Bounds::unbounded(par.count()),
+                    },
+                    weight: c.weight,
+                })
+            } else {
+                None
+            };
+            Box::new(
+                SlotineLi::new(
+                    SlotineLiConfig {
+                        lambda: a.lambda.clone(),
+                        kd,
+                        gamma,
+                        period: ctx.period,
+                        adapt_every: a.adapt_every,
+                        bounds: b,
+                        composite,
+                    },
+                    par,
+                    model,
+                )
+                .map_err(root)?,
+            )
+        }
+    };
+    Ok(law)
+}

@@ -1,0 +1,125 @@
+//! Configurations with their defaults, and the builders a host calls: every controller, the
+//! estimators and the supervisor from typed settings and the arm's model, with no scenario
+//! file (the scenario layer, sacm-io, only overlays what a file says on these defaults).
+//!
+//! ```
+//! use sacm_core::config::{build_controller, BuildContext, ControllerSpec, PdControllerSpec};
+//! use sacm_core::control::{Measurement, Reference};
+//! use sacm_core::model::builtin::builtin;
+//!
+//! let arm = builtin("thesis-arm").unwrap();
+//! let mut spec = ControllerSpec::Pd(PdControllerSpec {
+//!     kp: vec![400.0; 3],
+//!     kv: vec![40.0; 3],
+//!     gravity_compensation: true,
+//!     ..Default::default()
+//! });
+//! let q0 = [0.0, 0.5, -0.5];
+//! let ctx = BuildContext { period: 1e-3, q0: &q0, acceleration_measured: true };
+//! let mut pd = build_controller(&arm, &mut spec, &ctx).unwrap();
+//! let y = Measurement { q: &q0, qd: &[0.0; 3], qdd: None, tau: None };
+//! let r = Reference { q: &[0.1, 0.5, -0.5], qd: &[0.0; 3], qdd: &[0.0; 3] };
+//! let mut tau = [0.0; 3];
+//! pd.step(0.0, &y, &r, &mut tau).unwrap();
+//! assert!(tau[0] > 0.0);
+//! ```
+
+mod build;
+mod specs;
+mod supervisor_specs;
+
+pub use build::{
+    build_adaptive_law, build_controller, build_estimator, build_supervisor, controller_model,
+    default_kd, gains, payload_inertia,
+};
+pub use specs::{
+    AccelerationChoice, AdaptiveSpec, BoundSpec, CompositeSpec, ControllerModelSpec, EstimateSpec,
+    EstimatorKind, EstimatorSpec, ForgettingKind, FrictionChoice, GainByUnit, GainSpec, LawKind,
+    PayloadSpec, PdSpec,
+};
+pub use supervisor_specs::{
+    CriterionKind, DetectionSpec, IdentificationSpec, SupervisorSpec, SwitchBackSpec,
+};
+
+#[cfg(feature = "serde")]
+use serde::{Deserialize, Serialize};
+
+/// What a builder needs besides the configuration and the arm.
+#[derive(Clone, Copy, Debug)]
+pub struct BuildContext<'a> {
+    /// Control period, s (the fixed period every `step` assumes).
+    pub period: f64,
+    /// The initial configuration, rad or m per joint (for defaults such as Slotine-Li's
+    /// `K_D = 2 lambda_i H_ii(q0)`).
+    pub q0: &'a [f64],
+    /// Whether the measurement carries the joint accelerations (needed by
+    /// `acceleration = measured`).
+    pub acceleration_measured: bool,
+}
+
+/// A PD regulator (Eq. 5.23, + integral, + gravity compensation), optionally with an
+/// on-line estimator beside it (Chapter 5).
+#[derive(Clone, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct PdControllerSpec {
+    /// N m/rad per joint. No default.
+    pub kp: Vec<f64>,
+    /// N m s/rad per joint. No default.
+    pub kv: Vec<f64>,
+    /// N m/(rad s) per joint (default 0).
+    pub ki: Option<Vec<f64>>,
+    /// Largest integral torque per joint, N m (anti-windup; default 0).
+    pub integral_limit: Option<Vec<f64>>,
+    /// Default false.
+    pub gravity_compensation: bool,
+    pub model: ControllerModelSpec,
+    /// An on-line estimator running beside the regulator (default none).
+    pub estimator: Option<EstimatorSpec>,
+}
+
+/// Computed torque (Eqs. 4.20-4.26) with `Kp = lambda^2`, `Kv = 2 lambda`.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct ComputedTorqueSpec {
+    /// Servo natural frequencies, rad/s per joint. No default.
+    pub lambda: Vec<f64>,
+    pub model: ControllerModelSpec,
+    pub estimator: Option<EstimatorSpec>,
+}
+
+/// The controller and its gains.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)
+)]
+pub enum ControllerSpec {
+    Pd(PdControllerSpec),
+    ComputedTorque(ComputedTorqueSpec),
+    /// Adaptive control (Chapter 4 and the proven baselines).
+    Adaptive(Box<AdaptiveSpec>),
+    /// The switching supervisor (Chapters 3 and 5): PD + estimator, adaptive law, monitor.
+    Supervisor(Box<SupervisorSpec>),
+}
+
+/// The default controller is the switching supervisor with its defaults.
+impl Default for ControllerSpec {
+    fn default() -> Self {
+        ControllerSpec::Supervisor(Box::default())
+    }
+}
+
+impl ControllerSpec {
+    /// The `kind` key: `pd`, `computed-torque`, `adaptive` or `supervisor`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ControllerSpec::Pd(_) => "pd",
+            ControllerSpec::ComputedTorque(_) => "computed-torque",
+            ControllerSpec::Adaptive(_) => "adaptive",
+            ControllerSpec::Supervisor(_) => "supervisor",
+        }
+    }
+}

@@ -1,0 +1,326 @@
+//! The embedding contract: every controller built from the core's configurations (no
+//! scenario file, no sacm-io), stepped from another thread, reset and rerun identically,
+//! and a wrong slice length an error rather than a panic.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use sacm_core::config::*;
+use sacm_core::control::{Controller, Measurement, Mode, Reference};
+use sacm_core::model::builtin::builtin;
+use sacm_core::Model;
+
+const PERIOD: f64 = 1e-3;
+
+/// A wrong-length case: what is wrong, `q`, `qd`, the reference's `q`, the output length.
+type LengthCase<'a> = (&'static str, &'a [f64], &'a [f64], &'a [f64], usize);
+
+fn arm() -> Model {
+    builtin("thesis-arm-5.40").unwrap()
+}
+
+fn ctx(q0: &[f64]) -> BuildContext<'_> {
+    BuildContext {
+        period: PERIOD,
+        q0,
+        acceleration_measured: true,
+    }
+}
+
+fn estimator() -> EstimatorSpec {
+    EstimatorSpec {
+        gamma0: GainSpec::Scalar(1.0),
+        ..Default::default()
+    }
+}
+
+fn adaptive(law: LawKind) -> AdaptiveSpec {
+    AdaptiveSpec {
+        law,
+        lambda: vec![10.0; 3],
+        gamma: GainSpec::Scalar(0.5),
+        ..Default::default()
+    }
+}
+
+fn supervisor(start: Mode) -> SupervisorSpec {
+    SupervisorSpec {
+        start,
+        pd: PdSpec {
+            kp: vec![2000.0; 3],
+            kv: vec![200.0; 3],
+            gravity_compensation: true,
+            ..Default::default()
+        },
+        estimator: estimator(),
+        adaptive: adaptive(LawKind::Composite),
+        ..Default::default()
+    }
+}
+
+/// One configuration of each controller the core builds.
+fn every_spec() -> Vec<(&'static str, ControllerSpec)> {
+    let pd = PdControllerSpec {
+        kp: vec![400.0; 3],
+        kv: vec![40.0; 3],
+        gravity_compensation: true,
+        ..Default::default()
+    };
+    vec![
+        ("pd", ControllerSpec::Pd(pd.clone())),
+        (
+            "pd+estimator",
+            ControllerSpec::Pd(PdControllerSpec {
+                estimator: Some(estimator()),
+                ..pd
+            }),
+        ),
+        (
+            "computed-torque",
+            ControllerSpec::ComputedTorque(ComputedTorqueSpec {
+                lambda: vec![10.0; 3],
+                ..Default::default()
+            }),
+        ),
+        (
+            "thesis",
+            ControllerSpec::Adaptive(Box::new(adaptive(LawKind::Thesis))),
+        ),
+        (
+            "craig-hsu-sastry",
+            ControllerSpec::Adaptive(Box::new(adaptive(LawKind::CraigHsuSastry))),
+        ),
+        (
+            "slotine-li",
+            ControllerSpec::Adaptive(Box::new(adaptive(LawKind::SlotineLi))),
+        ),
+        (
+            "composite",
+            ControllerSpec::Adaptive(Box::new(adaptive(LawKind::Composite))),
+        ),
+        (
+            "supervisor-pd",
+            ControllerSpec::Supervisor(Box::new(supervisor(Mode::Pd))),
+        ),
+        (
+            "supervisor-adaptive",
+            ControllerSpec::Supervisor(Box::new(supervisor(Mode::Adaptive))),
+        ),
+    ]
+}
+
+/// Steps `c` over `steps` periods of a fixed, deterministic measurement sequence (a slow
+/// sinusoid in every joint, with accelerations and applied torques), returning every torque.
+fn drive(c: &mut dyn Controller, steps: usize) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut tau = [0.0; 3];
+    let mut last = [0.0; 3];
+    for k in 0..steps {
+        let t = k as f64 * PERIOD;
+        let s = |i: usize| (1.0 + i as f64) * t;
+        let q: Vec<f64> = (0..3).map(|i| 0.3 * s(i).sin()).collect();
+        let qd: Vec<f64> = (0..3)
+            .map(|i| 0.3 * (1.0 + i as f64) * s(i).cos())
+            .collect();
+        let qdd: Vec<f64> = (0..3)
+            .map(|i| -0.3 * (1.0 + i as f64).powi(2) * s(i).sin())
+            .collect();
+        let y = Measurement {
+            q: &q,
+            qd: &qd,
+            qdd: Some(&qdd),
+            tau: (k > 0).then_some(&last[..]),
+        };
+        let r = Reference {
+            q: &[0.1, 0.2, 0.3],
+            qd: &[0.0; 3],
+            qdd: &[0.0; 3],
+        };
+        c.step(t, &y, &r, &mut tau).unwrap();
+        last = tau;
+        out.extend_from_slice(&tau);
+    }
+    out
+}
+
+#[test]
+fn every_controller_builds_from_core_configurations_and_steps() {
+    let model = arm();
+    let q0 = [0.0, 0.0, 0.0];
+    for (name, mut spec) in every_spec() {
+        let mut c = build_controller(&model, &mut spec, &ctx(&q0))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let tau = drive(c.as_mut(), 200);
+        assert!(tau.iter().all(|x| x.is_finite()), "{name}");
+        assert!(tau.iter().any(|x| *x != 0.0), "{name}: no torque");
+    }
+}
+
+#[test]
+fn derived_defaults_are_written_back() {
+    let model = arm();
+    let q0 = [0.0, 0.3, -0.4];
+    let mut spec = ControllerSpec::Supervisor(Box::new(supervisor(Mode::Pd)));
+    build_controller(&model, &mut spec, &ctx(&q0)).unwrap();
+    let ControllerSpec::Supervisor(sv) = spec else {
+        unreachable!()
+    };
+    // K_D = 2 lambda_i H_ii(q0) of the controller's model, from the one core function.
+    let kd = default_kd(&model, &[10.0; 3], &q0).unwrap();
+    assert_eq!(sv.adaptive.kd.as_deref(), Some(&kd[..]));
+    assert!(kd.iter().all(|k| *k > 0.0));
+    assert!(sv.estimator.k0.unwrap() > 0.0);
+    assert_eq!(sv.detection.lambda.as_deref(), Some(&[10.0; 3][..]));
+    assert_eq!(sv.adaptive.estimate, sv.estimator.estimate);
+    assert_eq!(sv.adaptive.friction, sv.estimator.friction);
+}
+
+#[test]
+fn a_bad_setting_names_its_key_path() {
+    let model = arm();
+    let q0 = [0.0; 3];
+    let mut sv = supervisor(Mode::Pd);
+    sv.adaptive.lambda[1] = -1.0;
+    let e = build_controller(
+        &model,
+        &mut ControllerSpec::Supervisor(Box::new(sv)),
+        &ctx(&q0),
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(e.contains("controller.adaptive.lambda[1] is -1"), "{e}");
+    let mut sv = supervisor(Mode::Pd);
+    sv.pd.kp.pop();
+    let e = build_controller(
+        &model,
+        &mut ControllerSpec::Supervisor(Box::new(sv)),
+        &ctx(&q0),
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(e.contains("controller.pd.kp"), "{e}");
+    // No gain has a default yet: the empty list is refused by name.
+    let mut spec = ControllerSpec::Adaptive(Box::new(AdaptiveSpec {
+        lambda: vec![10.0; 3],
+        ..Default::default()
+    }));
+    let e = build_controller(&model, &mut spec, &ctx(&q0))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("controller.gamma is 0 entries"), "{e}");
+}
+
+#[test]
+fn a_controller_steps_from_a_second_thread_as_on_the_first() {
+    let model = arm();
+    let q0 = [0.0; 3];
+    for (name, spec) in every_spec() {
+        let mut here = build_controller(&model, &mut spec.clone(), &ctx(&q0)).unwrap();
+        let mut there = build_controller(&model, &mut spec.clone(), &ctx(&q0)).unwrap();
+        let a = drive(here.as_mut(), 300);
+        let b = std::thread::spawn(move || drive(there.as_mut(), 300))
+            .join()
+            .unwrap();
+        let first = a
+            .iter()
+            .zip(&b)
+            .position(|(x, y)| x.to_bits() != y.to_bits());
+        assert_eq!(
+            first, None,
+            "{name}: the second thread differs at torque entry"
+        );
+    }
+}
+
+#[test]
+fn reset_then_rerun_gives_identical_torques() {
+    let model = arm();
+    let q0 = [0.0; 3];
+    for (name, mut spec) in every_spec() {
+        let mut c = build_controller(&model, &mut spec, &ctx(&q0)).unwrap();
+        let a = drive(c.as_mut(), 1500);
+        c.reset();
+        let b = drive(c.as_mut(), 1500);
+        let first = a
+            .iter()
+            .zip(&b)
+            .position(|(x, y)| x.to_bits() != y.to_bits());
+        assert_eq!(
+            first, None,
+            "{name}: reset() then a rerun differs at torque entry"
+        );
+    }
+}
+
+#[test]
+fn wrong_slice_lengths_are_errors_not_panics() {
+    let model = arm();
+    let q0 = [0.0; 3];
+    let good = [0.0; 3];
+    let short = [0.0; 2];
+    for (name, mut spec) in every_spec() {
+        let mut c = build_controller(&model, &mut spec, &ctx(&q0)).unwrap();
+        let cases: [LengthCase; 4] = [
+            ("q", &short, &good, &good, 3),
+            ("qd", &good, &short, &good, 3),
+            ("reference", &good, &good, &short, 3),
+            ("tau", &good, &good, &good, 2),
+        ];
+        for (what, q, qd, rq, nt) in cases {
+            let mut tau = vec![0.0; nt];
+            let y = Measurement {
+                q,
+                qd,
+                qdd: Some(&good),
+                tau: None,
+            };
+            let r = Reference {
+                q: rq,
+                qd: &good,
+                qdd: &good,
+            };
+            let res = catch_unwind(AssertUnwindSafe(|| c.step(0.0, &y, &r, &mut tau)));
+            match res {
+                Ok(Err(_)) => {}
+                Ok(Ok(())) => panic!("{name}: a wrong {what} length was accepted"),
+                Err(_) => panic!("{name}: a wrong {what} length panicked"),
+            }
+        }
+    }
+}
+
+/// The thesis law handed an estimate whose `H_hat` is not positive definite (as Eq. 5.34
+/// once did on the PUMA 560) keeps the last valid estimate and goes on: the step returns a
+/// finite torque and the guard counts the action.
+#[test]
+fn a_handed_over_estimate_with_indefinite_inertia_is_guarded() {
+    let model = builtin("puma560").unwrap();
+    let q0 = [0.0, 0.8, -1.2, 0.0, 0.6, 0.0];
+    let mut spec = AdaptiveSpec {
+        law: LawKind::Thesis,
+        lambda: vec![20.0; 6],
+        gamma: GainSpec::Scalar(0.1),
+        ..Default::default()
+    };
+    let mut law = build_adaptive_law(&model, &mut spec, &ctx(&q0), "controller").unwrap();
+    let bad = vec![-10.0; law.estimate().unwrap().len()];
+    law.restart_from(&bad);
+    let z = [0.0; 6];
+    let y = Measurement {
+        q: &q0,
+        qd: &z,
+        qdd: Some(&z),
+        tau: None,
+    };
+    let r = Reference {
+        q: &q0,
+        qd: &z,
+        qdd: &z,
+    };
+    let mut tau = [0.0; 6];
+    law.step(0.0, &y, &r, &mut tau).unwrap();
+    assert!(tau.iter().all(|x| x.is_finite()));
+    assert!(law.counters().guard_actions >= 1);
+}

@@ -1,0 +1,48 @@
+//! The `[controller]` table of a scenario, read into the core's configurations with every
+//! error naming its key path (`controller.adaptive.law`), which serde's internally tagged
+//! enums alone would lose.
+
+use serde::de::{DeserializeOwned, Error};
+use serde::{Deserialize, Deserializer};
+
+use crate::scenario::ControllerSpec;
+
+const KINDS: &str = "\"pd\", \"computed-torque\", \"adaptive\" or \"supervisor\"";
+
+fn typed<T: DeserializeOwned>(table: toml::Table) -> Result<T, String> {
+    serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+        let path = e.path().to_string();
+        if path == "." {
+            format!("controller: {}", e.inner())
+        } else {
+            format!("controller.{path}: {}", e.inner())
+        }
+    })
+}
+
+/// Deserializes the controller by its `kind`, then the variant's fields over the core's
+/// defaults.
+pub(crate) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<ControllerSpec, D::Error> {
+    let mut table = toml::Table::deserialize(d)?;
+    let kind = match table.remove("kind") {
+        Some(toml::Value::String(s)) => s,
+        Some(other) => {
+            return Err(D::Error::custom(format!(
+                "controller.kind is {other}, expected {KINDS}"
+            )))
+        }
+        None => {
+            return Err(D::Error::custom(format!(
+                "controller.kind is missing, expected {KINDS}"
+            )))
+        }
+    };
+    match kind.as_str() {
+        "pd" => typed(table).map(ControllerSpec::Pd),
+        "computed-torque" => typed(table).map(ControllerSpec::ComputedTorque),
+        "adaptive" => typed(table).map(ControllerSpec::Adaptive),
+        "supervisor" => typed(table).map(ControllerSpec::Supervisor),
+        other => Err(format!("controller.kind is '{other}', expected {KINDS}")),
+    }
+    .map_err(D::Error::custom)
+}

@@ -1,0 +1,97 @@
+//! Thesis-style figures of a run, each written as SVG and PNG.
+//!
+//! The PNGs are rasterised with an embedded DejaVu Sans (no system font or font library is
+//! needed); the SVGs reference the generic `sans-serif` family, laid out with DejaVu metrics.
+
+mod draw;
+mod figures;
+mod fonts;
+mod layout;
+mod series;
+
+use std::path::{Path, PathBuf};
+
+use plotters::style::RGBColor;
+use sacm_core::sim::tape::{EventRecord, Tape};
+
+use crate::error::ReportError;
+use draw::{write_png, write_svg};
+use figures::figures;
+use fonts::ensure_font;
+pub use fonts::FONT_FAMILY;
+use series::{finite_range, padded};
+
+/// The figures [`plot_run`] draws, by file stem.
+pub const FIGURES: [&str; 6] = [
+    "joint_tracking",
+    "servo_errors",
+    "tip_path_error",
+    "torques",
+    "estimates",
+    "mode_timeline",
+];
+
+/// Width of a figure in SVG pixels (the PNG is rendered at [`PNG_SCALE`] times this).
+const WIDTH: u32 = 900;
+/// Height of one joint's subplot, and of a single-panel figure's panel.
+const PANEL_HEIGHT: u32 = 230;
+const SINGLE_PANEL_HEIGHT: u32 = 330;
+const TITLE_HEIGHT: u32 = 40;
+const Y_LABEL_AREA: u32 = 66;
+/// Resolution multiplier of the PNGs relative to the SVGs.
+pub const PNG_SCALE: u32 = 2;
+
+const MEASURED: RGBColor = RGBColor(31, 119, 180);
+const DESIRED: RGBColor = RGBColor(214, 39, 40);
+const EVENT: RGBColor = RGBColor(120, 120, 120);
+const GRID: RGBColor = RGBColor(228, 228, 228);
+const AXIS: RGBColor = RGBColor(40, 40, 40);
+
+/// Draws the run's figures into `out_dir` (created if missing), each as `<stem>.svg` and
+/// `<stem>.png`, and returns the paths written (SVG then PNG, figure by figure):
+///
+/// - `joint_tracking`: `q{i}` (solid) and `q_d{i}` (dashed), one subplot per joint;
+/// - `servo_errors`: `e{i}`, one subplot per joint;
+/// - `tip_path_error`: `tip_error` in mm;
+/// - `torques`: `tau{i}` (solid) and `tau_cmd{i}` (dashed, if present), one subplot per joint.
+///
+/// A figure (or a joint's subplot) whose columns are all missing is skipped, and an empty
+/// tape draws nothing. Every event inside the time axis is drawn as a vertical dashed line,
+/// labelled with its (shortened) `kind` in the top subplot. Non-finite samples leave gaps.
+/// The output is deterministic.
+pub fn plot_run(
+    tape: &Tape,
+    events: &[EventRecord],
+    out_dir: impl AsRef<Path>,
+    title: &str,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let out_dir = out_dir.as_ref();
+    crate::writers::checked_len(tape, out_dir)?;
+    let t = tape.column("t").ok_or_else(|| ReportError::InvalidTape {
+        path: out_dir.to_path_buf(),
+        reason: "the tape has no `t` column".into(),
+    })?;
+    let Some(t_range) = finite_range(t.iter().copied()) else {
+        return Ok(Vec::new());
+    };
+    let t_range = if t_range.1 > t_range.0 {
+        t_range
+    } else {
+        padded(t_range)
+    };
+    ensure_font().map_err(|reason| ReportError::Plot {
+        path: out_dir.to_path_buf(),
+        source: reason.into(),
+    })?;
+    std::fs::create_dir_all(out_dir).map_err(|e| ReportError::io(out_dir, e))?;
+    let mut written = Vec::new();
+    for fig in figures(tape, t, t_range, title) {
+        let svg = out_dir.join(format!("{}.svg", fig.stem));
+        write_svg(&svg, &fig, events, t_range)?;
+        written.push(svg);
+        let png = out_dir.join(format!("{}.png", fig.stem));
+        write_png(&png, &fig, events, t_range)?;
+        written.push(png);
+    }
+    Ok(written)
+}
