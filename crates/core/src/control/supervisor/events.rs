@@ -1,0 +1,82 @@
+//! The supervisor's events (switches, the end of the identification phase): recorded in a
+//! fixed queue without allocating inside a step, formatted when polled.
+
+use super::Mode;
+use crate::control::ControllerEvent;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Reason {
+    ChangeDetected,
+    Converged,
+    IdentificationDone,
+}
+
+/// One switch, with the values that decided it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Record {
+    pub t: f64,
+    pub from: Mode,
+    pub to: Mode,
+    pub reason: Reason,
+    pub signal: f64,
+    pub threshold: f64,
+    pub spread_ratio: f64,
+    pub residual_ratio: f64,
+    pub criterion: f64,
+    pub limit: f64,
+}
+
+/// Up to four records between polls (a full queue drops the newest).
+#[derive(Clone, Debug, Default)]
+pub(super) struct EventQueue {
+    queue: [Option<Record>; 4],
+}
+
+impl EventQueue {
+    pub(super) fn push(&mut self, r: Record) {
+        if let Some(slot) = self.queue.iter_mut().find(|s| s.is_none()) {
+            *slot = Some(r);
+        }
+    }
+
+    /// The oldest record, formatted (`criterion`: the switch-back criterion's name).
+    pub(super) fn poll(&mut self, criterion: &str) -> Option<ControllerEvent> {
+        let r = self.queue.iter_mut().find_map(|s| s.take())?;
+        let (kind, detail) = match r.reason {
+            Reason::ChangeDetected => (
+                "switch",
+                format!(
+                    "from={} to={} reason=change-detected t={:.4} signal={:.6e} threshold={:.6e}",
+                    r.from.name(),
+                    r.to.name(),
+                    r.t,
+                    r.signal,
+                    r.threshold
+                ),
+            ),
+            Reason::Converged => (
+                "switch",
+                format!(
+                    "from={} to={} reason=converged t={:.4} spread_ratio={:.4} residual_ratio={:.4} criterion={} value={:.6e} limit={:.6e}",
+                    r.from.name(),
+                    r.to.name(),
+                    r.t,
+                    r.spread_ratio,
+                    r.residual_ratio,
+                    criterion,
+                    r.criterion,
+                    r.limit
+                ),
+            ),
+            Reason::IdentificationDone => (
+                "tracking",
+                format!("identification phase over at t={:.4}: tracking gain", r.t),
+            ),
+        };
+        Some(ControllerEvent { kind, detail })
+    }
+
+    pub(super) fn reset(&mut self) {
+        self.queue = [None; 4];
+    }
+}

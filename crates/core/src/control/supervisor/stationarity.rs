@@ -1,0 +1,179 @@
+//! The convergence gates of PD -> adaptive: the estimate's movement over the stationarity
+//! window (snapshots at the check instants; the mean of the window's newer half minus the
+//! mean of its older half, against a tolerance per parameter) and the prediction error's
+//! mean over the window against its quiet level (learnt in adaptive mode, `residual_factor`
+//! times at most).
+
+use super::SupervisorConfig;
+use crate::control::{ChangeDetector, DetectorConfig};
+
+/// Settings, fixed at construction.
+#[derive(Clone, Debug)]
+pub(super) struct StationarityConfig {
+    /// Largest movement of each estimated parameter over the window.
+    pub tolerance: Vec<f64>,
+    /// Mean prediction error over the window at most this many times its quiet level.
+    pub residual_factor: f64,
+    /// The control period and the time constant the quiet level follows the mean with, s.
+    pub period: f64,
+    pub baseline_time: f64,
+    /// Snapshots in the window (one per check instant, both ends included).
+    pub snapshots: usize,
+}
+
+impl StationarityConfig {
+    pub(super) fn of(cfg: &SupervisorConfig) -> Self {
+        let check_every = cfg.check_every();
+        Self {
+            tolerance: cfg.tolerance.clone(),
+            residual_factor: cfg.residual_factor,
+            period: cfg.period,
+            baseline_time: cfg.detector.baseline_time,
+            snapshots: ((cfg.stationarity_window / cfg.period / check_every as f64).round()
+                as usize)
+                .max(1)
+                + 1,
+        }
+    }
+}
+
+/// State: the snapshot ring, the movement, the prediction error's window average and quiet
+/// level, the last ratios.
+#[derive(Clone, Debug)]
+pub(super) struct Stationarity {
+    cfg: StationarityConfig,
+    snapshots: Vec<f64>,
+    snap_next: usize,
+    snap_filled: usize,
+    spread: Vec<f64>,
+    mismatch: Vec<f64>,
+    /// The prediction error's moving average over the window.
+    residual_avg: ChangeDetector,
+    residual_quiet: Option<f64>,
+    spread_ratio: f64,
+    residual_ratio: f64,
+}
+
+impl Stationarity {
+    /// `p` estimated parameters; `residual`: the window average's settings (the detector's,
+    /// over the stationarity window).
+    pub(super) fn new(cfg: StationarityConfig, p: usize, residual: DetectorConfig) -> Self {
+        Self {
+            snapshots: vec![0.0; cfg.snapshots * p],
+            snap_next: 0,
+            snap_filled: 0,
+            spread: vec![0.0; p],
+            mismatch: vec![0.0; p],
+            residual_avg: ChangeDetector::new(residual, cfg.period),
+            residual_quiet: None,
+            spread_ratio: f64::NAN,
+            residual_ratio: f64::NAN,
+            cfg,
+        }
+    }
+
+    /// Every step: the prediction error into the window average.
+    pub(super) fn push_residual(&mut self, resid: f64) {
+        self.residual_avg.push(resid);
+    }
+
+    /// The prediction error's mean over the window.
+    pub(super) fn residual_mean(&self) -> f64 {
+        self.residual_avg.mean()
+    }
+
+    /// The quiet level is the current window mean.
+    pub(super) fn set_quiet(&mut self) {
+        self.residual_quiet = Some(self.residual_avg.mean());
+    }
+
+    /// In adaptive mode without alarm: the quiet level (once set) follows the window mean.
+    pub(super) fn follow_quiet(&mut self) {
+        if let Some(q) = &mut self.residual_quiet {
+            let a = (self.cfg.period / self.cfg.baseline_time).min(1.0);
+            *q += a * (self.residual_avg.mean() - *q);
+        }
+    }
+
+    /// The estimate's movement over the window, after a new snapshot of `theta`:
+    /// `mismatch` (signed) and `spread` (its size).
+    pub(super) fn snapshot(&mut self, theta: &[f64]) {
+        let p = self.spread.len();
+        let snap_len = self.cfg.snapshots;
+        let b = self.snap_next * p;
+        self.snapshots[b..b + p].copy_from_slice(theta);
+        self.snap_next = (self.snap_next + 1) % snap_len;
+        self.snap_filled = (self.snap_filled + 1).min(snap_len);
+        if self.snap_filled < snap_len {
+            return;
+        }
+        // Slots in time order: oldest at snap_next. The movement is the difference of the
+        // means of the newer and the older half of the window (robust to the jitter a
+        // random disturbance puts on the estimate; a converging estimate still moves).
+        let half = snap_len / 2;
+        for k in 0..p {
+            let (mut old, mut new) = (0.0, 0.0);
+            for j in 0..snap_len {
+                let v = self.snapshots[((self.snap_next + j) % snap_len) * p + k];
+                if j < half {
+                    old += v;
+                } else if j >= snap_len - half {
+                    new += v;
+                }
+            }
+            let d = (new - old) / half.max(1) as f64;
+            self.spread[k] = d.abs();
+            self.mismatch[k] = d;
+        }
+    }
+
+    /// The window is full of snapshots (since the last switch).
+    pub(super) fn filled(&self) -> bool {
+        self.snap_filled >= self.cfg.snapshots
+    }
+
+    /// Both gates at a check instant with a full window: the largest movement within its
+    /// tolerance, the window's mean prediction error within `residual_factor` times its
+    /// quiet level (no quiet level yet: ratio 0).
+    pub(super) fn gates(&mut self) -> bool {
+        self.spread_ratio = self
+            .spread
+            .iter()
+            .zip(&self.cfg.tolerance)
+            .map(|(s, tol)| s / tol)
+            .fold(0.0, f64::max);
+        self.residual_ratio = match self.residual_quiet {
+            Some(q) if q > 0.0 => self.residual_avg.mean() / q,
+            _ => 0.0,
+        };
+        self.spread_ratio <= 1.0 && self.residual_ratio <= self.cfg.residual_factor
+    }
+
+    /// The estimate's signed movement over the window (the criterion's mismatch).
+    pub(super) fn mismatch(&self) -> &[f64] {
+        &self.mismatch
+    }
+
+    pub(super) fn spread_ratio(&self) -> f64 {
+        self.spread_ratio
+    }
+
+    pub(super) fn residual_ratio(&self) -> f64 {
+        self.residual_ratio
+    }
+
+    /// After a switch: an empty window.
+    pub(super) fn restart(&mut self) {
+        self.snap_filled = 0;
+        self.snap_next = 0;
+    }
+
+    /// Back to the initial state: empty windows, no quiet level, no ratios.
+    pub(super) fn reset(&mut self) {
+        self.residual_avg.reset();
+        self.residual_quiet = None;
+        self.restart();
+        self.spread_ratio = f64::NAN;
+        self.residual_ratio = f64::NAN;
+    }
+}
