@@ -192,6 +192,21 @@ fn exact_ct_with(plant: &Model, estimator: Box<dyn Estimator>) -> WithEstimator 
 }
 
 /// Exact-model computed torque + an estimator, on a persistently exciting path.
+/// The plant's true values of the estimate at the end of the run (events included): the
+/// last row of the tape's `true_*` columns (the run restores the plant's parameters).
+fn final_truth(out: &sacm_core::sim::RunOutput, par: &Parameterization) -> Vec<f64> {
+    par.names()
+        .iter()
+        .map(|n| {
+            *out.tape
+                .column(&format!("true_{n}"))
+                .unwrap()
+                .last()
+                .unwrap()
+        })
+        .collect()
+}
+
 fn identify(
     plant: Model,
     par: &Parameterization,
@@ -212,8 +227,7 @@ fn identify(
     );
     let out = sim.run(&mut |_| {});
     assert!(matches!(out.stop, StopReason::Horizon), "{:?}", out.stop);
-    let mut truth = vec![0.0; par.count()];
-    par.theta_of(&sim.plant.model, &mut truth);
+    let truth = final_truth(&out, par);
     let est = sim.controller.estimate().unwrap().to_vec();
     (est, truth, sim.controller)
 }
@@ -533,8 +547,7 @@ fn closed_loop(
         (s / c as f64).sqrt()
     };
     let (early, late) = (rms(0.0, PATH_PERIOD), rms(duration - PATH_PERIOD, duration));
-    let mut truth = vec![0.0; par.count()];
-    par.theta_of(&sim.plant.model, &mut truth);
+    let truth = final_truth(&out, &par);
     Run {
         early,
         late,
@@ -771,8 +784,7 @@ fn bounded_gain_forgetting_stops_wind_up_and_tracks_a_step_change() {
     );
     let out = sim.run(&mut |_| {});
     assert!(matches!(out.stop, StopReason::Horizon));
-    let mut truth = vec![0.0; par.count()];
-    par.theta_of(&sim.plant.model, &mut truth);
+    let truth = final_truth(&out, &par);
     let est = sim.controller.estimate().unwrap();
     let err = relative_error(est, &truth);
     let m = out.tape.column("hat_link3.m").unwrap();

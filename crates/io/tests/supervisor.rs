@@ -2,6 +2,7 @@
 //! no false switch under disturbance alone, dwell and hysteresis, continuous torque at the
 //! hand-over, the thesis criterion selectable, the PUMA 560 cycle.
 
+use sacm_core::control::{EventData, Mode};
 use sacm_core::sim::metrics::{summarize, Summary};
 use sacm_core::sim::RunOutput;
 use sacm_io::resolve::resolve;
@@ -86,8 +87,10 @@ fn dwell_and_hysteresis_hold() {
     let sw: Vec<(f64, bool)> = out
         .events
         .iter()
-        .filter(|e| e.kind == "controller:switch")
-        .map(|e| (e.t, e.detail.contains("to=pd")))
+        .filter_map(|e| match e.data {
+            EventData::Switch { to, .. } => Some((e.t, to == Mode::Pd)),
+            _ => None,
+        })
         .collect();
     assert!(sw.len() >= 4);
     for w in sw.windows(2) {
@@ -159,12 +162,15 @@ fn thesis_criterion_is_selectable_and_recorded() {
     );
     let sw = s.switching.unwrap();
     println!("thesis criterion: {sw:?}");
-    for e in out
-        .events
-        .iter()
-        .filter(|e| e.detail.contains("to=adaptive"))
-    {
-        assert!(e.detail.contains("criterion=thesis-5.34"), "{}", e.detail);
+    for e in &out.events {
+        if let EventData::Switch {
+            to: Mode::Adaptive,
+            criterion,
+            ..
+        } = e.data
+        {
+            assert_eq!(criterion, "thesis-5.34", "{}", e.detail);
+        }
     }
 }
 
@@ -355,4 +361,43 @@ fn the_faithful_puma_cycle_runs_to_the_end() {
     let (out, s) = run("cycle-puma/faithful", &[]);
     assert!(s.switching.is_some(), "{:?}", out.events);
     assert!(out.tape.len() > 20_000);
+}
+
+/// A `Simulation` leaves itself as it found it: the events' changes to the plant, the
+/// sensors' and the disturbance's generators, the controller's state and the trajectory are
+/// restored, so running it again gives bit-identical output.
+#[test]
+fn a_simulation_run_twice_gives_identical_outputs() {
+    let realistic = "sensors={kind=\"realistic\",counts_per_rev=131072.0,velocity_cutoff_hz=100.0}";
+    for (name, sets) in [
+        (
+            "switching-cycle",
+            vec![realistic, "disturbance.amplitude_percent=5"],
+        ),
+        ("switching-cycle-puma", vec![]),
+        ("ct-payload-drop", vec![]),
+    ] {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let s = load_scenario(name, &sets).unwrap();
+        let mut r = resolve(&s).unwrap();
+        let a = r.simulation.run(&mut |_| {});
+        let b = r.simulation.run(&mut |_| {});
+        assert!(a.stop.is_horizon(), "{name}: {}", a.stop.describe());
+        // Compared as text: a switch's values include NaN where one does not apply.
+        assert_eq!(
+            format!("{:?}", a.events),
+            format!("{:?}", b.events),
+            "{name}"
+        );
+        assert_eq!(a.tape.columns.len(), b.tape.columns.len());
+        for (ca, cb) in a.tape.columns.iter().zip(&b.tape.columns) {
+            let same = ca.values.len() == cb.values.len()
+                && ca
+                    .values
+                    .iter()
+                    .zip(&cb.values)
+                    .all(|(x, y)| x.to_bits() == y.to_bits());
+            assert!(same, "{name}: column {} differs on the second run", ca.name);
+        }
+    }
 }

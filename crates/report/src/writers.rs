@@ -8,6 +8,7 @@ use std::path::Path;
 
 #[cfg(feature = "parquet")]
 pub use self::parquet_writer::{arrow_schema, write_parquet};
+use sacm_core::control::{EventData, PlantChange, SwitchReason};
 use sacm_core::sim::tape::{EventRecord, Tape};
 use serde::Serialize;
 
@@ -76,28 +77,107 @@ pub fn write_csv(tape: &Tape, path: impl AsRef<Path>) -> Result<(), ReportError>
     w.flush().map_err(io)
 }
 
-#[derive(Serialize)]
-struct EventJson<'a> {
-    t: f64,
-    kind: &'a str,
-    detail: &'a str,
+/// One event as JSON: `t`, `kind`, `detail`, then its typed fields.
+struct EventJson<'a>(&'a EventRecord);
+
+impl Serialize for EventJson<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let e = self.0;
+        let mut m = s.serialize_map(None)?;
+        m.serialize_entry("t", &e.t)?;
+        m.serialize_entry("kind", &e.kind)?;
+        m.serialize_entry("detail", &e.detail)?;
+        match e.data {
+            EventData::None => {}
+            EventData::Switch {
+                from,
+                to,
+                reason,
+                signal,
+                threshold,
+                spread_ratio,
+                residual_ratio,
+                criterion,
+                value,
+                limit,
+            } => {
+                m.serialize_entry("from", from.name())?;
+                m.serialize_entry("to", to.name())?;
+                m.serialize_entry("reason", reason.name())?;
+                match reason {
+                    SwitchReason::ChangeDetected => {
+                        m.serialize_entry("signal", &signal)?;
+                        m.serialize_entry("threshold", &threshold)?;
+                    }
+                    SwitchReason::Converged => {
+                        m.serialize_entry("spread_ratio", &spread_ratio)?;
+                        m.serialize_entry("residual_ratio", &residual_ratio)?;
+                        m.serialize_entry("criterion", criterion)?;
+                        m.serialize_entry("value", &value)?;
+                        m.serialize_entry("limit", &limit)?;
+                    }
+                }
+            }
+            EventData::IdentificationDone => m.serialize_entry("phase_over", "identification")?,
+            EventData::Guard { guard } => m.serialize_entry("guard", guard)?,
+            EventData::Plant(c) => match c {
+                PlantChange::Payload {
+                    body,
+                    m: mass,
+                    e,
+                    delta,
+                } => {
+                    m.serialize_entry("change", "payload")?;
+                    m.serialize_entry("body", &body)?;
+                    m.serialize_entry("m", &mass)?;
+                    m.serialize_entry("e", &e)?;
+                    m.serialize_entry("delta", &delta)?;
+                }
+                PlantChange::Attach { body, mass } | PlantChange::Detach { body, mass } => {
+                    let what = if matches!(c, PlantChange::Attach { .. }) {
+                        "attach"
+                    } else {
+                        "detach"
+                    };
+                    m.serialize_entry("change", what)?;
+                    m.serialize_entry("body", &body)?;
+                    m.serialize_entry("mass", &mass)?;
+                }
+                PlantChange::MassDrift { body, rate, until } => {
+                    m.serialize_entry("change", "mass-drift")?;
+                    m.serialize_entry("body", &body)?;
+                    m.serialize_entry("rate", &rate)?;
+                    m.serialize_entry("until", &until)?;
+                }
+                PlantChange::Friction {
+                    joint,
+                    viscous,
+                    coulomb,
+                } => {
+                    m.serialize_entry("change", "friction")?;
+                    m.serialize_entry("joint", &joint)?;
+                    m.serialize_entry("viscous", &viscous)?;
+                    m.serialize_entry("coulomb", &coulomb)?;
+                }
+            },
+            EventData::Stop { diverged } => m.serialize_entry("diverged", &diverged)?,
+        }
+        m.end()
+    }
 }
 
-/// Writes the events as a pretty-printed JSON array of `{"t", "kind", "detail"}` objects (in
-/// that key order), followed by a newline. A non-finite `t` is written as `null`.
+/// Writes the events as a pretty-printed JSON array of `{"t", "kind", "detail", ...}`
+/// objects (in that key order, then the event's typed fields: a switch's `from`, `to`,
+/// `reason` and the values that decided it; a plant change's `change` and its values; a
+/// guard's `guard`; a stop's `diverged`), followed by a newline. A non-finite number is
+/// written as `null`.
 pub fn write_events_json(
     events: &[EventRecord],
     path: impl AsRef<Path>,
 ) -> Result<(), ReportError> {
     let path = path.as_ref();
-    let list: Vec<EventJson<'_>> = events
-        .iter()
-        .map(|e| EventJson {
-            t: e.t,
-            kind: &e.kind,
-            detail: &e.detail,
-        })
-        .collect();
+    let list: Vec<EventJson<'_>> = events.iter().map(EventJson).collect();
     let mut w = create(path)?;
     serde_json::to_writer_pretty(&mut w, &list).map_err(|source| ReportError::Json {
         path: path.to_path_buf(),

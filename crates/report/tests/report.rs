@@ -3,6 +3,7 @@
 use std::fs;
 use std::path::PathBuf;
 
+use sacm_core::control::{EventData, PlantChange};
 use sacm_core::sim::tape::{EventRecord, Tape};
 use sacm_report::{plot_run, write_csv, write_events_json, ReportError, FIGURES};
 
@@ -102,6 +103,7 @@ fn events() -> Vec<EventRecord> {
         t: 1.0,
         kind: "payload".into(),
         detail: "payload of 2 kg attached to the elbow".into(),
+        data: EventData::Plant(PlantChange::Attach { body: 1, mass: 2.0 }),
     }]
 }
 
@@ -209,6 +211,7 @@ fn events_json_is_an_array_of_t_kind_detail() {
         t: 2.5,
         kind: "saturation".into(),
         detail: "tau1 \"saturated\"".into(),
+        data: EventData::None,
     });
     write_events_json(&ev, &path).unwrap();
     let text = fs::read_to_string(&path).unwrap();
@@ -218,6 +221,11 @@ fn events_json_is_an_array_of_t_kind_detail() {
     assert_eq!(arr[0]["t"], 1.0);
     assert_eq!(arr[0]["kind"], "payload");
     assert_eq!(arr[1]["detail"], "tau1 \"saturated\"");
+    // Typed fields beside them, none for an event without.
+    assert_eq!(arr[0]["change"], "attach");
+    assert_eq!(arr[0]["mass"], 2.0);
+    assert_eq!(arr[0]["body"], 1);
+    assert_eq!(arr[1].as_object().unwrap().len(), 3);
     let first = text.find("\"t\"").unwrap();
     assert!(
         first < text.find("\"kind\"").unwrap()

@@ -35,7 +35,9 @@
 
 use nalgebra::DMatrix;
 
-use super::{check_gains, ControlError, Controller, ControllerEvent, Measurement, Reference};
+use super::{
+    check_gains, ControlError, Controller, ControllerEvent, EventData, Measurement, Reference,
+};
 use crate::dynamics::all_terms::{all_terms, nonlinear_effects_at_poses, AllTermsWs, Terms};
 use crate::estimation::{sign, Bounds, Parameterization};
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
@@ -306,6 +308,9 @@ impl AdaptiveComputedTorque {
                 self.event = Some(ControllerEvent {
                     kind: "guard",
                     detail: "H_hat not positive definite: estimate reverted to the last valid one (further actions counted in the summary)".into(),
+                    data: EventData::Guard {
+                        guard: "h-hat-positive-definite",
+                    },
                 });
             }
             self.theta.copy_from_slice(&self.theta_valid);

@@ -8,6 +8,7 @@ mod adaptive_computed_torque;
 mod adaptive_law;
 mod change_detector;
 mod computed_torque;
+mod event;
 mod pd;
 mod slotine_li;
 mod supervisor;
@@ -20,6 +21,7 @@ pub use adaptive_computed_torque::{
 pub use adaptive_law::{AdaptiveLaw, LawStructure};
 pub use change_detector::{ChangeDetector, DetectorConfig};
 pub use computed_torque::{ComputedTorque, ComputedTorqueConfig};
+pub use event::{ControllerEvent, EventData, PlantChange, SwitchReason};
 pub use pd::{Pd, PdConfig};
 pub use slotine_li::{CompositeConfig, SlotineLi, SlotineLiConfig};
 pub use supervisor::{
@@ -34,13 +36,6 @@ use thiserror::Error;
 
 use crate::dynamics::DynError;
 use crate::estimation::Parameterization;
-
-/// Something a controller wants logged (a mode switch, a guard that acted).
-#[derive(Clone, Debug, PartialEq)]
-pub struct ControllerEvent {
-    pub kind: &'static str,
-    pub detail: String,
-}
 
 /// Running counts a controller keeps for the summary.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

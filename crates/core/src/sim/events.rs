@@ -2,6 +2,7 @@
 //! slow mass drift, friction change. An event due at `t` applies at the first control
 //! instant `>= t`; the controller's model is never touched.
 
+use crate::control::PlantChange;
 use crate::model::{Friction, Inertia, Model, ModelError, Payload};
 
 /// What happens.
@@ -59,7 +60,10 @@ impl Drift {
 impl Event {
     /// Applies the event to the plant model; returns a description for the event log and a
     /// drift to keep applying, if any.
-    pub fn apply(&self, model: &mut Model) -> Result<(String, Option<Drift>), ModelError> {
+    pub fn apply(
+        &self,
+        model: &mut Model,
+    ) -> Result<(String, Option<Drift>, PlantChange), ModelError> {
         let last = model.dof() - 1;
         match &self.kind {
             EventKind::ThesisPayload { m, e, delta } => {
@@ -68,6 +72,12 @@ impl Event {
                 Ok((
                     format!("last link and payload: m = {m} kg, e = {e} m, delta = {delta} rad"),
                     None,
+                    PlantChange::Payload {
+                        body: last,
+                        m: *m,
+                        e: *e,
+                        delta: *delta,
+                    },
                 ))
             }
             EventKind::Attach(p) => {
@@ -78,11 +88,22 @@ impl Event {
                         p.name, p.inertia.mass, p.body
                     ),
                     None,
+                    PlantChange::Attach {
+                        body: p.body,
+                        mass: p.inertia.mass,
+                    },
                 ))
             }
             EventKind::Detach { name } => {
                 let p = model.detach_payload(name)?;
-                Ok((format!("detach '{}' ({} kg)", p.name, p.inertia.mass), None))
+                Ok((
+                    format!("detach '{}' ({} kg)", p.name, p.inertia.mass),
+                    None,
+                    PlantChange::Detach {
+                        body: p.body,
+                        mass: p.inertia.mass,
+                    },
+                ))
             }
             EventKind::MassDrift { body, rate, until } => {
                 let d = Drift {
@@ -95,6 +116,11 @@ impl Event {
                 Ok((
                     format!("mass drift of body {body}: {rate} kg/s until {until} s"),
                     Some(d),
+                    PlantChange::MassDrift {
+                        body: *body,
+                        rate: *rate,
+                        until: *until,
+                    },
                 ))
             }
             EventKind::Friction { joint, friction } => {
@@ -113,6 +139,11 @@ impl Event {
                         joint.map_or("all joints".to_string(), |j| format!("joint {}", j + 1))
                     ),
                     None,
+                    PlantChange::Friction {
+                        joint: *joint,
+                        viscous: friction.viscous,
+                        coulomb: friction.coulomb,
+                    },
                 ))
             }
         }

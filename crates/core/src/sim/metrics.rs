@@ -22,6 +22,7 @@
 //!   (standard deviation) of `d` over the last `steady_window` s.
 
 use super::tape::{EventRecord, Tape};
+use crate::control::{EventData, Mode};
 
 /// Windows and bands of the metrics.
 #[derive(Clone, Debug, PartialEq)]
@@ -130,12 +131,14 @@ fn switching(tape: &Tape, events: &[EventRecord], period: f64) -> Option<Switchi
     let time_in_pd = mode.iter().filter(|m| **m == 0.0).count() as f64 * period;
     let sw: Vec<(f64, bool)> = events
         .iter()
-        .filter(|e| e.kind == "controller:switch")
-        .map(|e| (e.t, e.detail.contains("to=pd")))
+        .filter_map(|e| match e.data {
+            EventData::Switch { to, .. } => Some((e.t, to == Mode::Pd)),
+            _ => None,
+        })
         .collect();
     let changes: Vec<&EventRecord> = events
         .iter()
-        .filter(|e| e.kind != "stop" && !e.kind.starts_with("controller:"))
+        .filter(|e| matches!(e.data, EventData::Plant(_)))
         .collect();
     let mut responses: Vec<ChangeResponse> = changes
         .iter()
@@ -221,7 +224,7 @@ pub fn summarize(
     // Plant events only (not the stop, not what controllers report).
     let evs: Vec<&EventRecord> = events
         .iter()
-        .filter(|e| e.kind != "stop" && !e.kind.starts_with("controller:"))
+        .filter(|e| matches!(e.data, EventData::Plant(_)))
         .collect();
     let mut ems = Vec::new();
     for (k, ev) in evs.iter().enumerate() {

@@ -13,6 +13,7 @@ use super::plant::Plant;
 use super::sensors::Sensors;
 use super::tape::{EventRecord, RowBlock, Tape};
 use super::trajectory::{Trajectory, TrajectoryError};
+use crate::control::EventData;
 use crate::control::{
     parameter_unit, ControlError, Controller, ControllerCounters, Measurement, Reference,
 };
@@ -136,7 +137,19 @@ impl Simulation {
 
     /// Runs to the horizon or the first failure. `progress` receives the simulated time now
     /// and then.
+    ///
+    /// The controller and the trajectory are reset first; the plant's parameters, the
+    /// sensors, the disturbance and the actuators are restored at the end (the final truth is
+    /// in the tape's `true_*` columns). So running it again gives the same output.
     pub fn run(&mut self, progress: &mut dyn FnMut(f64)) -> RunOutput {
+        self.controller.reset();
+        self.trajectory.reset();
+        let initial = Initial {
+            model: self.plant.model.clone(),
+            sensors: self.sensors.clone(),
+            disturbance: self.disturbance.clone(),
+            actuators: self.actuators.clone(),
+        };
         let n = self.plant.dof();
         let t_ctl = self.cfg.control_period;
         let steps = self.steps();
@@ -218,11 +231,12 @@ impl Simulation {
             while next_event < order.len() && self.events[order[next_event]].t <= t + 1e-6 * t_ctl {
                 let ev = &self.events[order[next_event]];
                 match ev.apply(&mut self.plant.model) {
-                    Ok((detail, drift)) => {
+                    Ok((detail, drift, change)) => {
                         records.push(EventRecord {
                             t,
                             kind: event_kind_name(ev),
                             detail,
+                            data: EventData::Plant(change),
                         });
                         drifts.extend(drift);
                     }
@@ -280,6 +294,7 @@ impl Simulation {
                     t,
                     kind: format!("controller:{}", ev.kind),
                     detail: ev.detail,
+                    data: ev.data,
                 });
             }
             self.actuators.apply(&tau_cmd, &mut tau);
@@ -369,17 +384,36 @@ impl Simulation {
                 t,
                 kind: "stop".into(),
                 detail: stop.describe(),
+                data: EventData::Stop {
+                    diverged: matches!(stop, StopReason::Diverged { .. }),
+                },
             });
         }
-        RunOutput {
+        let out = RunOutput {
             stop,
             tape,
             events: records,
             saturated_steps: self.actuators.saturated_steps.clone(),
             control_period: t_ctl,
             counters: self.controller.counters(),
-        }
+        };
+        // The plant, the sensors and the disturbance back to their state before the run (the
+        // events changed the plant; the generators moved on); the controller keeps its final
+        // state for the caller to read and is reset when the next run starts.
+        self.plant.model = initial.model;
+        self.sensors = initial.sensors;
+        self.disturbance = initial.disturbance;
+        self.actuators = initial.actuators;
+        out
     }
+}
+
+/// What a run changes and restores at its end.
+struct Initial {
+    model: crate::model::Model,
+    sensors: Sensors,
+    disturbance: Disturbance,
+    actuators: Actuators,
 }
 
 fn event_kind_name(e: &Event) -> String {

@@ -30,8 +30,12 @@ pub struct Tape {
 #[derive(Clone, Debug, PartialEq)]
 pub struct EventRecord {
     pub t: f64,
+    /// `payload-change`, ..., `controller:switch`, `controller:tracking`, `controller:guard`,
+    /// `stop`.
     pub kind: String,
+    /// Human-readable; programs read [`EventRecord::data`].
     pub detail: String,
+    pub data: crate::control::EventData,
 }
 
 impl Tape {

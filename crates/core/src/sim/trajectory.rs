@@ -36,6 +36,8 @@ pub trait Trajectory: Send + Sync {
         qd: &mut [f64],
         qdd: &mut [f64],
     ) -> Result<(), TrajectoryError>;
+    /// Back to the state before the first `eval` (paths that remember their last solution).
+    fn reset(&mut self) {}
 }
 
 /// Eq. 4.80: `q_i = A_i + B_i [sin(k1_i w t + phi_i) + sin(k2_i w t + phi_i)]`, with the
@@ -294,6 +296,8 @@ pub struct CartesianPath {
     pub geometry: ThesisGeometry,
     pub shape: CartesianShape,
     q_prev: [f64; 3],
+    /// The branch hint `q_prev` starts from (and goes back to on reset).
+    q_hint: [f64; 3],
 }
 
 impl CartesianPath {
@@ -310,6 +314,7 @@ impl CartesianPath {
             geometry,
             shape: shape.clone(),
             q_prev: q_hint,
+            q_hint,
         };
         let steps = (duration / check_step).ceil() as usize;
         let (mut q, mut qd, mut qdd) = ([0.0; 3], [0.0; 3], [0.0; 3]);
@@ -325,11 +330,15 @@ impl CartesianPath {
             geometry,
             shape,
             q_prev: q_hint,
+            q_hint,
         })
     }
 }
 
 impl Trajectory for CartesianPath {
+    fn reset(&mut self) {
+        self.q_prev = self.q_hint;
+    }
     fn dof(&self) -> usize {
         3
     }

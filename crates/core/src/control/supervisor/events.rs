@@ -2,7 +2,7 @@
 //! fixed queue without allocating inside a step, formatted when polled.
 
 use super::Mode;
-use crate::control::ControllerEvent;
+use crate::control::{ControllerEvent, EventData, SwitchReason};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) enum Reason {
@@ -39,10 +39,23 @@ impl EventQueue {
         }
     }
 
-    /// The oldest record, formatted (`criterion`: the switch-back criterion's name).
-    pub(super) fn poll(&mut self, criterion: &str) -> Option<ControllerEvent> {
+    /// The oldest record, formatted and typed (`criterion`: the switch-back criterion's
+    /// name).
+    pub(super) fn poll(&mut self, criterion: &'static str) -> Option<ControllerEvent> {
         let r = self.queue.iter_mut().find_map(|s| s.take())?;
-        let (kind, detail) = match r.reason {
+        let switch = |reason| EventData::Switch {
+            from: r.from,
+            to: r.to,
+            reason,
+            signal: r.signal,
+            threshold: r.threshold,
+            spread_ratio: r.spread_ratio,
+            residual_ratio: r.residual_ratio,
+            criterion,
+            value: r.criterion,
+            limit: r.limit,
+        };
+        let (kind, detail, data) = match r.reason {
             Reason::ChangeDetected => (
                 "switch",
                 format!(
@@ -53,6 +66,7 @@ impl EventQueue {
                     r.signal,
                     r.threshold
                 ),
+                switch(SwitchReason::ChangeDetected),
             ),
             Reason::Converged => (
                 "switch",
@@ -67,13 +81,15 @@ impl EventQueue {
                     r.criterion,
                     r.limit
                 ),
+                switch(SwitchReason::Converged),
             ),
             Reason::IdentificationDone => (
                 "tracking",
                 format!("identification phase over at t={:.4}: tracking gain", r.t),
+                EventData::IdentificationDone,
             ),
         };
-        Some(ControllerEvent { kind, detail })
+        Some(ControllerEvent { kind, detail, data })
     }
 
     pub(super) fn reset(&mut self) {

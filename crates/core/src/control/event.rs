@@ -1,0 +1,92 @@
+//! Typed events: what a controller, the plant's events or the runner report, as fields a
+//! program reads (never text to parse), beside a human-readable `detail`.
+
+use super::Mode;
+
+/// Why the supervisor switched.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SwitchReason {
+    /// Adaptive -> PD: the detection signal crossed its threshold.
+    ChangeDetected,
+    /// PD -> adaptive: the estimate is stationary and the switch-back criterion holds.
+    Converged,
+}
+
+impl SwitchReason {
+    pub fn name(self) -> &'static str {
+        match self {
+            SwitchReason::ChangeDetected => "change-detected",
+            SwitchReason::Converged => "converged",
+        }
+    }
+}
+
+/// A plant change the runner applied (the scenario's events).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PlantChange {
+    /// The last body with its payload became a point mass `m` (kg) at `e` (m), misaligned by
+    /// `delta` (rad).
+    Payload {
+        body: usize,
+        m: f64,
+        e: f64,
+        delta: f64,
+    },
+    /// A payload of `mass` (kg) attached to `body`.
+    Attach { body: usize, mass: f64 },
+    /// A payload of `mass` (kg) detached from `body`.
+    Detach { body: usize, mass: f64 },
+    /// `body`'s mass drifts at `rate` kg/s until `until` s.
+    MassDrift { body: usize, rate: f64, until: f64 },
+    /// New friction on `joint` (every joint when `None`): N m s/rad and N m.
+    Friction {
+        joint: Option<usize>,
+        viscous: f64,
+        coulomb: f64,
+    },
+}
+
+/// The typed content of an event.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum EventData {
+    /// No typed fields (the detail says it all).
+    None,
+    /// A mode switch of the supervisor, with the values that decided it (`NaN` where a value
+    /// does not apply: the detection signal at a switch back, the criterion at a detection).
+    Switch {
+        from: Mode,
+        to: Mode,
+        reason: SwitchReason,
+        /// The detection signal and its threshold (change detected).
+        signal: f64,
+        threshold: f64,
+        /// The estimate's movement over the window against its tolerance, and the
+        /// prediction error against its quiet level (converged).
+        spread_ratio: f64,
+        residual_ratio: f64,
+        /// The switch-back criterion's name, value and limit (converged).
+        criterion: &'static str,
+        value: f64,
+        limit: f64,
+    },
+    /// The identification phase after PD -> adaptive ended: the tracking gain from now on.
+    IdentificationDone,
+    /// A guard acted (`guard`: which one, e.g. `h-hat-positive-definite`).
+    Guard { guard: &'static str },
+    /// A plant change.
+    Plant(PlantChange),
+    /// The run stopped before its horizon (`diverged`: the state left its bounds; else a
+    /// step failed).
+    Stop { diverged: bool },
+}
+
+/// Something a controller wants logged (a mode switch, a guard that acted).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControllerEvent {
+    /// Short kind (`switch`, `tracking`, `guard`); the runner records it as
+    /// `controller:<kind>`.
+    pub kind: &'static str,
+    /// Human-readable.
+    pub detail: String,
+    pub data: EventData,
+}
