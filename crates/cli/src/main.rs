@@ -50,7 +50,7 @@ enum ModelCommand {
     Show(model_cmd::ShowArgs),
     /// Name the built-in models.
     List,
-    /// Print the kinematic structure as JSON (the input of `scripts/codegen_fd.py`).
+    /// Print the kinematic structure as JSON (the input of `scripts/codegen_dynamics.py`).
     Structure(model_cmd::StructureArgs),
 }
 

@@ -157,7 +157,7 @@ pub struct StructureArgs {
 }
 
 /// The model's kinematic structure as JSON (joints with parent, kind, axis and placement;
-/// gravity): the input of `scripts/codegen_fd.py`, which writes a forward-dynamics kernel for
+/// gravity): the input of `scripts/codegen_dynamics.py`, which writes the dynamics kernels for
 /// models of that structure. Rotations are row-major; every number is printed exactly
 /// (shortest round-trip form).
 pub fn structure(a: &StructureArgs) -> Result<(), CliError> {

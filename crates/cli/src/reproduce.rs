@@ -121,7 +121,7 @@ impl Q {
 
 /// One experiment: a built-in, settings for both variants, and what the thesis reports.
 struct Exp {
-    /// A [`THESIS_EXPERIMENTS`] id.
+    /// A [`THESIS_EXPERIMENTS`](sacm_io::thesis_experiments::THESIS_EXPERIMENTS) id.
     id: &'static str,
     figures: &'static [(Q, Option<f64>)],
     plot: &'static str,

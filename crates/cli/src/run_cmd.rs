@@ -20,7 +20,7 @@ pub struct RunArgs {
     /// A scenario file (.toml) or a built-in name (see `sacm list`); default: the built-in
     /// default scenario.
     pub scenario: Option<String>,
-    /// Output directory (default: out/<scenario name>).
+    /// Output directory (default: `out/<scenario name>`).
     #[arg(long)]
     pub out: Option<String>,
     /// Override a scenario value: key.path=value (TOML syntax), repeatable.

@@ -9,6 +9,15 @@
 //! - [`dynamics`]: forward kinematics, Jacobians, RNEA, CRBA, ABA, Coriolis matrix, energies,
 //!   torque and energy regressors, base parameters, and the thesis arm's closed forms.
 //! - [`spatial`]: spatial vectors and rigid transforms.
+//! - [`control`]: the controllers (PD, computed torque, the adaptive laws, the switching
+//!   supervisor) behind one interface.
+//! - [`estimation`]: the on-line estimators of the PD mode.
+//! - [`config`]: every controller's, estimator's and the supervisor's configuration with its
+//!   defaults, and the builders.
+//! - [`sim`]: the closed-loop simulator (plant, sensors, actuators, disturbances, events,
+//!   trajectories, metrics).
+//! - [`linalg`]: small in-place symmetric positive definite routines; [`sin_cos`]: `(sin x,
+//!   cos x)` together for the recursions.
 //!
 //! ```
 //! use nalgebra::{DMatrix, DVector};

@@ -547,7 +547,7 @@ fn closed_loop(
         (s / c as f64).sqrt()
     };
     let (early, late) = (rms(0.0, PATH_PERIOD), rms(duration - PATH_PERIOD, duration));
-    let truth = final_truth(&out, &par);
+    let truth = final_truth(&out, par);
     Run {
         early,
         late,

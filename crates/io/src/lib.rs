@@ -3,6 +3,7 @@
 //! Loading models (URDF through `urdf-rs`, DH tables in TOML, built-ins by name) and reading
 //! state files. Every error names the file, the field, the value and what was expected.
 
+mod check;
 pub mod control_bench;
 mod controller_toml;
 pub mod dh_toml;

@@ -7,7 +7,7 @@
 //!
 //! - [`writers`]: [`write_csv`], `write_parquet` (feature `parquet`, on by default),
 //!   [`write_events_json`].
-//! - [`plots`]: [`plot_run`] (`joint_tracking`, `servo_errors`, `tip_path_error`, `torques`).
+//! - [`plots`]: [`plot_run`] (the figures of [`FIGURES`]).
 //! - [`error`]: [`ReportError`], which names the file involved.
 
 pub mod error;

@@ -142,7 +142,8 @@ pub struct AdaptiveComputedTorque {
     step_count: u64,
     guard_actions: u64,
     bound_actions: u64,
-    event: Option<ControllerEvent>,
+    /// The first guard action is to be reported (formatted when polled, not in the step).
+    guard_event: bool,
     gain_scale: f64,
 }
 
@@ -232,7 +233,7 @@ impl AdaptiveComputedTorque {
             step_count: 0,
             guard_actions: 0,
             bound_actions: 0,
-            event: None,
+            guard_event: false,
             gain_scale: 1.0,
             cfg,
             par,
@@ -305,13 +306,7 @@ impl AdaptiveComputedTorque {
         } else {
             self.guard_actions += 1;
             if self.guard_actions == 1 {
-                self.event = Some(ControllerEvent {
-                    kind: "guard",
-                    detail: "H_hat not positive definite: estimate reverted to the last valid one (further actions counted in the summary)".into(),
-                    data: EventData::Guard {
-                        guard: "h-hat-positive-definite",
-                    },
-                });
+                self.guard_event = true;
             }
             self.theta.copy_from_slice(&self.theta_valid);
             self.par.apply(&self.theta, &mut self.model);
@@ -333,10 +328,9 @@ impl AdaptiveComputedTorque {
             self.h_hat.copy_from(&self.scratch);
             self.chol.copy_from(&self.factor);
         } else if !self.have_model {
-            return Err(ControlError::Config {
-                field: "controller model".into(),
-                value: "an estimated inertia matrix that is not positive definite".into(),
-                expected: "a positive definite H_hat at the initial configuration".into(),
+            return Err(ControlError::NotPositiveDefinite {
+                what:
+                    "the estimated inertia matrix H_hat at the first step (no valid model to keep)",
             });
         }
         self.have_model = true;
@@ -397,10 +391,11 @@ impl Controller for AdaptiveComputedTorque {
         if slow {
             // The acceleration in K: measured, or the filtered estimate already in self.qdd.
             if self.cfg.acceleration == AccelerationSource::Measured {
-                let m = y.qdd.ok_or_else(|| ControlError::Config {
-                    field: "controller.acceleration".into(),
-                    value: "\"measured\"".into(),
-                    expected: "sensors that measure acceleration (sensors.acceleration = true), or \"filtered\"".into(),
+                // No allocation on this error path either: the missing slice has 0 entries.
+                let m = y.qdd.ok_or(ControlError::Length {
+                    what: "measurement.qdd (acceleration = \"measured\")",
+                    len: 0,
+                    expected: n,
                 })?;
                 self.qdd.copy_from_slice(m);
             }
@@ -466,12 +461,18 @@ impl Controller for AdaptiveComputedTorque {
         self.bound_actions = 0;
         self.filter_started = false;
         self.have_model = false;
-        self.event = None;
+        self.guard_event = false;
     }
 
     estimate_accessors!();
     fn poll_event(&mut self) -> Option<ControllerEvent> {
-        self.event.take()
+        std::mem::take(&mut self.guard_event).then(|| ControllerEvent {
+            kind: "guard",
+            detail: "H_hat not positive definite: estimate reverted to the last valid one (further actions counted in the summary)".into(),
+            data: EventData::Guard {
+                guard: "h-hat-positive-definite",
+            },
+        })
     }
     fn counters(&self) -> ControllerCounters {
         ControllerCounters {

@@ -80,6 +80,9 @@ pub enum ControlError {
     },
     #[error(transparent)]
     Dynamics(#[from] DynError),
+    /// A matrix a step needs is not positive definite (no allocation on this path).
+    #[error("{what} is not positive definite")]
+    NotPositiveDefinite { what: &'static str },
     /// A slice passed to a step has the wrong length (no allocation on this path).
     #[error("{what} has {len} entries, expected {expected} (one per joint)")]
     Length {

@@ -1,4 +1,4 @@
-//! Rigid-body algorithms on a [`Model`](crate::model::Model), one per file.
+//! Rigid-body algorithms on a [`Model`], one per file.
 //!
 //! Every hot function takes `&Model`, a preallocated workspace of its family and caller
 //! buffers, and allocates nothing. Joint order, `q`, `qd`, `qdd` and `tau` follow the model's

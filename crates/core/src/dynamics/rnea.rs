@@ -4,7 +4,7 @@
 //! `a_i = iXp a_p + S_i qdd_i + v_i x S_i qd_i`, with the base accelerating at `-g` so that
 //! gravity enters every body. Body wrench `f_i = I_i a_i + v_i x* I_i v_i`. Backward pass:
 //! `tau_i = S_i^T f_i`, `f_p += pXi* f_i`. The joint's armature adds `armature_i qdd_i`
-//! wherever the acceleration enters (so `M` here is the mass matrix of [`super::crba`]).
+//! wherever the acceleration enters (so `M` here is the mass matrix of [`super::crba()`]).
 
 use super::{base_acceleration, check_len, check_ws, generated, joint_axis, DynError, Poses};
 use crate::model::{Model, BASE};

@@ -47,8 +47,14 @@ pub enum IkError {
         min: f64,
         max: f64,
     },
-    #[error("singular configuration: {reason}")]
-    Singular { reason: String },
+    /// No allocation: the reason is static, the deciding value and where it happened typed.
+    #[error("singular configuration: {what} = {value:e} at {at:?}")]
+    Singular {
+        what: &'static str,
+        value: f64,
+        /// The target point (m), or the configuration (rad) that is singular.
+        at: [f64; 3],
+    },
 }
 
 const SINGULAR_TOL: f64 = 1e-9;
@@ -100,10 +106,9 @@ impl ThesisGeometry {
         let reach = self.a2 + self.a3;
         if rho < SINGULAR_TOL * reach {
             return Err(IkError::Singular {
-                reason: format!(
-                    "target {:?} lies on joint 1's axis (theta1 undefined)",
-                    [p.x, p.y, p.z]
-                ),
+                what: "target on joint 1's axis (theta1 undefined): its distance from the axis, m",
+                value: rho,
+                at: [p.x, p.y, p.z],
             });
         }
         let (t1, r) = match shoulder {
@@ -159,12 +164,16 @@ impl ThesisGeometry {
         let reach = self.a2 + self.a3;
         if r.abs() < SINGULAR_TOL * reach {
             return Err(IkError::Singular {
-                reason: format!("wrist on joint 1's axis (r = {r:e} m) at q = {q:?}"),
+                what: "wrist on joint 1's axis: r, m",
+                value: r,
+                at: *q,
             });
         }
         if s3.abs() < SINGULAR_TOL {
             return Err(IkError::Singular {
-                reason: format!("elbow stretched or folded (sin theta3 = {s3:e}) at q = {q:?}"),
+                what: "elbow stretched or folded: sin theta3",
+                value: s3,
+                at: *q,
             });
         }
         Ok((r, s3))

@@ -156,6 +156,7 @@ impl Estimator for EnergyLs {
 
     fn update(&mut self, y: &Measurement, tau: &[f64]) -> Result<(), ControlError> {
         let n = self.model.dof();
+        super::check_sample(n, y, tau)?;
         self.regress(y.q, y.qd)?;
         let r = self.par.rigid_count();
         let p = self.par.count();

@@ -105,6 +105,29 @@ pub trait Estimator: Send + Sync {
     fn reset(&mut self);
 }
 
+/// Checks an estimator sample's slices against its `n` joints: the measurement's `q`, `qd`
+/// (and `qdd` when given) and the applied torque. Allocates nothing, also when it fails.
+pub(crate) fn check_sample(n: usize, y: &Measurement, tau: &[f64]) -> Result<(), ControlError> {
+    let slices: [(&'static str, Option<&[f64]>); 4] = [
+        ("measurement.q", Some(y.q)),
+        ("measurement.qd", Some(y.qd)),
+        ("measurement.qdd", y.qdd),
+        ("tau_applied", Some(tau)),
+    ];
+    for (what, v) in slices {
+        if let Some(v) = v {
+            if v.len() != n {
+                return Err(ControlError::Length {
+                    what,
+                    len: v.len(),
+                    expected: n,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
 /// `sign(x)` with `sign(0) = 0` (Coulomb friction columns).
 #[inline]
 pub(crate) fn sign(x: f64) -> f64 {

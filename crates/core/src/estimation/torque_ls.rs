@@ -175,6 +175,7 @@ impl Estimator for TorqueLs {
         "torque-ls"
     }
     fn update(&mut self, y: &Measurement, tau: &[f64]) -> Result<(), ControlError> {
+        super::check_sample(self.model.dof(), y, tau)?;
         if self.filter(y, tau)? {
             self.st
                 .step(&self.wf, &self.yf, self.cfg.period, &self.cfg.bounds);

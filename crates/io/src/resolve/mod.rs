@@ -1,9 +1,15 @@
 //! From a scenario to a ready-to-run [`Simulation`], checking every field and spelling out
 //! every default (the resolved scenario is written next to the results).
+//!
+//! The parts: the plant model in `plant`, the desired motion in `trajectory`, the nominal run
+//! that defines the disturbance's reference torque in `nominal`, and here the rest of the
+//! simulation (rates, sensors, actuators, disturbance, events, metrics, the controller).
+
+mod nominal;
+mod plant;
+mod trajectory;
 
 use nalgebra::Vector3;
-use sacm_core::control::{ComputedTorque, ComputedTorqueConfig};
-use sacm_core::dynamics::thesis_kinematics::ThesisGeometry;
 use sacm_core::model::{Friction, Model, Payload};
 use sacm_core::sim::actuators::Actuators;
 use sacm_core::sim::disturbance::{Disturbance, Pulse};
@@ -12,220 +18,15 @@ use sacm_core::sim::metrics::MetricsConfig;
 use sacm_core::sim::plant::Plant;
 use sacm_core::sim::runner::IntegratorKind;
 use sacm_core::sim::sensors::{SensorKind, Sensors};
-use sacm_core::sim::trajectory::{
-    CartesianPath, CartesianShape, Harmonic, Quintic, SetPoint, Trajectory, THESIS_MULTIPLIERS,
-};
 use sacm_core::sim::{SimConfig, Simulation};
 
+use crate::check::{field, per_joint, positive};
 use crate::scenario::*;
 use crate::LoadError;
 
-pub(crate) fn field(
-    field: impl Into<String>,
-    value: impl std::fmt::Display,
-    expected: impl Into<String>,
-) -> LoadError {
-    LoadError::Field {
-        field: field.into(),
-        value: value.to_string(),
-        expected: expected.into(),
-    }
-}
-
-pub(crate) fn positive(name: &str, v: f64) -> Result<(), LoadError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(field(name, v, "a finite number > 0"))
-    }
-}
-
-pub(crate) fn per_joint(name: &str, v: &[f64], n: usize) -> Result<(), LoadError> {
-    if v.len() != n {
-        return Err(field(
-            name,
-            format!("{v:?} ({} entries)", v.len()),
-            format!("{n} entries (one per joint)"),
-        ));
-    }
-    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-        return Err(field(name, x, "finite numbers"));
-    }
-    Ok(())
-}
-
-pub(crate) fn thesis_payload(model: &Model, p: &PayloadSpec) -> sacm_core::model::Inertia {
-    sacm_core::config::payload_inertia(model, p)
-}
-
-/// The plant model of a scenario at `t = 0`.
-pub fn plant_model(s: &Scenario) -> Result<Model, LoadError> {
-    let locks: Vec<(String, f64)> = s
-        .model
-        .lock
-        .iter()
-        .map(|l| (l.joint.clone(), l.value))
-        .collect();
-    let mut model = crate::load_model(&s.model.name, &locks)?;
-    model.set_generated_kernels(s.model.kernels == crate::scenario::KernelChoice::Generated);
-    let n = model.dof();
-    if let Some(a) = &s.model.armature {
-        per_joint("model.armature", a, n)?;
-        for (i, &x) in a.iter().enumerate() {
-            model.set_armature(i, x).map_err(|_| {
-                field(
-                    format!("model.armature[{i}]"),
-                    x,
-                    "a finite number >= 0 (kg m^2)",
-                )
-            })?;
-        }
-    }
-    if let Some(p) = &s.plant.payload {
-        positive("plant.payload.m", p.m)?;
-        let last = n - 1;
-        model.set_body_inertia(last, thesis_payload(&model, p))?;
-    }
-    for (k, (name, v)) in [
-        ("plant.viscous", &s.plant.viscous),
-        ("plant.coulomb", &s.plant.coulomb),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        if let Some(v) = v {
-            per_joint(name, v, n)?;
-            for (i, &x) in v.iter().enumerate() {
-                let mut f = model.joints()[i].friction;
-                if k == 0 {
-                    f.viscous = x;
-                } else {
-                    f.coulomb = x;
-                }
-                model.set_friction(i, f)?;
-            }
-        }
-    }
-    Ok(model)
-}
-
-/// The thesis arm's geometry read off a 3-dof model (link 3's offset and the tip offset),
-/// checked against its forward kinematics.
-fn thesis_geometry(model: &Model) -> Result<ThesisGeometry, LoadError> {
-    let bad = || {
-        field(
-            "trajectory.kind",
-            "a Cartesian path",
-            format!("a thesis-arm model (got '{}')", model.name()),
-        )
-    };
-    if model.dof() != 3 {
-        return Err(bad());
-    }
-    let a2 = model.joints()[2].placement.trans.norm();
-    let a3 = model.frames()[model.tip_frame()].placement.trans.norm();
-    let geo = ThesisGeometry::new(a2, a3);
-    let mut ws = sacm_core::dynamics::kinematics::KinematicsWs::new(model);
-    for q in [[0.3, 0.4, -0.7], [-1.2, -0.3, 1.1]] {
-        let p =
-            sacm_core::dynamics::kinematics::tip_position(model, &mut ws, &q).map_err(|_| bad())?;
-        if (p - geo.forward(&q)).norm() > 1e-9 {
-            return Err(bad());
-        }
-    }
-    Ok(geo)
-}
-
-/// Builds the trajectory (fresh state) of a scenario for a model with `n` joints.
-pub fn trajectory(s: &Scenario, model: &Model) -> Result<Box<dyn Trajectory>, LoadError> {
-    let n = model.dof();
-    let terr = |e: sacm_core::sim::trajectory::TrajectoryError| {
-        field("trajectory", e.to_string(), "a followable trajectory")
-    };
-    Ok(match &s.trajectory {
-        TrajectorySpec::Harmonic {
-            a,
-            b,
-            phi,
-            omega,
-            multipliers,
-        } => {
-            per_joint("trajectory.A", a, n)?;
-            per_joint("trajectory.B", b, n)?;
-            per_joint("trajectory.phi", phi, n)?;
-            let k = match multipliers {
-                Some(k) => k.clone(),
-                None if n == 3 => THESIS_MULTIPLIERS.to_vec(),
-                None => {
-                    return Err(field(
-                        "trajectory.multipliers",
-                        "absent",
-                        format!("{n} frequency pairs (Eq. 4.80 defines them for 3 joints only)"),
-                    ))
-                }
-            };
-            Box::new(Harmonic::new(a.clone(), b.clone(), phi.clone(), *omega, k).map_err(terr)?)
-        }
-        TrajectorySpec::Setpoint { q } => {
-            per_joint("trajectory.q", q, n)?;
-            Box::new(SetPoint { q: q.clone() })
-        }
-        TrajectorySpec::Quintic { from, to, t0, t1 } => {
-            per_joint("trajectory.from", from, n)?;
-            per_joint("trajectory.to", to, n)?;
-            Box::new(Quintic::new(from.clone(), to.clone(), *t0, *t1).map_err(terr)?)
-        }
-        TrajectorySpec::CartesianCircle {
-            center,
-            radius,
-            plane,
-            omega,
-            phase,
-        } => {
-            let geo = thesis_geometry(model)?;
-            positive("trajectory.radius", *radius)?;
-            positive("trajectory.omega", *omega)?;
-            let (u, v) = match plane.as_str() {
-                "xy" => (Vector3::x(), Vector3::y()),
-                "xz" => (Vector3::x(), Vector3::z()),
-                "yz" => (Vector3::y(), Vector3::z()),
-                other => {
-                    return Err(field(
-                        "trajectory.plane",
-                        format!("'{other}'"),
-                        "'xy', 'xz' or 'yz'",
-                    ))
-                }
-            };
-            let shape = CartesianShape::Circle {
-                center: Vector3::from(*center),
-                radius: *radius,
-                u,
-                v,
-                omega: *omega,
-                phase: *phase,
-            };
-            Box::new(
-                CartesianPath::new(geo, shape, [0.0, 0.4, -0.9], s.duration, 1e-3).map_err(terr)?,
-            )
-        }
-        TrajectorySpec::CartesianLine { from, to, t0, t1 } => {
-            let geo = thesis_geometry(model)?;
-            if t1.is_nan() || t0.is_nan() || t1 <= t0 {
-                return Err(field("trajectory.t1", t1, format!("> t0 = {t0}")));
-            }
-            let shape = CartesianShape::Line {
-                p0: Vector3::from(*from),
-                p1: Vector3::from(*to),
-                t0: *t0,
-                t1: *t1,
-            };
-            Box::new(
-                CartesianPath::new(geo, shape, [0.0, 0.4, -0.9], s.duration, 1e-3).map_err(terr)?,
-            )
-        }
-    })
-}
+pub use nominal::nominal_peak_torque;
+pub use plant::plant_model;
+pub use trajectory::trajectory;
 
 fn body_index(model: &Model, body: &Option<String>, what: &str) -> Result<usize, LoadError> {
     match body {
@@ -534,65 +335,4 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
         simulation,
         metrics,
     })
-}
-
-/// Peak |tau| per joint of the nominal run: computed torque with `nominal_lambda` on the exact
-/// plant model, ideal sensors, no torque limits, no disturbance, no events; same trajectory,
-/// initial state, horizon and rates.
-pub fn nominal_peak_torque(
-    s: &Scenario,
-    plant: &Model,
-    cfg: &SimConfig,
-    q0: &[f64],
-    qd0: &[f64],
-) -> Result<Vec<f64>, LoadError> {
-    let n = plant.dof();
-    let lambda = s.disturbance.nominal_lambda;
-    positive("disturbance.nominal_lambda", lambda)?;
-    let ct = ComputedTorque::new(
-        ComputedTorqueConfig {
-            lambda: vec![lambda; n],
-        },
-        plant.clone(),
-    )
-    .map_err(|e| field("disturbance.nominal_lambda", e.to_string(), "> 0"))?;
-    let mut sim = Simulation {
-        cfg: cfg.clone(),
-        plant: Plant::new(plant.clone()),
-        controller: Box::new(ct),
-        trajectory: trajectory(s, plant)?,
-        sensors: Sensors::new(
-            SensorKind::Ideal {
-                acceleration: false,
-            },
-            n,
-            cfg.control_period,
-            0,
-        ),
-        actuators: Actuators::new(n, None),
-        disturbance: Disturbance::none(n),
-        events: vec![],
-        q0: q0.to_vec(),
-        qd0: qd0.to_vec(),
-    };
-    let out = sim.run(&mut |_| {});
-    if !out.stop.is_horizon() {
-        return Err(field(
-            "disturbance.reference_torque",
-            "absent",
-            format!(
-                "given explicitly: the nominal run that defines it stopped ({})",
-                out.stop.describe()
-            ),
-        ));
-    }
-    Ok((1..=n)
-        .map(|i| {
-            out.tape
-                .column(&format!("tau{i}"))
-                .unwrap()
-                .iter()
-                .fold(0.0f64, |a, v| a.max(v.abs()))
-        })
-        .collect())
 }
