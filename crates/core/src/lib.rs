@@ -44,6 +44,7 @@ pub mod dynamics;
 pub mod estimation;
 pub mod linalg;
 pub mod model;
+pub mod signals;
 pub mod sim;
 pub mod sin_cos;
 pub mod spatial;

@@ -6,13 +6,11 @@ use std::f64::consts::PI;
 use nalgebra::DMatrix;
 
 use super::specs::*;
-use super::supervisor_specs::*;
 use super::{BuildContext, ControllerSpec};
 use crate::control::{
     parameter_unit, AccelerationSource, AdaptationSignal, AdaptiveComputedTorque, AdaptiveConfig,
     AdaptiveLaw, CompositeConfig, ComputedTorque, ComputedTorqueConfig, ControlError, Controller,
-    DetectionSignal, DetectorConfig, IdentificationPhase, Pd, PdConfig, SlotineLi, SlotineLiConfig,
-    Supervisor, SupervisorConfig, SwitchCriterion, WithEstimator,
+    Pd, PdConfig, SlotineLi, SlotineLiConfig, WithEstimator,
 };
 use crate::dynamics::crba::{crba, CrbaWs};
 use crate::estimation::{
@@ -21,7 +19,7 @@ use crate::estimation::{
 };
 use crate::model::{Model, Payload};
 
-fn err(
+pub(super) fn err(
     field: impl Into<String>,
     value: impl std::fmt::Display,
     expected: impl Into<String>,
@@ -33,26 +31,21 @@ fn err(
     }
 }
 
-/// A constructor's error re-rooted under `path` (the constructors name their fields
-/// `controller.X` or `estimator.X`; a nested part lives at, e.g., `controller.adaptive`).
-fn rooted(e: ControlError, path: &str) -> ControlError {
+/// A constructor's error placed under `path` (the constructors name their fields as their
+/// own configuration does, `kp`, `detection.window`; a part lives at, e.g.,
+/// `controller.adaptive`).
+pub(super) fn rooted(e: ControlError, path: &str) -> ControlError {
     match e {
         ControlError::Config {
             field,
             value,
             expected,
-        } => {
-            let rest = field
-                .strip_prefix("controller.")
-                .or_else(|| field.strip_prefix("estimator."))
-                .unwrap_or(&field);
-            err(format!("{path}.{rest}"), value, expected)
-        }
+        } => err(format!("{path}.{field}"), value, expected),
         other => other,
     }
 }
 
-fn positive(name: &str, v: f64) -> Result<(), ControlError> {
+pub(super) fn positive(name: &str, v: f64) -> Result<(), ControlError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
@@ -60,7 +53,7 @@ fn positive(name: &str, v: f64) -> Result<(), ControlError> {
     }
 }
 
-fn per_joint(name: &str, v: &[f64], n: usize) -> Result<(), ControlError> {
+pub(super) fn per_joint(name: &str, v: &[f64], n: usize) -> Result<(), ControlError> {
     if v.len() != n {
         return Err(err(
             name,
@@ -156,14 +149,7 @@ fn bounds(
         .iter()
         .map(|b| (b.param.clone(), b.lower, b.upper))
         .collect();
-    Bounds::named(par.names(), &e, mode).map_err(|e| match e {
-        ControlError::Config {
-            field,
-            value,
-            expected,
-        } => err(format!("{path}.{field}"), value, expected),
-        other => other,
-    })
+    Bounds::named(par.names(), &e, mode).map_err(|e| rooted(e, path))
 }
 
 /// Per-parameter gains from a [`GainSpec`], each finite and `>= 0`.
@@ -275,7 +261,7 @@ pub fn build_estimator(
 
 /// The PD regulator of Eq. 5.23 (gravity compensation from `own`, the controller's model),
 /// writing its defaults back.
-fn pd_regulator(
+pub(super) fn pd_regulator(
     spec: &mut PdSpec,
     own: &Model,
     period: f64,
@@ -346,109 +332,8 @@ pub fn build_controller(
             }
         }
         ControllerSpec::Adaptive(a) => build_adaptive_law(plant, a, ctx, path)?,
-        ControllerSpec::Supervisor(sv) => Box::new(build_supervisor(plant, sv, ctx)?),
+        ControllerSpec::Supervisor(sv) => Box::new(super::build_supervisor(plant, sv, ctx)?),
     })
-}
-
-/// Builds the switching supervisor of `sv` (at `controller`); fills in its derived defaults.
-pub fn build_supervisor(
-    plant: &Model,
-    sv: &mut SupervisorSpec,
-    ctx: &BuildContext,
-) -> Result<Supervisor, ControlError> {
-    let n = plant.dof();
-    let own = controller_model(plant, &sv.model, "controller.model")?;
-    let pd = pd_regulator(&mut sv.pd, &own, ctx.period, "controller.pd")?;
-    let est = build_estimator(&mut sv.estimator, &own, ctx.period, "controller.estimator")?;
-    // The adaptive law estimates what the estimator estimates (the hand-over passes the
-    // whole vector), and believes the same a priori model unless it says otherwise.
-    sv.adaptive.estimate = sv.estimator.estimate.clone();
-    sv.adaptive.friction = sv.estimator.friction;
-    if sv.adaptive.model == ControllerModelSpec::default() {
-        sv.adaptive.model = sv.model.clone();
-    }
-    let ad = build_adaptive_law(plant, &mut sv.adaptive, ctx, "controller.adaptive")?;
-    let par = est.parameterization().clone();
-    // Detection.
-    let d = &mut sv.detection;
-    let lambda = d
-        .lambda
-        .get_or_insert_with(|| sv.adaptive.lambda.clone())
-        .clone();
-    per_joint("controller.detection.lambda", &lambda, n)?;
-    let lmax = lambda.iter().cloned().fold(0.0, f64::max);
-    let detector = DetectorConfig {
-        window: d.window,
-        factor: d.factor,
-        floor: *d.floor.get_or_insert(match d.signal {
-            DetectionSignal::Tracking => 1.5e-3 * lmax,
-            _ => 0.0,
-        }),
-        baseline_time: d.baseline_time,
-    };
-    // Switch back.
-    let b = &mut sv.switch_back;
-    let tolerance = gains(&b.tolerance, &par, "controller.switch_back.tolerance")?;
-    let disturbance_bound = b
-        .disturbance_bound
-        .get_or_insert_with(|| vec![0.0; n])
-        .clone();
-    per_joint(
-        "controller.switch_back.disturbance_bound",
-        &disturbance_bound,
-        n,
-    )?;
-    let criterion = match b.criterion {
-        CriterionKind::None => SwitchCriterion::None,
-        CriterionKind::UltimateBound => SwitchCriterion::UltimateBound {
-            servo_tolerance: b.servo_tolerance,
-            confidence: b.confidence,
-        },
-        CriterionKind::Thesis => {
-            let (pa0, pb0) = (sv.adaptive.p_a.clone(), sv.adaptive.p_b.clone());
-            let p_a = b
-                .p_a
-                .get_or_insert_with(|| pa0.unwrap_or_else(|| vec![1.0; n]))
-                .clone();
-            let p_b = b
-                .p_b
-                .get_or_insert_with(|| pb0.unwrap_or_else(|| vec![0.01; n]))
-                .clone();
-            SwitchCriterion::Thesis {
-                lambda: sv.adaptive.lambda.clone(),
-                p_a,
-                p_b,
-                vdot_max: b.vdot_max,
-            }
-        }
-    };
-    let cfg = SupervisorConfig {
-        period: ctx.period,
-        lambda,
-        signal: d.signal,
-        reference_time: d.reference_time,
-        reversal_speed: d.reversal_speed,
-        reversal_hold: d.reversal_hold,
-        detector,
-        dwell_adaptive: d.dwell,
-        dwell_pd: b.dwell,
-        stationarity_window: b.window,
-        check_period: b.check_period,
-        tolerance,
-        residual_factor: b.residual_factor,
-        hold: b.hold,
-        criterion,
-        disturbance_bound,
-        blend: sv.blend,
-        identification: Some(IdentificationPhase {
-            duration: sv.identification.duration,
-            gain_scale: sv.identification.gain_scale,
-        }),
-        start: sv.start,
-        hand_back: sv.hand_back,
-        pause_estimator: sv.pause_estimator,
-    };
-    Supervisor::new(cfg, pd, est, ad, own).map_err(|e| rooted(e, "controller"))
 }
 
 /// Builds the adaptive law of `a` at `path` (`controller`, or `controller.adaptive` inside

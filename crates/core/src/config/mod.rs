@@ -25,13 +25,15 @@
 //! ```
 
 mod build;
+mod build_supervisor;
 mod specs;
 mod supervisor_specs;
 
 pub use build::{
-    build_adaptive_law, build_controller, build_estimator, build_supervisor, controller_model,
-    default_kd, gains, payload_inertia,
+    build_adaptive_law, build_controller, build_estimator, controller_model, default_kd, gains,
+    payload_inertia,
 };
+pub use build_supervisor::build_supervisor;
 pub use specs::{
     AccelerationChoice, AdaptiveSpec, BoundSpec, CompositeSpec, ControllerModelSpec, EstimateSpec,
     EstimatorKind, EstimatorSpec, ForgettingKind, FrictionChoice, GainByUnit, GainSpec, LawKind,

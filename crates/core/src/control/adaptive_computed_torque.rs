@@ -86,24 +86,24 @@ pub(crate) fn check_common(
     adapt_every: usize,
     bounds: &Bounds,
 ) -> Result<(), ControlError> {
-    check_gains("controller.gamma", gamma, p, true)?;
+    check_gains("gamma", gamma, p, true)?;
     if !(period.is_finite() && period > 0.0) {
         return Err(ControlError::Config {
-            field: "controller period".into(),
+            field: "period".into(),
             value: period.to_string(),
             expected: "> 0 s".into(),
         });
     }
     if adapt_every == 0 {
         return Err(ControlError::Config {
-            field: "controller.adapt_every".into(),
+            field: "adapt_every".into(),
             value: "0".into(),
             expected: "a whole number >= 1 of servo periods".into(),
         });
     }
     if bounds.lower.len() != p {
         return Err(ControlError::Config {
-            field: "controller.bounds".into(),
+            field: "bounds".into(),
             value: format!("{} entries", bounds.lower.len()),
             expected: format!("{p} (one per estimated parameter)"),
         });
@@ -157,12 +157,12 @@ impl AdaptiveComputedTorque {
     ) -> Result<Self, ControlError> {
         let n = model.dof();
         let p = par.count();
-        check_gains("controller.lambda", &cfg.lambda, n, false)?;
+        check_gains("lambda", &cfg.lambda, n, false)?;
         check_common(&cfg.gamma, p, cfg.period, cfg.adapt_every, &cfg.bounds)?;
         let (ce, ced): (Vec<f64>, Vec<f64>) = match &cfg.signal {
             AdaptationSignal::Thesis { p_a, p_b } => {
-                check_gains("controller.p_a", p_a, n, false)?;
-                check_gains("controller.p_b", p_b, n, false)?;
+                check_gains("p_a", p_a, n, false)?;
+                check_gains("p_b", p_b, n, false)?;
                 (0..n)
                     .map(|i| {
                         let l = cfg.lambda[i];
@@ -171,11 +171,11 @@ impl AdaptiveComputedTorque {
                     .unzip()
             }
             AdaptationSignal::CraigHsuSastry { psi } => {
-                check_gains("controller.psi", psi, n, false)?;
+                check_gains("psi", psi, n, false)?;
                 for i in 0..n {
                     if psi[i] >= 2.0 * cfg.lambda[i] {
                         return Err(ControlError::Config {
-                            field: format!("controller.psi[{i}]"),
+                            field: format!("psi[{i}]"),
                             value: psi[i].to_string(),
                             expected: format!(
                                 "< 2 lambda = {} (strictly positive real error filter)",
@@ -190,7 +190,7 @@ impl AdaptiveComputedTorque {
         if let AccelerationSource::Filtered { bandwidth } = cfg.acceleration {
             if !(bandwidth.is_finite() && bandwidth > 0.0) {
                 return Err(ControlError::Config {
-                    field: "controller.acceleration_filter_hz".into(),
+                    field: "acceleration_filter_hz".into(),
                     value: bandwidth.to_string(),
                     expected: "a filter bandwidth > 0".into(),
                 });
@@ -198,7 +198,7 @@ impl AdaptiveComputedTorque {
         }
         if par.dof() != n {
             return Err(ControlError::Config {
-                field: "controller model".into(),
+                field: "model".into(),
                 value: format!("{n} dof"),
                 expected: format!("{} dof (the parameterization's)", par.dof()),
             });
@@ -507,19 +507,13 @@ pub(crate) use estimate_accessors;
 pub(crate) fn estimate_columns(par: &Parameterization) -> Vec<(String, String)> {
     par.names()
         .iter()
-        .map(|n| (format!("hat_{n}"), parameter_unit(n).into()))
+        .map(|n| {
+            (
+                format!("hat_{n}"),
+                crate::estimation::parameter_unit(n).into(),
+            )
+        })
         .collect()
-}
-
-/// Unit of a parameter named `body.param` or `joint.viscous|coulomb`.
-pub fn parameter_unit(name: &str) -> &'static str {
-    match name.rsplit('.').next().unwrap_or("") {
-        "m" => "kg",
-        "mc_x" | "mc_y" | "mc_z" => "kg m",
-        "viscous" => "N m s/rad",
-        "coulomb" => "N m",
-        _ => "kg m^2",
-    }
 }
 
 use super::ControllerCounters;

@@ -26,7 +26,7 @@ pub struct ComputedTorque {
 impl ComputedTorque {
     pub fn new(cfg: ComputedTorqueConfig, model: Model) -> Result<Self, ControlError> {
         let n = model.dof();
-        check_gains("controller.lambda", &cfg.lambda, n, false)?;
+        check_gains("lambda", &cfg.lambda, n, false)?;
         let ws = RneaWs::new(&model);
         Ok(Self {
             kp: cfg.lambda.iter().map(|l| l * l).collect(),

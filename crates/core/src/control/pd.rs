@@ -36,13 +36,13 @@ impl Pd {
         n: usize,
         gravity_model: Option<Model>,
     ) -> Result<Self, ControlError> {
-        check_gains("controller.kp", &cfg.kp, n, false)?;
-        check_gains("controller.kv", &cfg.kv, n, false)?;
-        check_gains("controller.ki", &cfg.ki, n, true)?;
-        check_gains("controller.integral_limit", &cfg.integral_limit, n, true)?;
+        check_gains("kp", &cfg.kp, n, false)?;
+        check_gains("kv", &cfg.kv, n, false)?;
+        check_gains("ki", &cfg.ki, n, true)?;
+        check_gains("integral_limit", &cfg.integral_limit, n, true)?;
         if !(cfg.period.is_finite() && cfg.period > 0.0) {
             return Err(ControlError::Config {
-                field: "controller period".into(),
+                field: "period".into(),
                 value: cfg.period.to_string(),
                 expected: "> 0 s".into(),
             });
@@ -50,7 +50,7 @@ impl Pd {
         if let Some(m) = &gravity_model {
             if m.dof() != n {
                 return Err(ControlError::Config {
-                    field: "controller model".into(),
+                    field: "model".into(),
                     value: format!("{} dof", m.dof()),
                     expected: format!("{n} dof"),
                 });

@@ -100,15 +100,15 @@ impl SlotineLi {
     ) -> Result<Self, ControlError> {
         let n = model.dof();
         let p = par.count();
-        check_gains("controller.lambda", &cfg.lambda, n, false)?;
-        check_gains("controller.kd", &cfg.kd, n, false)?;
+        check_gains("lambda", &cfg.lambda, n, false)?;
+        check_gains("kd", &cfg.kd, n, false)?;
         check_common(&cfg.gamma, p, cfg.period, cfg.adapt_every, &cfg.bounds)?;
         let composite = match &cfg.composite {
             None => None,
             Some(c) => {
                 if !(c.weight.is_finite() && c.weight > 0.0) {
                     return Err(ControlError::Config {
-                        field: "controller.composite_weight".into(),
+                        field: "composite.weight".into(),
                         value: c.weight.to_string(),
                         expected: "a weight > 0".into(),
                     });

@@ -7,7 +7,7 @@
 //!   the step, so the Lyapunov argument of the unbounded law is kept (the parameter error
 //!   can only decrease in the Gamma^-1 norm) and the estimate never jumps.
 
-use crate::control::ControlError;
+use crate::signals::ControlError;
 
 /// How the bounds act.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

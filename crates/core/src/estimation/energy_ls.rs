@@ -27,11 +27,11 @@ use nalgebra::DMatrix;
 
 use super::ls_state::{ls_estimator_accessors, LsState};
 use super::{filter_pole, Bounds, Estimator, EstimatorConfig, LeastSquares, Parameterization};
-use crate::control::{ControlError, Measurement};
 use crate::dynamics::energy_regressor::energy_regressor_of_bodies;
 use crate::dynamics::kinematics::KinematicsWs;
 use crate::dynamics::rnea::RneaWs;
 use crate::model::Model;
+use crate::signals::{ControlError, Measurement};
 
 /// How the continuous filter is discretised.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -19,8 +19,8 @@
 
 use nalgebra::DMatrix;
 
-use crate::control::ControlError;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, mirror_lower};
+use crate::signals::ControlError;
 
 /// How old data is forgotten.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,26 +80,26 @@ impl LeastSquares {
             })
         };
         if !(cfg.initial.is_finite() && cfg.initial > 0.0) {
-            return bad("estimator.gamma0", cfg.initial, "a finite number > 0");
+            return bad("gamma0", cfg.initial, "a finite number > 0");
         }
         match cfg.forgetting {
             Forgetting::None => {}
             Forgetting::Exponential { rate } => {
                 if !(rate.is_finite() && rate > 0.0) {
-                    return bad("estimator.lambda0", rate, "a forgetting rate > 0 (1/s)");
+                    return bad("lambda0", rate, "a forgetting rate > 0 (1/s)");
                 }
             }
             Forgetting::BoundedGain { rate, max_norm } => {
                 if !(rate.is_finite() && rate > 0.0) {
-                    return bad("estimator.lambda0", rate, "a forgetting rate > 0 (1/s)");
+                    return bad("lambda0", rate, "a forgetting rate > 0 (1/s)");
                 }
                 if !(max_norm.is_finite() && max_norm > 0.0) {
-                    return bad("estimator.k0", max_norm, "a gain bound > 0");
+                    return bad("k0", max_norm, "a gain bound > 0");
                 }
                 let f0 = cfg.initial * (p as f64).sqrt();
                 if f0 > max_norm {
                     return bad(
-                        "estimator.gamma0",
+                        "gamma0",
                         cfg.initial,
                         &format!(
                             "at most k0 / sqrt(p) = {} so that ||Gamma(0)||_F <= k0",
@@ -136,7 +136,7 @@ impl LeastSquares {
         };
         if rate * h > 1.0 {
             return Err(ControlError::Config {
-                field: "estimator.lambda0".into(),
+                field: "lambda0".into(),
                 value: rate.to_string(),
                 expected: format!("<= 1 / period = {}", 1.0 / h),
             });
@@ -149,7 +149,7 @@ impl LeastSquares {
         let bad = d.iter().position(|x| !(x.is_finite() && *x > 0.0));
         if d.len() != self.initial.len() || bad.is_some() {
             return Err(ControlError::Config {
-                field: format!("estimator initial gain[{}]", bad.unwrap_or(0)),
+                field: format!("gamma0[{}]", bad.unwrap_or(0)),
                 value: format!("{d:?}"),
                 expected: format!("{} finite entries > 0", self.initial.len()),
             });
@@ -158,7 +158,7 @@ impl LeastSquares {
             let f0 = d.iter().map(|x| x * x).sum::<f64>().sqrt();
             if f0 > max_norm {
                 return Err(ControlError::Config {
-                    field: "estimator initial gain".into(),
+                    field: "gamma0".into(),
                     value: format!("||Gamma(0)||_F = {f0}"),
                     expected: format!("<= k0 = {max_norm}"),
                 });

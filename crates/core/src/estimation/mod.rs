@@ -19,10 +19,10 @@ mod torque_ls;
 pub use bounds::{Bounds, BoundsMode};
 pub use energy_ls::{EnergyDiscretisation, EnergyLs};
 pub use least_squares::{Forgetting, LeastSquares, LsGainConfig};
-pub use parameterization::{FrictionColumns, Parameterization, Unknowns};
+pub use parameterization::{parameter_unit, FrictionColumns, Parameterization, Unknowns};
 pub use torque_ls::TorqueLs;
 
-use crate::control::{ControlError, Measurement};
+use crate::signals::{ControlError, Measurement};
 
 /// Configuration shared by the estimators, fixed at construction.
 #[derive(Clone, Debug)]
@@ -48,15 +48,11 @@ impl EstimatorConfig {
                 })
             }
         };
-        pos(
-            "estimator.filter_hz",
-            self.filter_bandwidth,
-            "a filter bandwidth > 0",
-        )?;
-        pos("estimator period", self.period, "> 0 s")?;
+        pos("filter_hz", self.filter_bandwidth, "a filter bandwidth > 0")?;
+        pos("period", self.period, "> 0 s")?;
         if self.bounds.lower.len() != p {
             return Err(ControlError::Config {
-                field: "estimator.bounds".into(),
+                field: "bounds".into(),
                 value: format!("{} entries", self.bounds.lower.len()),
                 expected: format!("{p} (one per estimated parameter)"),
             });

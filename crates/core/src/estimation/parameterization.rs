@@ -13,9 +13,9 @@
 //! of Eqs. 4.41-4.45 live in its mass, first and second moments); "no a priori knowledge" is
 //! `Unknowns::AllBodies`.
 
-use crate::control::ControlError;
 use crate::dynamics::base_parameters::{BaseParameters, DEFAULT_TOLERANCE};
 use crate::model::{Model, PARAMETER_NAMES, PARAMS_PER_BODY};
+use crate::signals::ControlError;
 
 /// What is estimated.
 #[derive(Clone, Debug, PartialEq)]
@@ -36,6 +36,19 @@ pub struct FrictionColumns {
     pub viscous: bool,
     /// Coulomb `c_i sign(qd_i)`; also absorbs the mean of a disturbance opposing the motion.
     pub coulomb: bool,
+}
+
+/// Unit of an estimated parameter by its name ([`Parameterization::names`]): `body.m` kg,
+/// `body.mc_*` kg m, `joint.viscous` N m s/rad, `joint.coulomb` N m, the second moments
+/// kg m^2.
+pub fn parameter_unit(name: &str) -> &'static str {
+    match name.rsplit('.').next().unwrap_or("") {
+        "m" => "kg",
+        "mc_x" | "mc_y" | "mc_z" => "kg m",
+        "viscous" => "N m s/rad",
+        "coulomb" => "N m",
+        _ => "kg m^2",
+    }
 }
 
 /// Samples and seed for the numerical base-parameter analysis (deterministic).

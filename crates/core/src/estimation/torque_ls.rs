@@ -17,9 +17,9 @@ use nalgebra::DMatrix;
 
 use super::ls_state::{ls_estimator_accessors, LsState};
 use super::{filter_pole, sign, Estimator, EstimatorConfig, LeastSquares, Parameterization};
-use crate::control::{ControlError, Measurement};
 use crate::dynamics::momentum_regressor::{momentum_regressor_of_bodies, MomentumRegressorWs};
 use crate::model::Model;
+use crate::signals::{ControlError, Measurement};
 
 /// Torque least-squares estimator.
 pub struct TorqueLs {

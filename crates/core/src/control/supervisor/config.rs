@@ -109,7 +109,7 @@ pub struct SupervisorConfig {
 
 pub(super) fn config_error(field: &str, value: String, expected: &str) -> ControlError {
     ControlError::Config {
-        field: format!("controller.{field}"),
+        field: field.to_string(),
         value,
         expected: expected.into(),
     }
@@ -123,14 +123,14 @@ impl SupervisorConfig {
 
     /// Checks every field for `n` joints and `p` estimated parameters.
     pub(super) fn check(&self, n: usize, p: usize) -> Result<(), ControlError> {
-        check_gains("controller.lambda", &self.lambda, n, false)?;
+        check_gains("detection.lambda", &self.lambda, n, false)?;
         check_gains(
-            "controller.disturbance_bound",
+            "switch_back.disturbance_bound",
             &self.disturbance_bound,
             n,
             true,
         )?;
-        check_gains("controller.tolerance", &self.tolerance, p, false)?;
+        check_gains("switch_back.tolerance", &self.tolerance, p, false)?;
         let pos = |field: &str, v: f64, zero_ok: bool| {
             if v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0)) {
                 Ok(())
@@ -158,8 +158,8 @@ impl SupervisorConfig {
         pos("detection.reference_time", self.reference_time, false)?;
         pos("detection.reversal_speed", self.reversal_speed, true)?;
         pos("detection.reversal_hold", self.reversal_hold, true)?;
-        pos("dwell_adaptive", self.dwell_adaptive, true)?;
-        pos("dwell_pd", self.dwell_pd, true)?;
+        pos("detection.dwell", self.dwell_adaptive, true)?;
+        pos("switch_back.dwell", self.dwell_pd, true)?;
         pos("switch_back.window", self.stationarity_window, false)?;
         pos("switch_back.check_period", self.check_period, false)?;
         pos("switch_back.hold", self.hold, true)?;
@@ -189,9 +189,9 @@ impl SupervisorConfig {
             p_a, p_b, lambda, ..
         } = &self.criterion
         {
-            check_gains("controller.switch_back.p_a", p_a, n, false)?;
-            check_gains("controller.switch_back.p_b", p_b, n, false)?;
-            check_gains("controller.switch_back.lambda", lambda, n, false)?;
+            check_gains("switch_back.p_a", p_a, n, false)?;
+            check_gains("switch_back.p_b", p_b, n, false)?;
+            check_gains("switch_back.lambda", lambda, n, false)?;
         }
         Ok(())
     }

@@ -1,0 +1,116 @@
+//! The switching supervisor's builder: its PD regulator, estimator and adaptive law from
+//! [`super::build`], the detection, switch-back and identification settings from
+//! [`SupervisorSpec`], every derived default written back.
+
+use super::build::{
+    build_adaptive_law, build_estimator, controller_model, gains, pd_regulator, per_joint, rooted,
+};
+use super::specs::ControllerModelSpec;
+use super::supervisor_specs::{CriterionKind, SupervisorSpec};
+use super::BuildContext;
+use crate::control::{
+    ControlError, DetectionSignal, DetectorConfig, IdentificationPhase, Supervisor,
+    SupervisorConfig, SwitchCriterion,
+};
+use crate::model::Model;
+
+/// Builds the switching supervisor of `sv` (at `controller`); fills in its derived defaults.
+pub fn build_supervisor(
+    plant: &Model,
+    sv: &mut SupervisorSpec,
+    ctx: &BuildContext,
+) -> Result<Supervisor, ControlError> {
+    let n = plant.dof();
+    let own = controller_model(plant, &sv.model, "controller.model")?;
+    let pd = pd_regulator(&mut sv.pd, &own, ctx.period, "controller.pd")?;
+    let est = build_estimator(&mut sv.estimator, &own, ctx.period, "controller.estimator")?;
+    // The adaptive law estimates what the estimator estimates (the hand-over passes the
+    // whole vector), and believes the same a priori model unless it says otherwise.
+    sv.adaptive.estimate = sv.estimator.estimate.clone();
+    sv.adaptive.friction = sv.estimator.friction;
+    if sv.adaptive.model == ControllerModelSpec::default() {
+        sv.adaptive.model = sv.model.clone();
+    }
+    let ad = build_adaptive_law(plant, &mut sv.adaptive, ctx, "controller.adaptive")?;
+    let par = est.parameterization().clone();
+    // Detection.
+    let d = &mut sv.detection;
+    let lambda = d
+        .lambda
+        .get_or_insert_with(|| sv.adaptive.lambda.clone())
+        .clone();
+    per_joint("controller.detection.lambda", &lambda, n)?;
+    let lmax = lambda.iter().cloned().fold(0.0, f64::max);
+    let detector = DetectorConfig {
+        window: d.window,
+        factor: d.factor,
+        floor: *d.floor.get_or_insert(match d.signal {
+            DetectionSignal::Tracking => 1.5e-3 * lmax,
+            _ => 0.0,
+        }),
+        baseline_time: d.baseline_time,
+    };
+    // Switch back.
+    let b = &mut sv.switch_back;
+    let tolerance = gains(&b.tolerance, &par, "controller.switch_back.tolerance")?;
+    let disturbance_bound = b
+        .disturbance_bound
+        .get_or_insert_with(|| vec![0.0; n])
+        .clone();
+    per_joint(
+        "controller.switch_back.disturbance_bound",
+        &disturbance_bound,
+        n,
+    )?;
+    let criterion = match b.criterion {
+        CriterionKind::None => SwitchCriterion::None,
+        CriterionKind::UltimateBound => SwitchCriterion::UltimateBound {
+            servo_tolerance: b.servo_tolerance,
+            confidence: b.confidence,
+        },
+        CriterionKind::Thesis => {
+            let (pa0, pb0) = (sv.adaptive.p_a.clone(), sv.adaptive.p_b.clone());
+            let p_a = b
+                .p_a
+                .get_or_insert_with(|| pa0.unwrap_or_else(|| vec![1.0; n]))
+                .clone();
+            let p_b = b
+                .p_b
+                .get_or_insert_with(|| pb0.unwrap_or_else(|| vec![0.01; n]))
+                .clone();
+            SwitchCriterion::Thesis {
+                lambda: sv.adaptive.lambda.clone(),
+                p_a,
+                p_b,
+                vdot_max: b.vdot_max,
+            }
+        }
+    };
+    let cfg = SupervisorConfig {
+        period: ctx.period,
+        lambda,
+        signal: d.signal,
+        reference_time: d.reference_time,
+        reversal_speed: d.reversal_speed,
+        reversal_hold: d.reversal_hold,
+        detector,
+        dwell_adaptive: d.dwell,
+        dwell_pd: b.dwell,
+        stationarity_window: b.window,
+        check_period: b.check_period,
+        tolerance,
+        residual_factor: b.residual_factor,
+        hold: b.hold,
+        criterion,
+        disturbance_bound,
+        blend: sv.blend,
+        identification: Some(IdentificationPhase {
+            duration: sv.identification.duration,
+            gain_scale: sv.identification.gain_scale,
+        }),
+        start: sv.start,
+        hand_back: sv.hand_back,
+        pause_estimator: sv.pause_estimator,
+    };
+    Supervisor::new(cfg, pd, est, ad, own).map_err(|e| rooted(e, "controller"))
+}
