@@ -324,3 +324,26 @@ fn a_handed_over_estimate_with_indefinite_inertia_is_guarded() {
     assert!(tau.iter().all(|x| x.is_finite()));
     assert!(law.counters().guard_actions >= 1);
 }
+
+/// A controller's copy of the arm shares its structure: cloning a model and changing its
+/// parameters (a payload) copies no structure, and a model built anew shares nothing.
+#[test]
+fn clones_of_a_model_share_its_structure() {
+    use nalgebra::Vector3;
+    use sacm_core::model::Payload;
+    let a = builtin("puma560").unwrap();
+    let mut b = a.clone();
+    b.attach_payload(Payload::point_mass(
+        "p",
+        5,
+        2.0,
+        Vector3::new(0.0, 0.0, 0.1),
+    ))
+    .unwrap();
+    assert!(b.shares_structure_with(&a));
+    assert_ne!(a.parameters(), b.parameters());
+    assert!(!builtin("puma560").unwrap().shares_structure_with(&a));
+    // The builders start every controller's model from a clone of the arm.
+    let own = controller_model(&a, &ControllerModelSpec::default(), "controller").unwrap();
+    assert!(own.shares_structure_with(&a));
+}

@@ -229,14 +229,14 @@ impl ModelBuilder {
                 }
             },
         };
-        let parents = joints.iter().map(|j| j.parent).collect();
-        let placements = joints.iter().map(|j| j.placement).collect();
-        let axes = joints.iter().map(|j| j.axis).collect();
-        let prismatic = joints
+        let parents: Vec<usize> = joints.iter().map(|j| j.parent).collect();
+        let placements: Vec<_> = joints.iter().map(|j| j.placement).collect();
+        let axes: Vec<_> = joints.iter().map(|j| j.axis).collect();
+        let prismatic: Vec<_> = joints
             .iter()
             .map(|j| j.kind == JointKind::Prismatic)
             .collect();
-        let axis_kind = joints
+        let axis_kind: Vec<_> = joints
             .iter()
             .map(|j| super::AxisKind::of(&j.axis))
             .collect();
@@ -253,7 +253,7 @@ impl ModelBuilder {
         let mut model = Model {
             name: self.name,
             joints,
-            frames,
+            frames: frames.into(),
             tip,
             gravity: self.gravity,
             inertias: own.clone(),
@@ -261,12 +261,12 @@ impl ModelBuilder {
             payloads: vec![],
             lenient: self.lenient,
             warnings,
-            parents,
-            placements,
-            axes,
-            prismatic,
-            axis_kind,
-            support,
+            parents: parents.into(),
+            placements: placements.into(),
+            axes: axes.into(),
+            prismatic: prismatic.into(),
+            axis_kind: axis_kind.into(),
+            support: support.into(),
             armature,
             kernel: None,
             kernel_constants: Vec::new(),

@@ -17,6 +17,7 @@ pub use inertia::{Inertia, PARAMETER_NAMES, PARAMS_PER_BODY};
 pub use payload::Payload;
 
 use nalgebra::Vector3;
+use std::sync::Arc;
 use thiserror::Error;
 
 use crate::spatial::Se3;
@@ -189,7 +190,8 @@ pub(crate) fn unknown<'a>(
 pub struct Model {
     name: String,
     joints: Vec<Joint>,
-    frames: Vec<Frame>,
+    /// Shared by every clone (the structure does not change after `build`).
+    frames: Arc<[Frame]>,
     tip: usize,
     gravity: Vector3<f64>,
     /// The bodies' own inertias (without payloads).
@@ -200,14 +202,16 @@ pub struct Model {
     lenient: bool,
     warnings: Vec<String>,
     // Hot, derived arrays (struct of arrays for the recursive algorithms).
-    pub(crate) parents: Vec<usize>,
-    pub(crate) placements: Vec<Se3>,
-    pub(crate) axes: Vec<Vector3<f64>>,
-    pub(crate) prismatic: Vec<bool>,
+    // The structure, shared by every clone of the model (Arc): a controller's copy of the
+    // model costs its parameters only.
+    pub(crate) parents: Arc<[usize]>,
+    pub(crate) placements: Arc<[Se3]>,
+    pub(crate) axes: Arc<[Vector3<f64>]>,
+    pub(crate) prismatic: Arc<[bool]>,
     /// Axis-aligned joints take a cheaper rotation.
-    pub(crate) axis_kind: Vec<AxisKind>,
+    pub(crate) axis_kind: Arc<[AxisKind]>,
     /// `support[a * n + b]`: body `a` is `b` or one of its ancestors.
-    pub(crate) support: Vec<bool>,
+    pub(crate) support: Arc<[bool]>,
     /// Effective inertia of each body: own plus attached payloads.
     pub(crate) inertias: Vec<Inertia>,
     /// Armature per joint (see [`Joint::armature`]).
@@ -523,6 +527,17 @@ impl Model {
     }
     /// No joint has friction (every coefficient zero): [`Model::friction_torque`] is zero.
     #[inline]
+    /// Whether `other` shares this model's structure (a clone of it, or of a clone): the
+    /// parents, placements, axes, joint kinds, supports and frames are one allocation behind
+    /// an `Arc`, and only the parameters (inertias, payloads, friction, armature, gravity)
+    /// are each owner's.
+    pub fn shares_structure_with(&self, other: &Model) -> bool {
+        Arc::ptr_eq(&self.parents, &other.parents)
+            && Arc::ptr_eq(&self.placements, &other.placements)
+            && Arc::ptr_eq(&self.axes, &other.axes)
+            && Arc::ptr_eq(&self.support, &other.support)
+            && Arc::ptr_eq(&self.frames, &other.frames)
+    }
     pub fn frictionless(&self) -> bool {
         self.frictionless
     }
