@@ -1,5 +1,8 @@
 //! Small checks of scenario fields, each failing with a [`LoadError::Field`] that names the
-//! field, the value and what was expected.
+//! field, the value and what was expected (the core's checks, whose errors already name the
+//! key).
+
+use sacm_core::control::ControlError;
 
 use crate::LoadError;
 
@@ -15,24 +18,26 @@ pub(crate) fn field(
     }
 }
 
-pub(crate) fn positive(name: &str, v: f64) -> Result<(), LoadError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(field(name, v, "a finite number > 0"))
+/// A core error as a scenario error: its field is already the scenario key.
+pub(crate) fn from_control(e: ControlError) -> LoadError {
+    match e {
+        ControlError::Config {
+            field,
+            value,
+            expected,
+        } => LoadError::Field {
+            field,
+            value,
+            expected,
+        },
+        other => field("controller", other, "a valid controller"),
     }
 }
 
+pub(crate) fn positive(name: &str, v: f64) -> Result<(), LoadError> {
+    sacm_core::config::positive(name, v).map_err(from_control)
+}
+
 pub(crate) fn per_joint(name: &str, v: &[f64], n: usize) -> Result<(), LoadError> {
-    if v.len() != n {
-        return Err(field(
-            name,
-            format!("{v:?} ({} entries)", v.len()),
-            format!("{n} entries (one per joint)"),
-        ));
-    }
-    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-        return Err(field(name, x, "finite numbers"));
-    }
-    Ok(())
+    sacm_core::config::per_joint(name, v, n).map_err(from_control)
 }

@@ -2,6 +2,7 @@
 //! `scripts/pinocchio_fixtures.py`, compared entry by entry at 1e-9 relative.
 #![allow(clippy::needless_range_loop)]
 
+use common::{repo, vec1};
 use nalgebra::DMatrix;
 use sacm_core::dynamics::kinematics::point_jacobian;
 use sacm_core::dynamics::*;
@@ -10,19 +11,7 @@ use sacm_core::Model;
 use sacm_io::urdf::{load_urdf_file, UrdfOptions};
 use serde_json::Value;
 
-const TOL: f64 = 1e-9;
-
-fn repo(p: &str) -> String {
-    format!("{}/../../{p}", env!("CARGO_MANIFEST_DIR"))
-}
-
-fn vec1(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
+mod common;
 
 fn mat(v: &Value) -> DMatrix<f64> {
     let rows: Vec<Vec<f64>> = v.as_array().unwrap().iter().map(vec1).collect();
@@ -30,14 +19,7 @@ fn mat(v: &Value) -> DMatrix<f64> {
 }
 
 fn close(what: &str, case: &str, k: usize, ours: &[f64], theirs: &[f64]) {
-    assert_eq!(ours.len(), theirs.len(), "{case} state {k} {what}: sizes");
-    let scale = theirs.iter().fold(1.0f64, |a, x| a.max(x.abs()));
-    for (i, (a, b)) in ours.iter().zip(theirs).enumerate() {
-        assert!(
-            (a - b).abs() <= TOL * scale,
-            "{case} state {k} {what}[{i}]: ours {a} vs Pinocchio {b} (scale {scale})"
-        );
-    }
+    common::close_to("Pinocchio", what, case, k, ours, theirs)
 }
 
 fn model_for(case: &str, fixture: &Value) -> Model {

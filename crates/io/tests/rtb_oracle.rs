@@ -6,6 +6,7 @@
 //! models/dh/puma560.toml fails here.
 #![allow(clippy::needless_range_loop)]
 
+use common::{repo, vec1};
 use nalgebra::DMatrix;
 use sacm_core::dynamics::*;
 use sacm_core::model::builtin::builtin;
@@ -13,29 +14,10 @@ use sacm_core::Model;
 use sacm_io::load_model;
 use serde_json::Value;
 
-const TOL: f64 = 1e-9;
-
-fn repo(p: &str) -> String {
-    format!("{}/../../{p}", env!("CARGO_MANIFEST_DIR"))
-}
-
-fn vec1(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
+mod common;
 
 fn close(what: &str, case: &str, k: usize, ours: &[f64], theirs: &[f64]) {
-    assert_eq!(ours.len(), theirs.len(), "{case} state {k} {what}: sizes");
-    let scale = theirs.iter().fold(1.0f64, |a, x| a.max(x.abs()));
-    for (i, (a, b)) in ours.iter().zip(theirs).enumerate() {
-        assert!(
-            (a - b).abs() <= TOL * scale,
-            "{case} state {k} {what}[{i}]: ours {a} vs Toolbox {b} (scale {scale})"
-        );
-    }
+    common::close_to("Toolbox", what, case, k, ours, theirs)
 }
 
 fn fixture(case: &str) -> Value {

@@ -45,7 +45,8 @@ pub(super) fn rooted(e: ControlError, path: &str) -> ControlError {
     }
 }
 
-pub(super) fn positive(name: &str, v: f64) -> Result<(), ControlError> {
+/// `v` is finite and `> 0`, or an error naming `name`.
+pub fn positive(name: &str, v: f64) -> Result<(), ControlError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
@@ -53,7 +54,8 @@ pub(super) fn positive(name: &str, v: f64) -> Result<(), ControlError> {
     }
 }
 
-pub(super) fn per_joint(name: &str, v: &[f64], n: usize) -> Result<(), ControlError> {
+/// `v` has one finite entry per joint (`n`), or an error naming `name`.
+pub fn per_joint(name: &str, v: &[f64], n: usize) -> Result<(), ControlError> {
     if v.len() != n {
         return Err(err(
             name,

@@ -31,7 +31,7 @@ mod supervisor_specs;
 
 pub use build::{
     build_adaptive_law, build_controller, build_estimator, controller_model, default_kd, gains,
-    payload_inertia,
+    payload_inertia, per_joint, positive,
 };
 pub use build_supervisor::build_supervisor;
 pub use specs::{
