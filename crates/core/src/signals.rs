@@ -70,7 +70,16 @@ pub fn check_step(
         ("reference.qdd", Some(r.qdd)),
         ("tau", Some(tau)),
     ];
-    for (what, v) in slices {
+    check_lengths(n, &slices)
+}
+
+/// Each given slice has `n` entries, or a [`ControlError::Length`] naming the first that has
+/// not (`None`: not given, not checked). Allocates nothing, also when it fails.
+pub fn check_lengths(
+    n: usize,
+    slices: &[(&'static str, Option<&[f64]>)],
+) -> Result<(), ControlError> {
+    for &(what, v) in slices {
         if let Some(v) = v {
             if v.len() != n {
                 return Err(ControlError::Length {

@@ -219,14 +219,14 @@ pub fn default_kd(model: &Model, lambda: &[f64], q0: &[f64]) -> Result<Vec<f64>,
 /// derived defaults (`k0`).
 pub fn build_estimator(
     spec: &mut EstimatorSpec,
-    controller_model_: &Model,
+    own: &Model,
     period: f64,
     path: &str,
 ) -> Result<Box<dyn Estimator>, ControlError> {
     let model = if spec.model.payload.is_some() {
-        controller_model(controller_model_, &spec.model, &format!("{path}.model"))?
+        controller_model(own, &spec.model, &format!("{path}.model"))?
     } else {
-        controller_model_.clone()
+        own.clone()
     };
     let par = parameterization(&model, &spec.estimate, spec.friction, path)?;
     positive(&format!("{path}.filter_hz"), spec.filter_hz)?;
@@ -264,23 +264,44 @@ pub fn build_estimator(
 /// The PD regulator of Eq. 5.23 (gravity compensation from `own`, the controller's model),
 /// writing its defaults back.
 pub(super) fn pd_regulator(
-    spec: &mut PdSpec,
+    gains: PdGains<'_>,
     own: &Model,
     period: f64,
     path: &str,
 ) -> Result<Pd, ControlError> {
     let n = own.dof();
     let cfg = PdConfig {
-        kp: spec.kp.clone(),
-        kv: spec.kv.clone(),
-        ki: spec.ki.get_or_insert_with(|| vec![0.0; n]).clone(),
-        integral_limit: spec
+        kp: gains.kp.to_vec(),
+        kv: gains.kv.to_vec(),
+        ki: gains.ki.get_or_insert_with(|| vec![0.0; n]).clone(),
+        integral_limit: gains
             .integral_limit
             .get_or_insert_with(|| vec![0.0; n])
             .clone(),
         period,
     };
-    Pd::new(cfg, n, spec.gravity_compensation.then(|| own.clone())).map_err(|e| rooted(e, path))
+    Pd::new(cfg, n, gains.gravity_compensation.then(|| own.clone())).map_err(|e| rooted(e, path))
+}
+
+/// The PD fields of [`PdSpec`] and [`super::PdControllerSpec`], the derived ones writable.
+pub(super) struct PdGains<'a> {
+    pub kp: &'a [f64],
+    pub kv: &'a [f64],
+    pub ki: &'a mut Option<Vec<f64>>,
+    pub integral_limit: &'a mut Option<Vec<f64>>,
+    pub gravity_compensation: bool,
+}
+
+impl PdSpec {
+    pub(super) fn gains(&mut self) -> PdGains<'_> {
+        PdGains {
+            kp: &self.kp,
+            kv: &self.kv,
+            ki: &mut self.ki,
+            integral_limit: &mut self.integral_limit,
+            gravity_compensation: self.gravity_compensation,
+        }
+    }
 }
 
 /// Builds the controller of `spec` for the arm `plant`; fills in the defaults it derives.
@@ -295,17 +316,14 @@ pub fn build_controller(
     Ok(match spec {
         ControllerSpec::Pd(c) => {
             let own = controller_model(plant, &c.model, "controller.model")?;
-            let mut pd_spec = PdSpec {
-                kp: c.kp.clone(),
-                kv: c.kv.clone(),
-                ki: c.ki.take(),
-                integral_limit: c.integral_limit.take(),
+            let gains = PdGains {
+                kp: &c.kp,
+                kv: &c.kv,
+                ki: &mut c.ki,
+                integral_limit: &mut c.integral_limit,
                 gravity_compensation: c.gravity_compensation,
             };
-            let pd = pd_regulator(&mut pd_spec, &own, ctx.period, path);
-            c.ki = pd_spec.ki;
-            c.integral_limit = pd_spec.integral_limit;
-            let pd = Box::new(pd?);
+            let pd = Box::new(pd_regulator(gains, &own, ctx.period, path)?);
             match &mut c.estimator {
                 None => pd,
                 Some(e) => Box::new(WithEstimator::new(

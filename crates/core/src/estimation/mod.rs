@@ -104,24 +104,15 @@ pub trait Estimator: Send + Sync {
 /// Checks an estimator sample's slices against its `n` joints: the measurement's `q`, `qd`
 /// (and `qdd` when given) and the applied torque. Allocates nothing, also when it fails.
 pub(crate) fn check_sample(n: usize, y: &Measurement, tau: &[f64]) -> Result<(), ControlError> {
-    let slices: [(&'static str, Option<&[f64]>); 4] = [
-        ("measurement.q", Some(y.q)),
-        ("measurement.qd", Some(y.qd)),
-        ("measurement.qdd", y.qdd),
-        ("tau_applied", Some(tau)),
-    ];
-    for (what, v) in slices {
-        if let Some(v) = v {
-            if v.len() != n {
-                return Err(ControlError::Length {
-                    what,
-                    len: v.len(),
-                    expected: n,
-                });
-            }
-        }
-    }
-    Ok(())
+    crate::signals::check_lengths(
+        n,
+        &[
+            ("measurement.q", Some(y.q)),
+            ("measurement.qd", Some(y.qd)),
+            ("measurement.qdd", y.qdd),
+            ("tau_applied", Some(tau)),
+        ],
+    )
 }
 
 /// `sign(x)` with `sign(0) = 0` (Coulomb friction columns).
