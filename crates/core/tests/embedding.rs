@@ -347,3 +347,117 @@ fn clones_of_a_model_share_its_structure() {
     let own = controller_model(&a, &ControllerModelSpec::default(), "controller").unwrap();
     assert!(own.shares_structure_with(&a));
 }
+
+/// A closed loop assembled from the core's configurations alone (rates, plant, sensors,
+/// actuators, disturbance, limits, controller; no scenario file).
+fn core_simulation(sensors: &SensorSpec) -> Result<sacm_core::sim::Simulation, String> {
+    use sacm_core::sim::{plant::Plant, trajectory::SetPoint, SimConfig, Simulation};
+    let mut model = arm();
+    let plant = PlantSpec {
+        viscous: Some(vec![0.5; 3]),
+        ..Default::default()
+    };
+    plant.apply(&mut model).map_err(|e| e.to_string())?;
+    let (period, integrator) = RatesSpec::default().build().map_err(|e| e.to_string())?;
+    let q0 = [0.0, 0.5, -0.5];
+    let mut spec = ControllerSpec::Pd(PdControllerSpec {
+        kp: vec![400.0; 3],
+        kv: vec![40.0; 3],
+        gravity_compensation: true,
+        ..Default::default()
+    });
+    let controller = build_controller(&model, &mut spec, &ctx(&q0)).map_err(|e| e.to_string())?;
+    let mut disturbance = DisturbanceSpec {
+        amplitude_percent: 5.0,
+        reference_torque: Some(vec![20.0, 40.0, 10.0]),
+        ..Default::default()
+    };
+    Ok(Simulation {
+        cfg: SimConfig {
+            duration: 0.5,
+            control_period: period,
+            integrator,
+            max_velocity: LimitsSpec::default().max_velocity().unwrap(),
+        },
+        controller,
+        trajectory: Box::new(SetPoint {
+            q: vec![0.2, 0.6, -0.4],
+        }),
+        sensors: sensors.build(3, period, 7).map_err(|e| e.to_string())?,
+        actuators: ActuatorSpec {
+            torque_limit: Some(vec![100.0; 3]),
+        }
+        .build(3)
+        .map_err(|e| e.to_string())?,
+        disturbance: disturbance.build(3, None, 8).map_err(|e| e.to_string())?,
+        events: vec![],
+        q0: q0.to_vec(),
+        qd0: vec![0.0; 3],
+        plant: Plant::new(model),
+    })
+}
+
+#[test]
+fn a_whole_simulation_is_assembled_from_core_configurations() {
+    let realistic = SensorSpec {
+        kind: SensorChoice::Realistic,
+        counts_per_rev: Some(131072.0),
+        velocity_cutoff_hz: Some(100.0),
+        noise_q: 1e-5,
+        ..Default::default()
+    };
+    let mut first = core_simulation(&realistic).unwrap();
+    let a = first.run(&mut |_| {});
+    assert!(a.stop.is_horizon(), "{:?}", a.stop);
+    let e1 = a.tape.column("e1").expect("column e1");
+    let last = e1[e1.len() - 1];
+    assert!(last.abs() < 0.02, "PD did not settle: e1 = {last}");
+    // Built again from the same configurations: the same run, bit for bit.
+    let b = core_simulation(&realistic).unwrap().run(&mut |_| {});
+    assert_eq!(a.tape.column("q1"), b.tape.column("q1"));
+}
+
+#[test]
+fn a_bad_loop_setting_names_its_scenario_key() {
+    let missing = SensorSpec {
+        kind: SensorChoice::Realistic,
+        ..Default::default()
+    };
+    let e = core_simulation(&missing).err().unwrap();
+    assert!(e.contains("sensors.counts_per_rev"), "{e}");
+    let e = RatesSpec {
+        integration_hz: Some(1500.0),
+        ..Default::default()
+    }
+    .build()
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("rates.integration_hz") && e.contains("1500"),
+        "{e}"
+    );
+    let e = DisturbanceSpec {
+        amplitude_percent: 5.0,
+        ..Default::default()
+    }
+    .build(3, None, 1)
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("disturbance.reference_torque"), "{e}");
+    let e = ActuatorSpec {
+        torque_limit: Some(vec![1.0, -1.0, 1.0]),
+    }
+    .build(3)
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("actuators.torque_limit[1]"), "{e}");
+    let mut model = arm();
+    let e = PlantSpec {
+        coulomb: Some(vec![0.1, f64::NAN, 0.1]),
+        ..Default::default()
+    }
+    .apply(&mut model)
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("plant.coulomb"), "{e}");
+}

@@ -26,6 +26,7 @@
 
 mod build;
 mod build_supervisor;
+mod sim;
 mod specs;
 mod supervisor_specs;
 
@@ -34,6 +35,10 @@ pub use build::{
     payload_inertia, per_joint, positive,
 };
 pub use build_supervisor::build_supervisor;
+pub use sim::{
+    ActuatorSpec, DisturbanceSpec, IntegratorChoice, LimitsSpec, PlantSpec, PulseSpec, RatesSpec,
+    SensorChoice, SensorSpec,
+};
 pub use specs::{
     AccelerationChoice, AdaptiveSpec, BoundSpec, CompositeSpec, ControllerModelSpec, EstimateSpec,
     EstimatorKind, EstimatorSpec, ForgettingKind, FrictionChoice, GainByUnit, GainSpec, LawKind,

@@ -11,16 +11,12 @@ mod trajectory;
 
 use nalgebra::Vector3;
 use sacm_core::model::{Friction, Model, Payload};
-use sacm_core::sim::actuators::Actuators;
-use sacm_core::sim::disturbance::{Disturbance, Pulse};
 use sacm_core::sim::events::{Event, EventKind};
 use sacm_core::sim::metrics::MetricsConfig;
 use sacm_core::sim::plant::Plant;
-use sacm_core::sim::runner::IntegratorKind;
-use sacm_core::sim::sensors::{SensorKind, Sensors};
 use sacm_core::sim::{SimConfig, Simulation};
 
-use crate::check::{field, per_joint, positive};
+use crate::check::{field, from_control, per_joint, positive};
 use crate::scenario::*;
 use crate::LoadError;
 
@@ -49,41 +45,8 @@ pub struct Resolved {
 pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
     let mut s = s.clone();
     positive("duration", s.duration)?;
-    positive("rates.control_hz", s.rates.control_hz)?;
-    let integration_hz = s.rates.integration_hz.unwrap_or(s.rates.control_hz);
-    positive("rates.integration_hz", integration_hz)?;
-    let ratio = integration_hz / s.rates.control_hz;
-    let substeps = ratio.round();
-    if substeps < 1.0 || (ratio - substeps).abs() > 1e-9 * ratio {
-        return Err(field(
-            "rates.integration_hz",
-            integration_hz,
-            format!("a whole multiple of rates.control_hz = {} (the control period must be a whole number of integration steps)", s.rates.control_hz),
-        ));
-    }
-    s.rates.integration_hz = Some(integration_hz);
-    let period = 1.0 / s.rates.control_hz;
-    let integrator = match s.rates.integrator.as_str() {
-        "rk4" => IntegratorKind::Rk4 {
-            substeps: substeps as usize,
-        },
-        "dopri5" => {
-            positive("rates.rtol", s.rates.rtol)?;
-            positive("rates.atol", s.rates.atol)?;
-            IntegratorKind::DormandPrince {
-                rtol: s.rates.rtol,
-                atol: s.rates.atol,
-            }
-        }
-        other => {
-            return Err(field(
-                "rates.integrator",
-                format!("'{other}'"),
-                "'rk4' or 'dopri5'",
-            ))
-        }
-    };
-    positive("limits.max_velocity", s.limits.max_velocity)?;
+    let (period, integrator) = s.rates.build().map_err(from_control)?;
+    let max_velocity = s.limits.max_velocity().map_err(from_control)?;
     let plant = plant_model(&s)?;
     let n = plant.dof();
     s.model.armature = Some(plant.armature().to_vec());
@@ -99,92 +62,15 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
         duration: s.duration,
         control_period: period,
         integrator,
-        max_velocity: s.limits.max_velocity,
+        max_velocity,
     };
 
-    let sensors = match s.sensors.kind.as_str() {
-        "ideal" => SensorKind::Ideal {
-            acceleration: s.sensors.acceleration,
-        },
-        "realistic" => {
-            let cpr = s.sensors.counts_per_rev.ok_or_else(|| {
-                field(
-                    "sensors.counts_per_rev",
-                    "absent",
-                    "encoder counts per revolution (> 0) for realistic sensors",
-                )
-            })?;
-            positive("sensors.counts_per_rev", cpr)?;
-            let fc = s.sensors.velocity_cutoff_hz.ok_or_else(|| {
-                field(
-                    "sensors.velocity_cutoff_hz",
-                    "absent",
-                    "the velocity filter's cut-off (> 0 Hz)",
-                )
-            })?;
-            positive("sensors.velocity_cutoff_hz", fc)?;
-            for (k, v) in [
-                ("sensors.noise_q", s.sensors.noise_q),
-                ("sensors.noise_qd", s.sensors.noise_qd),
-            ] {
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(field(k, v, "a standard deviation >= 0"));
-                }
-            }
-            if s.sensors.acceleration {
-                return Err(field(
-                    "sensors.acceleration",
-                    true,
-                    "false: realistic sensors measure no acceleration",
-                ));
-            }
-            SensorKind::Realistic {
-                counts_per_rev: cpr,
-                velocity_cutoff_hz: fc,
-                noise_q: s.sensors.noise_q,
-                noise_qd: s.sensors.noise_qd,
-            }
-        }
-        other => {
-            return Err(field(
-                "sensors.kind",
-                format!("'{other}'"),
-                "'ideal' or 'realistic'",
-            ))
-        }
-    };
-    if let Some(l) = &s.actuators.torque_limit {
-        per_joint("actuators.torque_limit", l, n)?;
-        for (i, &x) in l.iter().enumerate() {
-            positive(&format!("actuators.torque_limit[{i}]"), x)?;
-        }
-    }
-    let d = s.disturbance.clone();
-    if !(d.amplitude_percent.is_finite() && d.amplitude_percent >= 0.0) {
-        return Err(field(
-            "disturbance.amplitude_percent",
-            d.amplitude_percent,
-            "a percentage >= 0",
-        ));
-    }
-    positive("disturbance.bandwidth_hz", d.bandwidth_hz)?;
-    let mut pulses = vec![];
-    for (k, p) in d.pulse.iter().enumerate() {
-        if p.joint == 0 || p.joint > n {
-            return Err(field(
-                format!("disturbance.pulse[{k}].joint"),
-                p.joint,
-                format!("a joint number in 1..={n}"),
-            ));
-        }
-        positive(&format!("disturbance.pulse[{k}].duration"), p.duration)?;
-        pulses.push(Pulse {
-            t: p.t,
-            duration: p.duration,
-            joint: p.joint - 1,
-            torque: p.torque,
-        });
-    }
+    let sensors = s
+        .sensors
+        .build(n, period, s.seed.wrapping_mul(2).wrapping_add(1))
+        .map_err(from_control)?;
+    let actuators = s.actuators.build(n).map_err(from_control)?;
+    s.disturbance.check(n).map_err(from_control)?;
     let mut events = vec![];
     for (k, e) in s.events.iter().enumerate() {
         let t = e.t();
@@ -289,24 +175,17 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
         identification_floor: m.identification_floor,
     };
 
-    // The typical maximum control signal, when the disturbance is given in percent of it.
-    let amplitude = if d.amplitude_percent > 0.0 {
-        let reference = match &d.reference_torque {
-            Some(r) => {
-                per_joint("disturbance.reference_torque", r, n)?;
-                r.clone()
-            }
-            None => nominal_peak_torque(&s, &plant, &cfg, &q0, &qd)?,
-        };
-        s.disturbance.reference_torque = Some(reference.clone());
-        reference
-            .iter()
-            .map(|r| r * d.amplitude_percent / 100.0)
-            .collect()
+    // The typical maximum control signal, when the disturbance is given in percent of it
+    // and the scenario does not give it.
+    let nominal = if s.disturbance.needs_reference() && s.disturbance.reference_torque.is_none() {
+        Some(nominal_peak_torque(&s, &plant, &cfg, &q0, &qd)?)
     } else {
-        vec![0.0; n]
+        None
     };
-    let seed = s.seed;
+    let disturbance = s
+        .disturbance
+        .build(n, nominal, s.seed.wrapping_mul(2).wrapping_add(2))
+        .map_err(from_control)?;
     let simulation = Simulation {
         cfg,
         controller: crate::resolve_controller::controller(
@@ -317,14 +196,9 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
             s.sensors.acceleration,
         )?,
         trajectory: traj,
-        sensors: Sensors::new(sensors, n, period, seed.wrapping_mul(2).wrapping_add(1)),
-        actuators: Actuators::new(n, s.actuators.torque_limit.clone()),
-        disturbance: Disturbance::new(
-            amplitude,
-            s.disturbance.bandwidth_hz,
-            pulses,
-            seed.wrapping_mul(2).wrapping_add(2),
-        ),
+        sensors,
+        actuators,
+        disturbance,
         events,
         q0,
         qd0: qd,

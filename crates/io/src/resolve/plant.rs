@@ -3,13 +3,9 @@
 
 use sacm_core::model::Model;
 
-use crate::check::{field, per_joint, positive};
-use crate::scenario::{PayloadSpec, Scenario};
+use crate::check::{field, from_control, per_joint};
+use crate::scenario::Scenario;
 use crate::LoadError;
-
-pub(crate) fn thesis_payload(model: &Model, p: &PayloadSpec) -> sacm_core::model::Inertia {
-    sacm_core::config::payload_inertia(model, p)
-}
 
 /// The plant model of a scenario at `t = 0`.
 pub fn plant_model(s: &Scenario) -> Result<Model, LoadError> {
@@ -34,30 +30,6 @@ pub fn plant_model(s: &Scenario) -> Result<Model, LoadError> {
             })?;
         }
     }
-    if let Some(p) = &s.plant.payload {
-        positive("plant.payload.m", p.m)?;
-        let last = n - 1;
-        model.set_body_inertia(last, thesis_payload(&model, p))?;
-    }
-    for (k, (name, v)) in [
-        ("plant.viscous", &s.plant.viscous),
-        ("plant.coulomb", &s.plant.coulomb),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        if let Some(v) = v {
-            per_joint(name, v, n)?;
-            for (i, &x) in v.iter().enumerate() {
-                let mut f = model.joints()[i].friction;
-                if k == 0 {
-                    f.viscous = x;
-                } else {
-                    f.coulomb = x;
-                }
-                model.set_friction(i, f)?;
-            }
-        }
-    }
+    s.plant.apply(&mut model).map_err(from_control)?;
     Ok(model)
 }

@@ -14,9 +14,15 @@ use serde::{Deserialize, Serialize};
 pub use builtins::{BUILTIN_SCENARIOS, DEFAULT_SCENARIO, SIM_BENCH_SCENARIO};
 pub use parse::{load_scenario, parse_scenario};
 pub use schema::{
-    ActuatorSpec, DisturbanceSpec, EventSpec, InitialSpec, KernelChoice, LimitsSpec, LockSpec,
-    MetricsSpec, ModelSpec, OutputSpec, PlantSpec, PulseSpec, RatesSpec, SensorSpec,
+    EventSpec, InitialSpec, KernelChoice, LockSpec, MetricsSpec, ModelSpec, OutputSpec,
     TrajectorySpec,
+};
+
+/// The simulated loop's tables: the core's configurations (`sacm_core::config`), laid over
+/// their defaults.
+pub use sacm_core::config::{
+    ActuatorSpec, DisturbanceSpec, IntegratorChoice, LimitsSpec, PlantSpec, PulseSpec, RatesSpec,
+    SensorChoice, SensorSpec,
 };
 
 /// The controller part of a scenario: the core's configurations, each field optional in

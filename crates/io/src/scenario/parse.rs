@@ -11,7 +11,7 @@ pub fn parse_scenario(text: &str, origin: &str, sets: &[String]) -> Result<Scena
         path: origin.into(),
         message,
     };
-    let direct: Scenario = toml::from_str(text).map_err(|e| terr(e.to_string()))?;
+    let direct: Scenario = from_toml(text).map_err(terr)?;
     if sets.is_empty() {
         return Ok(direct);
     }
@@ -44,7 +44,23 @@ pub fn parse_scenario(text: &str, origin: &str, sets: &[String]) -> Result<Scena
         }
     }
     let text2 = toml::to_string(&value).map_err(|e| terr(e.to_string()))?;
-    toml::from_str(&text2).map_err(|e| terr(format!("after --set: {e}")))
+    from_toml(&text2).map_err(|e| terr(format!("after --set: {e}")))
+}
+
+/// A scenario from TOML, an error naming the key path where the file's value was refused
+/// (`sensors.kind: ... unknown variant`), besides TOML's line and column.
+fn from_toml(text: &str) -> Result<Scenario, String> {
+    let de = toml::Deserializer::parse(text).map_err(|e| e.to_string())?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.inner().to_string();
+        // The controller's table names its own key paths (`controller.adaptive.law`).
+        if path == "." || inner.contains(&path) {
+            inner
+        } else {
+            format!("{path}: {inner}")
+        }
+    })
 }
 
 /// Loads a scenario from a `.toml` path or a built-in name.

@@ -1,30 +1,11 @@
-//! The tables of a scenario file other than `[controller]` (the core's configurations,
-//! re-exported by the parent module): model, plant, trajectory, initial state, rates,
-//! sensors, actuators, disturbance, events, metrics, limits and output.
+//! The tables of a scenario file that are not the core's configurations (those, re-exported
+//! by the parent module, are `[controller]`, plant, rates, sensors, actuators, disturbance
+//! and limits): model, trajectory, initial state, events, metrics and output.
 
-use sacm_core::config::PayloadSpec;
 use serde::{Deserialize, Serialize};
 
 fn yes() -> bool {
     true
-}
-fn default_control_hz() -> f64 {
-    1000.0
-}
-fn default_bandwidth() -> f64 {
-    50.0
-}
-fn default_max_velocity() -> f64 {
-    50.0
-}
-fn default_rtol() -> f64 {
-    1e-10
-}
-fn default_atol() -> f64 {
-    1e-12
-}
-fn default_nominal_lambda() -> f64 {
-    10.0
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -60,18 +41,6 @@ pub enum KernelChoice {
 pub struct LockSpec {
     pub joint: String,
     pub value: f64,
-}
-
-/// Changes of the plant's true parameters before the run.
-#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct PlantSpec {
-    /// Replaces the last body's inertia (thesis `m, e, delta`).
-    pub payload: Option<PayloadSpec>,
-    /// Viscous friction per joint, N m s/rad (replaces the model's).
-    pub viscous: Option<Vec<f64>>,
-    /// Coulomb friction per joint, N m (replaces the model's).
-    pub coulomb: Option<Vec<f64>>,
 }
 
 /// The desired motion.
@@ -122,125 +91,6 @@ pub enum TrajectorySpec {
 #[serde(deny_unknown_fields)]
 pub struct InitialSpec {
     pub error: Option<Vec<f64>>,
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct RatesSpec {
-    /// Controller rate, Hz (zero-order hold of the torque).
-    #[serde(default = "default_control_hz")]
-    pub control_hz: f64,
-    /// Integration rate, Hz: a whole multiple of `control_hz` (RK4 steps).
-    #[serde(default)]
-    pub integration_hz: Option<f64>,
-    /// "rk4" or "dopri5" (adaptive reference).
-    #[serde(default = "rk4")]
-    pub integrator: String,
-    #[serde(default = "default_rtol")]
-    pub rtol: f64,
-    #[serde(default = "default_atol")]
-    pub atol: f64,
-}
-
-fn rk4() -> String {
-    "rk4".into()
-}
-
-impl Default for RatesSpec {
-    fn default() -> Self {
-        Self {
-            control_hz: 1000.0,
-            integration_hz: None,
-            integrator: rk4(),
-            rtol: default_rtol(),
-            atol: default_atol(),
-        }
-    }
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct SensorSpec {
-    /// "ideal" or "realistic".
-    #[serde(default = "ideal")]
-    pub kind: String,
-    /// Ideal sensors only: measure joint accelerations too.
-    #[serde(default)]
-    pub acceleration: bool,
-    #[serde(default)]
-    pub counts_per_rev: Option<f64>,
-    #[serde(default)]
-    pub velocity_cutoff_hz: Option<f64>,
-    #[serde(default)]
-    pub noise_q: f64,
-    #[serde(default)]
-    pub noise_qd: f64,
-}
-
-fn ideal() -> String {
-    "ideal".into()
-}
-
-impl Default for SensorSpec {
-    fn default() -> Self {
-        Self {
-            kind: ideal(),
-            acceleration: false,
-            counts_per_rev: None,
-            velocity_cutoff_hz: None,
-            noise_q: 0.0,
-            noise_qd: 0.0,
-        }
-    }
-}
-
-#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct ActuatorSpec {
-    /// Per-joint torque limit, N m.
-    pub torque_limit: Option<Vec<f64>>,
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct DisturbanceSpec {
-    /// Amplitude of the random opposing torque, % of the typical maximum control signal.
-    #[serde(default)]
-    pub amplitude_percent: f64,
-    /// Bandwidth of the random sequence, Hz.
-    #[serde(default = "default_bandwidth")]
-    pub bandwidth_hz: f64,
-    /// The typical maximum control signal per joint, N m. Resolved, when absent, as the peak
-    /// |tau| of the nominal run: computed torque with `nominal_lambda`, the exact plant model,
-    /// ideal sensors, no disturbance and no events, on the same trajectory and horizon.
-    #[serde(default)]
-    pub reference_torque: Option<Vec<f64>>,
-    #[serde(default = "default_nominal_lambda")]
-    pub nominal_lambda: f64,
-    #[serde(default)]
-    pub pulse: Vec<PulseSpec>,
-}
-
-impl Default for DisturbanceSpec {
-    fn default() -> Self {
-        Self {
-            amplitude_percent: 0.0,
-            bandwidth_hz: default_bandwidth(),
-            reference_torque: None,
-            nominal_lambda: default_nominal_lambda(),
-            pulse: vec![],
-        }
-    }
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct PulseSpec {
-    pub t: f64,
-    pub duration: f64,
-    /// Joint number, 1-based.
-    pub joint: usize,
-    pub torque: f64,
 }
 
 /// An event on the plant.
@@ -320,22 +170,6 @@ impl Default for MetricsSpec {
             steady_window: d.steady_window,
             identification_band: d.identification_band,
             identification_floor: d.identification_floor,
-        }
-    }
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct LimitsSpec {
-    /// A joint speed above this bound (rad/s or m/s) stops the run as diverged.
-    #[serde(default = "default_max_velocity")]
-    pub max_velocity: f64,
-}
-
-impl Default for LimitsSpec {
-    fn default() -> Self {
-        Self {
-            max_velocity: default_max_velocity(),
         }
     }
 }
