@@ -42,6 +42,10 @@ pub enum ControlError {
     /// A matrix a step needs is not positive definite (no allocation on this path).
     #[error("{what} is not positive definite")]
     NotPositiveDefinite { what: &'static str },
+    /// A step came at an instant that is not one period after the previous step (a missed
+    /// deadline or a repeated instant; see `control::Periodic`).
+    #[error("step at t = {t} s came {elapsed} s after the previous one, expected the next slot of the {expected} s schedule (within half a period)")]
+    Period { t: f64, elapsed: f64, expected: f64 },
     /// A slice passed to a step has the wrong length (no allocation on this path).
     #[error("{what} has {len} entries, expected {expected} (one per joint)")]
     Length {

@@ -461,3 +461,51 @@ fn a_bad_loop_setting_names_its_scenario_key() {
     .to_string();
     assert!(e.contains("plant.coulomb"), "{e}");
 }
+
+#[test]
+fn periodic_refuses_a_missed_deadline_and_a_repeated_instant() {
+    use sacm_core::control::{ControlError, Periodic};
+    let q0 = [0.0, 0.5, -0.5];
+    let (_, spec) = every_spec().remove(0);
+    let build = |mut spec: ControllerSpec| build_controller(&arm(), &mut spec, &ctx(&q0)).unwrap();
+    let mut c = Periodic::new(build(spec.clone()), PERIOD).unwrap();
+    let y = Measurement {
+        q: &q0,
+        qd: &[0.0; 3],
+        qdd: Some(&[0.0; 3]),
+        tau: None,
+    };
+    let r = Reference {
+        q: &[0.1, 0.5, -0.5],
+        qd: &[0.0; 3],
+        qdd: &[0.0; 3],
+    };
+    let mut tau = [0.0; 3];
+    // On the clock, with jitter inside half a period: accepted.
+    for k in 0..100 {
+        let jitter = if k % 2 == 0 { 0.3 } else { -0.3 } * PERIOD;
+        let t = 5.0 + k as f64 * PERIOD + if k > 0 { jitter } else { 0.0 };
+        c.step(t, &y, &r, &mut tau).unwrap();
+    }
+    let last = c.last_instant().unwrap();
+    for (what, t) in [
+        ("a missed deadline", last + 2.0 * PERIOD),
+        ("a repeated instant", last),
+        ("time going back", last - PERIOD),
+        ("a non-finite instant", f64::NAN),
+    ] {
+        match c.step(t, &y, &r, &mut tau) {
+            Err(ControlError::Period { expected, .. }) => assert_eq!(expected, PERIOD, "{what}"),
+            other => panic!("{what}: {other:?}"),
+        }
+    }
+    // After reset the first step is free again and gives the unwrapped controller's torque.
+    let mut bare = build(spec);
+    c.reset();
+    let mut a = [0.0; 3];
+    let mut b = [0.0; 3];
+    c.step(0.0, &y, &r, &mut a).unwrap();
+    bare.reset();
+    bare.step(0.0, &y, &r, &mut b).unwrap();
+    assert_eq!(a, b);
+}

@@ -20,7 +20,7 @@ use std::process::ExitCode;
 
 use nalgebra::{DMatrix, Vector3};
 use sacm_core::config::{build_supervisor, BuildContext, GainByUnit, GainSpec, SupervisorSpec};
-use sacm_core::control::{Controller, Measurement, Mode, Reference};
+use sacm_core::control::{Controller, Measurement, Mode, Periodic, Reference};
 use sacm_core::dynamics::crba::{crba, CrbaWs};
 use sacm_core::model::Payload;
 use sacm_core::sim::integrator::Rk4;
@@ -93,8 +93,10 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
         q0: &qr,
         acceleration_measured: true,
     };
-    let mut sup = build_supervisor(&arm, &mut spec, &ctx)?;
+    // Periodic checks the step contract: one step per period (a missed deadline is an error).
+    let mut sup = Periodic::new(build_supervisor(&arm, &mut spec, &ctx)?, PERIOD)?;
     let mass_index = sup
+        .inner()
         .estimator()
         .parameterization()
         .names()
@@ -140,7 +142,7 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
         applied.copy_from_slice(&tau);
         plant.tau.copy_from_slice(&tau);
         rk4.step(&mut plant, t, &mut x, PERIOD)?;
-        match sup.mode() {
+        match sup.inner().mode() {
             Mode::Pd if attached && detected_at.is_none() => detected_at = Some(t),
             Mode::Adaptive if detected_at.is_some() && back_at.is_none() => back_at = Some(t),
             _ => {}
@@ -149,7 +151,7 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
             return Err(format!("the state diverged at t = {t} s").into());
         }
     }
-    let estimate = sup.estimator().estimate()[mass_index] - m7;
+    let estimate = sup.inner().estimator().estimate()[mass_index] - m7;
     println!("payload {PAYLOAD_KG} kg attached at t = {ATTACH_AT} s");
     match detected_at {
         Some(t) => println!("detected after {:.0} ms", 1e3 * (t - ATTACH_AT)),

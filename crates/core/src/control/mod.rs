@@ -10,6 +10,7 @@ mod change_detector;
 mod computed_torque;
 mod event;
 mod pd;
+mod periodic;
 mod slotine_li;
 mod supervisor;
 mod switch_criterion;
@@ -25,6 +26,7 @@ pub use change_detector::{ChangeDetector, DetectorConfig};
 pub use computed_torque::{ComputedTorque, ComputedTorqueConfig};
 pub use event::{ControllerEvent, EventData, PlantChange, SwitchReason};
 pub use pd::{Pd, PdConfig};
+pub use periodic::Periodic;
 pub use slotine_li::{CompositeConfig, SlotineLi, SlotineLiConfig};
 pub use supervisor::{
     DetectionSignal, HandBack, IdentificationPhase, Mode, Supervisor, SupervisorConfig,
@@ -55,6 +57,10 @@ pub trait Controller: Send + Sync {
     /// Short name for logs and plots.
     fn name(&self) -> &str;
     /// One control period: read measurement and reference, write the torque. No allocation.
+    ///
+    /// The contract: `step` is called once per period `T` (the period the controller was
+    /// built for), at `t = t0 + k T`; every integration inside assumes exactly `T`.
+    /// [`Periodic`] checks it for a host's loop.
     fn step(
         &mut self,
         t: f64,
@@ -84,5 +90,42 @@ pub trait Controller: Send + Sync {
     }
     fn counters(&self) -> ControllerCounters {
         ControllerCounters::default()
+    }
+}
+
+/// A boxed controller is a controller (so wrappers such as [`Periodic`] take either).
+impl<T: Controller + ?Sized> Controller for Box<T> {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn step(
+        &mut self,
+        t: f64,
+        y: &Measurement,
+        r: &Reference,
+        tau: &mut [f64],
+    ) -> Result<(), ControlError> {
+        (**self).step(t, y, r, tau)
+    }
+    fn reset(&mut self) {
+        (**self).reset()
+    }
+    fn view_columns(&self) -> Vec<(String, String)> {
+        (**self).view_columns()
+    }
+    fn view(&self, out: &mut [f64]) {
+        (**self).view(out)
+    }
+    fn parameterization(&self) -> Option<&Parameterization> {
+        (**self).parameterization()
+    }
+    fn estimate(&self) -> Option<&[f64]> {
+        (**self).estimate()
+    }
+    fn poll_event(&mut self) -> Option<ControllerEvent> {
+        (**self).poll_event()
+    }
+    fn counters(&self) -> ControllerCounters {
+        (**self).counters()
     }
 }
