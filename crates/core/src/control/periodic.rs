@@ -66,7 +66,8 @@ impl<C: Controller> Controller for Periodic<C> {
         let slot = match (self.start, self.last) {
             (Some((t0, k)), Some(last)) => {
                 let slot = t0 + (k + 1) as f64 * self.period;
-                if !((t - slot).abs() < 0.5 * self.period) {
+                let on_slot = (t - slot).abs() < 0.5 * self.period; // false for a NaN t
+                if !on_slot {
                     return Err(ControlError::Period {
                         t,
                         elapsed: t - last,
