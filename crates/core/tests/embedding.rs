@@ -200,16 +200,17 @@ fn a_bad_setting_names_its_key_path() {
     .unwrap()
     .to_string();
     assert!(e.contains("controller.pd.kp"), "{e}");
-    // No gain has a default yet: the empty list is refused by name.
+    // A gain list of the wrong length is refused by name (an empty one is derived).
     let mut spec = ControllerSpec::Adaptive(Box::new(AdaptiveSpec {
         lambda: vec![10.0; 3],
+        gamma: GainSpec::List(vec![1.0; 2]),
         ..Default::default()
     }));
     let e = build_controller(&model, &mut spec, &ctx(&q0))
         .err()
         .unwrap()
         .to_string();
-    assert!(e.contains("controller.gamma is 0 entries"), "{e}");
+    assert!(e.contains("controller.gamma is 2 entries"), "{e}");
 }
 
 #[test]

@@ -18,10 +18,9 @@
 
 use std::process::ExitCode;
 
-use nalgebra::{DMatrix, Vector3};
-use sacm_core::config::{build_supervisor, BuildContext, GainByUnit, GainSpec, SupervisorSpec};
+use nalgebra::Vector3;
+use sacm_core::config::{build_supervisor, BuildContext, SupervisorSpec};
 use sacm_core::control::{Controller, Measurement, Mode, Periodic, Reference};
-use sacm_core::dynamics::crba::{crba, CrbaWs};
 use sacm_core::model::Payload;
 use sacm_core::sim::integrator::Rk4;
 use sacm_core::sim::plant::Plant;
@@ -68,26 +67,14 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
     let (mut qr, mut qdr, mut qddr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     path.eval(0.0, &mut qr, &mut qdr, &mut qddr)?;
 
-    // The overrides: PD gains from the joint inertias at the start (each joint a critically
-    // damped 20 rad/s loop), the servo bandwidth and the adaptation and estimator gains.
-    let mut m = DMatrix::zeros(n, n);
-    crba(&arm, &mut CrbaWs::new(&arm), &qr, &mut m)?;
-    let wn: f64 = 20.0;
+    // The default configuration: PD gains, servo bandwidth, adaptation and estimator gains
+    // are derived from the arm and the control rate (sacm_core::config::derive,
+    // docs/DEFAULTS.md). The overrides: start in adaptive mode, gravity compensation in PD.
     let mut spec = SupervisorSpec {
         start: Mode::Adaptive,
         ..Default::default()
     };
-    spec.pd.kp = (0..n).map(|i| wn * wn * m[(i, i)]).collect();
-    spec.pd.kv = (0..n).map(|i| 2.0 * wn * m[(i, i)]).collect();
     spec.pd.gravity_compensation = true;
-    spec.adaptive.lambda = vec![10.0; n];
-    spec.adaptive.gamma = GainSpec::ByUnit(GainByUnit {
-        kg: 0.5,
-        kg_m: 0.05,
-        kg_m2: 0.005,
-        friction: Some(0.5),
-    });
-    spec.estimator.gamma0 = GainSpec::Scalar(100.0);
     let ctx = BuildContext {
         period: PERIOD,
         q0: &qr,
@@ -95,6 +82,25 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
     };
     // Periodic checks the step contract: one step per period (a missed deadline is an error).
     let mut sup = Periodic::new(build_supervisor(&arm, &mut spec, &ctx)?, PERIOD)?;
+    let round = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:.3}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    println!(
+        "derived PD gains: kp = [{}] N m/rad, kv = [{}] N m s/rad",
+        round(&spec.pd.kp),
+        round(&spec.pd.kv)
+    );
+    println!(
+        "derived gains: estimator gamma0 = {:?}, adaptive gamma = {:?}",
+        spec.estimator.gamma0, spec.adaptive.gamma
+    );
+    println!(
+        "derived servo bandwidth: lambda = [{}] rad/s",
+        round(&spec.adaptive.lambda)
+    );
     let mass_index = sup
         .inner()
         .estimator()

@@ -230,6 +230,10 @@ pub fn build_estimator(
     };
     let par = parameterization(&model, &spec.estimate, spec.friction, path)?;
     positive(&format!("{path}.filter_hz"), spec.filter_hz)?;
+    if spec.gamma0 == GainSpec::default() {
+        positive(&format!("{path}.filter_hz"), spec.filter_hz)?;
+        spec.gamma0 = GainSpec::ByUnit(super::default_ls_gain(&model, spec.filter_hz, period));
+    }
     let g0 = gains(&spec.gamma0, &par, &format!("{path}.gamma0"))?;
     if let Some(i) = g0.iter().position(|x| *x <= 0.0) {
         return Err(err(format!("{path}.gamma0[{i}]"), g0[i], "> 0"));
@@ -262,14 +266,37 @@ pub fn build_estimator(
 }
 
 /// The PD regulator of Eq. 5.23 (gravity compensation from `own`, the controller's model),
-/// writing its defaults back.
+/// writing its defaults back: `kp`, `kv` from the arm when empty
+/// ([`super::default_pd_gains`]), checked stable when sampled at the control rate.
 pub(super) fn pd_regulator(
     gains: PdGains<'_>,
     own: &Model,
-    period: f64,
+    ctx: &BuildContext,
     path: &str,
 ) -> Result<Pd, ControlError> {
     let n = own.dof();
+    if gains.kp.is_empty() || gains.kv.is_empty() {
+        let (kp, kv) = super::default_pd_gains(own, ctx.q0, ctx.period)?;
+        if gains.kp.is_empty() {
+            *gains.kp = kp;
+        }
+        if gains.kv.is_empty() {
+            *gains.kv = kv;
+        }
+    }
+    per_joint(&format!("{path}.kp"), gains.kp, n)?;
+    per_joint(&format!("{path}.kv"), gains.kv, n)?;
+    let h = super::inertia_diagonal(own, ctx.q0)?;
+    let working = super::default_pd_gains(own, ctx.q0, ctx.period)?;
+    super::check_sampled_loop(
+        path,
+        ("kp", "kv"),
+        gains.kp,
+        gains.kv,
+        &h,
+        ctx.period,
+        (&working.0, &working.1),
+    )?;
     let cfg = PdConfig {
         kp: gains.kp.to_vec(),
         kv: gains.kv.to_vec(),
@@ -278,15 +305,45 @@ pub(super) fn pd_regulator(
             .integral_limit
             .get_or_insert_with(|| vec![0.0; n])
             .clone(),
-        period,
+        period: ctx.period,
     };
     Pd::new(cfg, n, gains.gravity_compensation.then(|| own.clone())).map_err(|e| rooted(e, path))
 }
 
+/// `lambda` of a computed-torque law: derived when empty ([`super::default_lambda`]), one per
+/// joint, and its sampled loop `qdd = -lambda^2 e - 2 lambda ed` stable at the control rate.
+pub(super) fn servo_lambda(
+    lambda: &mut Vec<f64>,
+    own: &Model,
+    ctx: &BuildContext,
+    path: &str,
+) -> Result<(), ControlError> {
+    if lambda.is_empty() {
+        *lambda = super::default_lambda(own, ctx.q0, ctx.period)?;
+    }
+    per_joint(&format!("{path}.lambda"), lambda, own.dof())?;
+    let kp: Vec<f64> = lambda.iter().map(|l| l * l).collect();
+    let kv: Vec<f64> = lambda.iter().map(|l| 2.0 * l).collect();
+    let ok = super::default_lambda(own, ctx.q0, ctx.period)?;
+    let ok_kp: Vec<f64> = ok.iter().map(|l| l * l).collect();
+    let ok_kv: Vec<f64> = ok.iter().map(|l| 2.0 * l).collect();
+    let unit = vec![1.0; lambda.len()];
+    // Named as lambda^2 and 2 lambda: the limits on lambda follow (2 lambda < 2 / T).
+    super::check_sampled_loop(
+        path,
+        ("lambda^2", "2 lambda"),
+        &kp,
+        &kv,
+        &unit,
+        ctx.period,
+        (&ok_kp, &ok_kv),
+    )
+}
+
 /// The PD fields of [`PdSpec`] and [`super::PdControllerSpec`], the derived ones writable.
 pub(super) struct PdGains<'a> {
-    pub kp: &'a [f64],
-    pub kv: &'a [f64],
+    pub kp: &'a mut Vec<f64>,
+    pub kv: &'a mut Vec<f64>,
     pub ki: &'a mut Option<Vec<f64>>,
     pub integral_limit: &'a mut Option<Vec<f64>>,
     pub gravity_compensation: bool,
@@ -295,8 +352,8 @@ pub(super) struct PdGains<'a> {
 impl PdSpec {
     pub(super) fn gains(&mut self) -> PdGains<'_> {
         PdGains {
-            kp: &self.kp,
-            kv: &self.kv,
+            kp: &mut self.kp,
+            kv: &mut self.kv,
             ki: &mut self.ki,
             integral_limit: &mut self.integral_limit,
             gravity_compensation: self.gravity_compensation,
@@ -317,13 +374,13 @@ pub fn build_controller(
         ControllerSpec::Pd(c) => {
             let own = controller_model(plant, &c.model, "controller.model")?;
             let gains = PdGains {
-                kp: &c.kp,
-                kv: &c.kv,
+                kp: &mut c.kp,
+                kv: &mut c.kv,
                 ki: &mut c.ki,
                 integral_limit: &mut c.integral_limit,
                 gravity_compensation: c.gravity_compensation,
             };
-            let pd = Box::new(pd_regulator(gains, &own, ctx.period, path)?);
+            let pd = Box::new(pd_regulator(gains, &own, ctx, path)?);
             match &mut c.estimator {
                 None => pd,
                 Some(e) => Box::new(WithEstimator::new(
@@ -335,6 +392,7 @@ pub fn build_controller(
         }
         ControllerSpec::ComputedTorque(c) => {
             let own = controller_model(plant, &c.model, "controller.model")?;
+            servo_lambda(&mut c.lambda, &own, ctx, path)?;
             let ct = ComputedTorque::new(
                 ComputedTorqueConfig {
                     lambda: c.lambda.clone(),
@@ -366,9 +424,14 @@ pub fn build_adaptive_law(
 ) -> Result<Box<dyn AdaptiveLaw>, ControlError> {
     let n = plant.dof();
     let at = |f: &str| format!("{path}.{f}");
-    per_joint(&at("lambda"), &a.lambda, n)?;
     let model = controller_model(plant, &a.model, &at("model"))?;
+    servo_lambda(&mut a.lambda, &model, ctx, path)?;
     let par = parameterization(&model, &a.estimate, a.friction, path)?;
+    if a.gamma == GainSpec::default() {
+        // Every law takes the gradient gain; composite adaptation's P(0) also scales its
+        // gradient part, and its least-squares part tightens P from there.
+        a.gamma = GainSpec::ByUnit(super::default_gradient_gain(&model, &a.lambda, ctx.q0)?);
+    }
     let gamma = gains(&a.gamma, &par, &at("gamma"))?;
     let b = bounds(&par, a.bounds_mode, &a.bounds, path)?;
     let root = |e| rooted(e, path);
@@ -435,6 +498,21 @@ pub fn build_adaptive_law(
                 }
             };
             per_joint(&at("kd"), &kd, n)?;
+            // tau = ... - K_D (ed + Lambda e): per joint a PD of kv = K_D, kp = K_D lambda on
+            // the inertia H_ii(q0).
+            let h = super::inertia_diagonal(&model, ctx.q0)?;
+            let kp: Vec<f64> = kd.iter().zip(&a.lambda).map(|(k, l)| k * l).collect();
+            let ok_kd = default_kd(&model, &a.lambda, ctx.q0)?;
+            let ok_kp: Vec<f64> = ok_kd.iter().zip(&a.lambda).map(|(k, l)| k * l).collect();
+            super::check_sampled_loop(
+                path,
+                ("kd lambda", "kd"),
+                &kp,
+                &kd,
+                &h,
+                ctx.period,
+                (&ok_kp, &ok_kd),
+            )?;
             let composite = if a.law == LawKind::Composite {
                 let c = a.composite.get_or_insert_with(CompositeSpec::default);
                 positive(&at("composite.filter_hz"), c.filter_hz)?;

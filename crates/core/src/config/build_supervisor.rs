@@ -22,7 +22,7 @@ pub fn build_supervisor(
 ) -> Result<Supervisor, ControlError> {
     let n = plant.dof();
     let own = controller_model(plant, &sv.model, "controller.model")?;
-    let pd = pd_regulator(sv.pd.gains(), &own, ctx.period, "controller.pd")?;
+    let pd = pd_regulator(sv.pd.gains(), &own, ctx, "controller.pd")?;
     let est = build_estimator(&mut sv.estimator, &own, ctx.period, "controller.estimator")?;
     // The adaptive law estimates what the estimator estimates (the hand-over passes the
     // whole vector), and believes the same a priori model unless it says otherwise.

@@ -26,6 +26,7 @@
 
 mod build;
 mod build_supervisor;
+mod derive;
 mod sim;
 mod specs;
 mod supervisor_specs;
@@ -35,6 +36,11 @@ pub use build::{
     payload_inertia, per_joint, positive,
 };
 pub use build_supervisor::build_supervisor;
+pub use derive::{
+    check_sampled_loop, default_gradient_gain, default_lambda, default_ls_gain, default_pd_gains,
+    full_scale_ratio, inertia_diagonal, joint_bandwidths, reach, sampled_loop_radius,
+    sampling_bandwidth, tip_body_size,
+};
 pub use sim::{
     ActuatorSpec, DisturbanceSpec, IntegratorChoice, LimitsSpec, PlantSpec, PulseSpec, RatesSpec,
     SensorChoice, SensorSpec,
@@ -70,9 +76,9 @@ pub struct BuildContext<'a> {
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PdControllerSpec {
-    /// N m/rad per joint. No default.
+    /// N m/rad per joint. Default (empty): `H_ii(q0) omega_i^2` ([`default_pd_gains`]).
     pub kp: Vec<f64>,
-    /// N m s/rad per joint. No default.
+    /// N m s/rad per joint. Default (empty): `2 H_ii(q0) omega_i` ([`default_pd_gains`]).
     pub kv: Vec<f64>,
     /// N m/(rad s) per joint (default 0).
     pub ki: Option<Vec<f64>>,
@@ -90,7 +96,8 @@ pub struct PdControllerSpec {
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct ComputedTorqueSpec {
-    /// Servo natural frequencies, rad/s per joint. No default.
+    /// Servo natural frequencies, rad/s per joint. Default (empty): `omega_i`
+    /// ([`default_lambda`]).
     pub lambda: Vec<f64>,
     pub model: ControllerModelSpec,
     pub estimator: Option<EstimatorSpec>,

@@ -64,8 +64,9 @@ pub enum GainSpec {
     ByUnit(GainByUnit),
 }
 
-/// No default gain yet: an empty list, which the builder rejects naming the field (the
-/// gains derived from the arm are the next step, issue "Any arm").
+/// The default, an empty list, stands for the gain derived from the arm
+/// ([`super::default_ls_gain`], [`super::default_gradient_gain`]); the builder writes the
+/// derived gain back.
 impl Default for GainSpec {
     fn default() -> Self {
         GainSpec::List(Vec::new())
@@ -147,7 +148,8 @@ pub struct EstimatorSpec {
     /// Bandwidth of the filter `1 / (s + lambda_f)`, `lambda_f = 2 pi filter_hz`, Hz
     /// (default 5).
     pub filter_hz: f64,
-    /// `Gamma(0)`: one number (times the identity) or per parameter. No default.
+    /// `Gamma(0)`: one number (times the identity) or per parameter. Default: a prior worth
+    /// one control period of data ([`super::default_ls_gain`]).
     pub gamma0: GainSpec,
     /// Default `bounded-gain` (Eq. 5.38).
     pub forgetting: ForgettingKind,
@@ -192,9 +194,10 @@ impl Default for EstimatorSpec {
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PdSpec {
-    /// Proportional gains, N m/rad per joint. No default.
+    /// Proportional gains, N m/rad per joint. Default (empty): `H_ii(q0) omega_i^2`
+    /// ([`super::default_pd_gains`]).
     pub kp: Vec<f64>,
-    /// Derivative gains, N m s/rad per joint. No default.
+    /// Derivative gains, N m s/rad per joint. Default (empty): `2 H_ii(q0) omega_i`.
     pub kv: Vec<f64>,
     /// Integral gains, N m/(rad s) per joint (default 0).
     pub ki: Option<Vec<f64>>,
@@ -238,7 +241,7 @@ pub struct AdaptiveSpec {
     /// Default `composite`.
     pub law: LawKind,
     /// Servo natural frequencies (computed-torque laws) or `Lambda` (Slotine-Li), rad/s per
-    /// joint. No default.
+    /// joint. Default (empty): `omega_i` ([`super::default_lambda`]).
     pub lambda: Vec<f64>,
     /// Thesis: diagonals of `P_A`, `P_B` (default 1 and 0.01).
     pub p_a: Option<Vec<f64>>,
@@ -248,7 +251,8 @@ pub struct AdaptiveSpec {
     /// Slotine-Li / composite: `K_D`, N m s/rad (default `2 lambda_i H_ii(q0)` of the
     /// controller's model, [`super::default_kd`]).
     pub kd: Option<Vec<f64>>,
-    /// Adaptation gain (composite: the initial least-squares gain `P(0)`). No default.
+    /// Adaptation gain (composite: the initial least-squares gain `P(0)`). Default: the
+    /// gradient gain derived from the arm ([`super::default_gradient_gain`]).
     pub gamma: GainSpec,
     /// Default `measured`.
     pub acceleration: AccelerationChoice,

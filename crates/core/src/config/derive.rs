@@ -1,0 +1,258 @@
+//! Defaults derived from the arm and the control rate, and the sampled-loop check every
+//! builder runs (docs/DEFAULTS.md gives the derivations).
+//!
+//! **Bandwidth.** Each joint `i` gets a natural frequency `omega_i = min(omega_T, omega_A,i)`:
+//! - `omega_T`, what the sampling allows: a critically damped PD loop on `H_ii qdd = u` has a
+//!   crossover `omega_c = 2.058 omega_n` and a phase margin of 76.3 degrees; the zero-order
+//!   hold delays by `T / 2`, costing `omega_c T / 2`. Keeping the margin at 60 degrees (the
+//!   textbook target) allows `omega_c T / 2 <= 16.3 degrees`, so `omega_T = 0.2766 / T`
+//!   (277 rad/s at 1 kHz).
+//! - `omega_A,i = a_i / v_i`, what the actuator allows: `a_i = (tau_max,i - |g_i(q0)|) /
+//!   H_ii(q0)` is the acceleration the joint has left after holding the arm, `v_i` its
+//!   velocity limit; a loop of bandwidth `omega` turns a velocity error `v` into a demanded
+//!   acceleration `omega v`, so at `omega_A,i` a velocity error as large as the joint's
+//!   limit asks exactly the acceleration the actuator has. Absent when the model gives no
+//!   effort or velocity limit.
+//!
+//! **Gains.** PD: `kp_i = H_ii(q0) omega_i^2`, `kv_i = 2 H_ii(q0) omega_i` (critical
+//! damping). Computed-torque laws: `lambda_i = omega_i`.
+//!
+//! **The sampled-loop check.** Per joint, `H_ii qdd = -kp e - kv ed` held over `T`
+//! (zero-order hold, sampled state) has the characteristic polynomial
+//! `z^2 - (2 - p T^2 / 2 - d T) z + (1 - d T + p T^2 / 2)` with `p = kp / H_ii`,
+//! `d = kv / H_ii`; by Jury's test it is stable iff `0 < p`, `p T / 2 < d` and `d T < 2`.
+
+use nalgebra::DMatrix;
+
+use super::build::err;
+use crate::dynamics::crba::{crba, CrbaWs};
+use crate::dynamics::rnea::{gravity_torque, RneaWs};
+use crate::model::Model;
+use crate::signals::ControlError;
+
+/// The continuous critically damped loop's crossover over its natural frequency,
+/// `sqrt(2 + sqrt(5))`.
+const CROSSOVER_RATIO: f64 = 2.058_171_027_271_492;
+/// The phase margin kept after the zero-order hold's delay, rad (60 degrees).
+const KEPT_MARGIN: f64 = std::f64::consts::PI / 3.0;
+
+/// `omega_T`, rad/s: the natural frequency a loop sampled every `period` s supports with a
+/// 60 degree phase margin (module doc).
+pub fn sampling_bandwidth(period: f64) -> f64 {
+    // The continuous loop's margin is atan(2 omega_c / omega_n) = 76.3 degrees.
+    let budget = (2.0 * CROSSOVER_RATIO).atan() - KEPT_MARGIN;
+    2.0 * budget / (CROSSOVER_RATIO * period)
+}
+
+/// The joint-space inertia's diagonal `H_ii(q0)` and the gravity torque `g(q0)`.
+fn inertia_and_gravity(model: &Model, q0: &[f64]) -> Result<(Vec<f64>, Vec<f64>), ControlError> {
+    let n = model.dof();
+    let mut h = DMatrix::zeros(n, n);
+    crba(model, &mut CrbaWs::new(model), q0, &mut h)?;
+    let mut g = vec![0.0; n];
+    gravity_torque(model, &mut RneaWs::new(model), q0, &mut g)?;
+    Ok(((0..n).map(|i| h[(i, i)]).collect(), g))
+}
+
+/// Per joint, `omega_i = min(omega_T, omega_A,i)`, rad/s (module doc), and `H_ii(q0)`.
+pub fn joint_bandwidths(
+    model: &Model,
+    q0: &[f64],
+    period: f64,
+) -> Result<(Vec<f64>, Vec<f64>), ControlError> {
+    let (h, g) = inertia_and_gravity(model, q0)?;
+    let wt = sampling_bandwidth(period);
+    let w = model
+        .joints()
+        .iter()
+        .enumerate()
+        .map(|(i, j)| match (j.limits.effort, j.limits.velocity) {
+            (Some(tau), Some(v)) if v > 0.0 && tau > g[i].abs() => {
+                wt.min((tau - g[i].abs()) / h[i] / v)
+            }
+            _ => wt,
+        })
+        .collect();
+    Ok((w, h))
+}
+
+/// The PD regulator's default gains `kp_i = H_ii omega_i^2`, `kv_i = 2 H_ii omega_i`.
+pub fn default_pd_gains(
+    model: &Model,
+    q0: &[f64],
+    period: f64,
+) -> Result<(Vec<f64>, Vec<f64>), ControlError> {
+    let (w, h) = joint_bandwidths(model, q0, period)?;
+    Ok((
+        w.iter().zip(&h).map(|(w, h)| h * w * w).collect(),
+        w.iter().zip(&h).map(|(w, h)| 2.0 * h * w).collect(),
+    ))
+}
+
+/// The computed-torque laws' default `lambda_i = omega_i`, rad/s.
+pub fn default_lambda(model: &Model, q0: &[f64], period: f64) -> Result<Vec<f64>, ControlError> {
+    Ok(joint_bandwidths(model, q0, period)?.0)
+}
+
+/// The spectral radius of the sampled loop `qdd = -p e - d ed` held over `period`.
+pub fn sampled_loop_radius(p: f64, d: f64, period: f64) -> f64 {
+    let t = period;
+    let tr = 2.0 - p * t * t / 2.0 - d * t;
+    let det = 1.0 - d * t + p * t * t / 2.0;
+    let disc = tr * tr - 4.0 * det;
+    if disc >= 0.0 {
+        let s = disc.sqrt();
+        ((tr + s) / 2.0).abs().max(((tr - s) / 2.0).abs())
+    } else {
+        det.max(0.0).sqrt()
+    }
+}
+
+/// Checks that each joint's loop `m_i qdd = -kp_i e - kv_i ed` is stable when sampled every
+/// `period` s with a zero-order hold (Jury: `kv_i < 2 m_i / T` and `kp_i < 2 kv_i / T`).
+/// `m_i` is the inertia the gains act on (`H_ii(q0)`, or 1 for gains in acceleration
+/// units). The error names the joint's gain, its limit and a value that works (`working`,
+/// the derived default, when it is itself stable; else half the limit).
+pub fn check_sampled_loop(
+    path: &str,
+    (kp_name, kv_name): (&str, &str),
+    kp: &[f64],
+    kv: &[f64],
+    m: &[f64],
+    period: f64,
+    working: (&[f64], &[f64]),
+) -> Result<(), ControlError> {
+    for i in 0..kp.len() {
+        let hz = 1.0 / period;
+        let kv_max = 2.0 * m[i] / period;
+        if kv[i] >= kv_max {
+            let ok = if working.1[i] < kv_max {
+                working.1[i]
+            } else {
+                0.5 * kv_max
+            };
+            return Err(err(
+                format!("{path}.{kv_name}[{i}]"),
+                kv[i],
+                format!(
+                    "< {kv_max:.6e}, the limit 2 m / T of a loop sampled at {hz} Hz on joint \
+                     {} (m = {:.6e}; e.g. {ok:.6e})",
+                    i + 1,
+                    m[i]
+                ),
+            ));
+        }
+        let kp_max = 2.0 * kv[i] / period;
+        if kp[i] >= kp_max {
+            let ok = if working.0[i] < kp_max {
+                working.0[i]
+            } else {
+                0.5 * kp_max
+            };
+            return Err(err(
+                format!("{path}.{kp_name}[{i}]"),
+                kp[i],
+                format!(
+                    "< {kp_max:.6e}, the limit 2 {kv_name} / T of a loop sampled at {hz} Hz on \
+                     joint {} (e.g. {ok:.6e})",
+                    i + 1
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `H_ii(q0)` of `model`.
+pub fn inertia_diagonal(model: &Model, q0: &[f64]) -> Result<Vec<f64>, ControlError> {
+    Ok(inertia_and_gravity(model, q0)?.0)
+}
+
+/// The arm's reach `R`, m: the lengths of the joint placements along the chain from the
+/// tip frame's body to the base, plus the tip frame's offset (an upper bound of the tip's
+/// distance from the first joint in any configuration). At least 1 mm.
+pub fn reach(model: &Model) -> f64 {
+    let tip = &model.frames()[model.tip_frame()];
+    let mut r = tip.placement.trans.norm();
+    let mut b = tip.body;
+    while b < model.dof() {
+        let j = &model.joints()[b];
+        if j.parent < model.dof() {
+            r += j.placement.trans.norm();
+        }
+        b = j.parent;
+    }
+    r.max(1e-3)
+}
+
+/// The tip body's size `r_b`, m: the largest of the tip frame's offset in its body and the
+/// body's centre of mass (where a payload sits and what its first and second moments scale
+/// with). At least 1 cm.
+pub fn tip_body_size(model: &Model) -> f64 {
+    let tip = &model.frames()[model.tip_frame()];
+    let c = if tip.body < model.dof() {
+        model.inertia(tip.body).com().norm()
+    } else {
+        0.0
+    };
+    tip.placement.trans.norm().max(c).max(1e-2)
+}
+
+/// `(sigma_j / tau_s)^2` by unit, rad^2/(N m)^2 per unit^2. A full-scale payload of mass
+/// `m_s` on the tip body (size `r_b`, [`tip_body_size`]) at the reach `R` makes the
+/// full-scale torque `tau_s = m_s g R`; its parameters' full scales are `sigma = m_s`,
+/// `m_s r_b`, `m_s r_b^2`, and friction `m_s g r_b` (the payload's torque about its own
+/// joint). So `kg: 1 / (g R)^2`, `kg m: (r_b / (g R))^2`, `kg m^2: (r_b^2 / (g R))^2`,
+/// friction `(r_b / R)^2`: independent of `m_s` (standard gravity when the model has none).
+pub fn full_scale_ratio(model: &Model) -> super::GainByUnit {
+    let g = match model.gravity().norm() {
+        x if x > 0.0 => x,
+        _ => 9.80665,
+    };
+    let big_r = reach(model);
+    let rb = tip_body_size(model);
+    let kg = 1.0 / (g * big_r).powi(2);
+    super::GainByUnit {
+        kg,
+        kg_m: kg * rb * rb,
+        kg_m2: kg * rb.powi(4),
+        friction: Some((rb / big_r).powi(2)),
+    }
+}
+
+fn scaled(p: super::GainByUnit, s: f64) -> super::GainByUnit {
+    super::GainByUnit {
+        kg: s * p.kg,
+        kg_m: s * p.kg_m,
+        kg_m2: s * p.kg_m2,
+        friction: p.friction.map(|f| s * f),
+    }
+}
+
+/// The least-squares gain `P(0)` by unit: a prior worth one control period of data. The
+/// estimators accumulate the information `int W^T W dt` of rows filtered by
+/// `1 / (s + lambda_f)`, whose magnitude is `|Y| / lambda_f`; a full-scale parameter's row
+/// is `|Y_j| ~ tau_s / sigma_j` ([`full_scale_ratio`]), so one period `T` carries
+/// `T (tau_s / (sigma_j lambda_f))^2`, and `P_jj(0) = lambda_f^2 (sigma_j / tau_s)^2 / T`
+/// (`lambda_f = 2 pi filter_hz`).
+pub fn default_ls_gain(model: &Model, filter_hz: f64, period: f64) -> super::GainByUnit {
+    let lf = 2.0 * std::f64::consts::PI * filter_hz;
+    scaled(full_scale_ratio(model), lf * lf / period)
+}
+
+/// The gradient adaptation gain by unit: `Gamma = omega_a K_D (sigma / tau_s)^2` with
+/// [`full_scale_ratio`], `K_D` the mean of the servo's damping `2 lambda_i H_ii(q0)` and
+/// `omega_a = min lambda_i / 10` (adaptation a decade slower than the servo). Linearised,
+/// Slotine-Li's `s ~ Y theta~ / K_D` turns `theta~' = -Gamma Y^T s` into a rate
+/// `Gamma |Y_j|^2 / K_D`; with `|Y_j| ~ tau_s / sigma_j` that rate is `omega_a`.
+pub fn default_gradient_gain(
+    model: &Model,
+    lambda: &[f64],
+    q0: &[f64],
+) -> Result<super::GainByUnit, ControlError> {
+    let h = inertia_diagonal(model, q0)?;
+    let n = lambda.len().max(1) as f64;
+    let kd = lambda.iter().zip(&h).map(|(l, h)| 2.0 * l * h).sum::<f64>() / n;
+    let wa = lambda.iter().cloned().fold(f64::INFINITY, f64::min) / 10.0;
+    Ok(scaled(full_scale_ratio(model), wa * kd))
+}

@@ -1,0 +1,193 @@
+//! Defaults derived from the arm and the control rate, and the sampled-loop check
+//! (sacm_core::config::derive).
+
+use nalgebra::Matrix2;
+use proptest::prelude::*;
+use sacm_core::config::*;
+use sacm_core::control::{Measurement, Reference};
+use sacm_core::model::builtin::builtin;
+
+const PERIOD: f64 = 1e-3;
+
+fn ctx(q0: &[f64]) -> BuildContext<'_> {
+    BuildContext {
+        period: PERIOD,
+        q0,
+        acceleration_measured: true,
+    }
+}
+
+/// The closed-loop matrix of `qdd = -p e - d ed` under a zero-order hold, integrated
+/// exactly over `t`, and its spectral radius from nalgebra's eigenvalues.
+fn radius_by_eigenvalues(p: f64, d: f64, t: f64) -> f64 {
+    let a = Matrix2::new(1.0, t, 0.0, 1.0);
+    let b = nalgebra::Vector2::new(t * t / 2.0, t);
+    let k = nalgebra::RowVector2::new(p, d);
+    let m = a - b * k;
+    m.complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max)
+}
+
+proptest! {
+    #[test]
+    fn the_closed_form_radius_is_the_eigenvalue_radius(p in 1.0f64..1e7, d in 0.1f64..4e3) {
+        let a = sampled_loop_radius(p, d, PERIOD);
+        let b = radius_by_eigenvalues(p, d, PERIOD);
+        prop_assert!((a - b).abs() < 1e-9 * (1.0 + b), "{a} vs {b}");
+    }
+
+    #[test]
+    fn jury_limits_separate_stable_from_unstable_loops(p in 1.0f64..1e7, d in 0.1f64..4e3) {
+        let stable = d < 2.0 / PERIOD && p < 2.0 * d / PERIOD;
+        let r = radius_by_eigenvalues(p, d, PERIOD);
+        // Away from the boundary (where the radius is 1 to rounding) the two agree.
+        if (r - 1.0).abs() > 1e-9 {
+            prop_assert_eq!(stable, r < 1.0, "p {} d {} radius {}", p, d, r);
+        }
+    }
+}
+
+#[test]
+fn the_sampling_bandwidth_keeps_a_60_degree_margin() {
+    let w = sampling_bandwidth(PERIOD);
+    // Crossover of the critically damped loop and the hold's phase lag there.
+    let wc = w * (2.0 + 5f64.sqrt()).sqrt();
+    let margin = (2.0 * wc / w).atan() - wc * PERIOD / 2.0;
+    assert!(
+        (margin.to_degrees() - 60.0).abs() < 1e-9,
+        "{}",
+        margin.to_degrees()
+    );
+    // The derived loop is stable when sampled.
+    assert!(sampled_loop_radius(w * w, 2.0 * w, PERIOD) < 1.0);
+}
+
+#[test]
+fn every_controller_builds_with_its_gains_derived_from_the_arm() {
+    for arm in ["thesis-arm-5.40", "puma560"] {
+        let model = builtin(arm).unwrap();
+        let n = model.dof();
+        let q0 = vec![0.3; n];
+        let mut specs = vec![
+            ControllerSpec::Pd(PdControllerSpec::default()),
+            ControllerSpec::ComputedTorque(ComputedTorqueSpec::default()),
+            ControllerSpec::Supervisor(Box::default()),
+        ];
+        for law in [
+            LawKind::Thesis,
+            LawKind::CraigHsuSastry,
+            LawKind::SlotineLi,
+            LawKind::Composite,
+        ] {
+            specs.push(ControllerSpec::Adaptive(Box::new(AdaptiveSpec {
+                law,
+                ..Default::default()
+            })));
+        }
+        let (kp, kv) = default_pd_gains(&model, &q0, PERIOD).unwrap();
+        let h = inertia_diagonal(&model, &q0).unwrap();
+        for (i, (p, d)) in kp.iter().zip(&kv).enumerate() {
+            // Critically damped: kv^2 = 4 kp H_ii, and stable when sampled.
+            assert!(
+                (d * d - 4.0 * p * h[i]).abs() < 1e-9 * d * d,
+                "{arm} joint {i}"
+            );
+            assert!(sampled_loop_radius(p / h[i], d / h[i], PERIOD) < 1.0);
+        }
+        for mut spec in specs {
+            let mut c = build_controller(&model, &mut spec, &ctx(&q0))
+                .unwrap_or_else(|e| panic!("{arm}: {e}"));
+            let (qd, qdd) = (vec![0.0; n], vec![0.0; n]);
+            let y = Measurement {
+                q: &q0,
+                qd: &qd,
+                qdd: Some(&qdd),
+                tau: None,
+            };
+            let rq: Vec<f64> = q0.iter().map(|x| x + 0.01).collect();
+            let r = Reference {
+                q: &rq,
+                qd: &qd,
+                qdd: &qdd,
+            };
+            let mut tau = vec![0.0; n];
+            c.step(0.0, &y, &r, &mut tau).unwrap();
+            assert!(tau.iter().all(|x| x.is_finite()), "{arm}: {tau:?}");
+            // What was derived is written back.
+            match &spec {
+                ControllerSpec::Pd(p) => assert_eq!(p.kp, kp),
+                ControllerSpec::ComputedTorque(c) => assert_eq!(c.lambda.len(), n),
+                ControllerSpec::Adaptive(a) => {
+                    assert_eq!(a.lambda.len(), n);
+                    assert!(matches!(a.gamma, GainSpec::ByUnit(_)));
+                }
+                ControllerSpec::Supervisor(s) => {
+                    assert_eq!(s.pd.kv, kv);
+                    assert!(matches!(s.estimator.gamma0, GainSpec::ByUnit(_)));
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn gains_unstable_at_the_control_rate_are_refused_with_a_working_value() {
+    let model = builtin("thesis-arm-5.40").unwrap();
+    let q0 = [0.0, 0.5, -0.5];
+    let h = inertia_diagonal(&model, &q0).unwrap();
+    let (kp, kv) = default_pd_gains(&model, &q0, PERIOD).unwrap();
+    let mut bad_kv = kv.clone();
+    bad_kv[2] = 2.5 * h[2] / PERIOD;
+    let mut spec = ControllerSpec::Pd(PdControllerSpec {
+        kp: kp.clone(),
+        kv: bad_kv,
+        ..Default::default()
+    });
+    let e = build_controller(&model, &mut spec, &ctx(&q0))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("controller.kv[2]") && e.contains("joint 3"),
+        "{e}"
+    );
+    // The error's limit is the sampled loop's: just below it builds, at it not.
+    let mut ok_kv = kv.clone();
+    ok_kv[2] = 1.999 * h[2] / PERIOD;
+    let mut ok_kp = kp.clone();
+    ok_kp[2] = 1.0;
+    let mut spec = ControllerSpec::Pd(PdControllerSpec {
+        kp: ok_kp,
+        kv: ok_kv,
+        ..Default::default()
+    });
+    assert!(build_controller(&model, &mut spec, &ctx(&q0)).is_ok());
+    // kp beyond 2 kv / T.
+    let mut bad_kp = kp.clone();
+    bad_kp[0] = 2.0 * kv[0] / PERIOD * 1.01;
+    let mut spec = ControllerSpec::Pd(PdControllerSpec {
+        kp: bad_kp,
+        kv: kv.clone(),
+        ..Default::default()
+    });
+    let e = build_controller(&model, &mut spec, &ctx(&q0))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("controller.kp[0]") && e.contains("joint 1"),
+        "{e}"
+    );
+    // A servo bandwidth past 1 / T.
+    let mut spec = ControllerSpec::ComputedTorque(ComputedTorqueSpec {
+        lambda: vec![10.0, 1500.0, 10.0],
+        ..Default::default()
+    });
+    let e = build_controller(&model, &mut spec, &ctx(&q0))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("[1]") && e.contains("joint 2"), "{e}");
+}
