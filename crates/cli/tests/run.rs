@@ -111,13 +111,11 @@ fn a_diverging_run_stops_writes_what_it_has_and_exits_non_zero() {
         "--out",
         d.to_str().unwrap(),
         "--set",
-        "controller.kp=[1e7, 1e7, 1e7]",
-        "--set",
-        "controller.kv=[1e5, 1e5, 1e5]",
-        "--set",
         "rates.control_hz=100",
+        // A divergence bound the regulation's first motion exceeds (gains unstable at the
+        // control rate are refused before the run, below).
         "--set",
-        "actuators={}",
+        "limits.max_velocity=0.05",
     ]);
     assert_eq!(code, 3, "{err}");
     assert!(err.contains("diverged at t = "), "{err}");
@@ -321,4 +319,27 @@ fn reproduce_explains_every_figure_not_beaten() {
         "the quick set has rows not beaten; the test must see one"
     );
     assert!(md.contains("## Where the default does not beat the thesis, and why"));
+}
+
+#[test]
+fn gains_unstable_at_the_control_rate_are_refused_before_the_run() {
+    let d = dir("unstable");
+    let (code, _, err) = sacm(&[
+        "run",
+        "pd-regulation",
+        "--out",
+        d.to_str().unwrap(),
+        "--set",
+        "controller.kp=[1e7, 1e7, 1e7]",
+        "--set",
+        "controller.kv=[1e5, 1e5, 1e5]",
+        "--set",
+        "rates.control_hz=100",
+    ]);
+    assert_ne!(code, 0, "{err}");
+    assert!(
+        err.contains("controller.kv[0]") && err.contains("100 Hz") && err.contains("joint 1"),
+        "{err}"
+    );
+    assert!(!d.join("summary.json").exists(), "nothing ran");
 }

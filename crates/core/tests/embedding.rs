@@ -327,11 +327,13 @@ fn a_handed_over_estimate_with_indefinite_inertia_is_guarded() {
 }
 
 /// A controller's copy of the arm shares its structure: cloning a model and changing its
-/// parameters (a payload) copies no structure, and a model built anew shares nothing.
+/// parameters (a payload) copies no structure (not even the joint and frame names), and a
+/// model built anew shares nothing; a friction or armature change copies the joint table for
+/// that owner only.
 #[test]
 fn clones_of_a_model_share_its_structure() {
     use nalgebra::Vector3;
-    use sacm_core::model::Payload;
+    use sacm_core::model::{Friction, Payload};
     let a = builtin("puma560").unwrap();
     let mut b = a.clone();
     b.attach_payload(Payload::point_mass(
@@ -347,6 +349,37 @@ fn clones_of_a_model_share_its_structure() {
     // The builders start every controller's model from a clone of the arm.
     let own = controller_model(&a, &ControllerModelSpec::default(), "controller").unwrap();
     assert!(own.shares_structure_with(&a));
+    // The names are the original's, not copies.
+    assert!(std::ptr::eq(a.joints(), b.joints()));
+    assert!(std::ptr::eq(a.frames(), b.frames()));
+    for (x, y) in a.joints().iter().zip(b.joints()) {
+        assert!(std::ptr::eq(x.name.as_str(), y.name.as_str()));
+        assert!(std::ptr::eq(x.body.as_str(), y.body.as_str()));
+    }
+    // Friction and armature are each owner's: a change copies the joint table (copy on
+    // write) and leaves the original as it was.
+    let (friction, armature) = (a.joints()[0].friction, a.armature()[1]);
+    let mut c = a.clone();
+    let f = Friction {
+        viscous: friction.viscous + 1.0,
+        coulomb: friction.coulomb + 0.5,
+    };
+    c.set_friction(0, f).unwrap();
+    assert!(!c.shares_structure_with(&a));
+    assert_eq!(c.joints()[0].friction, f);
+    assert_eq!(a.joints()[0].friction, friction);
+    assert!(b.shares_structure_with(&a));
+    let mut d = a.clone();
+    d.set_armature(1, armature + 0.25).unwrap();
+    assert!(!d.shares_structure_with(&a));
+    assert_eq!(
+        (d.joints()[1].armature, d.armature()[1]),
+        (armature + 0.25, armature + 0.25)
+    );
+    assert_eq!(
+        (a.joints()[1].armature, a.armature()[1]),
+        (armature, armature)
+    );
 }
 
 /// A closed loop assembled from the core's configurations alone (rates, plant, sensors,

@@ -1,18 +1,17 @@
 //! The switching supervisor in a plain loop of the host's own, with no scenario file: the
 //! committed Panda URDF (fingers locked), the supervisor built from the core's default
-//! configuration plus the overrides the Panda needs today (its gains; issue "Any arm" derives
-//! them; and `start = adaptive`: the a priori model is the arm's own, so there is nothing
-//! to identify first, and the detector is armed long before the change), stepped for 10 s
-//! against the core's plant (RK4 at the control period, ideal sensors), a 1.5 kg payload
-//! attached to the flange at t = 4 s. Prints the detection delay and the estimated payload
-//! mass; exits 1 if the payload is not detected, 2 on an error. sacm-io is used for the URDF
-//! only.
+//! configuration (every gain derived from the arm and the control rate, docs/DEFAULTS.md)
+//! plus two overrides: `start = adaptive` (the a priori model is the arm's own, so there is
+//! nothing to identify first, and the detector is armed long before the change) and gravity
+//! compensation in the PD mode. Stepped through `control::Periodic` (the fixed-period
+//! contract checked) for 10 s against the core's plant (RK4 at the control period, ideal
+//! sensors), a 1.5 kg payload attached to the flange at t = 4 s. Prints the derived gains,
+//! the detection delay, the return to adaptive mode and the estimated payload mass; exits 1
+//! if the payload is not detected, 2 on an error. sacm-io is used for the URDF only.
 //!
-//! Measured (2026-12-17): detected after 2 ms; the estimate of the payload 1.492 kg at 10 s.
-//! The arm does not return to adaptive mode within the 10 s: with an exact a priori model and
-//! ideal sensors the prediction error's quiet level is round-off, so the residual gate of
-//! the switch-back never opens (and without it, the held-estimate bound stays above its
-//! 0.05 rad tolerance on the Panda's light wrist). Both are issue "Any arm".
+//! Measured (2026-12-17): detected after 2 ms; back in adaptive mode at t = 8.64 s; the
+//! estimate of the payload 1.501 kg at 10 s. (With the hand-written gains it replaced,
+//! lambda = 10 rad/s and a 20 rad/s PD, the arm never returned to adaptive within 10 s.)
 //!
 //!     cargo run --release --example supervisor_loop
 

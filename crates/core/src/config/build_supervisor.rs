@@ -3,8 +3,9 @@
 //! [`SupervisorSpec`], every derived default written back.
 
 use super::build::{
-    build_adaptive_law, build_estimator, controller_model, gains, pd_regulator, per_joint, rooted,
+    build_adaptive_law, build_estimator, controller_model, gains, per_joint, rooted,
 };
+use super::build_servo::pd_regulator;
 use super::specs::ControllerModelSpec;
 use super::supervisor_specs::{CriterionKind, SupervisorSpec};
 use super::BuildContext;

@@ -25,6 +25,7 @@
 //! ```
 
 mod build;
+mod build_servo;
 mod build_supervisor;
 mod derive;
 mod sim;

@@ -12,6 +12,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::estimation::{BoundsMode, EnergyDiscretisation};
+// Lives with the friction columns it chooses, in the parameterization.
+pub use crate::estimation::FrictionChoice;
 
 /// A point-mass payload on the last body (the thesis's `m`, `e`, `delta`): mass `m` (kg) at
 /// distance `e` (m) from the last joint, misaligned by `delta` (rad).
@@ -120,19 +122,6 @@ pub enum ForgettingKind {
     Exponential,
     /// Plain least squares.
     None,
-}
-
-/// Friction coefficients appended to the estimate.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
-#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
-pub enum FrictionChoice {
-    /// No friction columns (the thesis).
-    None,
-    Viscous,
-    Coulomb,
-    #[cfg_attr(feature = "serde", serde(rename = "viscous+coulomb"))]
-    ViscousCoulomb,
 }
 
 /// An on-line least-squares estimator.

@@ -20,14 +20,15 @@
 
 use nalgebra::DMatrix;
 
-use super::adaptive_computed_torque::{check_common, estimate_accessors, estimate_columns};
+use super::adaptive_computed_torque::check_common;
 use super::{
     check_gains, AdaptiveLaw, AppliedTorque, ControlError, Controller, ControllerCounters,
     ControllerEvent, LawStructure, Measurement, Reference,
 };
 use crate::dynamics::slotine_li_regressor::{slotine_li_regressor_of_bodies, SlotineLiWs};
 use crate::estimation::{
-    sign, Bounds, Estimator, EstimatorConfig, LeastSquares, Parameterization, TorqueLs,
+    estimate_accessors, sign, Bounds, Estimator, EstimatorConfig, LeastSquares, Parameterization,
+    TorqueLs,
 };
 use crate::model::Model;
 

@@ -6,7 +6,6 @@
 //! then the inner controller computes the torque. The estimate does not feed back into the
 //! inner controller: that is the supervisor's hand-over.
 
-use super::adaptive_computed_torque::estimate_columns;
 use super::{AppliedTorque, ControlError, Controller, ControllerCounters, Measurement, Reference};
 use crate::estimation::{Estimator, Parameterization};
 
@@ -69,7 +68,7 @@ impl Controller for WithEstimator {
     }
     fn view_columns(&self) -> Vec<(String, String)> {
         let mut c = self.inner.view_columns();
-        c.extend(estimate_columns(self.estimator.parameterization()));
+        c.extend(self.estimator.parameterization().estimate_columns());
         c.push(("gain_norm".into(), "1".into()));
         c.push(("forgetting".into(), "1/s".into()));
         c.push(("prediction_error".into(), "1".into()));

@@ -1,6 +1,6 @@
-//! On-line estimators of the PD mode (Chapter 5) and what they share: the parameterization
-//! (which parameters, their base combinations), the least-squares gain with forgetting, and
-//! the bounds.
+//! On-line estimators of the PD mode (Chapter 5) and what they share with the adaptive laws:
+//! the parameterization (which parameters, their base combinations, the friction columns, the
+//! units, the estimate's view), the least-squares gain with forgetting, and the bounds.
 //!
 //! - [`EnergyLs`]: the thesis's estimator, one scalar power equation per sample
 //!   (Eqs. 5.1-5.22, 5.36-5.38).
@@ -19,7 +19,10 @@ mod torque_ls;
 pub use bounds::{Bounds, BoundsMode};
 pub use energy_ls::{EnergyDiscretisation, EnergyLs};
 pub use least_squares::{Forgetting, LeastSquares, LsGainConfig};
-pub use parameterization::{parameter_unit, FrictionColumns, Parameterization, Unknowns};
+pub(crate) use parameterization::estimate_accessors;
+pub use parameterization::{
+    parameter_unit, FrictionChoice, FrictionColumns, Parameterization, Unknowns,
+};
 pub use torque_ls::TorqueLs;
 
 use crate::signals::{ControlError, Measurement};

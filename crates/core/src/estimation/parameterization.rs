@@ -38,6 +38,32 @@ pub struct FrictionColumns {
     pub coulomb: bool,
 }
 
+/// Friction coefficients appended to the estimate: the configuration's choice
+/// (`friction = "viscous+coulomb"`), as [`FrictionColumns`] by `From`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum FrictionChoice {
+    /// No friction columns (the thesis).
+    None,
+    Viscous,
+    Coulomb,
+    #[cfg_attr(feature = "serde", serde(rename = "viscous+coulomb"))]
+    ViscousCoulomb,
+}
+
+impl From<FrictionChoice> for FrictionColumns {
+    fn from(f: FrictionChoice) -> Self {
+        let cols = |viscous, coulomb| FrictionColumns { viscous, coulomb };
+        match f {
+            FrictionChoice::None => cols(false, false),
+            FrictionChoice::Viscous => cols(true, false),
+            FrictionChoice::Coulomb => cols(false, true),
+            FrictionChoice::ViscousCoulomb => cols(true, true),
+        }
+    }
+}
+
 /// Unit of an estimated parameter by its name ([`Parameterization::names`]): `body.m` kg,
 /// `body.mc_*` kg m, `joint.viscous` N m s/rad, `joint.coulomb` N m, the second moments
 /// kg m^2.
@@ -207,6 +233,14 @@ impl Parameterization {
     pub fn names(&self) -> &[String] {
         &self.names
     }
+    /// The `hat_<name>` columns of an estimate (a controller's view), with the units of
+    /// [`parameter_unit`].
+    pub(crate) fn estimate_columns(&self) -> Vec<(String, String)> {
+        self.names
+            .iter()
+            .map(|n| (format!("hat_{n}"), parameter_unit(n).into()))
+            .collect()
+    }
     pub fn friction(&self) -> FrictionColumns {
         self.friction
     }
@@ -338,3 +372,24 @@ impl Parameterization {
         }
     }
 }
+
+/// The [`Controller`](crate::control::Controller) methods of an adaptive law that only expose
+/// its estimate (`self.par`, `self.theta`): the `hat_*` view columns
+/// ([`Parameterization::estimate_columns`]), the parameterization and the estimate.
+macro_rules! estimate_accessors {
+    () => {
+        fn view_columns(&self) -> Vec<(String, String)> {
+            self.par.estimate_columns()
+        }
+        fn view(&self, out: &mut [f64]) {
+            out[..self.theta.len()].copy_from_slice(&self.theta);
+        }
+        fn parameterization(&self) -> Option<&$crate::estimation::Parameterization> {
+            Some(&self.par)
+        }
+        fn estimate(&self) -> Option<&[f64]> {
+            Some(&self.theta)
+        }
+    };
+}
+pub(crate) use estimate_accessors;

@@ -252,7 +252,7 @@ impl ModelBuilder {
         let frictionless = super::frictionless(&joints);
         let mut model = Model {
             name: self.name,
-            joints,
+            joints: joints.into(),
             frames: frames.into(),
             tip,
             gravity: self.gravity,

@@ -369,9 +369,7 @@ impl Controller for Supervisor {
         .iter()
         .map(|(a, b)| (a.to_string(), b.to_string()))
         .collect();
-        c.extend(super::adaptive_computed_torque::estimate_columns(
-            self.switch_back.parameterization(),
-        ));
+        c.extend(self.switch_back.parameterization().estimate_columns());
         c.push(("gain_norm".into(), "1".into()));
         c.push(("prediction_error".into(), "1".into()));
         c

@@ -1,0 +1,98 @@
+//! Running the experiments: every (experiment, variant) job in parallel, each run's files
+//! written to its own directory, and the figures read off it.
+
+use std::io::IsTerminal;
+use std::path::Path;
+
+use rayon::prelude::*;
+use sacm_core::sim::metrics::summarize;
+use sacm_io::resolve::resolve;
+use sacm_io::scenario::load_scenario;
+
+use super::experiments::{Exp, EXPERIMENTS};
+use crate::CliError;
+
+/// What the report needs of one run.
+pub(super) struct RunResult {
+    pub values: Vec<Option<f64>>,
+    pub stop: String,
+}
+
+/// Runs `jobs` (experiment index, variant) in parallel into `out/<id>-<variant>`, with plots
+/// when `plots`; the results in the order of `jobs`.
+pub(super) fn run_all(
+    jobs: &[(usize, &str)],
+    out: &Path,
+    plots: bool,
+) -> Vec<Result<RunResult, CliError>> {
+    let bar = if std::io::stderr().is_terminal() && std::env::var_os("CI").is_none() {
+        let b = indicatif::ProgressBar::new(jobs.len() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs {msg}")
+                .expect("template"),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let results: Vec<Result<RunResult, CliError>> = jobs
+        .par_iter()
+        .map(|&(i, v)| {
+            let e = &EXPERIMENTS[i];
+            let r = run_one(e, v, &out.join(format!("{}-{v}", e.id)), plots);
+            if let Some(b) = &bar {
+                b.inc(1);
+                b.set_message(format!("{} {v}", e.id));
+            }
+            r
+        })
+        .collect();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    results
+}
+
+fn run_one(e: &Exp, variant: &str, dir: &Path, plots: bool) -> Result<RunResult, CliError> {
+    let s = load_scenario(&format!("{}/{variant}", e.id), &[])?;
+    let mut r = resolve(&s)?;
+    let out = r.simulation.run(&mut |_| {});
+    let sum = summarize(
+        &out.tape,
+        &out.events,
+        &out.saturated_steps,
+        out.control_period,
+        &r.metrics,
+    );
+    std::fs::create_dir_all(dir).map_err(|source| CliError::Write {
+        path: dir.display().to_string(),
+        source,
+    })?;
+    let text = toml::to_string(&r.scenario).expect("scenario serialises");
+    std::fs::write(dir.join("scenario.toml"), text).map_err(|source| CliError::Write {
+        path: dir.display().to_string(),
+        source,
+    })?;
+    let js = crate::run_cmd::summary_json(&r.scenario, &out, &sum);
+    std::fs::write(
+        dir.join("summary.json"),
+        serde_json::to_string_pretty(&js).expect("json"),
+    )
+    .map_err(|source| CliError::Write {
+        path: dir.display().to_string(),
+        source,
+    })?;
+    sacm_report::write_events_json(&out.events, dir.join("events.json"))?;
+    if plots {
+        sacm_report::plot_run(
+            &out.tape,
+            &out.events,
+            dir,
+            &format!("{} ({variant})", e.id),
+        )?;
+    }
+    Ok(RunResult {
+        values: e.figures.iter().map(|(q, _)| q.read(&out, &sum)).collect(),
+        stop: out.stop.describe(),
+    })
+}

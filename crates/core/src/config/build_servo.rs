@@ -1,0 +1,104 @@
+//! The servo parts every builder shares: the PD regulator with its derived gains, and the
+//! computed-torque laws' `lambda`, each checked stable when sampled at the control rate.
+
+use super::build::{per_joint, rooted};
+use super::specs::PdSpec;
+use super::BuildContext;
+use crate::control::{ControlError, Pd, PdConfig};
+use crate::model::Model;
+
+/// The PD regulator of Eq. 5.23 (gravity compensation from `own`, the controller's model),
+/// writing its defaults back: `kp`, `kv` from the arm when empty
+/// ([`super::default_pd_gains`]), checked stable when sampled at the control rate.
+pub(super) fn pd_regulator(
+    gains: PdGains<'_>,
+    own: &Model,
+    ctx: &BuildContext,
+    path: &str,
+) -> Result<Pd, ControlError> {
+    let n = own.dof();
+    if gains.kp.is_empty() || gains.kv.is_empty() {
+        let (kp, kv) = super::default_pd_gains(own, ctx.q0, ctx.period)?;
+        if gains.kp.is_empty() {
+            *gains.kp = kp;
+        }
+        if gains.kv.is_empty() {
+            *gains.kv = kv;
+        }
+    }
+    per_joint(&format!("{path}.kp"), gains.kp, n)?;
+    per_joint(&format!("{path}.kv"), gains.kv, n)?;
+    let h = super::inertia_diagonal(own, ctx.q0)?;
+    let working = super::default_pd_gains(own, ctx.q0, ctx.period)?;
+    super::check_sampled_loop(
+        path,
+        ("kp", "kv"),
+        gains.kp,
+        gains.kv,
+        &h,
+        ctx.period,
+        (&working.0, &working.1),
+    )?;
+    let cfg = PdConfig {
+        kp: gains.kp.to_vec(),
+        kv: gains.kv.to_vec(),
+        ki: gains.ki.get_or_insert_with(|| vec![0.0; n]).clone(),
+        integral_limit: gains
+            .integral_limit
+            .get_or_insert_with(|| vec![0.0; n])
+            .clone(),
+        period: ctx.period,
+    };
+    Pd::new(cfg, n, gains.gravity_compensation.then(|| own.clone())).map_err(|e| rooted(e, path))
+}
+
+/// `lambda` of a computed-torque law: derived when empty ([`super::default_lambda`]), one per
+/// joint, and its sampled loop `qdd = -lambda^2 e - 2 lambda ed` stable at the control rate.
+pub(super) fn servo_lambda(
+    lambda: &mut Vec<f64>,
+    own: &Model,
+    ctx: &BuildContext,
+    path: &str,
+) -> Result<(), ControlError> {
+    if lambda.is_empty() {
+        *lambda = super::default_lambda(own, ctx.q0, ctx.period)?;
+    }
+    per_joint(&format!("{path}.lambda"), lambda, own.dof())?;
+    let kp: Vec<f64> = lambda.iter().map(|l| l * l).collect();
+    let kv: Vec<f64> = lambda.iter().map(|l| 2.0 * l).collect();
+    let ok = super::default_lambda(own, ctx.q0, ctx.period)?;
+    let ok_kp: Vec<f64> = ok.iter().map(|l| l * l).collect();
+    let ok_kv: Vec<f64> = ok.iter().map(|l| 2.0 * l).collect();
+    let unit = vec![1.0; lambda.len()];
+    // Named as lambda^2 and 2 lambda: the limits on lambda follow (2 lambda < 2 / T).
+    super::check_sampled_loop(
+        path,
+        ("lambda^2", "2 lambda"),
+        &kp,
+        &kv,
+        &unit,
+        ctx.period,
+        (&ok_kp, &ok_kv),
+    )
+}
+
+/// The PD fields of [`PdSpec`] and [`super::PdControllerSpec`], the derived ones writable.
+pub(super) struct PdGains<'a> {
+    pub kp: &'a mut Vec<f64>,
+    pub kv: &'a mut Vec<f64>,
+    pub ki: &'a mut Option<Vec<f64>>,
+    pub integral_limit: &'a mut Option<Vec<f64>>,
+    pub gravity_compensation: bool,
+}
+
+impl PdSpec {
+    pub(super) fn gains(&mut self) -> PdGains<'_> {
+        PdGains {
+            kp: &mut self.kp,
+            kv: &mut self.kv,
+            ki: &mut self.ki,
+            integral_limit: &mut self.integral_limit,
+            gravity_compensation: self.gravity_compensation,
+        }
+    }
+}
