@@ -1,7 +1,7 @@
 //! The servo parts every builder shares: the PD regulator with its derived gains, and the
 //! computed-torque laws' `lambda`, each checked stable when sampled at the control rate.
 
-use super::build::{per_joint, rooted};
+use super::build::{err, per_joint, positive, rooted};
 use super::specs::PdSpec;
 use super::BuildContext;
 use crate::control::{ControlError, Pd, PdConfig};
@@ -64,22 +64,26 @@ pub(super) fn servo_lambda(
         *lambda = super::default_lambda(own, ctx.q0, ctx.period)?;
     }
     per_joint(&format!("{path}.lambda"), lambda, own.dof())?;
-    let kp: Vec<f64> = lambda.iter().map(|l| l * l).collect();
-    let kv: Vec<f64> = lambda.iter().map(|l| 2.0 * l).collect();
+    // qdd = -lambda^2 e - 2 lambda ed sampled with a hold: stable iff 2 lambda T < 2 and
+    // lambda^2 T < 4 lambda (check_sampled_loop with m = 1), i.e. 0 < lambda < 1 / T.
     let ok = super::default_lambda(own, ctx.q0, ctx.period)?;
-    let ok_kp: Vec<f64> = ok.iter().map(|l| l * l).collect();
-    let ok_kv: Vec<f64> = ok.iter().map(|l| 2.0 * l).collect();
-    let unit = vec![1.0; lambda.len()];
-    // Named as lambda^2 and 2 lambda: the limits on lambda follow (2 lambda < 2 / T).
-    super::check_sampled_loop(
-        path,
-        ("lambda^2", "2 lambda"),
-        &kp,
-        &kv,
-        &unit,
-        ctx.period,
-        (&ok_kp, &ok_kv),
-    )
+    for (i, &l) in lambda.iter().enumerate() {
+        positive(&format!("{path}.lambda[{i}]"), l)?;
+        if l * ctx.period >= 1.0 {
+            return Err(err(
+                format!("{path}.lambda[{i}]"),
+                l,
+                format!(
+                    "< 1 / T = {} rad/s, the limit of the servo loop sampled at {} Hz on                      joint {} (e.g. {:.6e})",
+                    1.0 / ctx.period,
+                    1.0 / ctx.period,
+                    i + 1,
+                    ok[i]
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The PD fields of [`PdSpec`] and [`super::PdControllerSpec`], the derived ones writable.

@@ -123,6 +123,10 @@ pub fn check_sampled_loop(
     working: (&[f64], &[f64]),
 ) -> Result<(), ControlError> {
     for i in 0..kp.len() {
+        // Gains that are not positive are the constructors' to refuse, by name.
+        if !(kp[i] > 0.0 && kv[i] > 0.0 && m[i] > 0.0) {
+            continue;
+        }
         let hz = 1.0 / period;
         let kv_max = 2.0 * m[i] / period;
         if kv[i] >= kv_max {
