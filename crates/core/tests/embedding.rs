@@ -412,6 +412,7 @@ fn core_simulation(sensors: &SensorSpec) -> Result<sacm_core::sim::Simulation, S
             control_period: period,
             integrator,
             max_velocity: LimitsSpec::default().max_velocity().unwrap(),
+            velocity_bound: None,
         },
         controller,
         trajectory: Box::new(SetPoint {
@@ -421,7 +422,7 @@ fn core_simulation(sensors: &SensorSpec) -> Result<sacm_core::sim::Simulation, S
         actuators: ActuatorSpec {
             torque_limit: Some(vec![100.0; 3]),
         }
-        .build(3)
+        .build(&arm())
         .map_err(|e| e.to_string())?,
         disturbance: disturbance.build(3, None, 8).map_err(|e| e.to_string())?,
         events: vec![],
@@ -481,7 +482,7 @@ fn a_bad_loop_setting_names_its_scenario_key() {
     let e = ActuatorSpec {
         torque_limit: Some(vec![1.0, -1.0, 1.0]),
     }
-    .build(3)
+    .build(&arm())
     .unwrap_err()
     .to_string();
     assert!(e.contains("actuators.torque_limit[1]"), "{e}");

@@ -78,6 +78,7 @@ fn simulation(
             control_period: period,
             integrator: IntegratorKind::Rk4 { substeps: 1 },
             max_velocity: 50.0,
+            velocity_bound: None,
         },
         plant: Plant::new(plant),
         controller,

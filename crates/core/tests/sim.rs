@@ -45,6 +45,7 @@ fn sim(
             control_period: period,
             integrator: IntegratorKind::Rk4 { substeps: 1 },
             max_velocity: 50.0,
+            velocity_bound: None,
         },
         plant: Plant::new(plant),
         controller,

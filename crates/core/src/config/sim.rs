@@ -185,13 +185,19 @@ impl SensorSpec {
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct ActuatorSpec {
-    /// Per-joint torque limit, N m (or N). Default: unlimited.
+    /// Per-joint torque limit, N m (or N). Default: the model's effort limits (URDF `<limit
+    /// effort>`; infinite where a joint has none); unlimited when it gives none.
     pub torque_limit: Option<Vec<f64>>,
 }
 
 impl ActuatorSpec {
-    /// The actuators of `n` joints, checked.
-    pub fn build(&self, n: usize) -> Result<Actuators, ControlError> {
+    /// The actuators of `model`'s joints, checked; `torque_limit` defaults to the model's
+    /// effort limits (infinite on joints without one) when it gives any, and is written back.
+    pub fn build(&mut self, model: &Model) -> Result<Actuators, ControlError> {
+        let n = model.dof();
+        if self.torque_limit.is_none() {
+            self.torque_limit = crate::sim::limits::effort_limits(model);
+        }
         if let Some(l) = &self.torque_limit {
             per_joint("actuators.torque_limit", l, n)?;
             for (i, &x) in l.iter().enumerate() {
@@ -379,13 +385,20 @@ impl PlantSpec {
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct LimitsSpec {
-    /// A joint speed above this bound (rad/s or m/s) stops the run as diverged. Default 50.
+    /// A joint speed above this bound (rad/s or m/s) stops the run as diverged, on joints
+    /// without a `velocity` bound. Default 50.
     pub max_velocity: f64,
+    /// Per-joint divergence bounds, rad/s or m/s. Default: the model's velocity limits (URDF
+    /// `<limit velocity>`; `max_velocity` where a joint has none); absent when it gives none.
+    pub velocity: Option<Vec<f64>>,
 }
 
 impl Default for LimitsSpec {
     fn default() -> Self {
-        Self { max_velocity: 50.0 }
+        Self {
+            max_velocity: 50.0,
+            velocity: None,
+        }
     }
 }
 
@@ -394,5 +407,20 @@ impl LimitsSpec {
     pub fn max_velocity(&self) -> Result<f64, ControlError> {
         positive("limits.max_velocity", self.max_velocity)?;
         Ok(self.max_velocity)
+    }
+    /// The per-joint bounds of `model`'s joints, checked (defaulted from the model and
+    /// written back).
+    pub fn velocity_bound(&mut self, model: &Model) -> Result<Option<Vec<f64>>, ControlError> {
+        let fallback = self.max_velocity()?;
+        if self.velocity.is_none() {
+            self.velocity = crate::sim::limits::velocity_limits(model, fallback);
+        }
+        if let Some(v) = &self.velocity {
+            per_joint("limits.velocity", v, model.dof())?;
+            for (i, &x) in v.iter().enumerate() {
+                positive(&format!("limits.velocity[{i}]"), x)?;
+            }
+        }
+        Ok(self.velocity.clone())
     }
 }

@@ -6,6 +6,7 @@ pub mod actuators;
 pub mod disturbance;
 pub mod events;
 pub mod integrator;
+pub mod limits;
 pub mod metrics;
 pub mod plant;
 pub mod runner;

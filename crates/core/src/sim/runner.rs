@@ -40,6 +40,9 @@ pub struct SimConfig {
     pub integrator: IntegratorKind,
     /// A run whose joint speed exceeds this bound (rad/s or m/s) has diverged.
     pub max_velocity: f64,
+    /// Per-joint bounds replacing `max_velocity` (rad/s or m/s), e.g. the model's velocity
+    /// limits (`config::LimitsSpec::velocity`).
+    pub velocity_bound: Option<Vec<f64>>,
 }
 
 /// Why a run was declared diverged.
@@ -153,6 +156,10 @@ impl Simulation {
         let n = self.plant.dof();
         let t_ctl = self.cfg.control_period;
         let steps = self.steps();
+        let bound: Vec<f64> = match &self.cfg.velocity_bound {
+            Some(b) if b.len() == n => b.clone(),
+            _ => vec![self.cfg.max_velocity; n],
+        };
         let joints: Vec<String> = self
             .plant
             .model
@@ -362,13 +369,13 @@ impl Simulation {
                 };
                 break;
             }
-            if let Some(j) = (0..n).find(|&j| x[n + j].abs() > self.cfg.max_velocity) {
+            if let Some(j) = (0..n).find(|&j| x[n + j].abs() > bound[j]) {
                 stop = StopReason::Diverged {
                     t: t1,
                     why: Divergence::VelocityBound {
                         joint: j + 1,
                         value: x[n + j],
-                        bound: self.cfg.max_velocity,
+                        bound: bound[j],
                     },
                 };
                 break;

@@ -54,6 +54,14 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
     let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     traj.eval(0.0, &mut q, &mut qd, &mut qdd)
         .map_err(|e| field("trajectory", e.to_string(), "a followable trajectory"))?;
+    sacm_core::sim::limits::check_reference_limits(&plant, traj.as_mut(), s.duration, period)
+        .map_err(|e| {
+            field(
+                "trajectory",
+                e.to_string(),
+                "a reference inside the joint limits",
+            )
+        })?;
     let err0 = s.initial.error.clone().unwrap_or_else(|| vec![0.0; n]);
     per_joint("initial.error", &err0, n)?;
     s.initial.error = Some(err0.clone());
@@ -63,13 +71,14 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
         control_period: period,
         integrator,
         max_velocity,
+        velocity_bound: s.limits.velocity_bound(&plant).map_err(from_control)?,
     };
 
     let sensors = s
         .sensors
         .build(n, period, s.seed.wrapping_mul(2).wrapping_add(1))
         .map_err(from_control)?;
-    let actuators = s.actuators.build(n).map_err(from_control)?;
+    let actuators = s.actuators.build(&plant).map_err(from_control)?;
     s.disturbance.check(n).map_err(from_control)?;
     let mut events = vec![];
     for (k, e) in s.events.iter().enumerate() {

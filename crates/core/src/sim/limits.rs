@@ -1,0 +1,108 @@
+//! The joint limits a run must respect, checked before it starts: the reference's position
+//! and velocity against the model's limits (URDF `<limit lower upper velocity>`), sampled at
+//! every control instant of the horizon. The plant's own divergence bound and the torque
+//! limits default to the model's velocity and effort limits (`config::LimitsSpec`,
+//! `config::ActuatorSpec`).
+
+use thiserror::Error;
+
+use super::trajectory::{Trajectory, TrajectoryError};
+use crate::model::Model;
+
+/// A reference that leaves a joint's limits.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum LimitError {
+    #[error(
+        "the reference of joint '{joint}' reaches {what} {value} at t = {t} s, outside its \
+         limit [{lower}, {upper}]"
+    )]
+    Outside {
+        joint: String,
+        what: &'static str,
+        value: f64,
+        t: f64,
+        lower: f64,
+        upper: f64,
+    },
+    #[error(transparent)]
+    Trajectory(#[from] TrajectoryError),
+}
+
+/// Samples `traj` at `t = k period` over `[0, duration]` and checks each joint's position
+/// against `[lower, upper]` and its speed against `velocity`, where the model gives them.
+/// Resets the trajectory afterwards.
+pub fn check_reference_limits(
+    model: &Model,
+    traj: &mut dyn Trajectory,
+    duration: f64,
+    period: f64,
+) -> Result<(), LimitError> {
+    let n = model.dof();
+    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let steps = (duration / period).round() as usize;
+    let joints = model.joints();
+    let result = (|| {
+        for k in 0..=steps {
+            let t = k as f64 * period;
+            traj.eval(t, &mut q, &mut qd, &mut qdd)?;
+            for (i, j) in joints.iter().enumerate() {
+                let l = &j.limits;
+                let (lo, hi) = (
+                    l.lower.unwrap_or(f64::NEG_INFINITY),
+                    l.upper.unwrap_or(f64::INFINITY),
+                );
+                // `!(inside)`, so that a NaN is outside too.
+                let inside = q[i] >= lo && q[i] <= hi;
+                if !inside {
+                    return Err(LimitError::Outside {
+                        joint: j.name.clone(),
+                        what: "position",
+                        value: q[i],
+                        t,
+                        lower: lo,
+                        upper: hi,
+                    });
+                }
+                if let Some(v) = l.velocity {
+                    let inside = qd[i].abs() <= v;
+                    if !inside {
+                        return Err(LimitError::Outside {
+                            joint: j.name.clone(),
+                            what: "velocity",
+                            value: qd[i],
+                            t,
+                            lower: -v,
+                            upper: v,
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    })();
+    traj.reset();
+    result
+}
+
+/// Per joint, the model's effort limit (infinite where it gives none); `None` when no joint
+/// has one.
+pub fn effort_limits(model: &Model) -> Option<Vec<f64>> {
+    let j = model.joints();
+    j.iter().any(|j| j.limits.effort.is_some()).then(|| {
+        j.iter()
+            .map(|j| j.limits.effort.unwrap_or(f64::INFINITY))
+            .collect()
+    })
+}
+
+/// Per joint, the model's velocity limit (`fallback` where it gives none); `None` when no
+/// joint has one.
+pub fn velocity_limits(model: &Model, fallback: f64) -> Option<Vec<f64>> {
+    let j = model.joints();
+    j.iter().any(|j| j.limits.velocity.is_some()).then(|| {
+        j.iter()
+            .map(|j| j.limits.velocity.unwrap_or(fallback))
+            .collect()
+    })
+}
