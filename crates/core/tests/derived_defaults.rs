@@ -127,6 +127,7 @@ fn every_controller_builds_with_its_gains_derived_from_the_arm() {
                     assert_eq!(s.pd.kv, kv);
                     assert!(matches!(s.estimator.gamma0, GainSpec::ByUnit(_)));
                 }
+                other => panic!("not built here: {other:?}"),
             }
         }
     }

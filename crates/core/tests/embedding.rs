@@ -392,7 +392,9 @@ fn core_simulation(sensors: &SensorSpec) -> Result<sacm_core::sim::Simulation, S
         ..Default::default()
     };
     plant.apply(&mut model).map_err(|e| e.to_string())?;
-    let (period, integrator) = RatesSpec::default().build().map_err(|e| e.to_string())?;
+    let (period, integrator) = RatesSpec::default()
+        .build(&model, [&[0.0, 0.5, -0.5][..]])
+        .map_err(|e| e.to_string())?;
     let q0 = [0.0, 0.5, -0.5];
     let mut spec = ControllerSpec::Pd(PdControllerSpec {
         kp: vec![400.0; 3],
@@ -464,7 +466,7 @@ fn a_bad_loop_setting_names_its_scenario_key() {
         integration_hz: Some(1500.0),
         ..Default::default()
     }
-    .build()
+    .build(&arm(), [&[0.0; 3][..]])
     .unwrap_err()
     .to_string();
     assert!(

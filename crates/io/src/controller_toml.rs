@@ -7,7 +7,7 @@ use serde::{Deserialize, Deserializer};
 
 use crate::scenario::ControllerSpec;
 
-const KINDS: &str = "\"pd\", \"computed-torque\", \"adaptive\" or \"supervisor\"";
+const KINDS: &str = "\"pd\", \"computed-torque\", \"adaptive\", \"supervisor\" or \"open-loop\"";
 
 fn typed<T: DeserializeOwned>(table: toml::Table) -> Result<T, String> {
     serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
@@ -42,6 +42,7 @@ pub(crate) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<ControllerS
         "computed-torque" => typed(table).map(ControllerSpec::ComputedTorque),
         "adaptive" => typed(table).map(ControllerSpec::Adaptive),
         "supervisor" => typed(table).map(ControllerSpec::Supervisor),
+        "open-loop" => typed(table).map(ControllerSpec::OpenLoop),
         other => Err(format!("controller.kind is '{other}', expected {KINDS}")),
     }
     .map_err(D::Error::custom)

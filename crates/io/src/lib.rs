@@ -13,6 +13,7 @@ mod resolve_controller;
 pub mod scenario;
 pub mod states;
 pub mod thesis_experiments;
+pub mod torque_csv;
 pub mod urdf;
 
 pub use error::LoadError;

@@ -9,7 +9,30 @@ use sacm_core::model::Model;
 use crate::scenario::ControllerSpec;
 use crate::LoadError;
 
-/// Builds the controller of a scenario; fills in the defaults it derives.
+/// An open-loop controller's `file` read into its samples (then cleared: the resolved
+/// scenario spells the samples out).
+fn read_samples(spec: &mut ControllerSpec) -> Result<(), LoadError> {
+    let ControllerSpec::OpenLoop(o) = spec else {
+        return Ok(());
+    };
+    let Some(path) = o.file.take() else {
+        return Ok(());
+    };
+    if !o.t.is_empty() || !o.tau.is_empty() {
+        return Err(LoadError::Field {
+            field: "controller.file".into(),
+            value: format!("'{path}' with controller.t and controller.tau also given"),
+            expected: "the samples either in a file or inline, not both".into(),
+        });
+    }
+    let samples = crate::torque_csv::load_torque_csv(&path)?;
+    o.t = samples.t;
+    o.tau = samples.tau;
+    Ok(())
+}
+
+/// Builds the controller of a scenario; fills in the defaults it derives (an open-loop
+/// controller's file is read here).
 pub(crate) fn controller(
     spec: &mut ControllerSpec,
     plant: &Model,
@@ -17,6 +40,7 @@ pub(crate) fn controller(
     q0: &[f64],
     acceleration_measured: bool,
 ) -> Result<Box<dyn Controller>, LoadError> {
+    read_samples(spec)?;
     let ctx = BuildContext {
         period,
         q0,

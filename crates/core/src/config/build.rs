@@ -11,7 +11,7 @@ use super::{BuildContext, ControllerSpec};
 use crate::control::{
     parameter_unit, AccelerationSource, AdaptationSignal, AdaptiveComputedTorque, AdaptiveConfig,
     AdaptiveLaw, CompositeConfig, ComputedTorque, ComputedTorqueConfig, ControlError, Controller,
-    SlotineLi, SlotineLiConfig, WithEstimator,
+    OpenLoop, OpenLoopConfig, SlotineLi, SlotineLiConfig, WithEstimator,
 };
 use crate::dynamics::crba::{crba, CrbaWs};
 use crate::estimation::{
@@ -306,6 +306,20 @@ pub fn build_controller(
         }
         ControllerSpec::Adaptive(a) => build_adaptive_law(plant, a, ctx, path)?,
         ControllerSpec::Supervisor(sv) => Box::new(super::build_supervisor(plant, sv, ctx)?),
+        ControllerSpec::OpenLoop(o) => {
+            if let Some(f) = &o.file {
+                return Err(err(
+                    "controller.file",
+                    format!("'{f}' (unread)"),
+                    "the samples in controller.t and controller.tau (a host reads the file into them; the core reads no files)",
+                ));
+            }
+            let cfg = OpenLoopConfig {
+                t: o.t.clone(),
+                tau: o.tau.clone(),
+            };
+            Box::new(OpenLoop::new(&cfg, n, ctx.period).map_err(|e| rooted(e, path))?)
+        }
     })
 }
 

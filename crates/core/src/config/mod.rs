@@ -104,6 +104,24 @@ pub struct ComputedTorqueSpec {
     pub estimator: Option<EstimatorSpec>,
 }
 
+/// A recorded torque sequence applied open loop with zero-order hold
+/// ([`crate::control::OpenLoop`]): to drive the plant as another simulator or an experiment
+/// did. The controller is built from the samples `t`, `tau`; the core reads no files.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct OpenLoopSpec {
+    /// Sample times, s: the first 0, strictly increasing. No default.
+    pub t: Vec<f64>,
+    /// One row of joint torques per sample time, N m. No default.
+    pub tau: Vec<Vec<f64>>,
+    /// Where the host keeps the samples instead (sacm-io: a CSV file `t, tau1, ..., tauN`,
+    /// relative paths from the working directory), which it reads into `t` and `tau` before
+    /// building, clearing `file`: the builder rejects a spec whose file is still unread.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub file: Option<String>,
+}
+
 /// The controller and its gains.
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
@@ -118,6 +136,8 @@ pub enum ControllerSpec {
     Adaptive(Box<AdaptiveSpec>),
     /// The switching supervisor (Chapters 3 and 5): PD + estimator, adaptive law, monitor.
     Supervisor(Box<SupervisorSpec>),
+    /// No feedback: a recorded torque sequence.
+    OpenLoop(OpenLoopSpec),
 }
 
 /// The default controller is the switching supervisor with its defaults.
@@ -128,13 +148,14 @@ impl Default for ControllerSpec {
 }
 
 impl ControllerSpec {
-    /// The `kind` key: `pd`, `computed-torque`, `adaptive` or `supervisor`.
+    /// The `kind` key: `pd`, `computed-torque`, `adaptive`, `supervisor` or `open-loop`.
     pub fn kind(&self) -> &'static str {
         match self {
             ControllerSpec::Pd(_) => "pd",
             ControllerSpec::ComputedTorque(_) => "computed-torque",
             ControllerSpec::Adaptive(_) => "adaptive",
             ControllerSpec::Supervisor(_) => "supervisor",
+            ControllerSpec::OpenLoop(_) => "open-loop",
         }
     }
 }

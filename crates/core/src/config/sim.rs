@@ -12,17 +12,26 @@ use crate::model::Model;
 use crate::signals::ControlError;
 use crate::sim::actuators::Actuators;
 use crate::sim::disturbance::{Disturbance, Pulse};
+use crate::sim::integrator_choice::{assess, Needed};
 use crate::sim::runner::IntegratorKind;
 use crate::sim::sensors::{SensorKind, Sensors};
 
-/// How the plant is integrated between control instants.
+/// How the plant is integrated between control instants (docs/PLANT.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum IntegratorChoice {
-    /// Classical RK4, `integration_hz / control_hz` equal steps per control period.
+    /// RK4 where it is stable and more accurate than the implicit step for the plant's
+    /// damping and friction, else the implicit step (`sim::integrator_choice::assess`);
+    /// resolved before the run and written back.
     #[default]
+    Auto,
+    /// Classical RK4, `integration_hz / control_hz` equal steps per control period; friction
+    /// explicit.
     Rk4,
+    /// Semi-implicit Euler with implicit damping and Coulomb friction as a friction-loss
+    /// problem (`sim::implicit`), `integration_hz / control_hz` steps per period.
+    Implicit,
     /// Adaptive Dormand-Prince 5(4) with `rtol`, `atol` (reference solutions).
     Dopri5,
 }
@@ -34,10 +43,10 @@ pub enum IntegratorChoice {
 pub struct RatesSpec {
     /// Controller rate, Hz (zero-order hold of the torque). Default 1000.
     pub control_hz: f64,
-    /// Integration rate, Hz: a whole multiple of `control_hz` (RK4 steps). Default
-    /// `control_hz` (one RK4 step per control period).
+    /// Integration rate, Hz: a whole multiple of `control_hz` (RK4 or implicit steps).
+    /// Default `control_hz` (one step per control period).
     pub integration_hz: Option<f64>,
-    /// Default RK4.
+    /// Default `auto`.
     pub integrator: IntegratorChoice,
     /// Relative tolerance of Dormand-Prince. Default 1e-10.
     pub rtol: f64,
@@ -50,7 +59,7 @@ impl Default for RatesSpec {
         Self {
             control_hz: 1000.0,
             integration_hz: None,
-            integrator: IntegratorChoice::Rk4,
+            integrator: IntegratorChoice::Auto,
             rtol: 1e-10,
             atol: 1e-12,
         }
@@ -58,9 +67,9 @@ impl Default for RatesSpec {
 }
 
 impl RatesSpec {
-    /// The control period (s) and the integrator, checked; writes the integration rate used
-    /// into `integration_hz`.
-    pub fn build(&mut self) -> Result<(f64, IntegratorKind), ControlError> {
+    /// The control period (s) and the integration steps per period, checked; writes the
+    /// integration rate used into `integration_hz`.
+    pub fn period_and_substeps(&mut self) -> Result<(f64, usize), ControlError> {
         positive("rates.control_hz", self.control_hz)?;
         let integration_hz = self.integration_hz.unwrap_or(self.control_hz);
         positive("rates.integration_hz", integration_hz)?;
@@ -78,10 +87,33 @@ impl RatesSpec {
             ));
         }
         self.integration_hz = Some(integration_hz);
+        Ok((1.0 / self.control_hz, substeps as usize))
+    }
+    /// The control period (s) and the integrator, checked. `auto` is resolved for `plant`
+    /// (with the friction it will have) at the `configurations` the arm goes through, and
+    /// written back as the choice made.
+    pub fn build<'a>(
+        &mut self,
+        plant: &Model,
+        configurations: impl IntoIterator<Item = &'a [f64]>,
+    ) -> Result<(f64, IntegratorKind), ControlError> {
+        let (period, substeps) = self.period_and_substeps()?;
+        if self.integrator == IntegratorChoice::Auto {
+            let a = assess(plant, period / substeps as f64, configurations).map_err(|e| {
+                err(
+                    "rates.integrator",
+                    "'auto'",
+                    format!("a plant whose damping can be assessed ({e})"),
+                )
+            })?;
+            self.integrator = match a.needed {
+                Needed::Rk4 => IntegratorChoice::Rk4,
+                Needed::Implicit => IntegratorChoice::Implicit,
+            };
+        }
         let integrator = match self.integrator {
-            IntegratorChoice::Rk4 => IntegratorKind::Rk4 {
-                substeps: substeps as usize,
-            },
+            IntegratorChoice::Rk4 | IntegratorChoice::Auto => IntegratorKind::Rk4 { substeps },
+            IntegratorChoice::Implicit => IntegratorKind::Implicit { substeps },
             IntegratorChoice::Dopri5 => {
                 positive("rates.rtol", self.rtol)?;
                 positive("rates.atol", self.atol)?;
@@ -91,7 +123,7 @@ impl RatesSpec {
                 }
             }
         };
-        Ok((1.0 / self.control_hz, integrator))
+        Ok((period, integrator))
     }
 }
 

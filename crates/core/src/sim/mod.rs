@@ -5,7 +5,10 @@
 pub mod actuators;
 pub mod disturbance;
 pub mod events;
+pub mod friction_loss;
+pub mod implicit;
 pub mod integrator;
+pub mod integrator_choice;
 pub mod limits;
 pub mod metrics;
 pub mod plant;

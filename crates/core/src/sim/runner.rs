@@ -1,6 +1,7 @@
 //! The runner owns the loop. Each control period `T`: apply due events, sample the sensors,
 //! evaluate the reference, step the controller, saturate, sample the disturbance, record a
-//! row, then integrate the plant over `[t, t + T]` with the torque held (zero-order hold).
+//! row, then integrate the plant over `[t, t + T]` with the torque held (zero-order hold), by
+//! RK4, Dormand-Prince or the implicit step ([`IntegratorKind`]).
 //! It returns a typed stop reason and everything recorded up to the stop.
 
 use thiserror::Error;
@@ -8,6 +9,7 @@ use thiserror::Error;
 use super::actuators::Actuators;
 use super::disturbance::Disturbance;
 use super::events::{Drift, Event};
+use super::implicit::ImplicitEuler;
 use super::integrator::{DormandPrince, Rk4};
 use super::plant::Plant;
 use super::sensors::Sensors;
@@ -28,6 +30,10 @@ pub enum IntegratorKind {
     Rk4 { substeps: usize },
     /// Adaptive Dormand-Prince 5(4) (reference solutions).
     DormandPrince { rtol: f64, atol: f64 },
+    /// Semi-implicit Euler with the viscous damping and the Coulomb friction implicit
+    /// ([`super::implicit`]), `substeps` equal steps per control period: stable for any link
+    /// inertia and damping, sticks without chatter.
+    Implicit { substeps: usize },
 }
 
 /// Rates and limits of a run.
@@ -130,6 +136,7 @@ pub struct Simulation {
 enum Stepper {
     Rk4(Rk4, usize),
     Dp(DormandPrince),
+    Implicit(Box<ImplicitEuler>, usize),
 }
 
 impl Simulation {
@@ -224,6 +231,10 @@ impl Simulation {
             IntegratorKind::DormandPrince { rtol, atol } => {
                 Stepper::Dp(DormandPrince::new(2 * n, rtol, atol))
             }
+            IntegratorKind::Implicit { substeps } => Stepper::Implicit(
+                Box::new(ImplicitEuler::new(&self.plant.model)),
+                substeps.max(1),
+            ),
         };
         let mut order: Vec<usize> = (0..self.events.len()).collect();
         order.sort_by(|&a, &b| self.events[a].t.total_cmp(&self.events[b].t));
@@ -351,6 +362,17 @@ impl Simulation {
                     r
                 }
                 Stepper::Dp(dp) => dp.integrate(&mut self.plant, t, t + t_ctl, &mut x),
+                Stepper::Implicit(im, sub) => {
+                    let h = t_ctl / *sub as f64;
+                    let mut r = Ok(());
+                    for _ in 0..*sub {
+                        r = im.step(&self.plant.model, &self.plant.tau, &mut x, h);
+                        if r.is_err() {
+                            break;
+                        }
+                    }
+                    r
+                }
             };
             let t1 = t + t_ctl;
             if let Err(e) = res {

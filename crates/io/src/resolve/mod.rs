@@ -5,6 +5,7 @@
 //! that defines the disturbance's reference torque in `nominal`, and here the rest of the
 //! simulation (rates, sensors, actuators, disturbance, events, metrics, the controller).
 
+mod integrator;
 mod nominal;
 mod plant;
 mod trajectory;
@@ -45,7 +46,7 @@ pub struct Resolved {
 pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
     let mut s = s.clone();
     positive("duration", s.duration)?;
-    let (period, integrator) = s.rates.build().map_err(from_control)?;
+    let (period, _) = s.rates.period_and_substeps().map_err(from_control)?;
     let max_velocity = s.limits.max_velocity().map_err(from_control)?;
     let plant = plant_model(&s)?;
     let n = plant.dof();
@@ -66,6 +67,7 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
     per_joint("initial.error", &err0, n)?;
     s.initial.error = Some(err0.clone());
     let q0: Vec<f64> = (0..n).map(|i| q[i] - err0[i]).collect();
+    let integrator = integrator::integrator(&mut s, &plant, traj.as_mut(), &q0)?;
     let cfg = SimConfig {
         duration: s.duration,
         control_period: period,

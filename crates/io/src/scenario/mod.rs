@@ -31,7 +31,7 @@ pub use sacm_core::config::{
     AccelerationChoice, AdaptiveSpec, BoundSpec, CompositeSpec, ComputedTorqueSpec,
     ControllerModelSpec, ControllerSpec, CriterionKind, DetectionSpec, EstimateSpec, EstimatorKind,
     EstimatorSpec, ForgettingKind, FrictionChoice, GainByUnit, GainSpec, IdentificationSpec,
-    LawKind, PayloadSpec, PdControllerSpec, PdSpec, SupervisorSpec, SwitchBackSpec,
+    LawKind, OpenLoopSpec, PayloadSpec, PdControllerSpec, PdSpec, SupervisorSpec, SwitchBackSpec,
 };
 
 fn default_seed() -> u64 {
