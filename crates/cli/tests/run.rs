@@ -110,8 +110,6 @@ fn a_diverging_run_stops_writes_what_it_has_and_exits_non_zero() {
         "pd-regulation",
         "--out",
         d.to_str().unwrap(),
-        "--set",
-        "rates.control_hz=100",
         // A divergence bound the regulation's first motion exceeds (gains unstable at the
         // control rate are refused before the run, below).
         "--set",
@@ -131,7 +129,7 @@ fn a_diverging_run_stops_writes_what_it_has_and_exits_non_zero() {
         - 1;
     assert_eq!(
         rows,
-        (t * 100.0).round() as usize,
+        (t * 1000.0).round() as usize,
         "rows up to the stop are kept"
     );
     let events: Value =

@@ -87,7 +87,7 @@ fn every_controller_builds_with_its_gains_derived_from_the_arm() {
             })));
         }
         let (kp, kv) = default_pd_gains(&model, &q0, PERIOD).unwrap();
-        let h = inertia_diagonal(&model, &q0).unwrap();
+        let h = apparent_inertia(&model, &q0).unwrap();
         for (i, (p, d)) in kp.iter().zip(&kv).enumerate() {
             // Critically damped: kv^2 = 4 kp H_ii, and stable when sampled.
             assert!(
@@ -137,7 +137,7 @@ fn every_controller_builds_with_its_gains_derived_from_the_arm() {
 fn gains_unstable_at_the_control_rate_are_refused_with_a_working_value() {
     let model = builtin("thesis-arm-5.40").unwrap();
     let q0 = [0.0, 0.5, -0.5];
-    let h = inertia_diagonal(&model, &q0).unwrap();
+    let h = apparent_inertia(&model, &q0).unwrap();
     let (kp, kv) = default_pd_gains(&model, &q0, PERIOD).unwrap();
     let mut bad_kv = kv.clone();
     bad_kv[2] = 2.5 * h[2] / PERIOD;
@@ -154,17 +154,18 @@ fn gains_unstable_at_the_control_rate_are_refused_with_a_working_value() {
         e.contains("controller.kv[2]") && e.contains("joint 3"),
         "{e}"
     );
-    // The error's limit is the sampled loop's: just below it builds, at it not.
-    let mut ok_kv = kv.clone();
-    ok_kv[2] = 1.999 * h[2] / PERIOD;
-    let mut ok_kp = kp.clone();
-    ok_kp[2] = 1.0;
+    // The derived gains build, and their coupled sampled loop is stable (what refused the
+    // others is the coupled loop's spectral radius).
     let mut spec = ControllerSpec::Pd(PdControllerSpec {
-        kp: ok_kp,
-        kv: ok_kv,
+        kp: kp.clone(),
+        kv: kv.clone(),
         ..Default::default()
     });
     assert!(build_controller(&model, &mut spec, &ctx(&q0)).is_ok());
+    assert!(coupled_loop_radius(&model, &q0, &kp, &kv, PERIOD).unwrap() < 1.0);
+    let mut bad = kv.clone();
+    bad[2] = 2.5 * h[2] / PERIOD;
+    assert!(coupled_loop_radius(&model, &q0, &kp, &bad, PERIOD).unwrap() >= 1.0);
     // kp beyond 2 kv / T.
     let mut bad_kp = kp.clone();
     bad_kp[0] = 2.0 * kv[0] / PERIOD * 1.01;

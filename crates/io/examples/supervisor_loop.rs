@@ -9,8 +9,8 @@
 //! the detection delay, the return to adaptive mode and the estimated payload mass; exits 1
 //! if the payload is not detected, 2 on an error. sacm-io is used for the URDF only.
 //!
-//! Measured (2026-12-17): detected after 2 ms; back in adaptive mode at t = 8.64 s; the
-//! estimate of the payload 1.501 kg at 10 s. (With the hand-written gains it replaced,
+//! Measured (2026-12-17): detected after 2 ms; back in adaptive mode at t = 9.06 s; the
+//! estimate of the payload 1.500 kg at 10 s. (With the hand-written gains it replaced,
 //! lambda = 10 rad/s and a 20 rad/s PD, the arm never returned to adaptive within 10 s.)
 //!
 //!     cargo run --release --example supervisor_loop

@@ -398,29 +398,31 @@ pub fn build_adaptive_law(
             )
         }
         LawKind::SlotineLi | LawKind::Composite => {
-            let kd = match &a.kd {
-                Some(kd) => kd.clone(),
-                None => {
-                    let kd = default_kd(&model, &a.lambda, ctx.q0)?;
-                    a.kd = Some(kd.clone());
-                    kd
-                }
+            // tau = ... - K_D (ed + Lambda e): a PD of kv = K_D, kp = K_D lambda on H.
+            let kp_of =
+                |kd: &[f64]| -> Vec<f64> { kd.iter().zip(&a.lambda).map(|(k, l)| k * l).collect() };
+            let stable = |kd: &[f64]| -> Result<bool, ControlError> {
+                Ok(super::coupled_loop_radius(&model, ctx.q0, &kp_of(kd), kd, ctx.period)? < 1.0)
             };
+            // The default 2 lambda_i H_ii(q0), or 2 lambda_i m_i(q0) on the apparent inertia
+            // where the former's coupled sampled loop is unstable (a light wrist coupled to
+            // the forearm).
+            let mut ok_kd = default_kd(&model, &a.lambda, ctx.q0)?;
+            if !stable(&ok_kd)? {
+                let m = super::apparent_inertia(&model, ctx.q0)?;
+                ok_kd = a.lambda.iter().zip(&m).map(|(l, m)| 2.0 * l * m).collect();
+            }
+            let kd = a.kd.get_or_insert_with(|| ok_kd.clone()).clone();
             per_joint(&at("kd"), &kd, n)?;
-            // tau = ... - K_D (ed + Lambda e): per joint a PD of kv = K_D, kp = K_D lambda on
-            // the inertia H_ii(q0).
-            let h = super::inertia_diagonal(&model, ctx.q0)?;
-            let kp: Vec<f64> = kd.iter().zip(&a.lambda).map(|(k, l)| k * l).collect();
-            let ok_kd = default_kd(&model, &a.lambda, ctx.q0)?;
-            let ok_kp: Vec<f64> = ok_kd.iter().zip(&a.lambda).map(|(k, l)| k * l).collect();
-            super::check_sampled_loop(
+            super::check_coupled_loop(
                 path,
                 ("kd lambda", "kd"),
-                &kp,
+                &model,
+                ctx.q0,
+                &kp_of(&kd),
                 &kd,
-                &h,
                 ctx.period,
-                (&ok_kp, &ok_kd),
+                (&kp_of(&ok_kd), &ok_kd),
             )?;
             let composite = if a.law == LawKind::Composite {
                 let c = a.composite.get_or_insert_with(CompositeSpec::default);

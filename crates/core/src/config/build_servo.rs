@@ -28,14 +28,14 @@ pub(super) fn pd_regulator(
     }
     per_joint(&format!("{path}.kp"), gains.kp, n)?;
     per_joint(&format!("{path}.kv"), gains.kv, n)?;
-    let h = super::inertia_diagonal(own, ctx.q0)?;
     let working = super::default_pd_gains(own, ctx.q0, ctx.period)?;
-    super::check_sampled_loop(
+    super::check_coupled_loop(
         path,
         ("kp", "kv"),
+        own,
+        ctx.q0,
         gains.kp,
         gains.kv,
-        &h,
         ctx.period,
         (&working.0, &working.1),
     )?;

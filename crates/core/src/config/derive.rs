@@ -14,13 +14,19 @@
 //!   limit asks exactly the acceleration the actuator has. Absent when the model gives no
 //!   effort or velocity limit.
 //!
-//! **Gains.** PD: `kp_i = H_ii(q0) omega_i^2`, `kv_i = 2 H_ii(q0) omega_i` (critical
-//! damping). Computed-torque laws: `lambda_i = omega_i`.
+//! **Gains.** PD: `kp_i = m_i omega_i^2`, `kv_i = 2 m_i omega_i` (critical damping) on the
+//! apparent inertia `m_i = 1 / (H(q0)^-1)_ii`, so that the coupled loop stays stable where a
+//! joint's torque also moves its lighter neighbours. Computed-torque laws: `lambda_i = omega_i`.
 //!
-//! **The sampled-loop check.** Per joint, `H_ii qdd = -kp e - kv ed` held over `T`
-//! (zero-order hold, sampled state) has the characteristic polynomial
-//! `z^2 - (2 - p T^2 / 2 - d T) z + (1 - d T + p T^2 / 2)` with `p = kp / H_ii`,
-//! `d = kv / H_ii`; by Jury's test it is stable iff `0 < p`, `p T / 2 < d` and `d T < 2`.
+//! **The sampled-loop check.** The loop `H(q0) qdd = -Kp e - Kv ed` held over `T`
+//! (zero-order hold, sampled state) is stable iff the spectral radius of its `2n x 2n`
+//! closed-loop matrix is below 1 ([`coupled_loop_radius`], the criterion every builder
+//! applies to the PD and Slotine-Li loops). Per joint, on an inertia `m`, the characteristic
+//! polynomial is `z^2 - (2 - p T^2 / 2 - d T) z + (1 - d T + p T^2 / 2)` with `p = kp / m`,
+//! `d = kv / m`; by Jury's test it is stable iff `0 < p`, `p T / 2 < d` and `d T < 2`
+//! ([`check_sampled_loop`]: exact for the computed-torque laws, whose loop is decoupled in
+//! acceleration, with `m = 1`; on the apparent inertia it names the joint of a failing
+//! coupled loop).
 
 use nalgebra::DMatrix;
 
@@ -44,23 +50,74 @@ pub fn sampling_bandwidth(period: f64) -> f64 {
     2.0 * budget / (CROSSOVER_RATIO * period)
 }
 
-/// The joint-space inertia's diagonal `H_ii(q0)` and the gravity torque `g(q0)`.
-fn inertia_and_gravity(model: &Model, q0: &[f64]) -> Result<(Vec<f64>, Vec<f64>), ControlError> {
+/// Per joint, the locked inertia `H_ii(q0)` (what joint `i` accelerates while the others
+/// are held, as a servoed arm holds them), the apparent inertia `m_i = 1 / (H(q0)^-1)_ii`
+/// (what it accelerates when the others are free: at most `H_ii`, much less on a light
+/// wrist coupled to the forearm or near a singular configuration), and `g(q0)`.
+#[allow(clippy::type_complexity)]
+fn inertias_and_gravity(
+    model: &Model,
+    q0: &[f64],
+) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), ControlError> {
     let n = model.dof();
     let mut h = DMatrix::zeros(n, n);
     crba(model, &mut CrbaWs::new(model), q0, &mut h)?;
     let mut g = vec![0.0; n];
     gravity_torque(model, &mut RneaWs::new(model), q0, &mut g)?;
-    Ok(((0..n).map(|i| h[(i, i)]).collect(), g))
+    let locked = (0..n).map(|i| h[(i, i)]).collect();
+    let inv = h
+        .cholesky()
+        .ok_or(ControlError::NotPositiveDefinite {
+            what: "the mass matrix at q0",
+        })?
+        .inverse();
+    Ok((locked, (0..n).map(|i| 1.0 / inv[(i, i)]).collect(), g))
 }
 
-/// Per joint, `omega_i = min(omega_T, omega_A,i)`, rad/s (module doc), and `H_ii(q0)`.
+/// The spectral radius of the coupled sampled loop `H qdd = -Kp e - Kv ed` (diagonal `kp`,
+/// `kv`) held over `period` at `q0`: the `2n x 2n` closed-loop matrix
+/// `[[I - T^2/2 P, T I - T^2/2 D], [-T P, I - T D]]`, `P = H^-1 Kp`, `D = H^-1 Kv`.
+pub fn coupled_loop_radius(
+    model: &Model,
+    q0: &[f64],
+    kp: &[f64],
+    kv: &[f64],
+    period: f64,
+) -> Result<f64, ControlError> {
+    let n = model.dof();
+    let mut h = DMatrix::zeros(n, n);
+    crba(model, &mut CrbaWs::new(model), q0, &mut h)?;
+    let inv = h
+        .cholesky()
+        .ok_or(ControlError::NotPositiveDefinite {
+            what: "the mass matrix at q0",
+        })?
+        .inverse();
+    let p = &inv * DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(kp));
+    let d = &inv * DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(kv));
+    let t = period;
+    let eye = DMatrix::<f64>::identity(n, n);
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    a.view_mut((0, 0), (n, n))
+        .copy_from(&(&eye - &p * (t * t / 2.0)));
+    a.view_mut((0, n), (n, n))
+        .copy_from(&(&eye * t - &d * (t * t / 2.0)));
+    a.view_mut((n, 0), (n, n)).copy_from(&(-&p * t));
+    a.view_mut((n, n), (n, n)).copy_from(&(&eye - &d * t));
+    Ok(a.complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max))
+}
+
+/// Per joint, `omega_i = min(omega_T, omega_A,i)`, rad/s (module doc; the actuator's
+/// authority on the locked inertia `H_ii(q0)`), and the apparent inertia `m_i(q0)`.
 pub fn joint_bandwidths(
     model: &Model,
     q0: &[f64],
     period: f64,
 ) -> Result<(Vec<f64>, Vec<f64>), ControlError> {
-    let (h, g) = inertia_and_gravity(model, q0)?;
+    let (h, m, g) = inertias_and_gravity(model, q0)?;
     let wt = sampling_bandwidth(period);
     let w = model
         .joints()
@@ -73,10 +130,11 @@ pub fn joint_bandwidths(
             _ => wt,
         })
         .collect();
-    Ok((w, h))
+    Ok((w, m))
 }
 
-/// The PD regulator's default gains `kp_i = H_ii omega_i^2`, `kv_i = 2 H_ii omega_i`.
+/// The PD regulator's default gains `kp_i = m_i omega_i^2`, `kv_i = 2 m_i omega_i` on the
+/// apparent inertia `m_i(q0)`.
 pub fn default_pd_gains(
     model: &Model,
     q0: &[f64],
@@ -122,54 +180,46 @@ pub fn check_sampled_loop(
     period: f64,
     working: (&[f64], &[f64]),
 ) -> Result<(), ControlError> {
+    let hz = 1.0 / period;
+    // The gain `name[i]` at or past `limit`, with a working value below it.
+    let refuse = |name: &str, i: usize, value: f64, limit: f64, working: f64, why: String| {
+        let ok = if working < limit {
+            working
+        } else {
+            0.5 * limit
+        };
+        err(
+            format!("{path}.{name}[{i}]"),
+            value,
+            format!(
+                "< {limit:.6e}, the limit {why} of a loop sampled at {hz} Hz on joint {} (e.g. \
+                 {ok:.6e})",
+                i + 1
+            ),
+        )
+    };
     for i in 0..kp.len() {
         // Gains that are not positive are the constructors' to refuse, by name.
         if !(kp[i] > 0.0 && kv[i] > 0.0 && m[i] > 0.0) {
             continue;
         }
-        let hz = 1.0 / period;
         let kv_max = 2.0 * m[i] / period;
         if kv[i] >= kv_max {
-            let ok = if working.1[i] < kv_max {
-                working.1[i]
-            } else {
-                0.5 * kv_max
-            };
-            return Err(err(
-                format!("{path}.{kv_name}[{i}]"),
-                kv[i],
-                format!(
-                    "< {kv_max:.6e}, the limit 2 m / T of a loop sampled at {hz} Hz on joint \
-                     {} (m = {:.6e}; e.g. {ok:.6e})",
-                    i + 1,
-                    m[i]
-                ),
-            ));
+            let why = format!("2 m / T (m = {:.6e})", m[i]);
+            return Err(refuse(kv_name, i, kv[i], kv_max, working.1[i], why));
         }
         let kp_max = 2.0 * kv[i] / period;
         if kp[i] >= kp_max {
-            let ok = if working.0[i] < kp_max {
-                working.0[i]
-            } else {
-                0.5 * kp_max
-            };
-            return Err(err(
-                format!("{path}.{kp_name}[{i}]"),
-                kp[i],
-                format!(
-                    "< {kp_max:.6e}, the limit 2 {kv_name} / T of a loop sampled at {hz} Hz on \
-                     joint {} (e.g. {ok:.6e})",
-                    i + 1
-                ),
-            ));
+            let why = format!("2 {kv_name} / T");
+            return Err(refuse(kp_name, i, kp[i], kp_max, working.0[i], why));
         }
     }
     Ok(())
 }
 
-/// `H_ii(q0)` of `model`.
-pub fn inertia_diagonal(model: &Model, q0: &[f64]) -> Result<Vec<f64>, ControlError> {
-    Ok(inertia_and_gravity(model, q0)?.0)
+/// The apparent inertia `m_i = 1 / (H(q0)^-1)_ii` of each joint of `model`.
+pub fn apparent_inertia(model: &Model, q0: &[f64]) -> Result<Vec<f64>, ControlError> {
+    Ok(inertias_and_gravity(model, q0)?.1)
 }
 
 /// The arm's reach `R`, m: the lengths of the joint placements along the chain from the
@@ -254,9 +304,45 @@ pub fn default_gradient_gain(
     lambda: &[f64],
     q0: &[f64],
 ) -> Result<super::GainByUnit, ControlError> {
-    let h = inertia_diagonal(model, q0)?;
+    let h = apparent_inertia(model, q0)?;
     let n = lambda.len().max(1) as f64;
     let kd = lambda.iter().zip(&h).map(|(l, h)| 2.0 * l * h).sum::<f64>() / n;
     let wa = lambda.iter().cloned().fold(f64::INFINITY, f64::min) / 10.0;
     Ok(scaled(full_scale_ratio(model), wa * kd))
+}
+
+/// Checks the coupled sampled loop `H(q0) qdd = -Kp e - Kv ed` at `period`
+/// ([`coupled_loop_radius`] < 1), the exact criterion for the loop linearised at `q0`.
+/// When it fails, the error names the first joint whose own loop on its apparent inertia
+/// fails Jury's test ([`check_sampled_loop`]), else the coupled loop as a whole; with a
+/// value that works (`working`, the derived gains).
+#[allow(clippy::too_many_arguments)]
+pub fn check_coupled_loop(
+    path: &str,
+    names: (&str, &str),
+    model: &Model,
+    q0: &[f64],
+    kp: &[f64],
+    kv: &[f64],
+    period: f64,
+    working: (&[f64], &[f64]),
+) -> Result<(), ControlError> {
+    let r = coupled_loop_radius(model, q0, kp, kv, period)?;
+    if r < 1.0 {
+        return Ok(());
+    }
+    let m = apparent_inertia(model, q0)?;
+    check_sampled_loop(path, names, kp, kv, &m, period, working)?;
+    Err(err(
+        path,
+        format!(
+            "{}, {} whose coupled sampled loop has spectral radius {r:.6} at q0",
+            names.0, names.1
+        ),
+        format!(
+            "a loop stable at {} Hz (radius < 1; the derived gains give {:.6})",
+            1.0 / period,
+            coupled_loop_radius(model, q0, working.0, working.1, period)?
+        ),
+    ))
 }

@@ -28,6 +28,7 @@ mod build;
 mod build_servo;
 mod build_supervisor;
 mod derive;
+mod derive_trajectory;
 mod sim;
 mod specs;
 mod supervisor_specs;
@@ -38,10 +39,11 @@ pub use build::{
 };
 pub use build_supervisor::build_supervisor;
 pub use derive::{
-    check_sampled_loop, default_gradient_gain, default_lambda, default_ls_gain, default_pd_gains,
-    full_scale_ratio, inertia_diagonal, joint_bandwidths, reach, sampled_loop_radius,
-    sampling_bandwidth, tip_body_size,
+    apparent_inertia, check_coupled_loop, check_sampled_loop, coupled_loop_radius,
+    default_gradient_gain, default_lambda, default_ls_gain, default_pd_gains, full_scale_ratio,
+    joint_bandwidths, reach, sampled_loop_radius, sampling_bandwidth, tip_body_size,
 };
+pub use derive_trajectory::{exciting_harmonic, ExcitingHarmonic};
 pub use sim::{
     ActuatorSpec, DisturbanceSpec, IntegratorChoice, LimitsSpec, PlantSpec, PulseSpec, RatesSpec,
     SensorChoice, SensorSpec,
@@ -77,9 +79,10 @@ pub struct BuildContext<'a> {
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PdControllerSpec {
-    /// N m/rad per joint. Default (empty): `H_ii(q0) omega_i^2` ([`default_pd_gains`]).
+    /// N m/rad per joint. Default (empty): `m_i(q0) omega_i^2` on the apparent inertia
+    /// ([`default_pd_gains`]).
     pub kp: Vec<f64>,
-    /// N m s/rad per joint. Default (empty): `2 H_ii(q0) omega_i` ([`default_pd_gains`]).
+    /// N m s/rad per joint. Default (empty): `2 m_i(q0) omega_i` ([`default_pd_gains`]).
     pub kv: Vec<f64>,
     /// N m/(rad s) per joint (default 0).
     pub ki: Option<Vec<f64>>,

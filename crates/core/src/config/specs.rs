@@ -183,10 +183,10 @@ impl Default for EstimatorSpec {
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PdSpec {
-    /// Proportional gains, N m/rad per joint. Default (empty): `H_ii(q0) omega_i^2`
+    /// Proportional gains, N m/rad per joint. Default (empty): `m_i(q0) omega_i^2`
     /// ([`super::default_pd_gains`]).
     pub kp: Vec<f64>,
-    /// Derivative gains, N m s/rad per joint. Default (empty): `2 H_ii(q0) omega_i`.
+    /// Derivative gains, N m s/rad per joint. Default (empty): `2 m_i(q0) omega_i`.
     pub kv: Vec<f64>,
     /// Integral gains, N m/(rad s) per joint (default 0).
     pub ki: Option<Vec<f64>>,

@@ -51,6 +51,7 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
     let plant = plant_model(&s)?;
     let n = plant.dof();
     s.model.armature = Some(plant.armature().to_vec());
+    trajectory::derive_defaults(&mut s, &plant, period)?;
     let mut traj = trajectory(&s, &plant)?;
     let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     traj.eval(0.0, &mut q, &mut qd, &mut qdd)

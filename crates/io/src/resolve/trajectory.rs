@@ -58,16 +58,16 @@ pub fn trajectory(s: &Scenario, model: &Model) -> Result<Box<dyn Trajectory>, Lo
             per_joint("trajectory.phi", phi, n)?;
             let k = match multipliers {
                 Some(k) => k.clone(),
-                None if n == 3 => THESIS_MULTIPLIERS.to_vec(),
-                None => {
-                    return Err(field(
-                        "trajectory.multipliers",
-                        "absent",
-                        format!("{n} frequency pairs (Eq. 4.80 defines them for 3 joints only)"),
-                    ))
-                }
+                None => (0..n).map(|i| THESIS_MULTIPLIERS[i % 3]).collect(),
             };
-            Box::new(Harmonic::new(a.clone(), b.clone(), phi.clone(), *omega, k).map_err(terr)?)
+            let omega = omega.ok_or_else(|| {
+                field(
+                    "trajectory.omega",
+                    "absent",
+                    "rad/s (derived when resolved)",
+                )
+            })?;
+            Box::new(Harmonic::new(a.clone(), b.clone(), phi.clone(), omega, k).map_err(terr)?)
         }
         TrajectorySpec::Setpoint { q } => {
             per_joint("trajectory.q", q, n)?;
@@ -128,4 +128,40 @@ pub fn trajectory(s: &Scenario, model: &Model) -> Result<Box<dyn Trajectory>, Lo
             )
         }
     })
+}
+
+/// Fills in what a harmonic trajectory leaves out with the arm's default exciting
+/// trajectory (sacm_core::config::exciting_harmonic), for a loop sampled every `period` s.
+pub(crate) fn derive_defaults(
+    s: &mut Scenario,
+    model: &Model,
+    period: f64,
+) -> Result<(), LoadError> {
+    if let TrajectorySpec::Harmonic {
+        a,
+        b,
+        phi,
+        omega,
+        multipliers,
+    } = &mut s.trajectory
+    {
+        // The multipliers alone default to the cycled thesis pairs (in `trajectory`).
+        if a.is_empty() || b.is_empty() || phi.is_empty() || omega.is_none() {
+            let n = model.dof();
+            let d = sacm_core::config::exciting_harmonic(model, &vec![0.0; n], period)
+                .map_err(crate::check::from_control)?;
+            if a.is_empty() {
+                *a = d.a;
+            }
+            if b.is_empty() {
+                *b = d.b;
+            }
+            if phi.is_empty() {
+                *phi = d.phi;
+            }
+            omega.get_or_insert(d.omega);
+            multipliers.get_or_insert(d.multipliers);
+        }
+    }
+    Ok(())
 }

@@ -47,14 +47,20 @@ pub struct LockSpec {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum TrajectorySpec {
-    /// Eq. 4.80; `multipliers` default to the thesis's `(10, 8), (6, 4), (2, 1)`.
+    /// Eq. 4.80. What is left out is the default exciting trajectory of the arm
+    /// (`sacm_core::config::exciting_harmonic`: `A` the centre of each joint's range, `B`
+    /// within half of each limit, `phi_i = pi i / n`, `omega` from the servo bandwidth);
+    /// `multipliers` default to the thesis's `(10, 8), (6, 4), (2, 1)`, cycled over the
+    /// joints. The resolved scenario spells out the values used.
     Harmonic {
-        #[serde(rename = "A")]
+        #[serde(rename = "A", default)]
         a: Vec<f64>,
-        #[serde(rename = "B")]
+        #[serde(rename = "B", default)]
         b: Vec<f64>,
+        #[serde(default)]
         phi: Vec<f64>,
-        omega: f64,
+        #[serde(default)]
+        omega: Option<f64>,
         #[serde(default)]
         multipliers: Option<Vec<[f64; 2]>>,
     },

@@ -1,0 +1,107 @@
+//! A default exciting trajectory for any arm: Eq. 4.80 generalised to `n` joints and kept
+//! inside the joint limits (docs/DEFAULTS.md).
+//!
+//! `q_i = A_i + B_i [sin(k1_i w t + phi_i) + sin(k2_i w t + phi_i)]`, so `|q_i - A_i| <= 2 B_i`,
+//! `|qd_i| <= B_i w (k1_i + k2_i)`, `|qdd_i| <= B_i w^2 (k1_i^2 + k2_i^2)`.
+//! - the multipliers cycle through the thesis's `(10, 8), (6, 4), (2, 1)` (joint 1 fastest);
+//! - `w`: the highest harmonic `10 w` at half the slowest servo bandwidth
+//!   (`min omega_i / 2`, [`super::joint_bandwidths`]), so every harmonic is tracked with a
+//!   phase lag below 27 degrees by a critically damped loop;
+//! - `A_i`: the centre of the joint's range (`q0_i` where the joint is unlimited);
+//! - `B_i`: the largest amplitude using at most half of each limit: half the half-range in
+//!   position, half the velocity limit, half the acceleration the actuator has left after
+//!   gravity at `A` (`(tau_max - |g(A)|) / H_ii(A)`); a joint without any limit swings
+//!   `pi / 8` (the reference moves every joint);
+//! - `phi_i = pi i / n`, so no two joints move in phase.
+
+use super::derive::joint_bandwidths;
+use crate::dynamics::crba::{crba, CrbaWs};
+use crate::dynamics::rnea::{gravity_torque, RneaWs};
+use crate::model::Model;
+use crate::signals::ControlError;
+use crate::sim::trajectory::{Harmonic, THESIS_MULTIPLIERS};
+
+/// Fraction of each limit the reference may use.
+const LIMIT_SHARE: f64 = 0.5;
+
+/// The parameters of the default exciting trajectory: `(A, B, phi, omega, multipliers)`.
+pub struct ExcitingHarmonic {
+    pub a: Vec<f64>,
+    pub b: Vec<f64>,
+    pub phi: Vec<f64>,
+    pub omega: f64,
+    pub multipliers: Vec<[f64; 2]>,
+}
+
+impl ExcitingHarmonic {
+    /// The trajectory itself.
+    pub fn build(&self) -> Result<Harmonic, ControlError> {
+        Harmonic::new(
+            self.a.clone(),
+            self.b.clone(),
+            self.phi.clone(),
+            self.omega,
+            self.multipliers.clone(),
+        )
+        .map_err(|e| super::build::err("trajectory", e, "a valid harmonic trajectory"))
+    }
+}
+
+/// The default exciting trajectory of `model` (module doc), `q0` the configuration used for
+/// unlimited joints, `period` the control period (it bounds the servo bandwidth).
+pub fn exciting_harmonic(
+    model: &Model,
+    q0: &[f64],
+    period: f64,
+) -> Result<ExcitingHarmonic, ControlError> {
+    let n = model.dof();
+    let multipliers: Vec<[f64; 2]> = (0..n).map(|i| THESIS_MULTIPLIERS[i % 3]).collect();
+    let joints = model.joints();
+    let a: Vec<f64> = joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| match (j.limits.lower, j.limits.upper) {
+            (Some(lo), Some(hi)) => 0.5 * (lo + hi),
+            _ => q0[i],
+        })
+        .collect();
+    let (w, _) = joint_bandwidths(model, &a, period)?;
+    let omega = w.iter().cloned().fold(f64::INFINITY, f64::min) / 2.0 / 10.0;
+    let mut h = nalgebra::DMatrix::zeros(n, n);
+    crba(model, &mut CrbaWs::new(model), &a, &mut h)?;
+    let mut g = vec![0.0; n];
+    gravity_torque(model, &mut RneaWs::new(model), &a, &mut g)?;
+    let b = joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| {
+            let [k1, k2] = multipliers[i];
+            let mut b = f64::INFINITY;
+            if let (Some(lo), Some(hi)) = (j.limits.lower, j.limits.upper) {
+                b = b.min(LIMIT_SHARE * 0.5 * (hi - lo) / 2.0);
+            }
+            if let Some(v) = j.limits.velocity {
+                b = b.min(LIMIT_SHARE * v / (omega * (k1 + k2)));
+            }
+            if let Some(tau) = j.limits.effort {
+                let spare = (tau - g[i].abs()).max(0.0) / h[(i, i)];
+                b = b.min(LIMIT_SHARE * spare / (omega * omega * (k1 * k1 + k2 * k2)));
+            }
+            if b.is_finite() {
+                b
+            } else {
+                std::f64::consts::PI / 8.0
+            }
+        })
+        .collect();
+    let phi = (0..n)
+        .map(|i| std::f64::consts::PI * i as f64 / n as f64)
+        .collect();
+    Ok(ExcitingHarmonic {
+        a,
+        b,
+        phi,
+        omega,
+        multipliers,
+    })
+}
