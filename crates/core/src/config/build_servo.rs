@@ -17,18 +17,15 @@ pub(super) fn pd_regulator(
     path: &str,
 ) -> Result<Pd, ControlError> {
     let n = own.dof();
-    if gains.kp.is_empty() || gains.kv.is_empty() {
-        let (kp, kv) = super::default_pd_gains(own, ctx.q0, ctx.period)?;
-        if gains.kp.is_empty() {
-            *gains.kp = kp;
-        }
-        if gains.kv.is_empty() {
-            *gains.kv = kv;
-        }
+    let working = super::default_pd_gains(own, ctx.q0, ctx.period)?;
+    if gains.kp.is_empty() {
+        *gains.kp = working.0.clone();
+    }
+    if gains.kv.is_empty() {
+        *gains.kv = working.1.clone();
     }
     per_joint(&format!("{path}.kp"), gains.kp, n)?;
     per_joint(&format!("{path}.kv"), gains.kv, n)?;
-    let working = super::default_pd_gains(own, ctx.q0, ctx.period)?;
     super::check_coupled_loop(
         path,
         ("kp", "kv"),
@@ -60,13 +57,13 @@ pub(super) fn servo_lambda(
     ctx: &BuildContext,
     path: &str,
 ) -> Result<(), ControlError> {
+    let ok = super::default_lambda(own, ctx.q0, ctx.period)?;
     if lambda.is_empty() {
-        *lambda = super::default_lambda(own, ctx.q0, ctx.period)?;
+        *lambda = ok.clone();
     }
     per_joint(&format!("{path}.lambda"), lambda, own.dof())?;
     // qdd = -lambda^2 e - 2 lambda ed sampled with a hold: stable iff 2 lambda T < 2 and
     // lambda^2 T < 4 lambda (check_sampled_loop with m = 1), i.e. 0 < lambda < 1 / T.
-    let ok = super::default_lambda(own, ctx.q0, ctx.period)?;
     for (i, &l) in lambda.iter().enumerate() {
         positive(&format!("{path}.lambda[{i}]"), l)?;
         if l * ctx.period >= 1.0 {
@@ -74,7 +71,8 @@ pub(super) fn servo_lambda(
                 format!("{path}.lambda[{i}]"),
                 l,
                 format!(
-                    "< 1 / T = {} rad/s, the limit of the servo loop sampled at {} Hz on                      joint {} (e.g. {:.6e})",
+                    "< 1 / T = {} rad/s, the limit of the servo loop sampled at {} Hz on joint {} \
+                     (e.g. {:.6e})",
                     1.0 / ctx.period,
                     1.0 / ctx.period,
                     i + 1,

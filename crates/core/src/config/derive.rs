@@ -55,23 +55,34 @@ pub fn sampling_bandwidth(period: f64) -> f64 {
 /// (what it accelerates when the others are free: at most `H_ii`, much less on a light
 /// wrist coupled to the forearm or near a singular configuration), and `g(q0)`.
 #[allow(clippy::type_complexity)]
-fn inertias_and_gravity(
+pub(super) fn inertias_and_gravity(
     model: &Model,
     q0: &[f64],
 ) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), ControlError> {
     let n = model.dof();
-    let mut h = DMatrix::zeros(n, n);
-    crba(model, &mut CrbaWs::new(model), q0, &mut h)?;
+    let (h, inv) = mass_matrix_and_inverse(model, q0)?;
     let mut g = vec![0.0; n];
     gravity_torque(model, &mut RneaWs::new(model), q0, &mut g)?;
     let locked = (0..n).map(|i| h[(i, i)]).collect();
+    Ok((locked, (0..n).map(|i| 1.0 / inv[(i, i)]).collect(), g))
+}
+
+/// `H(q0)` and its inverse.
+fn mass_matrix_and_inverse(
+    model: &Model,
+    q0: &[f64],
+) -> Result<(DMatrix<f64>, DMatrix<f64>), ControlError> {
+    let n = model.dof();
+    let mut h = DMatrix::zeros(n, n);
+    crba(model, &mut CrbaWs::new(model), q0, &mut h)?;
     let inv = h
+        .clone()
         .cholesky()
         .ok_or(ControlError::NotPositiveDefinite {
             what: "the mass matrix at q0",
         })?
         .inverse();
-    Ok((locked, (0..n).map(|i| 1.0 / inv[(i, i)]).collect(), g))
+    Ok((h, inv))
 }
 
 /// The spectral radius of the coupled sampled loop `H qdd = -Kp e - Kv ed` (diagonal `kp`,
@@ -85,14 +96,7 @@ pub fn coupled_loop_radius(
     period: f64,
 ) -> Result<f64, ControlError> {
     let n = model.dof();
-    let mut h = DMatrix::zeros(n, n);
-    crba(model, &mut CrbaWs::new(model), q0, &mut h)?;
-    let inv = h
-        .cholesky()
-        .ok_or(ControlError::NotPositiveDefinite {
-            what: "the mass matrix at q0",
-        })?
-        .inverse();
+    let (_, inv) = mass_matrix_and_inverse(model, q0)?;
     let p = &inv * DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(kp));
     let d = &inv * DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(kv));
     let t = period;

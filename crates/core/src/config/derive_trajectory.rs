@@ -14,12 +14,10 @@
 //!   `pi / 8` (the reference moves every joint);
 //! - `phi_i = pi i / n`, so no two joints move in phase.
 
-use super::derive::joint_bandwidths;
-use crate::dynamics::crba::{crba, CrbaWs};
-use crate::dynamics::rnea::{gravity_torque, RneaWs};
+use super::derive::{inertias_and_gravity, joint_bandwidths};
 use crate::model::Model;
 use crate::signals::ControlError;
-use crate::sim::trajectory::{Harmonic, THESIS_MULTIPLIERS};
+use crate::sim::trajectory::THESIS_MULTIPLIERS;
 
 /// Fraction of each limit the reference may use.
 const LIMIT_SHARE: f64 = 0.5;
@@ -31,20 +29,6 @@ pub struct ExcitingHarmonic {
     pub phi: Vec<f64>,
     pub omega: f64,
     pub multipliers: Vec<[f64; 2]>,
-}
-
-impl ExcitingHarmonic {
-    /// The trajectory itself.
-    pub fn build(&self) -> Result<Harmonic, ControlError> {
-        Harmonic::new(
-            self.a.clone(),
-            self.b.clone(),
-            self.phi.clone(),
-            self.omega,
-            self.multipliers.clone(),
-        )
-        .map_err(|e| super::build::err("trajectory", e, "a valid harmonic trajectory"))
-    }
 }
 
 /// The default exciting trajectory of `model` (module doc), `q0` the configuration used for
@@ -67,10 +51,7 @@ pub fn exciting_harmonic(
         .collect();
     let (w, _) = joint_bandwidths(model, &a, period)?;
     let omega = w.iter().cloned().fold(f64::INFINITY, f64::min) / 2.0 / 10.0;
-    let mut h = nalgebra::DMatrix::zeros(n, n);
-    crba(model, &mut CrbaWs::new(model), &a, &mut h)?;
-    let mut g = vec![0.0; n];
-    gravity_torque(model, &mut RneaWs::new(model), &a, &mut g)?;
+    let (h, _, g) = inertias_and_gravity(model, &a)?;
     let b = joints
         .iter()
         .enumerate()
@@ -84,7 +65,7 @@ pub fn exciting_harmonic(
                 b = b.min(LIMIT_SHARE * v / (omega * (k1 + k2)));
             }
             if let Some(tau) = j.limits.effort {
-                let spare = (tau - g[i].abs()).max(0.0) / h[(i, i)];
+                let spare = (tau - g[i].abs()).max(0.0) / h[i];
                 b = b.min(LIMIT_SHARE * spare / (omega * omega * (k1 * k1 + k2 * k2)));
             }
             if b.is_finite() {

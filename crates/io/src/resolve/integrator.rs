@@ -50,32 +50,32 @@ pub(super) fn integrator(
     traj: &mut dyn Trajectory,
     q0: &[f64],
 ) -> Result<IntegratorKind, LoadError> {
+    // `auto` is assessed on the plant with its stiffest friction, along the reference when
+    // only the damping decides (Coulomb friction alone already takes the implicit step).
     let mut qs = vec![q0.to_vec()];
-    if s.rates.integrator == IntegratorChoice::Auto {
-        let model = stiffest(plant, &s.events);
-        let damped = model.joints().iter().any(|j| j.friction.viscous > 0.0);
-        let coulomb = model.joints().iter().any(|j| j.friction.coulomb > 0.0);
-        if damped && !coulomb {
-            let period = 1.0 / s.rates.control_hz;
-            let n = plant.dof();
-            let steps = (s.duration / period).round() as usize;
-            let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-            for k in 0..=steps {
-                traj.eval(k as f64 * period, &mut q, &mut qd, &mut qdd)
-                    .map_err(|e| field("trajectory", e.to_string(), "a followable trajectory"))?;
-                qs.push(q.clone());
-            }
-            traj.reset();
+    let auto = s.rates.integrator == IntegratorChoice::Auto;
+    let model = if auto {
+        stiffest(plant, &s.events)
+    } else {
+        plant.clone()
+    };
+    let damped = model.joints().iter().any(|j| j.friction.viscous > 0.0);
+    let coulomb = model.joints().iter().any(|j| j.friction.coulomb > 0.0);
+    if auto && damped && !coulomb {
+        let period = 1.0 / s.rates.control_hz;
+        let n = plant.dof();
+        let steps = (s.duration / period).round() as usize;
+        let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for k in 0..=steps {
+            traj.eval(k as f64 * period, &mut q, &mut qd, &mut qdd)
+                .map_err(|e| field("trajectory", e.to_string(), "a followable trajectory"))?;
+            qs.push(q.clone());
         }
-        let (_, kind) = s
-            .rates
-            .build(&model, qs.iter().map(|q| q.as_slice()))
-            .map_err(from_control)?;
-        return Ok(kind);
+        traj.reset();
     }
     let (_, kind) = s
         .rates
-        .build(plant, qs.iter().map(|q| q.as_slice()))
+        .build(&model, qs.iter().map(|q| q.as_slice()))
         .map_err(from_control)?;
     Ok(kind)
 }
