@@ -30,7 +30,12 @@ REPO = Path(__file__).resolve().parent.parent
 OUT_DIR = REPO / "fixtures" / "pinocchio"
 PANDA_URDF = "models/urdf/panda/panda.urdf"
 UR5_URDF = "models/urdf/ur5/ur5.urdf"
+UR10_URDF = "models/urdf/ur10/ur10.urdf"
+XARM7_URDF = "models/urdf/xarm7/xarm7.urdf"
+Z1_URDF = "models/urdf/z1/z1.urdf"
+KINOVA_URDF = "models/urdf/kinova_j2s6s200/kinova_j2s6s200.urdf"
 FINGER_LOCK = 0.02  # m, both Panda finger joints in the locked variant
+Z1_GRIPPER_LOCK = -0.5  # rad, the Z1's jointGripper (limits [-1.5707, 0]) in the locked variant
 # Rotor inertias (kg m^2) for the UR5 armature case: Pinocchio adds them to M's diagonal, to
 # rnea (armature * qdd), aba and the kinetic energy, but not to the regressors.
 UR5_ARMATURE = [0.6, 0.5, 0.3, 0.08, 0.05, 0.02]
@@ -79,9 +84,9 @@ def urdf_model(rel):
     return model
 
 
-def panda_locked():
-    full = urdf_model(PANDA_URDF)
-    locked = {"panda_finger_joint1": FINGER_LOCK, "panda_finger_joint2": FINGER_LOCK}
+def locked_model(rel, locked):
+    """`rel` with the joints of `locked` fixed at their positions (buildReducedModel)."""
+    full = urdf_model(rel)
     qref = pin.neutral(full)
     ids = []
     for name, val in locked.items():
@@ -91,6 +96,11 @@ def panda_locked():
     red = pin.buildReducedModel(full, ids, qref)
     red.gravity = pin.Motion(np.array(GRAVITY), np.zeros(3))
     return red, locked
+
+
+def panda_locked():
+    return locked_model(PANDA_URDF,
+                        {"panda_finger_joint1": FINGER_LOCK, "panda_finger_joint2": FINGER_LOCK})
 
 
 # ---------------------------------------------------------------- helpers
@@ -248,6 +258,13 @@ def cases():
     ur5a = urdf_model(UR5_URDF)
     ur5a.armature = np.array(UR5_ARMATURE)
     out.append(("ur5_armature", ur5a, UR5_URDF, {}, sample_urdf_q))
+    # Appended after the cases above, so their indices (and seeds, and bytes) stay the same.
+    out.append(("ur10", urdf_model(UR10_URDF), UR10_URDF, {}, sample_urdf_q))
+    out.append(("xarm7", urdf_model(XARM7_URDF), XARM7_URDF, {}, sample_urdf_q))
+    out.append(("z1", urdf_model(Z1_URDF), Z1_URDF, {}, sample_urdf_q))
+    red, locked = locked_model(Z1_URDF, {"jointGripper": Z1_GRIPPER_LOCK})
+    out.append(("z1_locked", red, Z1_URDF, locked, sample_urdf_q))
+    out.append(("kinova_j2s6s200", urdf_model(KINOVA_URDF), KINOVA_URDF, {}, sample_urdf_q))
     return out
 
 

@@ -81,6 +81,7 @@ fn urdf_arms_kernels_equal_the_generic_recursions() {
     let cases = [
         ("models/urdf/panda/panda.urdf", locked, "panda_arm"),
         ("models/urdf/ur5/ur5.urdf", UrdfOptions::default(), "ur5"),
+        ("models/urdf/ur10/ur10.urdf", UrdfOptions::default(), "ur5"),
     ];
     let mut r = ChaCha8Rng::seed_from_u64(11);
     for (path, opts, kernel) in cases {

@@ -1,5 +1,6 @@
 //! External oracle: Pinocchio 4.1.0 outputs committed as JSON fixtures by
-//! `scripts/pinocchio_fixtures.py`, compared entry by entry at 1e-9 relative.
+//! `scripts/pinocchio_fixtures.py`, compared entry by entry at 1e-9 relative (the largest
+//! error of each case is printed: `--nocapture`).
 #![allow(clippy::needless_range_loop)]
 
 use common::{repo, vec1};
@@ -18,8 +19,30 @@ fn mat(v: &Value) -> DMatrix<f64> {
     DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
 }
 
+thread_local! {
+    /// The largest error seen by [`close`] on this thread since [`take_worst`]: relative to
+    /// the tolerance's scale (the larger of 1 and the fixture's largest entry), with the
+    /// quantity it was found in.
+    static WORST: std::cell::RefCell<(f64, String)> = const { std::cell::RefCell::new((0.0, String::new())) };
+}
+
 fn close(what: &str, case: &str, k: usize, ours: &[f64], theirs: &[f64]) {
-    common::close_to("Pinocchio", what, case, k, ours, theirs)
+    common::close_to("Pinocchio", what, case, k, ours, theirs);
+    let scale = theirs.iter().fold(1.0f64, |a, x| a.max(x.abs()));
+    let err = ours
+        .iter()
+        .zip(theirs)
+        .fold(0.0f64, |a, (x, y)| a.max((x - y).abs() / scale));
+    WORST.with(|w| {
+        let mut w = w.borrow_mut();
+        if err > w.0 {
+            *w = (err, format!("{what}, state {k}"));
+        }
+    });
+}
+
+fn take_worst() -> (f64, String) {
+    WORST.with(|w| std::mem::take(&mut *w.borrow_mut()))
 }
 
 fn model_for(case: &str, fixture: &Value) -> Model {
@@ -62,8 +85,12 @@ fn check_case(case: &str, kernel: Option<&str>) {
     let text = std::fs::read_to_string(repo(&format!("fixtures/pinocchio/{case}.json"))).unwrap();
     let fx: Value = serde_json::from_str(&text).unwrap();
     assert_eq!(model_for(case, &fx).generated_kernel(), kernel, "{case}");
-    check_case_with(case, true);
-    check_case_with(case, false);
+    for generated in [true, false] {
+        take_worst();
+        check_case_with(case, generated);
+        let (err, at) = take_worst();
+        eprintln!("{case} (generated kernels {generated}): largest scaled error {err:.2e} ({at})");
+    }
 }
 
 /// `generated`: let `aba` and `rnea` run the model structure's generated kernels, if any.
@@ -249,4 +276,32 @@ fn ur5_matches_pinocchio() {
 #[test]
 fn ur5_with_motor_armature_matches_pinocchio() {
     check_case("ur5_armature", Some("ur5"));
+}
+
+#[test]
+fn ur10_matches_pinocchio() {
+    // The UR5's structure with the UR10's lengths and masses: the same generated kernel.
+    check_case("ur10", Some("ur5"));
+}
+
+#[test]
+fn xarm7_matches_pinocchio() {
+    check_case("xarm7", None);
+}
+
+#[test]
+fn z1_with_gripper_matches_pinocchio() {
+    // The revolute gripper joint as a seventh degree of freedom.
+    check_case("z1", None);
+}
+
+#[test]
+fn z1_with_locked_gripper_matches_pinocchio() {
+    check_case("z1_locked", None);
+}
+
+#[test]
+fn kinova_j2s6s200_matches_pinocchio() {
+    // Joints 1, 4 and 6 continuous (cos/sin pairs in Pinocchio's q).
+    check_case("kinova_j2s6s200", None);
 }
