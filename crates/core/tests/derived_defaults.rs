@@ -87,15 +87,37 @@ fn every_controller_builds_with_its_gains_derived_from_the_arm() {
             })));
         }
         let (kp, kv) = default_pd_gains(&model, &q0, PERIOD).unwrap();
-        let h = apparent_inertia(&model, &q0).unwrap();
+        let mut h = nalgebra::DMatrix::zeros(n, n);
+        sacm_core::dynamics::crba::crba(
+            &model,
+            &mut sacm_core::dynamics::crba::CrbaWs::new(&model),
+            &q0,
+            &mut h,
+        )
+        .unwrap();
         for (i, (p, d)) in kp.iter().zip(&kv).enumerate() {
-            // Critically damped: kv^2 = 4 kp H_ii, and stable when sampled.
+            // Critically damped on the locked inertia: kv^2 = 4 kp H_ii.
             assert!(
-                (d * d - 4.0 * p * h[i]).abs() < 1e-9 * d * d,
+                (d * d - 4.0 * p * h[(i, i)]).abs() < 1e-9 * d * d,
                 "{arm} joint {i}"
             );
-            assert!(sampled_loop_radius(p / h[i], d / h[i], PERIOD) < 1.0);
         }
+        // The coupled loop is no faster than a decoupled one at the sampling bandwidth: the
+        // eigenvalues of H^-1 Kp and H^-1 Kv (nalgebra's general eigensolver on the
+        // products, not the builder's symmetric form) within omega_T^2 and 2 omega_T, and
+        // stable when sampled.
+        let wt = sampling_bandwidth(PERIOD);
+        let hinv = h.clone().try_inverse().unwrap();
+        for (k, limit) in [(&kp, wt * wt), (&kv, 2.0 * wt)] {
+            let prod = &hinv * nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(k));
+            let top = prod
+                .complex_eigenvalues()
+                .iter()
+                .map(|z| z.re)
+                .fold(0.0, f64::max);
+            assert!(top <= limit * (1.0 + 1e-9), "{arm}: {top} > {limit}");
+        }
+        assert!(coupled_loop_radius(&model, &q0, &kp, &kv, PERIOD).unwrap() < 1.0);
         for mut spec in specs {
             let mut c = build_controller(&model, &mut spec, &ctx(&q0))
                 .unwrap_or_else(|e| panic!("{arm}: {e}"));

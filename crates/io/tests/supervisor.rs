@@ -258,29 +258,29 @@ fn identification_phase_tracks_better_after_the_switch_than_the_direct_switch() 
 
 #[test]
 fn a_change_inside_the_adaptive_dwell_is_detected_at_its_end() {
-    // seed 1 enters adaptive mode at about 5.0 s; the grasp comes 0.5 s later, inside the
+    // seed 1 enters adaptive mode at about 3.9 s; the grasp comes 0.5 s later, inside the
     // 1 s minimum dwell. The detector is armed at the switch, so the alarm waits for the
     // dwell's end instead of being learnt into the baseline.
     let (out, s) = run(
         "switching-cycle",
         &[
-            "event=[{kind = \"payload\", t = 5.5, m = 25.0, e = 0.2}]",
+            "event=[{kind = \"payload\", t = 4.4, m = 25.0, e = 0.2}]",
             "duration=14",
         ],
     );
     let sw = s.switching.unwrap();
     let first = sw.first_adaptive_at.unwrap();
     assert!(
-        first < 5.5 && 5.5 - first < 1.0,
+        first < 4.4 && 4.4 - first < 1.0,
         "first switch at {first}: {:?}",
         out.events
     );
     let d = sw.changes[0].detection_delay.expect("detected");
     println!(
-        "change at 5.5 s, {:.2} s into the dwell: detected after {d:.3} s",
-        5.5 - first
+        "change at 4.4 s, {:.2} s into the dwell: detected after {d:.3} s",
+        4.4 - first
     );
-    assert!(d <= first + 1.0 - 5.5 + 0.01, "{d}");
+    assert!(d <= first + 1.0 - 4.4 + 0.01, "{d}");
     assert!(sw.changes[0].back_to_adaptive_after.is_some());
 }
 

@@ -6,7 +6,7 @@ use super::build::{
     build_adaptive_law, build_estimator, controller_model, gains, per_joint, rooted,
 };
 use super::build_servo::pd_regulator;
-use super::specs::ControllerModelSpec;
+use super::specs::{ControllerModelSpec, GainSpec};
 use super::supervisor_specs::{CriterionKind, SupervisorSpec};
 use super::BuildContext;
 use crate::control::{
@@ -53,6 +53,9 @@ pub fn build_supervisor(
     };
     // Switch back.
     let b = &mut sv.switch_back;
+    if b.tolerance == GainSpec::default() {
+        b.tolerance = GainSpec::ByUnit(super::default_tolerance(&own, ctx.q0)?);
+    }
     let tolerance = gains(&b.tolerance, &par, "controller.switch_back.tolerance")?;
     let disturbance_bound = b
         .disturbance_bound
@@ -66,6 +69,10 @@ pub fn build_supervisor(
     let criterion = match b.criterion {
         CriterionKind::None => SwitchCriterion::None,
         CriterionKind::UltimateBound => SwitchCriterion::UltimateBound {
+            servo_tolerance: b.servo_tolerance,
+            confidence: b.confidence,
+        },
+        CriterionKind::PeakBound => SwitchCriterion::PeakBound {
             servo_tolerance: b.servo_tolerance,
             confidence: b.confidence,
         },

@@ -14,9 +14,11 @@
 //!   limit asks exactly the acceleration the actuator has. Absent when the model gives no
 //!   effort or velocity limit.
 //!
-//! **Gains.** PD: `kp_i = m_i omega_i^2`, `kv_i = 2 m_i omega_i` (critical damping) on the
-//! apparent inertia `m_i = 1 / (H(q0)^-1)_ii`, so that the coupled loop stays stable where a
-//! joint's torque also moves its lighter neighbours. Computed-torque laws: `lambda_i = omega_i`.
+//! **Gains.** PD: `kp_i = H_ii w_i^2`, `kv_i = 2 H_ii w_i` (critical damping on the locked
+//! inertia, what a joint moves while the servo holds the others) with `w_i <= omega_i`
+//! lowered until the coupled loop is no faster than a decoupled one at `omega_T`
+//! ([`mode_limited_bandwidths`]).
+//! Computed-torque laws: `lambda_i = omega_i`.
 //!
 //! **The sampled-loop check.** The loop `H(q0) qdd = -Kp e - Kv ed` held over `T`
 //! (zero-order hold, sampled state) is stable iff the spectral radius of its `2n x 2n`
@@ -137,18 +139,69 @@ pub fn joint_bandwidths(
     Ok((w, m))
 }
 
-/// The PD regulator's default gains `kp_i = m_i omega_i^2`, `kv_i = 2 m_i omega_i` on the
-/// apparent inertia `m_i(q0)`.
+/// The PD regulator's default gains `kp_i = H_ii w_i^2`, `kv_i = 2 H_ii w_i`: critically damped
+/// on the locked inertia, with `w_i` the joint's bandwidth ([`joint_bandwidths`]) lowered
+/// where the coupled loop `H edd + Kv ed + Kp e = 0` would be faster than a decoupled loop
+/// at the sampling bandwidth `omega_T` ([`mode_limited_bandwidths`]).
 pub fn default_pd_gains(
     model: &Model,
     q0: &[f64],
     period: f64,
 ) -> Result<(Vec<f64>, Vec<f64>), ControlError> {
-    let (w, h) = joint_bandwidths(model, q0, period)?;
+    let w = mode_limited_bandwidths(model, q0, period)?;
+    let (h, _) = mass_matrix_and_inverse(model, q0)?;
+    let n = model.dof();
     Ok((
-        w.iter().zip(&h).map(|(w, h)| h * w * w).collect(),
-        w.iter().zip(&h).map(|(w, h)| 2.0 * h * w).collect(),
+        (0..n).map(|i| h[(i, i)] * w[i] * w[i]).collect(),
+        (0..n).map(|i| 2.0 * h[(i, i)] * w[i]).collect(),
     ))
+}
+
+/// The bandwidths of [`default_pd_gains`], rad/s. A decoupled loop at `omega_T` has stiffness
+/// `omega_T^2` and damping rate `2 omega_T` per unit inertia; the coupled loop's are the
+/// eigenvalues of `H^-1 Kp` and `H^-1 Kv`. First per joint, the diagonal of both
+/// (`w_i^2 H_ii (H^-1)_ii <= omega_T^2`, `2 w_i H_ii (H^-1)_ii <= 2 omega_T`: a joint whose
+/// torque also swings lighter neighbours, `H_ii (H^-1)_ii > 1`, is slowed by that ratio),
+/// then all joints by the one factor that brings the largest eigenvalues within the same
+/// limits.
+pub fn mode_limited_bandwidths(
+    model: &Model,
+    q0: &[f64],
+    period: f64,
+) -> Result<Vec<f64>, ControlError> {
+    let n = model.dof();
+    let (h, inv) = mass_matrix_and_inverse(model, q0)?;
+    let (w, _) = joint_bandwidths(model, q0, period)?;
+    let wt = sampling_bandwidth(period);
+    let mut w: Vec<f64> = (0..n)
+        .map(|i| w[i].min(wt / (h[(i, i)] * inv[(i, i)])))
+        .collect();
+    let stiff = largest_eigenvalue(&h, &w, |hii, w| hii * w * w)?;
+    let damp = largest_eigenvalue(&h, &w, |hii, w| 2.0 * hii * w)?;
+    let s = (wt / stiff.sqrt()).min(2.0 * wt / damp).min(1.0);
+    w.iter_mut().for_each(|w| *w *= s);
+    Ok(w)
+}
+
+/// `lambda_max(H^-1 K)` with `K = diag(k(H_ii, w_i))`: the symmetric eigenproblem
+/// `L^-1 K L^-T`, `H = L L^T`.
+fn largest_eigenvalue(
+    h: &DMatrix<f64>,
+    w: &[f64],
+    k: impl Fn(f64, f64) -> f64,
+) -> Result<f64, ControlError> {
+    let n = w.len();
+    let not_pd = ControlError::NotPositiveDefinite {
+        what: "the mass matrix at q0",
+    };
+    let l = h.clone().cholesky().ok_or(not_pd.clone())?.l();
+    let linv = l
+        .solve_lower_triangular(&DMatrix::identity(n, n))
+        .ok_or(not_pd)?;
+    let kd = DMatrix::from_fn(n, n, |i, j| if i == j { k(h[(i, i)], w[i]) } else { 0.0 });
+    let s = &linv * kd * linv.transpose();
+    let s = (&s + s.transpose()) * 0.5;
+    Ok(s.symmetric_eigenvalues().iter().cloned().fold(0.0, f64::max))
 }
 
 /// The computed-torque laws' default `lambda_i = omega_i`, rad/s.

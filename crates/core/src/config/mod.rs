@@ -28,6 +28,7 @@ mod build;
 mod build_servo;
 mod build_supervisor;
 mod derive;
+mod derive_payload;
 mod derive_trajectory;
 mod sim;
 mod specs;
@@ -43,6 +44,7 @@ pub use derive::{
     default_gradient_gain, default_lambda, default_ls_gain, default_pd_gains, full_scale_ratio,
     joint_bandwidths, reach, sampled_loop_radius, sampling_bandwidth, tip_body_size,
 };
+pub use derive_payload::{default_tolerance, payload_scale, PRECISION};
 pub use derive_trajectory::{exciting_harmonic, ExcitingHarmonic};
 pub use sim::{
     ActuatorSpec, DisturbanceSpec, IntegratorChoice, LimitsSpec, PlantSpec, PulseSpec, RatesSpec,

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::specs::{
-    AdaptiveSpec, ControllerModelSpec, EstimatorSpec, GainByUnit, GainSpec, PdSpec,
+    AdaptiveSpec, ControllerModelSpec, EstimatorSpec, GainSpec, PdSpec,
 };
 use crate::control::{DetectionSignal, HandBack, Mode};
 
@@ -112,6 +112,8 @@ impl Default for DetectionSpec {
 pub enum CriterionKind {
     /// The held-estimate ultimate bound (sound; the default, docs/SUPERVISOR.md).
     UltimateBound,
+    /// The held-estimate bound on the peak, the present error's transient included.
+    PeakBound,
     /// Eq. 5.34 as written.
     Thesis,
     /// Stationarity alone.
@@ -129,8 +131,8 @@ pub struct SwitchBackSpec {
     pub dwell: f64,
     /// Stationarity window, s (default 1).
     pub window: f64,
-    /// Largest movement of each parameter over the window (default kg 0.3, kg m 0.1,
-    /// kg m^2 0.5, friction 2 N m or N m s/rad).
+    /// Largest movement of each parameter over the window. Default (empty): 2 % of the
+    /// payload the arm is sized for, by unit ([`super::default_tolerance`]).
     pub tolerance: GainSpec,
     /// Mean prediction error at most this many times its quiet level (default 3; `inf` to
     /// ignore the residual).
@@ -159,12 +161,7 @@ impl Default for SwitchBackSpec {
             criterion: CriterionKind::UltimateBound,
             dwell: 2.0,
             window: 1.0,
-            tolerance: GainSpec::ByUnit(GainByUnit {
-                kg: 0.3,
-                kg_m: 0.1,
-                kg_m2: 0.5,
-                friction: Some(2.0),
-            }),
+            tolerance: GainSpec::default(),
             residual_factor: 3.0,
             check_period: 0.01,
             hold: 0.1,

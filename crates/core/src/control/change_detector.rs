@@ -99,8 +99,13 @@ impl ChangeDetector {
     /// One supervision step after [`ChangeDetector::push`]: `true` on alarm; without alarm
     /// the baseline follows the average.
     pub fn check(&mut self) -> bool {
+        self.check_above(0.0)
+    }
+    /// [`ChangeDetector::check`] with the threshold at least `floor` (a floor that varies
+    /// along the run).
+    pub fn check_above(&mut self, floor: f64) -> bool {
         let m = self.mean();
-        let thr = self.threshold();
+        let thr = self.threshold().max(floor);
         if m > thr {
             return true;
         }

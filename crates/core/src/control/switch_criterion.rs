@@ -55,11 +55,18 @@ pub enum SwitchCriterion {
         /// The "reasonable negative value" of `Vdot` below which the switch is allowed.
         vdot_max: f64,
     },
-    /// The servo-error bound of the law that will run (see the module doc).
+    /// The ultimate bound of the servo error of the law that will run (see the module doc):
+    /// what the mismatch and the disturbance leave once the present error has decayed.
     UltimateBound {
         /// Largest predicted servo error allowed, rad (or m for prismatic joints).
         servo_tolerance: f64,
         /// The mismatch torque is taken at this many standard deviations of the estimate.
+        confidence: f64,
+    },
+    /// The same bound on the peak: the ultimate bound or the transient from the present
+    /// error, whichever is larger (see the module doc).
+    PeakBound {
+        servo_tolerance: f64,
         confidence: f64,
     },
 }
@@ -70,6 +77,7 @@ impl SwitchCriterion {
             Self::None => "none",
             Self::Thesis { .. } => "thesis-5.34",
             Self::UltimateBound { .. } => "ultimate-bound",
+            Self::PeakBound { .. } => "peak-bound",
         }
     }
 }
@@ -87,10 +95,12 @@ pub struct CriterionInput<'a> {
     /// Estimated mismatch `theta_tilde` (signed), `p` entries: the estimate's recent
     /// movement (the thesis criterion's `P~`).
     pub mismatch: &'a [f64],
-    /// The estimator's gain `Gamma` and prediction-error RMS `sigma`: `sigma^2 Gamma`
-    /// approximates the covariance of the estimate (the ultimate bound's mismatch).
+    /// The estimator's gain `Gamma`, prediction-error RMS `sigma` and covariance time
+    /// `tau_c`: `sigma^2 tau_c Gamma` approximates the covariance of the estimate (the
+    /// ultimate bound's mismatch; [`crate::estimation::Estimator::covariance_time`]).
     pub gain: &'a DMatrix<f64>,
     pub sigma: f64,
+    pub covariance_time: f64,
     /// Disturbance bound per joint, N m.
     pub disturbance: &'a [f64],
 }
@@ -207,9 +217,14 @@ pub fn evaluate(
         SwitchCriterion::UltimateBound {
             servo_tolerance,
             confidence,
+        }
+        | SwitchCriterion::PeakBound {
+            servo_tolerance,
+            confidence,
         } => {
+            let peak = matches!(criterion, SwitchCriterion::PeakBound { .. });
             inverse(x.chol, ws);
-            // d_i = D_i + c sigma sqrt((K Gamma K^T)_ii): the disturbance bound plus the
+            // d_i = D_i + c sigma sqrt(tau_c (K Gamma K^T)_ii): the disturbance bound plus the
             // mismatch torque at c standard deviations of the estimate.
             // Gamma is symmetric: (K Gamma K^T)_ii = sum_k K_ik (Gamma_kk K_ik + 2 sum_{l>k}
             // Gamma_kl K_il), over columns of Gamma (contiguous).
@@ -228,7 +243,8 @@ pub fn evaluate(
                     }
                     q += kik * (col[k] * kik + 2.0 * off);
                 }
-                ws.b[i] = x.disturbance[i] + confidence * x.sigma * q.max(0.0).sqrt();
+                ws.b[i] = x.disturbance[i]
+                    + confidence * x.sigma * (x.covariance_time * q.max(0.0)).sqrt();
             }
             let bound = match law {
                 LawStructure::Sliding { lambda, kd, .. } => {
@@ -253,11 +269,20 @@ pub fn evaluate(
                                 .sum::<f64>()
                         })
                         .fold(0.0, f64::max);
-                    let vstar = (0.5 * shs).max(0.5 * mu * dkd);
+                    let ultimate = 0.5 * mu * dkd;
+                    let vstar = if peak {
+                        (0.5 * shs).max(ultimate)
+                    } else {
+                        ultimate
+                    };
                     (0..n)
                         .map(|i| {
-                            let s_i = (2.0 * vstar * ws.hinv[(i, i)]).sqrt();
-                            x.e[i].abs().max(s_i / lambda[i])
+                            let e_i = (2.0 * vstar * ws.hinv[(i, i)]).sqrt() / lambda[i];
+                            if peak {
+                                x.e[i].abs().max(e_i)
+                            } else {
+                                e_i
+                            }
                         })
                         .fold(0.0, f64::max)
                 }
@@ -267,9 +292,13 @@ pub fn evaluate(
                         .map(|i| {
                             let w: f64 = (0..n).map(|j| ws.hinv[(i, j)].abs() * ws.a[j]).sum();
                             let l = lambda[i];
-                            x.e[i].abs()
-                                + (x.ed[i] + l * x.e[i]).abs() / (std::f64::consts::E * l)
-                                + w / (l * l)
+                            let transient = if peak {
+                                x.e[i].abs()
+                                    + (x.ed[i] + l * x.e[i]).abs() / (std::f64::consts::E * l)
+                            } else {
+                                0.0
+                            };
+                            transient + w / (l * l)
                         })
                         .fold(0.0, f64::max)
                 }

@@ -72,6 +72,9 @@ macro_rules! ls_estimator_accessors {
         fn gain(&self) -> &nalgebra::DMatrix<f64> {
             self.st.ls.gamma()
         }
+        fn covariance_time(&self) -> f64 {
+            (2.0 / self.cfg.filter_bandwidth).max(self.cfg.period)
+        }
         fn forgetting_rate(&self) -> f64 {
             self.st.ls.forgetting_rate()
         }

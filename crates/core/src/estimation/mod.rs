@@ -79,9 +79,16 @@ pub trait Estimator: Send + Sync {
     fn parameterization(&self) -> &Parameterization;
     /// `||Gamma||_F`.
     fn gain_norm(&self) -> f64;
-    /// The least-squares gain `Gamma`: with the prediction error's variance `sigma^2`,
-    /// `sigma^2 Gamma` approximates the covariance of the estimate.
+    /// The least-squares gain `Gamma = (int W^T W dt)^-1` (with its prior and forgetting):
+    /// with the prediction error's variance `sigma^2`, `sigma^2 tau_c Gamma` approximates the
+    /// covariance of the estimate, `tau_c` its [`Estimator::covariance_time`].
     fn gain(&self) -> &nalgebra::DMatrix<f64>;
+    /// `tau_c`, s: the integral of the prediction error's autocorrelation over its variance.
+    /// A residual `e(t)` with `int e e^T` correlated over `tau_c` gives the continuous
+    /// least-squares estimate the covariance `sigma^2 tau_c Gamma`; a first-order filter of
+    /// bandwidth `lambda_f` correlates a broadband residual over `2 / lambda_f` (white
+    /// samples: one period).
+    fn covariance_time(&self) -> f64;
     /// Forgetting rate of the last update, 1/s.
     fn forgetting_rate(&self) -> f64;
     /// Last prediction error `W theta - y` (before the update), per row, root mean square.

@@ -5,14 +5,12 @@
 //! that defines the disturbance's reference torque in `nominal`, and here the rest of the
 //! simulation (rates, sensors, actuators, disturbance, events, metrics, the controller).
 
+mod events;
 mod integrator;
 mod nominal;
 mod plant;
 mod trajectory;
 
-use nalgebra::Vector3;
-use sacm_core::model::{Friction, Model, Payload};
-use sacm_core::sim::events::{Event, EventKind};
 use sacm_core::sim::metrics::MetricsConfig;
 use sacm_core::sim::plant::Plant;
 use sacm_core::sim::{SimConfig, Simulation};
@@ -24,15 +22,6 @@ use crate::LoadError;
 pub use nominal::nominal_peak_torque;
 pub use plant::plant_model;
 pub use trajectory::trajectory;
-
-fn body_index(model: &Model, body: &Option<String>, what: &str) -> Result<usize, LoadError> {
-    match body {
-        None => Ok(model.dof() - 1),
-        Some(b) => model
-            .body_index(b)
-            .map_err(|e| field(what, format!("'{b}'"), e.to_string())),
-    }
-}
 
 /// A resolved scenario and the simulation it describes.
 pub struct Resolved {
@@ -83,85 +72,7 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
         .map_err(from_control)?;
     let actuators = s.actuators.build(&plant).map_err(from_control)?;
     s.disturbance.check(n).map_err(from_control)?;
-    let mut events = vec![];
-    for (k, e) in s.events.iter().enumerate() {
-        let t = e.t();
-        if !(t.is_finite() && (0.0..=s.duration).contains(&t)) {
-            return Err(field(
-                format!("event[{k}].t"),
-                t,
-                format!("a time in [0, {}] s", s.duration),
-            ));
-        }
-        let kind = match e {
-            EventSpec::Payload { m, e, delta, .. } => {
-                positive(&format!("event[{k}].m"), *m)?;
-                EventKind::ThesisPayload {
-                    m: *m,
-                    e: *e,
-                    delta: *delta,
-                }
-            }
-            EventSpec::Attach {
-                name,
-                mass,
-                position,
-                body,
-                ..
-            } => {
-                positive(&format!("event[{k}].mass"), *mass)?;
-                let b = body_index(&plant, body, &format!("event[{k}].body"))?;
-                EventKind::Attach(Payload::point_mass(
-                    name,
-                    b,
-                    *mass,
-                    Vector3::from(*position),
-                ))
-            }
-            EventSpec::Detach { name, .. } => EventKind::Detach { name: name.clone() },
-            EventSpec::MassDrift {
-                rate, until, body, ..
-            } => {
-                let b = body_index(&plant, body, &format!("event[{k}].body"))?;
-                if until.is_nan() || *until < t {
-                    return Err(field(
-                        format!("event[{k}].until"),
-                        until,
-                        format!(">= t = {t}"),
-                    ));
-                }
-                EventKind::MassDrift {
-                    body: b,
-                    rate: *rate,
-                    until: *until,
-                }
-            }
-            EventSpec::Friction {
-                viscous,
-                coulomb,
-                joint,
-                ..
-            } => {
-                if let Some(j) = joint {
-                    if *j == 0 || *j > n {
-                        return Err(field(
-                            format!("event[{k}].joint"),
-                            j,
-                            format!("a joint number in 1..={n}"),
-                        ));
-                    }
-                }
-                EventKind::Friction {
-                    joint: joint.map(|j| j - 1),
-                    friction: Friction {
-                        viscous: *viscous,
-                        coulomb: *coulomb,
-                    },
-                }
-            }
-        };
-        events.push(Event { t, kind });
-    }
+    let events = events::events(&mut s, &plant, &q0)?;
     let m = &s.metrics;
     for (k, v) in [
         ("metrics.pre_window", m.pre_window),

@@ -15,7 +15,30 @@ pub fn plant_model(s: &Scenario) -> Result<Model, LoadError> {
         .iter()
         .map(|l| (l.joint.clone(), l.value))
         .collect();
-    let mut model = crate::load_model(&s.model.name, &locks)?;
+    let mut model = match &s.model.tip {
+        None => crate::load_model(&s.model.name, &locks)?,
+        Some(tip) if s.model.name.to_ascii_lowercase().ends_with(".urdf") => {
+            crate::urdf::load_urdf_file(
+                &s.model.name,
+                &crate::urdf::UrdfOptions {
+                    locks,
+                    tip_link: Some(tip.clone()),
+                    ..Default::default()
+                },
+            )
+            .map_err(|e| field("model.tip", format!("'{tip}'"), e.to_string()))?
+        }
+        Some(tip) => {
+            return Err(field(
+                "model.tip",
+                format!("'{tip}'"),
+                format!(
+                    "no tip link: it applies to URDF models, '{}' is not one",
+                    s.model.name
+                ),
+            ))
+        }
+    };
     model.set_generated_kernels(s.model.kernels == crate::scenario::KernelChoice::Generated);
     let n = model.dof();
     if let Some(a) = &s.model.armature {

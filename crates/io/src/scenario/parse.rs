@@ -4,18 +4,67 @@
 use super::{Scenario, BUILTIN_SCENARIOS};
 use crate::LoadError;
 
-/// Parses scenario TOML (errors carry line and column), then applies `--set key.path=value`
-/// overrides.
+/// Parses scenario TOML (errors carry line and column), then applies the overlay of its
+/// arm and the `--set key.path=value` overrides.
+///
+/// A table `[arm."NAME"]` holds values that apply only when `model.name` is `NAME` (after
+/// the overrides): the built-in switching cycle keeps the thesis arm's Figure 3.2 setup there,
+/// and any other arm runs on the defaults derived for it. Order: the file, the overlay of its
+/// arm (merged table by table; a value or an array replaces), then the overrides.
 pub fn parse_scenario(text: &str, origin: &str, sets: &[String]) -> Result<Scenario, LoadError> {
     let terr = |message: String| LoadError::Toml {
         path: origin.into(),
         message,
     };
-    let direct: Scenario = from_toml(text).map_err(terr)?;
-    if sets.is_empty() {
-        return Ok(direct);
+    let mut base: toml::Table = toml::from_str(text).map_err(|e| terr(e.to_string()))?;
+    let arms = base.remove("arm");
+    if sets.is_empty() && arms.is_none() {
+        return from_toml(text).map_err(terr);
     }
-    let mut value: toml::Table = toml::from_str(text).map_err(|e| terr(e.to_string()))?;
+    let mut value = base.clone();
+    apply_sets(&mut value, sets)?;
+    if let Some(arms) = arms {
+        let arms = arms.as_table().cloned().ok_or_else(|| LoadError::Field {
+            field: "arm".into(),
+            value: arms.to_string(),
+            expected: "a table of arm overlays, [arm.\"MODEL NAME\"]".into(),
+        })?;
+        let name = value
+            .get("model")
+            .and_then(|m| m.get("name"))
+            .and_then(|n| n.as_str())
+            .unwrap_or_default()
+            .to_string();
+        if let Some(overlay) = arms.get(&name) {
+            let overlay = overlay.as_table().ok_or_else(|| LoadError::Field {
+                field: format!("arm.\"{name}\""),
+                value: overlay.to_string(),
+                expected: "a table of scenario values".into(),
+            })?;
+            value = base;
+            merge(&mut value, overlay);
+            apply_sets(&mut value, sets)?;
+        }
+    }
+    let text2 = toml::to_string(&value).map_err(|e| terr(e.to_string()))?;
+    let after = if sets.is_empty() { "" } else { "after --set: " };
+    from_toml(&text2).map_err(|e| terr(format!("{after}{e}")))
+}
+
+/// `overlay` into `base`: tables merge key by key, anything else replaces.
+fn merge(base: &mut toml::Table, overlay: &toml::Table) {
+    for (k, v) in overlay {
+        match (base.get_mut(k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            _ => {
+                base.insert(k.clone(), v.clone());
+            }
+        }
+    }
+}
+
+/// Applies `--set key.path=value` overrides to `value`.
+fn apply_sets(value: &mut toml::Table, sets: &[String]) -> Result<(), LoadError> {
     for s in sets {
         let (path, raw) = s.split_once('=').ok_or_else(|| LoadError::Field {
             field: "--set".into(),
@@ -27,7 +76,7 @@ pub fn parse_scenario(text: &str, origin: &str, sets: &[String]) -> Result<Scena
             Err(_) => toml::Value::String(raw.to_string()),
         };
         let keys: Vec<&str> = path.trim().split('.').collect();
-        let mut table = &mut value;
+        let mut table = &mut *value;
         for (k, key) in keys.iter().enumerate() {
             if k + 1 == keys.len() {
                 table.insert(key.to_string(), parsed.clone());
@@ -43,8 +92,7 @@ pub fn parse_scenario(text: &str, origin: &str, sets: &[String]) -> Result<Scena
             }
         }
     }
-    let text2 = toml::to_string(&value).map_err(|e| terr(e.to_string()))?;
-    from_toml(&text2).map_err(|e| terr(format!("after --set: {e}")))
+    Ok(())
 }
 
 /// A scenario from TOML, an error naming the key path where the file's value was refused

@@ -8,6 +8,10 @@ fn yes() -> bool {
     true
 }
 
+fn payload_name() -> String {
+    "payload".into()
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ModelSpec {
@@ -15,6 +19,10 @@ pub struct ModelSpec {
     /// URDF joints locked at positions.
     #[serde(default)]
     pub lock: Vec<LockSpec>,
+    /// URDF link whose frame is the tip (the tip path, the payload's link). Default: the
+    /// deepest leaf link of the URDF, first in file order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip: Option<String>,
     /// Motor armature (reflected rotor inertia `Jm G^2`) per joint, kg m^2; replaces the
     /// model's (a URDF has none; the built-in PUMA 560 has Corke's). The resolved scenario
     /// spells out the values used.
@@ -111,17 +119,24 @@ pub enum EventSpec {
         #[serde(default)]
         delta: f64,
     },
-    /// Attach a point-mass payload at `position` in a body's frame (default: the last body).
+    /// Attach a point-mass payload at `position` in a body's frame. Left out: `mass` the
+    /// payload the arm is sized for (`sacm_core::config::payload_scale`), `body` the tip link
+    /// (the tip frame's body), `position` the tip frame's offset in it, `name` "payload".
     Attach {
         t: f64,
+        #[serde(default = "payload_name")]
         name: String,
-        mass: f64,
-        position: [f64; 3],
+        #[serde(default)]
+        mass: Option<f64>,
+        #[serde(default)]
+        position: Option<[f64; 3]>,
         #[serde(default)]
         body: Option<String>,
     },
+    /// Detach the payload `name` (default "payload").
     Detach {
         t: f64,
+        #[serde(default = "payload_name")]
         name: String,
     },
     MassDrift {

@@ -22,6 +22,27 @@ pub(super) struct Residual<'a> {
     pub value: f64,
 }
 
+/// `sqrt(sum_k (W_ik tol_k)^2)`: what a mismatch of one tolerance in each parameter,
+/// independently, leaves in row `i` of `W theta - y`.
+pub(super) fn tolerance_row(w: &nalgebra::DMatrix<f64>, tol: &[f64], i: usize) -> f64 {
+    let p = tol.len().min(w.ncols());
+    (0..p)
+        .map(|k| (w[(i, k)] * tol[k]).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// The same over all rows, root mean square (0 without rows).
+pub(super) fn tolerance_residual(rows: Option<(&nalgebra::DMatrix<f64>, &[f64])>, tol: &[f64]) -> f64 {
+    let Some((w, yv)) = rows else { return 0.0 };
+    let m = yv.len();
+    if m == 0 {
+        return 0.0;
+    }
+    let s: f64 = (0..m).map(|i| tolerance_row(w, tol, i).powi(2)).sum();
+    (s / m as f64).sqrt()
+}
+
 impl<'a> Residual<'a> {
     pub(super) fn new(
         paused: bool,
@@ -54,10 +75,15 @@ pub(super) struct SignalConfig {
     pub reference_time: f64,
     pub reversal_speed: f64,
     pub reversal_hold: f64,
+    /// The stationarity tolerance of the rigid-body parameters: the reference residual's
+    /// detector never alarms below what a mismatch within it leaves ([`tolerance_residual`];
+    /// friction drifts, at reversals above all, and is no payload change).
+    pub tolerance: Vec<f64>,
 }
 
 impl SignalConfig {
-    pub(super) fn of(cfg: &SupervisorConfig) -> Self {
+    /// `rigid`: the estimate's rigid-body parameters come first, this many.
+    pub(super) fn of(cfg: &SupervisorConfig, rigid: usize) -> Self {
         Self {
             signal: cfg.signal,
             period: cfg.period,
@@ -66,6 +92,7 @@ impl SignalConfig {
             reference_time: cfg.reference_time,
             reversal_speed: cfg.reversal_speed,
             reversal_hold: cfg.reversal_hold,
+            tolerance: cfg.tolerance[..rigid.min(cfg.tolerance.len())].to_vec(),
         }
     }
 }
@@ -231,12 +258,18 @@ pub(super) struct ChangeSignals {
     reference: ReferenceEstimate,
     reversals: ReversalMask,
     value: f64,
+    /// The window average of [`tolerance_residual`] (the reference residual's floor), and
+    /// its last sample.
+    floor: ChangeDetector,
+    floor_value: f64,
 }
 
 impl ChangeSignals {
     /// `n` joints, `p` estimated parameters.
     pub(super) fn new(cfg: SignalConfig, detector: DetectorConfig, n: usize, p: usize) -> Self {
         Self {
+            floor: ChangeDetector::new(detector.clone(), cfg.period),
+            floor_value: 0.0,
             detector: ChangeDetector::new(detector, cfg.period),
             e: vec![0.0; n],
             ed: vec![0.0; n],
@@ -327,6 +360,7 @@ impl ChangeSignals {
         let Some(rows) = rows else {
             return resid;
         };
+        self.floor_value = tolerance_residual(Some(rows), &self.cfg.tolerance);
         let a = (self.cfg.period / self.cfg.reference_time).min(1.0);
         self.reference
             .residual(t, rows, theta, &self.reversals, a)
@@ -338,9 +372,11 @@ impl ChangeSignals {
         self.value
     }
 
-    /// In adaptive mode: the last signal into the detector.
+    /// In adaptive mode: the last signal into the detector (and, for the reference
+    /// residual, what the tolerance explains of it into its own window average).
     pub(super) fn push(&mut self) {
         self.detector.push(self.value);
+        self.floor.push(self.floor_value);
     }
 
     pub(super) fn armed(&self) -> bool {
@@ -352,13 +388,15 @@ impl ChangeSignals {
         self.detector.arm();
     }
 
-    /// The detector alarms (without alarm, its baseline follows the average).
+    /// The detector alarms (without alarm, its baseline follows the average); the
+    /// threshold is at least the window average of what a mismatch within the stationarity
+    /// tolerance leaves (a change the switch-back could not tell from stationarity is none).
     pub(super) fn alarm(&mut self) -> bool {
-        self.detector.check()
+        self.detector.check_above(self.floor.mean())
     }
 
     pub(super) fn threshold(&self) -> f64 {
-        self.detector.threshold()
+        self.detector.threshold().max(self.floor.mean())
     }
 
     /// At the switch to adaptive: with a prediction-error signal, the detector is armed at
@@ -385,11 +423,15 @@ impl ChangeSignals {
     pub(super) fn restart(&mut self) {
         self.reference.ready = false;
         self.detector.reset();
+        self.floor.reset();
+        self.floor_value = 0.0;
     }
 
     /// Back to the initial state.
     pub(super) fn reset(&mut self) {
         self.detector.reset();
+        self.floor.reset();
+        self.floor_value = 0.0;
         self.rows.reset();
         self.reference.ready = false;
         self.reversals.reset();

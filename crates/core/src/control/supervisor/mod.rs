@@ -127,7 +127,12 @@ impl Supervisor {
         Ok(Self {
             modes: ModeMachine::new(ModeConfig::of(&cfg)),
             blend: Blend::new(BlendConfig::of(&cfg), n),
-            signals: ChangeSignals::new(SignalConfig::of(&cfg), cfg.detector.clone(), n, p),
+            signals: ChangeSignals::new(
+                SignalConfig::of(&cfg, par.rigid_count()),
+                cfg.detector.clone(),
+                n,
+                p,
+            ),
             stationarity: Stationarity::new(
                 StationarityConfig::of(&cfg),
                 p,
@@ -219,11 +224,14 @@ impl Supervisor {
         Ok(())
     }
 
-    fn enter_adaptive(&mut self, t: f64, limit: f64) {
+    fn enter_adaptive(&mut self, t: f64, limit: f64, gain_limit: f64) {
         let rec = self.record(t, Mode::Pd, Mode::Adaptive, Reason::Converged, limit);
-        let from = self
-            .modes
-            .hand_to_adaptive(t, self.estimator.as_ref(), self.adaptive.as_mut());
+        let from = self.modes.hand_to_adaptive(
+            t,
+            self.estimator.as_ref(),
+            self.adaptive.as_mut(),
+            gain_limit,
+        );
         self.restart_parts(t, from);
         let quiet = self.stationarity.residual_mean();
         let rows = self.estimator.prediction_error_rows().len();
@@ -239,10 +247,10 @@ impl Supervisor {
         y: &Measurement,
         r: &Reference,
         tau: &[f64],
-        resid: f64,
+        (resid, floor): (f64, f64),
     ) -> Result<(), ControlError> {
         let in_mode = self.modes.in_mode(t);
-        self.stationarity.push_residual(resid);
+        self.stationarity.push_residual(resid, floor);
         match self.modes.mode() {
             Mode::Adaptive => {
                 self.signals.push();
@@ -286,13 +294,15 @@ impl Supervisor {
                     theta: self.estimator.estimate(),
                     gain: self.estimator.gain(),
                     sigma: self.stationarity.residual_mean(),
+                    covariance_time: self.estimator.covariance_time(),
                     e: self.signals.e(),
                     ed: self.signals.ed(),
                     mismatch: self.stationarity.mismatch(),
                     law: self.adaptive.structure(),
                 };
                 if let Some(limit) = self.switch_back.check(gates, y, r, &evidence)? {
-                    self.enter_adaptive(t, limit);
+                    let scale = self.switch_back.excursion_scale(y, &evidence)?;
+                    self.enter_adaptive(t, limit, scale);
                 }
             }
         }
@@ -335,8 +345,10 @@ impl Controller for Supervisor {
         }
         let src = Residual::new(paused, self.estimator.as_ref(), self.adaptive.as_ref());
         let resid = src.value;
+        let floor =
+            detection::tolerance_residual(self.estimator.rows(), self.stationarity.tolerance());
         self.signals.update(t, y.qd, self.modes.mode(), &src);
-        self.supervise(t, y, r, tau, resid)?;
+        self.supervise(t, y, r, tau, (resid, floor))?;
         self.step_index += 1;
         self.applied.record(tau);
         Ok(())

@@ -43,6 +43,8 @@ pub(super) struct ModeMachine {
     mode: Mode,
     since: f64,
     id_phase: bool,
+    /// The largest adaptation-gain scale since the last hand-over (`f64::INFINITY`: none).
+    gain_limit: f64,
     /// (to PD, to adaptive).
     switches: [u64; 2],
 }
@@ -53,6 +55,7 @@ impl ModeMachine {
             mode: cfg.start,
             since: 0.0,
             id_phase: false,
+            gain_limit: f64::INFINITY,
             switches: [0; 2],
             cfg,
         }
@@ -98,7 +101,7 @@ impl ModeMachine {
         if self.id_phase {
             if let Some(ph) = self.cfg.identification {
                 if in_mode >= ph.duration {
-                    adaptive.set_gain_scale(1.0);
+                    adaptive.set_gain_scale(self.gain_limit.min(1.0));
                     self.id_phase = false;
                     return true;
                 }
@@ -128,17 +131,22 @@ impl ModeMachine {
     }
 
     /// PD -> adaptive at `t`: the law restarts from the estimator's estimate, with the
-    /// identification phase's gain when there is one. Returns the mode left.
+    /// identification phase's gain when there is one, every gain scale at most `gain_limit`
+    /// until the next switch (the hand-over's excursion limit,
+    /// `SwitchBack::excursion_scale`). Returns the mode left.
     pub(super) fn hand_to_adaptive(
         &mut self,
         t: f64,
         estimator: &dyn Estimator,
         adaptive: &mut dyn AdaptiveLaw,
+        gain_limit: f64,
     ) -> Mode {
         adaptive.restart_from(estimator.estimate());
+        self.gain_limit = gain_limit;
+        adaptive.set_gain_scale(gain_limit.min(1.0));
         if let Some(ph) = self.cfg.identification {
             if ph.duration > 0.0 {
-                adaptive.set_gain_scale(ph.gain_scale);
+                adaptive.set_gain_scale(ph.gain_scale.min(gain_limit));
                 self.id_phase = true;
             }
         }
@@ -158,6 +166,7 @@ impl ModeMachine {
         self.mode = self.cfg.start;
         self.since = 0.0;
         self.id_phase = false;
+        self.gain_limit = f64::INFINITY;
         self.switches = [0; 2];
     }
 }

@@ -49,6 +49,8 @@ pub(super) struct Stationarity {
     mismatch: Vec<f64>,
     /// The prediction error's moving average over the window.
     residual_avg: ChangeDetector,
+    /// The same of the prediction error a mismatch within the tolerance explains.
+    floor_avg: ChangeDetector,
     residual_quiet: Option<f64>,
     spread_ratio: f64,
     residual_ratio: f64,
@@ -64,7 +66,8 @@ impl Stationarity {
             snap_filled: 0,
             spread: vec![0.0; p],
             mismatch: vec![0.0; p],
-            residual_avg: ChangeDetector::new(residual, cfg.period),
+            residual_avg: ChangeDetector::new(residual.clone(), cfg.period),
+            floor_avg: ChangeDetector::new(residual, cfg.period),
             residual_quiet: None,
             spread_ratio: f64::NAN,
             residual_ratio: f64::NAN,
@@ -72,9 +75,16 @@ impl Stationarity {
         }
     }
 
-    /// Every step: the prediction error into the window average.
-    pub(super) fn push_residual(&mut self, resid: f64) {
+    /// Every step: the prediction error and what the tolerance explains of it
+    /// ([`super::detection::tolerance_residual`]) into their window averages.
+    pub(super) fn push_residual(&mut self, resid: f64, floor: f64) {
         self.residual_avg.push(resid);
+        self.floor_avg.push(floor);
+    }
+
+    /// The stationarity tolerance per parameter.
+    pub(super) fn tolerance(&self) -> &[f64] {
+        &self.cfg.tolerance
     }
 
     /// The prediction error's mean over the window.
@@ -142,8 +152,11 @@ impl Stationarity {
             .zip(&self.cfg.tolerance)
             .map(|(s, tol)| s / tol)
             .fold(0.0, f64::max);
+        // The quiet level, at least what a mismatch within the tolerance leaves (a quiet
+        // level of ideal sensors and an exact model is rounding error).
+        let floor = self.floor_avg.mean() / self.cfg.residual_factor;
         self.residual_ratio = match self.residual_quiet {
-            Some(q) if q > 0.0 => self.residual_avg.mean() / q,
+            Some(q) if q.max(floor) > 0.0 => self.residual_avg.mean() / q.max(floor),
             _ => 0.0,
         };
         self.spread_ratio <= 1.0 && self.residual_ratio <= self.cfg.residual_factor
@@ -171,6 +184,7 @@ impl Stationarity {
     /// Back to the initial state: empty windows, no quiet level, no ratios.
     pub(super) fn reset(&mut self) {
         self.residual_avg.reset();
+        self.floor_avg.reset();
         self.residual_quiet = None;
         self.restart();
         self.spread_ratio = f64::NAN;

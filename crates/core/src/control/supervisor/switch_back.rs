@@ -24,6 +24,8 @@ pub(super) struct SwitchBackConfig {
     pub check_every: u64,
     /// Check instants in a row the conditions must hold.
     pub hold_checks: u32,
+    /// The stationarity tolerance per parameter (the excursion the hand-over allows).
+    pub tolerance: Vec<f64>,
 }
 
 impl SwitchBackConfig {
@@ -34,6 +36,7 @@ impl SwitchBackConfig {
             disturbance_bound: cfg.disturbance_bound.clone(),
             check_every,
             hold_checks: ((cfg.hold / (cfg.period * check_every as f64)).round() as u32).max(1),
+            tolerance: cfg.tolerance.clone(),
         }
     }
 }
@@ -44,6 +47,7 @@ pub(super) struct Evidence<'a> {
     pub theta: &'a [f64],
     pub gain: &'a DMatrix<f64>,
     pub sigma: f64,
+    pub covariance_time: f64,
     /// The servo errors `e`, `edot`.
     pub e: &'a [f64],
     pub ed: &'a [f64],
@@ -136,6 +140,8 @@ pub(super) struct SwitchBack {
     cws: CriterionWs,
     hold_count: u32,
     value: f64,
+    /// Scratch: the sliding variable at the hand-over.
+    s: Vec<f64>,
 }
 
 impl SwitchBack {
@@ -147,6 +153,7 @@ impl SwitchBack {
             cws: CriterionWs::new(n),
             hold_count: 0,
             value: f64::NAN,
+            s: vec![0.0; n],
             cm: CriterionModel {
                 ws: AllTermsWs::new(&model),
                 h: DMatrix::zeros(n, n),
@@ -231,11 +238,54 @@ impl SwitchBack {
                 mismatch: ev.mismatch,
                 gain: ev.gain,
                 sigma: ev.sigma,
+                covariance_time: ev.covariance_time,
                 disturbance: &self.cfg.disturbance_bound,
             },
             &mut self.cws,
         );
         Ok((v.value, v.holds, v.limit))
+    }
+
+    /// The largest adaptation-gain scale the hand-over allows (`f64::INFINITY`: no limit).
+    /// For the Slotine-Li family, `V = 1/2 s^T H s + 1/2 theta_tilde^T Gamma^-1
+    /// theta_tilde` does not increase without disturbance, so an estimate handed over
+    /// right (`theta_tilde(0) = 0`) stays within `|theta_tilde_k|^2 <= kappa Gamma_kk
+    /// s(0)^T H s(0)` under the gain `kappa Gamma`; this returns the `kappa` that keeps every
+    /// parameter within its stationarity tolerance, `min_k tol_k^2 / (Gamma_kk s^T H_hat s)`.
+    /// A servo error left by the PD regulator would otherwise be absorbed into the estimate.
+    pub(super) fn excursion_scale(
+        &mut self,
+        y: &Measurement,
+        ev: &Evidence,
+    ) -> Result<f64, ControlError> {
+        let LawStructure::Sliding { lambda, gamma, .. } = ev.law else {
+            return Ok(f64::INFINITY);
+        };
+        let cm = &mut self.cm;
+        if !cm.factor_inertia(false, ev.theta, y, false)?
+            && !cm.factor_inertia(true, ev.theta, y, false)?
+        {
+            return Ok(f64::INFINITY);
+        }
+        let n = self.s.len();
+        for i in 0..n {
+            self.s[i] = ev.ed[i] + lambda[i] * ev.e[i];
+        }
+        let mut shs = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                shs += self.s[i] * cm.h[(i, j)] * self.s[j];
+            }
+        }
+        if !(shs > 0.0) {
+            return Ok(f64::INFINITY);
+        }
+        Ok(gamma
+            .iter()
+            .zip(&self.cfg.tolerance)
+            .filter(|(g, _)| **g > 0.0)
+            .map(|(g, tol)| tol * tol / (g * shs))
+            .fold(f64::INFINITY, f64::min))
     }
 
     /// The last criterion value.
