@@ -4,6 +4,7 @@
 mod bench;
 mod dynamics_cmd;
 mod model_cmd;
+mod payload_summary;
 mod reproduce;
 mod run_cmd;
 

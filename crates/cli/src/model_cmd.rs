@@ -126,15 +126,22 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
     for (label, unknowns) in [
         ("\"last-body\"", Unknowns::LastBody),
         ("\"all\"", Unknowns::AllBodies),
+        ("\"payload\"", Unknowns::Payload),
     ] {
-        let par =
-            Parameterization::new(&model, &unknowns, FrictionColumns::default()).map_err(|e| {
-                CliError::Arg {
+        let par = match Parameterization::new(&model, &unknowns, FrictionColumns::default()) {
+            Ok(p) => p,
+            Err(e) if unknowns == Unknowns::Payload => {
+                println!("estimate = {label}: not available ({e})");
+                continue;
+            }
+            Err(e) => {
+                return Err(CliError::Arg {
                     field: "model".into(),
                     value: e.to_string(),
                     expected: "a model whose base parameters can be computed".into(),
-                }
-            })?;
+                })
+            }
+        };
         println!("estimate = {label}: theta =");
         for i in 0..par.rigid_count() {
             println!("  {:<16} = {}", par.names()[i], par.combination(&model, i));

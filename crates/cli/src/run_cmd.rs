@@ -189,10 +189,15 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
         &resolved.metrics,
     );
     let s = &resolved.scenario;
+    let payload = crate::payload_summary::final_payload(&sim, &out)?;
+    let mut js = summary_json(s, &out, &summary);
+    if let Some(p) = &payload {
+        js["payload"] = crate::payload_summary::payload_json(p, &out);
+    }
     write(&dir.join("scenario.toml"), &resolved_text)?;
     write(
         &dir.join("summary.json"),
-        &(serde_json::to_string_pretty(&summary_json(s, &out, &summary)).expect("json") + "\n"),
+        &(serde_json::to_string_pretty(&js).expect("json") + "\n"),
     )?;
     sacm_report::write_events_json(&out.events, dir.join("events.json"))?;
     if s.output.csv {
@@ -264,6 +269,9 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
                     .map_or("never".to_string(), |d| format!("after {d:.3} s"))
             );
         }
+    }
+    if let Some(p) = &payload {
+        crate::payload_summary::print(p, &out);
     }
     if out.stop.is_horizon() {
         Ok(0)

@@ -109,7 +109,8 @@ fn every_controller_builds_with_its_gains_derived_from_the_arm() {
         let wt = sampling_bandwidth(PERIOD);
         let hinv = h.clone().try_inverse().unwrap();
         for (k, limit) in [(&kp, wt * wt), (&kv, 2.0 * wt)] {
-            let prod = &hinv * nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(k));
+            let prod =
+                &hinv * nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(k));
             let top = prod
                 .complex_eigenvalues()
                 .iter()

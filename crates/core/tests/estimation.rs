@@ -412,11 +412,18 @@ fn adaptive_laws_with_exact_parameters_equal_their_fixed_model_laws() {
         let n = plant.dof();
         let par = Parameterization::new(&plant, &Unknowns::AllBodies, FrictionColumns::default())
             .unwrap();
+        // Computed torque adds its model's joint friction; these laws estimate no friction
+        // columns and compensate none, so their counterpart is computed torque on the same
+        // rigid body without friction.
+        let mut rigid = plant.clone();
+        for i in 0..n {
+            rigid.set_friction(i, Default::default()).unwrap();
+        }
         let mut ct = ComputedTorque::new(
             ComputedTorqueConfig {
                 lambda: vec![10.0; n],
             },
-            plant.clone(),
+            rigid,
         )
         .unwrap();
         let mut laws: Vec<Box<dyn Controller>> = vec![

@@ -875,6 +875,13 @@ fn supervisor_steps_allocate_nothing_with_every_law_and_option() {
     s.adaptive.bounds = below_grasp;
     s.adaptive.bounds_mode = BoundsMode::Reset;
     cases.push(("supervisor: viscous+coulomb, bounds that act".into(), s));
+    // The payload as the estimate: the consistency projection at the hand-over, the point
+    // mass's derived inertia in the torque rows and the composite law.
+    for e in ["payload", "payload-point-mass"] {
+        let mut s = base();
+        s.estimator.estimate = sacm_core::config::EstimateSpec::Named(e.into());
+        cases.push((format!("supervisor estimating the {e}"), s));
+    }
     for (label, spec) in cases {
         let (sw, _) = supervisor_cycle(&label, spec, 13_000);
         assert!(sw.0 >= 1 && sw.1 >= 1, "{label}: switches {sw:?}");
@@ -920,6 +927,13 @@ fn estimator_updates_allocate_nothing() {
             ..estimator(kind)
         };
         specs.push((format!("{kind:?} all bodies"), s));
+    }
+    for e in ["payload", "payload-point-mass"] {
+        let s = EstimatorSpec {
+            estimate: sacm_core::config::EstimateSpec::Named(e.into()),
+            ..estimator(EstimatorKind::Torque)
+        };
+        specs.push((format!("Torque estimating the {e}"), s));
     }
     let s = EstimatorSpec {
         discretisation: EnergyDiscretisation::Thesis,

@@ -4,13 +4,14 @@
 //! plus two overrides: `start = adaptive` (the a priori model is the arm's own, so there is
 //! nothing to identify first, and the detector is armed long before the change) and gravity
 //! compensation in the PD mode. Stepped through `control::Periodic` (the fixed-period
-//! contract checked) for 10 s against the core's plant (RK4 at the control period, ideal
+//! contract checked) for 16 s against the core's plant (RK4 at the control period, ideal
 //! sensors), a 1.5 kg payload attached to the flange at t = 4 s. Prints the derived gains,
-//! the detection delay, the return to adaptive mode and the estimated payload mass; exits 1
+//! the detection delay, the return to adaptive mode and the estimated payload mass (on a
+//! URDF arm the default estimate is the payload on the tip body itself, `payload.m`); exits 1
 //! if the payload is not detected, 2 on an error. sacm-io is used for the URDF only.
 //!
-//! Measured (2026-12-17): detected after 2 ms; back in adaptive mode at t = 9.06 s; the
-//! estimate of the payload 1.500 kg at 10 s. (With the hand-written gains it replaced,
+//! Measured (2026-12-17): detected after 9 ms; back in adaptive mode at t = 11.26 s; the
+//! estimate of the payload 1.500 kg at 16 s. (With the hand-written gains it replaced,
 //! lambda = 10 rad/s and a 20 rad/s PD, the arm never returned to adaptive within 10 s.)
 //!
 //!     cargo run --release --example supervisor_loop
@@ -26,7 +27,7 @@ use sacm_core::sim::plant::Plant;
 use sacm_core::sim::trajectory::{Harmonic, Trajectory};
 
 const PERIOD: f64 = 1e-3; // s, control and integration step
-const DURATION: f64 = 10.0; // s
+const DURATION: f64 = 16.0; // s
 const ATTACH_AT: f64 = 4.0; // s
 const PAYLOAD_KG: f64 = 1.5;
 
@@ -106,9 +107,8 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
         .parameterization()
         .names()
         .iter()
-        .position(|s| s == "panda_link7.m")
-        .ok_or("the estimate has no panda_link7.m")?;
-    let m7 = arm.parameters()[10 * (n - 1)];
+        .position(|s| s == "payload.m")
+        .ok_or("the estimate has no payload.m")?;
 
     // The loop: the plant starts on the path, the supervisor in adaptive mode.
     let mut plant = Plant::new(arm.clone());
@@ -156,7 +156,8 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
             return Err(format!("the state diverged at t = {t} s").into());
         }
     }
-    let estimate = sup.inner().estimator().estimate()[mass_index] - m7;
+    // On a URDF arm the estimate is the payload on the tip body itself (estimate = "auto").
+    let estimate = sup.inner().estimator().estimate()[mass_index];
     println!("payload {PAYLOAD_KG} kg attached at t = {ATTACH_AT} s");
     match detected_at {
         Some(t) => println!("detected after {:.0} ms", 1e3 * (t - ATTACH_AT)),
@@ -166,6 +167,6 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
         Some(t) => println!("back in adaptive mode at t = {t:.2} s"),
         None => println!("not back in adaptive mode by t = {DURATION} s"),
     }
-    println!("estimated payload mass {estimate:.3} kg (the estimator's panda_link7.m less the link's {m7:.4} kg)");
+    println!("estimated payload mass {estimate:.3} kg (the estimator's payload.m)");
     Ok(detected_at.is_some())
 }

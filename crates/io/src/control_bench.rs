@@ -146,6 +146,7 @@ pub fn cases(model: &Model, unknowns: &Unknowns) -> Result<Vec<(String, Case)>, 
             stationarity_window: 0.02,
             check_period: PERIOD,
             tolerance: vec![1e300; p],
+            stationarity: sacm_core::control::StationarityMeasure::Parameters,
             residual_factor: f64::INFINITY,
             hold: 1e9,
             criterion: SwitchCriterion::UltimateBound {

@@ -358,5 +358,7 @@ pub fn load_urdf_str(text: &str, path: &str, opts: &UrdfOptions) -> Result<Model
         path: path.into(),
         source: e,
     })?;
-    Ok(model.with_warnings(warnings))
+    Ok(model
+        .with_warnings(warnings)
+        .with_source(sacm_core::model::ModelSource::Urdf))
 }

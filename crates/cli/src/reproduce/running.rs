@@ -73,7 +73,10 @@ fn run_one(e: &Exp, variant: &str, dir: &Path, plots: bool) -> Result<RunResult,
         path: dir.display().to_string(),
         source,
     })?;
-    let js = crate::run_cmd::summary_json(&r.scenario, &out, &sum);
+    let mut js = crate::run_cmd::summary_json(&r.scenario, &out, &sum);
+    if let Some(p) = crate::payload_summary::final_payload(&r.simulation, &out)? {
+        js["payload"] = crate::payload_summary::payload_json(&p, &out);
+    }
     std::fs::write(
         dir.join("summary.json"),
         serde_json::to_string_pretty(&js).expect("json"),

@@ -109,10 +109,12 @@ fn unknowns(e: &EstimateSpec, what: &str) -> Result<Unknowns, ControlError> {
     match e {
         EstimateSpec::Named(s) if s == "last-body" => Ok(Unknowns::LastBody),
         EstimateSpec::Named(s) if s == "all" => Ok(Unknowns::AllBodies),
+        EstimateSpec::Named(s) if s == "payload" => Ok(Unknowns::Payload),
+        EstimateSpec::Named(s) if s == "payload-point-mass" => Ok(Unknowns::PayloadPointMass),
         EstimateSpec::Named(s) => Err(err(
             what,
             format!("'{s}'"),
-            "\"last-body\", \"all\" or a list of body names",
+            "\"last-body\", \"all\", \"payload\", \"payload-point-mass\" or a list of body names",
         )),
         EstimateSpec::Bodies(b) => Ok(Unknowns::Bodies(b.clone())),
     }
@@ -219,6 +221,8 @@ pub fn build_estimator(
     } else {
         own.clone()
     };
+    super::resolve_estimate(&mut spec.estimate, &model);
+    spec.friction = spec.friction.resolve(&model);
     let par = parameterization(&model, &spec.estimate, spec.friction, path)?;
     positive(&format!("{path}.filter_hz"), spec.filter_hz)?;
     if spec.gamma0 == GainSpec::default() {
@@ -335,6 +339,8 @@ pub fn build_adaptive_law(
     let at = |f: &str| format!("{path}.{f}");
     let model = controller_model(plant, &a.model, &at("model"))?;
     servo_lambda(&mut a.lambda, &model, ctx, path)?;
+    super::resolve_estimate(&mut a.estimate, &model);
+    a.friction = a.friction.resolve(&model);
     let par = parameterization(&model, &a.estimate, a.friction, path)?;
     if a.gamma == GainSpec::default() {
         // Every law takes the gradient gain; composite adaptation's P(0) also scales its

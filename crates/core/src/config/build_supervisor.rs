@@ -105,6 +105,7 @@ pub fn build_supervisor(
         dwell_adaptive: d.dwell,
         dwell_pd: b.dwell,
         stationarity_window: b.window,
+        stationarity: b.stationarity,
         check_period: b.check_period,
         tolerance,
         residual_factor: b.residual_factor,

@@ -201,7 +201,10 @@ fn largest_eigenvalue(
     let kd = DMatrix::from_fn(n, n, |i, j| if i == j { k(h[(i, i)], w[i]) } else { 0.0 });
     let s = &linv * kd * linv.transpose();
     let s = (&s + s.transpose()) * 0.5;
-    Ok(s.symmetric_eigenvalues().iter().cloned().fold(0.0, f64::max))
+    Ok(s.symmetric_eigenvalues()
+        .iter()
+        .cloned()
+        .fold(0.0, f64::max))
 }
 
 /// The computed-torque laws' default `lambda_i = omega_i`, rad/s.

@@ -30,6 +30,7 @@ mod build_supervisor;
 mod derive;
 mod derive_payload;
 mod derive_trajectory;
+mod estimate_default;
 mod sim;
 mod specs;
 mod supervisor_specs;
@@ -46,6 +47,7 @@ pub use derive::{
 };
 pub use derive_payload::{default_tolerance, payload_scale, PRECISION};
 pub use derive_trajectory::{exciting_harmonic, ExcitingHarmonic};
+pub use estimate_default::{resolve_estimate, AUTO_ESTIMATE};
 pub use sim::{
     ActuatorSpec, DisturbanceSpec, IntegratorChoice, LimitsSpec, PlantSpec, PulseSpec, RatesSpec,
     SensorChoice, SensorSpec,

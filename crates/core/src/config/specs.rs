@@ -39,8 +39,12 @@ pub struct ControllerModelSpec {
     pub scale: Option<f64>,
 }
 
-/// Which bodies are estimated: `"last-body"` (default), `"all"`, or a list of body names
-/// (and single parameters as `body.param`).
+/// Which bodies are estimated: `"last-body"`, `"all"`, or a list of body names
+/// (and single parameters as `body.param`); or the payload on the tip body (the body of the
+/// model's tip frame) beyond its own a priori inertia: `"payload"` (a rigid body, 10
+/// parameters) or `"payload-point-mass"` (mass and first moment; its inertia follows).
+/// Default `"auto"`: `"payload"` on an arm loaded from a URDF, `"last-body"` otherwise (the
+/// builders write the choice back, [`super::resolve_estimate`]).
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "serde", serde(untagged))]
@@ -51,7 +55,7 @@ pub enum EstimateSpec {
 
 impl Default for EstimateSpec {
     fn default() -> Self {
-        EstimateSpec::Named("last-body".into())
+        EstimateSpec::Named(super::AUTO_ESTIMATE.into())
     }
 }
 
@@ -146,10 +150,10 @@ pub struct EstimatorSpec {
     pub lambda0: f64,
     /// Gain bound `k0` (default `100 ||Gamma(0)||_F`).
     pub k0: Option<f64>,
-    /// Default `last-body`.
+    /// Default `auto` ([`EstimateSpec`]).
     pub estimate: EstimateSpec,
-    /// Friction columns (default `coulomb`: it also absorbs the mean of a disturbance
-    /// opposing the motion).
+    /// Friction columns (default `auto`: Coulomb, which also absorbs the mean of a
+    /// disturbance opposing the motion, and viscous where the model has viscous friction).
     pub friction: FrictionChoice,
     /// Default `project`.
     pub bounds_mode: BoundsMode,
@@ -170,7 +174,7 @@ impl Default for EstimatorSpec {
             lambda0: 1.0,
             k0: None,
             estimate: EstimateSpec::default(),
-            friction: FrictionChoice::Coulomb,
+            friction: FrictionChoice::Auto,
             bounds_mode: BoundsMode::Project,
             bounds: Vec::new(),
             model: ControllerModelSpec::default(),
@@ -250,7 +254,7 @@ pub struct AdaptiveSpec {
     pub acceleration_filter_hz: Option<f64>,
     /// Model and adaptation every this many servo periods (default 1).
     pub adapt_every: usize,
-    /// Default `last-body`.
+    /// Default `auto` ([`EstimateSpec`]).
     pub estimate: EstimateSpec,
     /// Default `none`.
     pub friction: FrictionChoice,

@@ -4,10 +4,8 @@
 #[cfg(feature = "serde")]
 use serde::{Deserialize, Serialize};
 
-use super::specs::{
-    AdaptiveSpec, ControllerModelSpec, EstimatorSpec, GainSpec, PdSpec,
-};
-use crate::control::{DetectionSignal, HandBack, Mode};
+use super::specs::{AdaptiveSpec, ControllerModelSpec, EstimatorSpec, GainSpec, PdSpec};
+use crate::control::{DetectionSignal, HandBack, Mode, StationarityMeasure};
 
 /// The switching supervisor: PD + estimator, adaptive law, monitor.
 #[derive(Clone, Debug, PartialEq)]
@@ -134,6 +132,9 @@ pub struct SwitchBackSpec {
     /// Largest movement of each parameter over the window. Default (empty): 2 % of the
     /// payload the arm is sized for, by unit ([`super::default_tolerance`]).
     pub tolerance: GainSpec,
+    /// `parameters` (default): each parameter against its tolerance; `torque`: the movement
+    /// judged by its effect on the predicted torque.
+    pub stationarity: StationarityMeasure,
     /// Mean prediction error at most this many times its quiet level (default 3; `inf` to
     /// ignore the residual).
     pub residual_factor: f64,
@@ -162,6 +163,7 @@ impl Default for SwitchBackSpec {
             dwell: 2.0,
             window: 1.0,
             tolerance: GainSpec::default(),
+            stationarity: StationarityMeasure::Parameters,
             residual_factor: 3.0,
             check_period: 0.01,
             hold: 0.1,

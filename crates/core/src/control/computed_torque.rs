@@ -1,7 +1,10 @@
 //! Computed torque, Eqs. 4.20-4.26: `T = H_hat(q) u + V_hat(q, qd) + G_hat(q)` with
 //! `u = qdd_d + Kv edot + Kp e`, `Kp = diag(lambda_i^2)`, `Kv = diag(2 lambda_i)`. With an exact
 //! model the error obeys `edd + Kv ed + Kp e = 0` (Eq. 4.25), critically damped. The whole law
-//! is one Newton-Euler pass on the controller's own model: `T = RNEA_hat(q, qd, u)`.
+//! is one Newton-Euler pass on the controller's own model: `T = RNEA_hat(q, qd, u)`, plus the
+//! model's own joint friction when it has any (`b qd + c sign(qd_d)`: the viscous part on the
+//! measured velocity, which cancels it exactly; the Coulomb part on the reference's, so that
+//! the compensation does not chatter where a joint reverses).
 
 use super::{check_gains, ControlError, Controller, Measurement, Reference};
 use crate::dynamics::rnea::{rnea, RneaWs};
@@ -21,6 +24,7 @@ pub struct ComputedTorque {
     kp: Vec<f64>,
     kv: Vec<f64>,
     u: Vec<f64>,
+    friction: Vec<f64>,
 }
 
 impl ComputedTorque {
@@ -34,6 +38,7 @@ impl ComputedTorque {
             model,
             ws,
             u: vec![0.0; n],
+            friction: vec![0.0; n],
         })
     }
     /// The controller's model (its parameters are what it believes).
@@ -62,6 +67,13 @@ impl Controller for ComputedTorque {
                 r.qdd[i] + self.kv[i] * (r.qd[i] - y.qd[i]) + self.kp[i] * (r.q[i] - y.q[i]);
         }
         rnea(&self.model, &mut self.ws, y.q, y.qd, &self.u, tau)?;
+        if !self.model.frictionless() {
+            self.model.friction_torque(r.qd, &mut self.friction);
+            for (i, j) in self.model.joints().iter().enumerate() {
+                let viscous = j.friction.viscous;
+                tau[i] += self.friction[i] + viscous * (y.qd[i] - r.qd[i]);
+            }
+        }
         Ok(())
     }
     fn reset(&mut self) {}

@@ -31,7 +31,8 @@ pub use pd::{Pd, PdConfig};
 pub use periodic::Periodic;
 pub use slotine_li::{CompositeConfig, SlotineLi, SlotineLiConfig};
 pub use supervisor::{
-    DetectionSignal, HandBack, IdentificationPhase, Mode, Supervisor, SupervisorConfig,
+    DetectionSignal, HandBack, IdentificationPhase, Mode, StationarityMeasure, Supervisor,
+    SupervisorConfig,
 };
 pub use switch_criterion::{
     evaluate as evaluate_criterion, CriterionInput, CriterionValue, CriterionWs, SwitchCriterion,
@@ -52,6 +53,9 @@ pub struct ControllerCounters {
     pub bound_actions: u64,
     /// Estimator updates skipped (innovation not positive definite).
     pub skipped_updates: u64,
+    /// Times the consistency projection of a payload estimate acted (when an adaptive law
+    /// takes the estimator's estimate over).
+    pub consistency_projections: u64,
 }
 
 /// A feedback law `tau = k(t, y, r)` with internal state.

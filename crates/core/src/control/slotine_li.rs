@@ -90,6 +90,7 @@ pub struct SlotineLi {
     applied: AppliedTorque,
     step_count: u64,
     bound_actions: u64,
+    consistency_projections: u64,
     gain_scale: f64,
 }
 
@@ -155,6 +156,7 @@ impl SlotineLi {
             applied: AppliedTorque::new(n),
             step_count: 0,
             bound_actions: 0,
+            consistency_projections: 0,
             gain_scale: 1.0,
             cfg,
             par,
@@ -228,6 +230,9 @@ impl Controller for SlotineLi {
             )?;
             self.par
                 .finish_split(&self.y_full, &mut self.known, &mut self.y_ind);
+            // A point-mass payload's inertia, derived from the estimate.
+            self.par
+                .add_derived_known(&self.y_full, &self.theta, &mut self.known);
             // The rotors' share `armature . qdd_r` is known a priori.
             self.model.add_armature_times(&self.qdd_r, &mut self.known);
             let rr = self.par.rigid_count();
@@ -292,7 +297,7 @@ impl Controller for SlotineLi {
                         for i in 0..n {
                             c.tau_mean[i] = c.impulse[i] / (c.samples as f64 * self.cfg.period);
                         }
-                        if c.est.filter(y, &c.tau_mean)? {
+                        if c.est.filter_at(y, &c.tau_mean, &self.theta)? {
                             let (w, yv) = c.est.rows();
                             for i in 0..n {
                                 for k in 0..p {
@@ -303,7 +308,7 @@ impl Controller for SlotineLi {
                             c.ls.update(&c.w, &c.y, ha, &mut self.theta);
                         }
                     } else {
-                        c.est.filter(y, &c.tau_mean)?;
+                        c.est.filter_at(y, &c.tau_mean, &self.theta)?;
                     }
                     c.impulse.fill(0.0);
                     c.samples = 0;
@@ -323,6 +328,7 @@ impl Controller for SlotineLi {
         let t0 = self.theta0.clone();
         self.set_estimate(&t0);
         self.bound_actions = 0;
+        self.consistency_projections = 0;
         self.applied.forget();
         if let Some(c) = &mut self.composite {
             c.est.reset();
@@ -338,6 +344,7 @@ impl Controller for SlotineLi {
     fn counters(&self) -> ControllerCounters {
         ControllerCounters {
             bound_actions: self.bound_actions,
+            consistency_projections: self.consistency_projections,
             ..Default::default()
         }
     }
@@ -349,6 +356,11 @@ impl AdaptiveLaw for SlotineLi {
     }
     fn restart_from(&mut self, theta: &[f64]) {
         self.set_estimate(theta);
+        // A payload estimate starts physically consistent (its projection).
+        if self.par.project_payload(&mut self.theta) {
+            self.consistency_projections += 1;
+            self.reset_to.copy_from_slice(&self.theta);
+        }
         self.applied.forget();
         if let Some(c) = &mut self.composite {
             c.est.restart();

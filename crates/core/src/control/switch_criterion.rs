@@ -311,3 +311,91 @@ pub fn evaluate(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A large present servo error with the estimate exact and no disturbance: the ultimate
+    /// bound is zero (the error decays under the law), the peak bound is at least the error.
+    #[test]
+    fn the_ultimate_bound_leaves_out_the_present_error_and_the_peak_bound_keeps_it() {
+        let n = 2;
+        let h = DMatrix::from_row_slice(2, 2, &[2.0, 0.3, 0.3, 0.5]);
+        let chol = h.clone().cholesky().unwrap().l();
+        let k = DMatrix::from_row_slice(2, 1, &[1.0, 0.5]);
+        let gain = DMatrix::from_element(1, 1, 0.1);
+        let (lambda, kd, gamma) = ([10.0, 10.0], [40.0, 10.0], [0.1]);
+        let x = CriterionInput {
+            e: &[0.3, -0.2],
+            ed: &[0.5, 0.1],
+            qd: &[0.1, 0.1],
+            h_hat: &h,
+            chol: &chol,
+            k: &k,
+            mismatch: &[0.0],
+            gain: &gain,
+            sigma: 0.0,
+            covariance_time: 0.064,
+            disturbance: &[0.0, 0.0],
+        };
+        let mut ws = CriterionWs::new(n);
+        for law in [
+            LawStructure::Sliding {
+                lambda: &lambda,
+                kd: &kd,
+                gamma: &gamma,
+            },
+            LawStructure::ComputedTorque {
+                lambda: &lambda,
+                gamma: &gamma,
+            },
+        ] {
+            let c = |criterion| evaluate(&criterion, law, &x, &mut CriterionWs::new(n));
+            let ultimate = c(SwitchCriterion::UltimateBound {
+                servo_tolerance: 0.05,
+                confidence: 2.0,
+            });
+            let peak = c(SwitchCriterion::PeakBound {
+                servo_tolerance: 0.05,
+                confidence: 2.0,
+            });
+            assert_eq!(ultimate.value, 0.0);
+            assert!(ultimate.holds);
+            assert!(peak.value >= 0.3 && !peak.holds, "{peak:?}");
+        }
+        // With a disturbance the ultimate bound grows with it (sliding: as d / (lambda K_D)).
+        let d1 = [1.0, 1.0];
+        let d2 = [2.0, 2.0];
+        let law = LawStructure::Sliding {
+            lambda: &lambda,
+            kd: &kd,
+            gamma: &gamma,
+        };
+        let crit = SwitchCriterion::UltimateBound {
+            servo_tolerance: 0.05,
+            confidence: 2.0,
+        };
+        let v1 = evaluate(
+            &crit,
+            law,
+            &CriterionInput {
+                disturbance: &d1,
+                ..x
+            },
+            &mut ws,
+        )
+        .value;
+        let v2 = evaluate(
+            &crit,
+            law,
+            &CriterionInput {
+                disturbance: &d2,
+                ..x
+            },
+            &mut ws,
+        )
+        .value;
+        assert!(v1 > 0.0 && (v2 / v1 - 2.0).abs() < 1e-12, "{v1} {v2}");
+    }
+}

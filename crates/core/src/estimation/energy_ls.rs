@@ -81,6 +81,13 @@ impl EnergyLs {
     ) -> Result<Self, ControlError> {
         let p = par.count();
         cfg.check(p)?;
+        if par.derived_inertia_columns().is_some() {
+            return Err(ControlError::Config {
+                field: "estimate".into(),
+                value: "'payload-point-mass'".into(),
+                expected: "estimate = \"payload\" with the energy estimator (a point mass's inertia is derived in the torque estimator only: kind = \"torque\")".into(),
+            });
+        }
         let ls = LeastSquares::new(cfg.gain, p, 1)?;
         ls.check_period(cfg.period)?;
         let n = model.dof();

@@ -10,10 +10,13 @@
 //! measurement and the torque applied over the period that just ended. Nothing allocates.
 
 mod bounds;
+pub mod consistency;
 mod energy_ls;
 mod least_squares;
 mod ls_state;
 mod parameterization;
+mod payload_report;
+mod payload_unknowns;
 mod torque_ls;
 
 pub use bounds::{Bounds, BoundsMode};
@@ -23,6 +26,8 @@ pub(crate) use parameterization::estimate_accessors;
 pub use parameterization::{
     parameter_unit, FrictionChoice, FrictionColumns, Parameterization, Unknowns,
 };
+pub use payload_report::{payload_report, PayloadReport};
+pub use payload_unknowns::{PayloadConsistency, PayloadKind, PayloadUnknowns};
 pub use torque_ls::TorqueLs;
 
 use crate::signals::{ControlError, Measurement};

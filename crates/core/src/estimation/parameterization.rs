@@ -12,7 +12,12 @@
 //! "A priori knowledge" of the thesis is `Unknowns::LastBody` (the payload body: m, e, delta
 //! of Eqs. 4.41-4.45 live in its mass, first and second moments); "no a priori knowledge" is
 //! `Unknowns::AllBodies`.
+//!
+//! `Unknowns::Payload` and `Unknowns::PayloadPointMass` estimate what is attached to the tip
+//! body beyond its own a priori inertia ([`super::payload_unknowns`]): the tip body's columns
+//! with its own parameters as a known offset, so `theta` is the payload itself.
 
+use super::payload_unknowns::PayloadUnknowns;
 use crate::dynamics::base_parameters::{BaseParameters, DEFAULT_TOLERANCE};
 use crate::model::{Model, PARAMETER_NAMES, PARAMS_PER_BODY};
 use crate::signals::ControlError;
@@ -27,6 +32,13 @@ pub enum Unknowns {
     /// Bodies by name (URDF link names: all ten parameters) and single parameters as
     /// `body.param` (`link3.m`, `link3.mc_x`, ...; the rest of that body stays a priori).
     Bodies(Vec<String>),
+    /// A rigid payload on the tip body (the body of the model's tip frame): its 10
+    /// parameters in the tip body's frame, as the difference from the body's own a priori
+    /// inertia (`estimate = "payload"`).
+    Payload,
+    /// A point-mass payload on the tip body: its mass and first moment (4 parameters); its
+    /// inertia about the body origin follows from them (`estimate = "payload-point-mass"`).
+    PayloadPointMass,
 }
 
 /// Friction coefficients appended to the estimate, per joint.
@@ -44,6 +56,10 @@ pub struct FrictionColumns {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum FrictionChoice {
+    /// From the controller's model: Coulomb columns, and viscous ones when any joint of the
+    /// model has viscous friction (URDF `damping`); resolved by [`FrictionChoice::resolve`]
+    /// when a controller is built.
+    Auto,
     /// No friction columns (the thesis).
     None,
     Viscous,
@@ -56,10 +72,25 @@ impl From<FrictionChoice> for FrictionColumns {
     fn from(f: FrictionChoice) -> Self {
         let cols = |viscous, coulomb| FrictionColumns { viscous, coulomb };
         match f {
+            // Unresolved (no model at hand): the Coulomb columns.
+            FrictionChoice::Auto => cols(false, true),
             FrictionChoice::None => cols(false, false),
             FrictionChoice::Viscous => cols(true, false),
             FrictionChoice::Coulomb => cols(false, true),
             FrictionChoice::ViscousCoulomb => cols(true, true),
+        }
+    }
+}
+
+impl FrictionChoice {
+    /// [`FrictionChoice::Auto`] for `model` (any other choice as it is).
+    pub fn resolve(self, model: &Model) -> FrictionChoice {
+        match self {
+            FrictionChoice::Auto if model.joints().iter().any(|j| j.friction.viscous > 0.0) => {
+                FrictionChoice::ViscousCoulomb
+            }
+            FrictionChoice::Auto => FrictionChoice::Coulomb,
+            other => other,
         }
     }
 }
@@ -98,6 +129,8 @@ pub struct Parameterization {
     /// The non-zero known entries that belong to estimated bodies (when only some of a
     /// body's parameters are estimated).
     known_in_estimated: Vec<(usize, f64)>,
+    /// The payload estimated on the tip body, if the unknowns are a payload.
+    payload: Option<PayloadUnknowns>,
 }
 
 impl Parameterization {
@@ -118,8 +151,12 @@ impl Parameterization {
                 .join(", ")
         };
         let all_of = |b: usize| (0..PARAMS_PER_BODY).map(move |k| PARAMS_PER_BODY * b + k);
+        let payload = PayloadUnknowns::of(model, unknowns)?;
         let mut columns: Vec<usize> =
             match unknowns {
+                Unknowns::Payload | Unknowns::PayloadPointMass => payload
+                    .as_ref()
+                    .map_or_else(Vec::new, |p| p.columns().collect()),
                 Unknowns::LastBody => all_of(n - 1).collect(),
                 Unknowns::AllBodies => (0..n).flat_map(all_of).collect(),
                 Unknowns::Bodies(names) => {
@@ -178,10 +215,16 @@ impl Parameterization {
             DEFAULT_TOLERANCE,
         )?;
         let mut pi_known = model.parameters();
-        for &c in &columns {
-            pi_known[c] = 0.0;
+        match &payload {
+            // The tip body's own inertia is the known offset of the payload's columns.
+            Some(p) => pi_known[PARAMS_PER_BODY * p.body..PARAMS_PER_BODY * (p.body + 1)]
+                .copy_from_slice(&p.prior),
+            None => columns.iter().for_each(|&c| pi_known[c] = 0.0),
         }
-        let body_name = |c: usize| model.joints()[c / PARAMS_PER_BODY].body.clone();
+        let body_name = |c: usize| match payload {
+            Some(_) => "payload".to_string(),
+            None => model.joints()[c / PARAMS_PER_BODY].body.clone(),
+        };
         let mut names: Vec<String> = base
             .independent
             .iter()
@@ -213,7 +256,13 @@ impl Parameterization {
             bodies,
             friction,
             names,
+            payload,
         })
+    }
+
+    /// The payload estimated on the tip body (`Unknowns::Payload`, `PayloadPointMass`).
+    pub fn payload(&self) -> Option<&PayloadUnknowns> {
+        self.payload.as_ref()
     }
 
     pub fn dof(&self) -> usize {
@@ -265,7 +314,8 @@ impl Parameterization {
     pub fn known_in_estimated_bodies(&self) -> &[(usize, f64)] {
         &self.known_in_estimated
     }
-    /// The a priori full parameter vector with the unknown columns zeroed.
+    /// The a priori full parameter vector with the unknown columns zeroed (for a payload:
+    /// the tip body's columns hold its own parameters, the payload's offset).
     pub fn known(&self) -> &[f64] {
         &self.pi_known
     }
@@ -278,7 +328,10 @@ impl Parameterization {
         let col = |c: usize| {
             format!(
                 "{}.{}",
-                model.joints()[c / PARAMS_PER_BODY].body,
+                match self.payload {
+                    Some(_) => "payload",
+                    None => model.joints()[c / PARAMS_PER_BODY].body.as_str(),
+                },
                 PARAMETER_NAMES[c % PARAMS_PER_BODY]
             )
         };
@@ -297,10 +350,16 @@ impl Parameterization {
         s
     }
 
-    /// The true `theta` of `model` (its effective parameters and joint friction). No
-    /// allocation.
+    /// The true `theta` of `model` (its effective parameters and joint friction; for a
+    /// payload, the tip body's effective parameters less its a priori own). No allocation.
     pub fn theta_of(&self, model: &Model, out: &mut [f64]) {
-        let param = |c: usize| model.inertia(c / PARAMS_PER_BODY).parameters()[c % PARAMS_PER_BODY];
+        let param = |c: usize| {
+            let p = model.inertia(c / PARAMS_PER_BODY).parameters()[c % PARAMS_PER_BODY];
+            match self.payload {
+                Some(_) => p - self.pi_known[c],
+                None => p,
+            }
+        };
         for (i, &c) in self.base.independent.iter().enumerate() {
             let mut s = param(c);
             for (j, &d) in self.base.dependent.iter().enumerate() {
@@ -325,8 +384,16 @@ impl Parameterization {
 
     /// Writes the model parameters that `theta` stands for into `model`'s estimated bodies:
     /// a priori values on known columns, `theta` on independent columns, zero on dependent
-    /// ones (one representative of the equivalence class). No check, no allocation.
+    /// ones (one representative of the equivalence class); for a payload, the tip body's own
+    /// a priori parameters plus that representative of the payload (a point mass with its
+    /// inertia). No check, no allocation.
     pub fn apply(&self, theta: &[f64], model: &mut Model) {
+        if let Some(pl) = &self.payload {
+            let p = pl.body_parameters(self, theta);
+            model.set_body_parameters_deferred(pl.body, &p);
+            model.refresh_kernel_constants();
+            return;
+        }
         for &b in &self.bodies {
             let mut p = [0.0; PARAMS_PER_BODY];
             p.copy_from_slice(&self.pi_known[PARAMS_PER_BODY * b..PARAMS_PER_BODY * (b + 1)]);

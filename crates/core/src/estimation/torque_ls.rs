@@ -12,6 +12,11 @@
 //! `W_k = a W_k-1 + [Delta Y_p + h/2 (Y_r,k-1 + Y_r,k)]`, `y_k = a y_k-1 + h T_k - (known)`,
 //! and each sample's `n` rows go to [`LeastSquares`] at once (Woodbury update with an `n x n`
 //! Cholesky solve).
+//!
+//! A point-mass payload (`estimate = "payload-point-mass"`) has an inertia derived from its
+//! estimate, not a column: its six inertia columns are filtered like the others (`W_I`), and
+//! each sample's target is `y - W_I I_o(theta)` at the current estimate, as if that inertia
+//! were known (exact at the fixed point `theta = truth`).
 
 use nalgebra::DMatrix;
 
@@ -40,10 +45,25 @@ pub struct TorqueLs {
     r_known_prev: Vec<f64>,
     qd_prev: Vec<f64>,
     have_prev: bool,
+    /// The last [`TorqueLs::filter`] formed a sample.
+    last_formed: bool,
     wf: DMatrix<f64>,
     yf: Vec<f64>,
     a: f64,
     st: LsState,
+    /// The point mass's derived inertia columns, when the estimate is one.
+    derived: Option<Derived>,
+}
+
+/// The six derived-inertia columns of a point-mass payload: the first full-vector column,
+/// their `Y_p`, `Y_r` at the previous sample, their filtered rows `W_I`, and the target less
+/// their share.
+struct Derived {
+    first: usize,
+    p_prev: DMatrix<f64>,
+    r_prev: DMatrix<f64>,
+    wf: DMatrix<f64>,
+    target: Vec<f64>,
 }
 
 impl TorqueLs {
@@ -75,10 +95,18 @@ impl TorqueLs {
             r_known_prev: vec![0.0; n],
             qd_prev: vec![0.0; n],
             have_prev: false,
+            last_formed: false,
             wf: DMatrix::zeros(n, p),
             yf: vec![0.0; n],
             a: filter_pole(cfg.filter_bandwidth, cfg.period),
             st: LsState::new(ls, theta),
+            derived: par.derived_inertia_columns().map(|first| Derived {
+                first,
+                p_prev: DMatrix::zeros(n, 6),
+                r_prev: DMatrix::zeros(n, 6),
+                wf: DMatrix::zeros(n, 6),
+                target: vec![0.0; n],
+            }),
             cfg,
             par,
             model,
@@ -89,9 +117,13 @@ impl TorqueLs {
     pub fn set_initial_gain(&mut self, d: &[f64]) -> Result<(), ControlError> {
         self.st.ls.set_initial_diagonal(d)
     }
-    /// The filtered rows `W` and targets `y` of the last sample (for composite adaptation).
+    /// The filtered rows `W` and targets `y` of the last sample (for composite adaptation;
+    /// with a point-mass payload, the target less its derived inertia's share).
     pub fn rows(&self) -> (&DMatrix<f64>, &[f64]) {
-        (&self.wf, &self.yf)
+        match &self.derived {
+            Some(d) => (&self.wf, &d.target),
+            None => (&self.wf, &self.yf),
+        }
     }
     pub fn gain(&self) -> &LeastSquares {
         &self.st.ls
@@ -100,6 +132,43 @@ impl TorqueLs {
     /// Updates the filtered rows only (no least-squares step); composite adaptation uses
     /// this and does its own parameter update. Returns whether a sample was formed.
     pub fn filter(&mut self, y: &Measurement, tau: &[f64]) -> Result<bool, ControlError> {
+        self.filter_rows(y, tau)?;
+        let formed = self.last_formed;
+        self.finish_derived(None);
+        Ok(formed)
+    }
+
+    /// [`TorqueLs::filter`] with a point-mass payload's derived inertia taken at `theta` (the
+    /// composite law's estimate) instead of this estimator's.
+    pub fn filter_at(
+        &mut self,
+        y: &Measurement,
+        tau: &[f64],
+        theta: &[f64],
+    ) -> Result<bool, ControlError> {
+        self.filter_rows(y, tau)?;
+        let formed = self.last_formed;
+        self.finish_derived(Some(theta));
+        Ok(formed)
+    }
+
+    /// The target less the derived inertia's share at `theta` (this estimator's estimate when
+    /// `None`).
+    fn finish_derived(&mut self, theta: Option<&[f64]>) {
+        let Some(d) = &mut self.derived else {
+            return;
+        };
+        let i_o = self.par.derived_inertia(theta.unwrap_or(&self.st.theta));
+        for (i, t) in d.target.iter_mut().enumerate() {
+            let mut s = self.yf[i];
+            for (k, x) in i_o.iter().enumerate() {
+                s -= d.wf[(i, k)] * x;
+            }
+            *t = s;
+        }
+    }
+
+    fn filter_rows(&mut self, y: &Measurement, tau: &[f64]) -> Result<(), ControlError> {
         let n = self.model.dof();
         let r = self.par.rigid_count();
         let h = self.cfg.period;
@@ -158,15 +227,32 @@ impl TorqueLs {
                 let known = self.p_known[i] - self.p_known_prev[i]
                     + 0.5 * h * (self.r_known[i] + self.r_known_prev[i]);
                 self.yf[i] = a * self.yf[i] + h * tau[i] - known;
+                if let Some(d) = &mut self.derived {
+                    for k in 0..6 {
+                        let c = d.first + k;
+                        let inc = self.yp[(i, c)] - d.p_prev[(i, k)]
+                            + 0.5 * h * (self.yr[(i, c)] + d.r_prev[(i, k)]);
+                        d.wf[(i, k)] = a * d.wf[(i, k)] + inc;
+                    }
+                }
             }
         }
+        if let Some(d) = &mut self.derived {
+            for i in 0..n {
+                for k in 0..6 {
+                    d.p_prev[(i, k)] = self.yp[(i, d.first + k)];
+                    d.r_prev[(i, k)] = self.yr[(i, d.first + k)];
+                }
+            }
+        }
+        self.last_formed = formed;
         self.p_prev.copy_from(&self.p_ind);
         self.r_prev.copy_from(&self.r_ind);
         self.p_known_prev.copy_from_slice(&self.p_known);
         self.r_known_prev.copy_from_slice(&self.r_known);
         self.qd_prev.copy_from_slice(y.qd);
         self.have_prev = true;
-        Ok(formed)
+        Ok(())
     }
 }
 
@@ -177,14 +263,18 @@ impl Estimator for TorqueLs {
     fn update(&mut self, y: &Measurement, tau: &[f64]) -> Result<(), ControlError> {
         super::check_sample(self.model.dof(), y, tau)?;
         if self.filter(y, tau)? {
+            let target = match &self.derived {
+                Some(d) => &d.target[..],
+                None => &self.yf[..],
+            };
             self.st
-                .step(&self.wf, &self.yf, self.cfg.period, &self.cfg.bounds);
+                .step(&self.wf, target, self.cfg.period, &self.cfg.bounds);
         }
         Ok(())
     }
     ls_estimator_accessors!();
     fn rows(&self) -> Option<(&DMatrix<f64>, &[f64])> {
-        Some((&self.wf, &self.yf))
+        Some(TorqueLs::rows(self))
     }
 
     fn restart(&mut self) {
@@ -192,6 +282,10 @@ impl Estimator for TorqueLs {
         self.wf.fill(0.0);
         self.yf.fill(0.0);
         self.have_prev = false;
+        if let Some(d) = &mut self.derived {
+            d.wf.fill(0.0);
+            d.target.fill(0.0);
+        }
     }
     fn reset(&mut self) {
         self.restart();

@@ -252,6 +252,7 @@ impl ModelBuilder {
         let frictionless = super::frictionless(&joints);
         let mut model = Model {
             name: self.name,
+            source: Default::default(),
             joints: joints.into(),
             frames: frames.into(),
             tip,

@@ -16,6 +16,7 @@ mod joint;
 mod kernel;
 mod parameters;
 mod payload;
+pub mod payload_export;
 
 pub use builder::{JointSpec, ModelBuilder};
 pub use error::ModelError;
@@ -35,10 +36,22 @@ pub type BodyId = usize;
 /// Marks "no parent": the body hangs from the fixed base.
 pub const BASE: usize = usize::MAX;
 
+/// Where a model's description came from; some defaults follow from it (on a URDF arm the
+/// estimate defaults to the payload, [`crate::config::resolve_estimate`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ModelSource {
+    /// Built in code (the built-ins, DH tables, a host's [`ModelBuilder`]).
+    #[default]
+    Code,
+    /// Loaded from a URDF: a real arm whose tip carries what the user attaches.
+    Urdf,
+}
+
 /// A validated kinematic tree with its current inertial parameters.
 #[derive(Clone, Debug)]
 pub struct Model {
     name: String,
+    source: ModelSource,
     /// The joint table (names, bodies, kinds, limits, friction, armature), shared by every
     /// clone until one changes a joint's friction or armature: that owner then copies it
     /// (copy on write, [`Arc::make_mut`]).
@@ -148,6 +161,14 @@ impl Model {
     /// Consistency notes accepted at construction (see [`ModelBuilder::allow_triangle_violations`]).
     pub fn warnings(&self) -> &[String] {
         &self.warnings
+    }
+    pub fn source(&self) -> ModelSource {
+        self.source
+    }
+    /// The model, marked as coming from `source` (the loaders' mark).
+    pub fn with_source(mut self, source: ModelSource) -> Self {
+        self.source = source;
+        self
     }
     /// Adds consistency notes (loaders use this for what the model cannot represent).
     pub fn with_warnings(mut self, w: Vec<String>) -> Self {

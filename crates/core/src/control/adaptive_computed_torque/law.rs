@@ -13,6 +13,12 @@ impl AdaptiveLaw for AdaptiveComputedTorque {
     /// a guard action, instead of failing the run.
     fn restart_from(&mut self, theta: &[f64]) {
         self.load_estimate(theta);
+        // A payload estimate starts physically consistent (its projection).
+        if self.par.project_payload(&mut self.theta) {
+            self.consistency_projections += 1;
+            self.reset_to.copy_from_slice(&self.theta);
+            self.par.apply(&self.theta, &mut self.model);
+        }
         self.filter_started = false;
     }
     fn set_gain_scale(&mut self, scale: f64) {

@@ -78,6 +78,7 @@ pub struct AdaptiveComputedTorque {
     step_count: u64,
     guard_actions: u64,
     bound_actions: u64,
+    consistency_projections: u64,
     /// The first guard action is to be reported (formatted when polled, not in the step).
     guard_event: bool,
     gain_scale: f64,
@@ -124,6 +125,7 @@ impl AdaptiveComputedTorque {
             step_count: 0,
             guard_actions: 0,
             bound_actions: 0,
+            consistency_projections: 0,
             guard_event: false,
             gain_scale: 1.0,
             cfg,

@@ -193,6 +193,7 @@ impl Controller for AdaptiveComputedTorque {
         self.set_estimate(&t0);
         self.guard_actions = 0;
         self.bound_actions = 0;
+        self.consistency_projections = 0;
         self.filter_started = false;
         self.have_model = false;
         self.guard_event = false;
@@ -212,6 +213,7 @@ impl Controller for AdaptiveComputedTorque {
         ControllerCounters {
             guard_actions: self.guard_actions,
             bound_actions: self.bound_actions,
+            consistency_projections: self.consistency_projections,
             ..Default::default()
         }
     }

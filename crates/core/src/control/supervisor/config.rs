@@ -21,6 +21,21 @@ impl Mode {
     }
 }
 
+/// How the switch-back judges the estimate stationary.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum Stationarity {
+    /// Every parameter's movement over the window within its tolerance (the default,
+    /// measured better on the committed arms, docs/SUPERVISOR.md).
+    #[default]
+    Parameters,
+    /// The movement's effect on the predicted torque within what a tolerance-sized mismatch
+    /// leaves (`|W delta| <= sqrt(sum_k (W_k tol_k)^2)` over the rows at the check): a
+    /// direction the path does not excite may still move.
+    Torque,
+}
+
 /// Which residual the change detector watches.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -88,6 +103,8 @@ pub struct SupervisorConfig {
     pub check_period: f64,
     /// Largest movement of each estimated parameter over the window.
     pub tolerance: Vec<f64>,
+    /// How the movement is judged against `tolerance`.
+    pub stationarity: Stationarity,
     /// Mean prediction error over the window at most this many times its quiet level
     /// (`inf`: not used).
     pub residual_factor: f64,

@@ -33,7 +33,10 @@ pub(super) fn tolerance_row(w: &nalgebra::DMatrix<f64>, tol: &[f64], i: usize) -
 }
 
 /// The same over all rows, root mean square (0 without rows).
-pub(super) fn tolerance_residual(rows: Option<(&nalgebra::DMatrix<f64>, &[f64])>, tol: &[f64]) -> f64 {
+pub(super) fn tolerance_residual(
+    rows: Option<(&nalgebra::DMatrix<f64>, &[f64])>,
+    tol: &[f64],
+) -> f64 {
     let Some((w, yv)) = rows else { return 0.0 };
     let m = yv.len();
     if m == 0 {

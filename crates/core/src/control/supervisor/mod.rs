@@ -54,7 +54,10 @@ mod modes;
 mod stationarity;
 mod switch_back;
 
-pub use config::{DetectionSignal, HandBack, IdentificationPhase, Mode, SupervisorConfig};
+pub use config::{
+    DetectionSignal, HandBack, IdentificationPhase, Mode, Stationarity as StationarityMeasure,
+    SupervisorConfig,
+};
 
 use blend::{Blend, BlendConfig};
 use config::config_error;
@@ -289,7 +292,7 @@ impl Supervisor {
                 if self.modes.within_pd_dwell(in_mode) || !self.stationarity.filled() {
                     return Ok(());
                 }
-                let gates = self.stationarity.gates();
+                let gates = self.stationarity.gates(self.estimator.rows());
                 let evidence = Evidence {
                     theta: self.estimator.estimate(),
                     gain: self.estimator.gain(),

@@ -12,6 +12,7 @@ use crate::control::{ChangeDetector, DetectorConfig};
 pub(super) struct StationarityConfig {
     /// Largest movement of each estimated parameter over the window.
     pub tolerance: Vec<f64>,
+    pub measure: super::config::Stationarity,
     /// Mean prediction error over the window at most this many times its quiet level.
     pub residual_factor: f64,
     /// The control period and the time constant the quiet level follows the mean with, s.
@@ -26,6 +27,7 @@ impl StationarityConfig {
         let check_every = cfg.check_every();
         Self {
             tolerance: cfg.tolerance.clone(),
+            measure: cfg.stationarity,
             residual_factor: cfg.residual_factor,
             period: cfg.period,
             baseline_time: cfg.detector.baseline_time,
@@ -142,16 +144,39 @@ impl Stationarity {
         self.snap_filled >= self.cfg.snapshots
     }
 
-    /// Both gates at a check instant with a full window: the largest movement within its
-    /// tolerance, the window's mean prediction error within `residual_factor` times its
-    /// quiet level (no quiet level yet: ratio 0).
-    pub(super) fn gates(&mut self) -> bool {
-        self.spread_ratio = self
-            .spread
-            .iter()
-            .zip(&self.cfg.tolerance)
-            .map(|(s, tol)| s / tol)
-            .fold(0.0, f64::max);
+    /// Both gates at a check instant with a full window: the movement within its tolerance
+    /// (per parameter, or its effect on the estimator's current rows against a
+    /// tolerance-sized mismatch's, [`super::config::Stationarity`]), the window's mean
+    /// prediction error within `residual_factor` times its quiet level (no quiet level yet:
+    /// ratio 0).
+    pub(super) fn gates(&mut self, rows: Option<(&nalgebra::DMatrix<f64>, &[f64])>) -> bool {
+        let per_parameter = || {
+            self.spread
+                .iter()
+                .zip(&self.cfg.tolerance)
+                .map(|(s, tol)| s / tol)
+                .fold(0.0, f64::max)
+        };
+        self.spread_ratio = match (self.cfg.measure, rows) {
+            (super::config::Stationarity::Torque, Some((w, y))) if !y.is_empty() => {
+                let p = self.cfg.tolerance.len().min(w.ncols());
+                let (mut moved, mut allowed) = (0.0, 0.0);
+                for i in 0..y.len() {
+                    let mut z = 0.0;
+                    for k in 0..p {
+                        z += w[(i, k)] * self.mismatch[k];
+                        allowed += (w[(i, k)] * self.cfg.tolerance[k]).powi(2);
+                    }
+                    moved += z * z;
+                }
+                if allowed > 0.0 {
+                    (moved / allowed).sqrt()
+                } else {
+                    per_parameter()
+                }
+            }
+            _ => per_parameter(),
+        };
         // The quiet level, at least what a mismatch within the tolerance leaves (a quiet
         // level of ideal sensors and an exact model is rounding error).
         let floor = self.floor_avg.mean() / self.cfg.residual_factor;

@@ -277,7 +277,7 @@ impl SwitchBack {
                 shs += self.s[i] * cm.h[(i, j)] * self.s[j];
             }
         }
-        if !(shs > 0.0) {
+        if shs.is_nan() || shs <= 0.0 {
             return Ok(f64::INFINITY);
         }
         Ok(gamma

@@ -1,0 +1,180 @@
+//! The built-in switching cycle on a URDF arm with nothing but its model named: the arm's
+//! own derived defaults (gains, tolerances, the payload it is sized for, the exciting
+//! trajectory), the thesis arm's setup kept in the scenario's overlay for the thesis arm.
+
+mod common;
+
+use common::repo;
+use sacm_core::control::{EventData, Mode};
+use sacm_core::dynamics::rnea::{gravity_torque, RneaWs};
+use sacm_core::model::Payload;
+use sacm_core::sim::metrics::summarize;
+use sacm_io::resolve::resolve;
+use sacm_io::scenario::{load_scenario, EventSpec};
+
+/// The acceptance of the "any arm" cycle: run to the horizon, both changes detected within
+/// 50 ms, no false alarm; at the return to adaptive mode after the grasp the payload mass
+/// within 2 % and its centre of mass within 1 cm of the truth; after the drop at most 2 % of
+/// the grasped mass.
+fn assert_any_arm_cycle(label: &str, sets: &[String]) {
+    let s = load_scenario("switching-cycle", sets).unwrap();
+    let mut r = resolve(&s).unwrap();
+    let (mass, position) = match &r.scenario.events[0] {
+        EventSpec::Attach {
+            mass: Some(m),
+            position: Some(p),
+            ..
+        } => (*m, *p),
+        other => panic!("{label}: the grasp is an attach with its defaults spelt out: {other:?}"),
+    };
+    let out = r.simulation.run(&mut |_| {});
+    assert!(out.stop.is_horizon(), "{label}: {}", out.stop.describe());
+    let sum = summarize(
+        &out.tape,
+        &out.events,
+        &out.saturated_steps,
+        out.control_period,
+        &r.metrics,
+    );
+    let sw = sum.switching.unwrap();
+    assert_eq!(sw.false_alarms, 0, "{label}: {sw:?}");
+    assert_eq!(sw.changes.len(), 2, "{label}");
+    for c in &sw.changes {
+        let d = c.detection_delay.unwrap_or(f64::INFINITY);
+        println!(
+            "{label}: change at {} s detected after {:.0} ms",
+            c.t,
+            1e3 * d
+        );
+        assert!(d <= 0.05, "{label}: {c:?}");
+        assert!(c.back_to_adaptive_after.is_some(), "{label}: {c:?}");
+    }
+    let col = |n: &str| {
+        out.tape
+            .column(n)
+            .unwrap_or_else(|| panic!("{label}: no {n}"))
+    };
+    let (m, mcx, mcy, mcz) = (
+        col("hat_payload.m"),
+        col("hat_payload.mc_x"),
+        col("hat_payload.mc_y"),
+        col("hat_payload.mc_z"),
+    );
+    let returns: Vec<f64> = out
+        .events
+        .iter()
+        .filter_map(|e| match e.data {
+            EventData::Switch {
+                to: Mode::Adaptive, ..
+            } => Some(e.t),
+            _ => None,
+        })
+        .collect();
+    let at = |t: f64| ((t / out.control_period).round() as usize).min(m.len() - 1);
+    let after_grasp = returns.iter().find(|&&t| t > 8.0 && t < 16.0).unwrap();
+    let k = at(*after_grasp);
+    let com = [mcx[k] / m[k], mcy[k] / m[k], mcz[k] / m[k]];
+    let dc = (0..3)
+        .map(|i| (com[i] - position[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    println!(
+        "{label}: after the grasp {:.4} kg (truth {mass:.4}), centre of mass off by {:.2} mm",
+        m[k],
+        1e3 * dc
+    );
+    assert!((m[k] - mass).abs() <= 0.02 * mass, "{label}");
+    assert!(dc <= 0.01, "{label}: {com:?} against {position:?}");
+    let after_drop = returns.iter().find(|&&t| t > 16.0).unwrap();
+    let k = at(*after_drop);
+    println!("{label}: after the drop {:.5} kg", m[k]);
+    assert!(m[k].abs() <= 0.02 * mass, "{label}");
+}
+
+#[test]
+fn the_switching_cycle_runs_on_the_panda_with_nothing_but_its_model_named() {
+    assert_any_arm_cycle(
+        "Panda",
+        &[
+            format!("model.name=\"{}\"", repo("models/urdf/panda/panda.urdf")),
+            "model.lock=[{joint=\"panda_finger_joint1\",value=0.02},{joint=\"panda_finger_joint2\",value=0.02}]".into(),
+        ],
+    );
+}
+
+#[test]
+fn the_switching_cycle_runs_on_the_ur5_with_nothing_but_its_model_named() {
+    assert_any_arm_cycle(
+        "UR5",
+        &[format!(
+            "model.name=\"{}\"",
+            repo("models/urdf/ur5/ur5.urdf")
+        )],
+    );
+}
+
+/// The overlay `[arm."thesis-arm-5.40"]` applies to the thesis arm only: the thesis arm keeps
+/// Figure 3.2's payload steps, another arm gets the attach and detach of its own payload.
+#[test]
+fn the_thesis_overlay_applies_to_the_thesis_arm_only() {
+    let thesis = load_scenario("switching-cycle", &[]).unwrap();
+    assert!(matches!(thesis.events[0], EventSpec::Payload { m, .. } if m == 25.0));
+    assert!(thesis.plant.payload.is_some());
+    let panda = load_scenario(
+        "switching-cycle",
+        &[format!(
+            "model.name=\"{}\"",
+            repo("models/urdf/panda/panda.urdf")
+        )],
+    )
+    .unwrap();
+    assert!(matches!(
+        panda.events[0],
+        EventSpec::Attach { mass: None, .. }
+    ));
+    assert!(matches!(panda.events[1], EventSpec::Detach { .. }));
+    assert!(panda.plant.payload.is_none());
+    // A --set still wins over the overlay.
+    let s = load_scenario("switching-cycle", &["duration=3".into()]).unwrap();
+    assert_eq!(s.duration, 3.0);
+    assert!(matches!(s.events[0], EventSpec::Payload { .. }));
+}
+
+/// The payload an arm is sized for, checked by an independent computation: the static torque
+/// the arm and that payload at its tip need at `q0` (RNEA on the model with the payload
+/// attached at the tip frame) stays within half of every effort limit.
+#[test]
+fn the_payload_scale_needs_at_most_half_of_every_effort_limit() {
+    for (arm, lock) in [
+        (
+            "models/urdf/panda/panda.urdf",
+            vec![("panda_finger_joint1", 0.02), ("panda_finger_joint2", 0.02)],
+        ),
+        ("models/urdf/ur5/ur5.urdf", vec![]),
+        ("models/urdf/ur10/ur10.urdf", vec![]),
+    ] {
+        let locks: Vec<(String, f64)> = lock.iter().map(|(j, v)| (j.to_string(), *v)).collect();
+        let model = sacm_io::load_model(&repo(arm), &locks).unwrap();
+        let n = model.dof();
+        let q0 = vec![0.0; n];
+        let m_s = sacm_core::config::payload_scale(&model, &q0).unwrap();
+        assert!(m_s > 0.0 && m_s.is_finite(), "{arm}");
+        let tip = &model.frames()[model.tip_frame()];
+        let mut loaded = model.clone();
+        loaded
+            .attach_payload(Payload::point_mass("p", tip.body, m_s, tip.placement.trans))
+            .unwrap();
+        let mut g = vec![0.0; n];
+        gravity_torque(&loaded, &mut RneaWs::new(&loaded), &q0, &mut g).unwrap();
+        for (i, j) in model.joints().iter().enumerate() {
+            let tau = j.limits.effort.unwrap();
+            assert!(
+                g[i].abs() <= 0.5 * tau * (1.0 + 1e-9),
+                "{arm} joint {i}: {} > {}",
+                g[i],
+                0.5 * tau
+            );
+        }
+        println!("{arm}: payload scale {m_s:.3} kg");
+    }
+}
