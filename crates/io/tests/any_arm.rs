@@ -113,6 +113,17 @@ fn the_switching_cycle_runs_on_the_ur5_with_nothing_but_its_model_named() {
     );
 }
 
+#[test]
+fn the_switching_cycle_runs_on_the_z1_with_its_urdf_friction() {
+    assert_any_arm_cycle(
+        "Z1",
+        &[
+            format!("model.name=\"{}\"", repo("models/urdf/z1/z1.urdf")),
+            "model.lock=[{joint=\"jointGripper\",value=0.0}]".into(),
+        ],
+    );
+}
+
 /// The overlay `[arm."thesis-arm-5.40"]` applies to the thesis arm only: the thesis arm keeps
 /// Figure 3.2's payload steps, another arm gets the attach and detach of its own payload.
 #[test]

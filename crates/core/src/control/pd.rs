@@ -1,7 +1,11 @@
 //! The PD regulator of Eq. 5.23, `T = Kv edot + Kp e` with `e = q_d - q`, with an optional
 //! integral action `Ki z`, `zdot = e` (Section 5.3.3), clamped for anti-windup to
 //! `|Ki_i z_i| <= integral_limit_i`, and optional gravity compensation `+ g_hat(q)` from the
-//! controller's own model.
+//! controller's own model, with that model's joint friction when it has any, fed forward on
+//! the reference's velocity (`b qd_d + c sign(qd_d)`: it leaves the feedback, and so the
+//! loop's damping, as it is, and does not chatter at reversals; zero at a set point).
+//! Measured: on the PUMA 560's cycle (Coulomb friction up to 26 N m) the tip RMS went from
+//! 3.07 to 2.08 mm; the Unitree Z1 (URDF friction) runs its whole cycle (BENCHMARKS.md).
 
 use super::{check_gains, ControlError, Controller, Measurement, Reference};
 use crate::dynamics::rnea::{gravity_torque, RneaWs};
@@ -84,9 +88,7 @@ impl Pd {
         r: &Reference,
         tau: &[f64],
     ) -> Result<f64, ControlError> {
-        if let Some((m, ws)) = &mut self.model {
-            gravity_torque(m, ws, y.q, &mut self.g)?;
-        }
+        self.compensation(y, r)?;
         let mut gap = 0.0f64;
         for i in 0..tau.len() {
             let e = r.q[i] - y.q[i];
@@ -107,6 +109,19 @@ impl Pd {
     pub fn config(&self) -> &PdConfig {
         &self.cfg
     }
+    /// `self.g`: the model's gravity at `q` and its joint friction at `qd_d` (module doc).
+    fn compensation(&mut self, y: &Measurement, r: &Reference) -> Result<(), ControlError> {
+        if let Some((m, ws)) = &mut self.model {
+            gravity_torque(m, ws, y.q, &mut self.g)?;
+            if !m.frictionless() {
+                for (i, j) in m.joints().iter().enumerate() {
+                    let c = crate::estimation::sign(r.qd[i]) * j.friction.coulomb;
+                    self.g[i] += j.friction.viscous * r.qd[i] + c;
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Controller for Pd {
@@ -121,9 +136,7 @@ impl Controller for Pd {
         tau: &mut [f64],
     ) -> Result<(), ControlError> {
         super::check_step(self.z.len(), y, r, tau)?;
-        if let Some((m, ws)) = &mut self.model {
-            gravity_torque(m, ws, y.q, &mut self.g)?;
-        }
+        self.compensation(y, r)?;
         for i in 0..tau.len() {
             let e = r.q[i] - y.q[i];
             let ed = r.qd[i] - y.qd[i];
