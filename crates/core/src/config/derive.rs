@@ -148,12 +148,10 @@ pub fn default_pd_gains(
     q0: &[f64],
     period: f64,
 ) -> Result<(Vec<f64>, Vec<f64>), ControlError> {
-    let w = mode_limited_bandwidths(model, q0, period)?;
-    let (h, _) = mass_matrix_and_inverse(model, q0)?;
-    let n = model.dof();
+    let (w, h) = mode_limited_bandwidths(model, q0, period)?;
     Ok((
-        (0..n).map(|i| h[(i, i)] * w[i] * w[i]).collect(),
-        (0..n).map(|i| 2.0 * h[(i, i)] * w[i]).collect(),
+        w.iter().zip(&h).map(|(w, h)| h * w * w).collect(),
+        w.iter().zip(&h).map(|(w, h)| 2.0 * h * w).collect(),
     ))
 }
 
@@ -164,47 +162,43 @@ pub fn default_pd_gains(
 /// torque also swings lighter neighbours, `H_ii (H^-1)_ii > 1`, is slowed by that ratio),
 /// then all joints by the one factor that brings the largest eigenvalues within the same
 /// limits.
-pub fn mode_limited_bandwidths(
+///
+/// Returns the bandwidths and the locked inertias `H_ii(q0)` they were derived on.
+fn mode_limited_bandwidths(
     model: &Model,
     q0: &[f64],
     period: f64,
-) -> Result<Vec<f64>, ControlError> {
+) -> Result<(Vec<f64>, Vec<f64>), ControlError> {
     let n = model.dof();
     let (h, inv) = mass_matrix_and_inverse(model, q0)?;
     let (w, _) = joint_bandwidths(model, q0, period)?;
     let wt = sampling_bandwidth(period);
+    let hd: Vec<f64> = (0..n).map(|i| h[(i, i)]).collect();
     let mut w: Vec<f64> = (0..n)
-        .map(|i| w[i].min(wt / (h[(i, i)] * inv[(i, i)])))
+        .map(|i| w[i].min(wt / (hd[i] * inv[(i, i)])))
         .collect();
-    let stiff = largest_eigenvalue(&h, &w, |hii, w| hii * w * w)?;
-    let damp = largest_eigenvalue(&h, &w, |hii, w| 2.0 * hii * w)?;
+    // lambda_max(H^-1 K) for K = diag(k_i): the symmetric L^-1 K L^-T, H = L L^T.
+    let linv = h
+        .cholesky()
+        .ok_or(ControlError::NotPositiveDefinite {
+            what: "the mass matrix at q0",
+        })?
+        .l()
+        .solve_lower_triangular(&DMatrix::identity(n, n))
+        .expect("a Cholesky factor is invertible");
+    let largest = |k: Vec<f64>| {
+        let s = &linv * DMatrix::from_diagonal(&nalgebra::DVector::from_vec(k)) * linv.transpose();
+        ((&s + s.transpose()) * 0.5)
+            .symmetric_eigenvalues()
+            .iter()
+            .cloned()
+            .fold(0.0, f64::max)
+    };
+    let stiff = largest((0..n).map(|i| hd[i] * w[i] * w[i]).collect());
+    let damp = largest((0..n).map(|i| 2.0 * hd[i] * w[i]).collect());
     let s = (wt / stiff.sqrt()).min(2.0 * wt / damp).min(1.0);
     w.iter_mut().for_each(|w| *w *= s);
-    Ok(w)
-}
-
-/// `lambda_max(H^-1 K)` with `K = diag(k(H_ii, w_i))`: the symmetric eigenproblem
-/// `L^-1 K L^-T`, `H = L L^T`.
-fn largest_eigenvalue(
-    h: &DMatrix<f64>,
-    w: &[f64],
-    k: impl Fn(f64, f64) -> f64,
-) -> Result<f64, ControlError> {
-    let n = w.len();
-    let not_pd = ControlError::NotPositiveDefinite {
-        what: "the mass matrix at q0",
-    };
-    let l = h.clone().cholesky().ok_or(not_pd.clone())?.l();
-    let linv = l
-        .solve_lower_triangular(&DMatrix::identity(n, n))
-        .ok_or(not_pd)?;
-    let kd = DMatrix::from_fn(n, n, |i, j| if i == j { k(h[(i, i)], w[i]) } else { 0.0 });
-    let s = &linv * kd * linv.transpose();
-    let s = (&s + s.transpose()) * 0.5;
-    Ok(s.symmetric_eigenvalues()
-        .iter()
-        .cloned()
-        .fold(0.0, f64::max))
+    Ok((w, hd))
 }
 
 /// The computed-torque laws' default `lambda_i = omega_i`, rad/s.
@@ -312,6 +306,15 @@ pub fn tip_body_size(model: &Model) -> f64 {
     tip.placement.trans.norm().max(c).max(1e-2)
 }
 
+/// `|g|` of the model, m/s^2 (standard gravity when the model has none: the scales below
+/// still need one).
+pub(super) fn gravity_or_standard(model: &Model) -> f64 {
+    match model.gravity().norm() {
+        x if x > 0.0 => x,
+        _ => 9.80665,
+    }
+}
+
 /// `(sigma_j / tau_s)^2` by unit, rad^2/(N m)^2 per unit^2. A full-scale payload of mass
 /// `m_s` on the tip body (size `r_b`, [`tip_body_size`]) at the reach `R` makes the
 /// full-scale torque `tau_s = m_s g R`; its parameters' full scales are `sigma = m_s`,
@@ -319,10 +322,7 @@ pub fn tip_body_size(model: &Model) -> f64 {
 /// joint). So `kg: 1 / (g R)^2`, `kg m: (r_b / (g R))^2`, `kg m^2: (r_b^2 / (g R))^2`,
 /// friction `(r_b / R)^2`: independent of `m_s` (standard gravity when the model has none).
 pub fn full_scale_ratio(model: &Model) -> super::GainByUnit {
-    let g = match model.gravity().norm() {
-        x if x > 0.0 => x,
-        _ => 9.80665,
-    };
+    let g = gravity_or_standard(model);
     let big_r = reach(model);
     let rb = tip_body_size(model);
     let kg = 1.0 / (g * big_r).powi(2);

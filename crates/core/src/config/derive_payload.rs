@@ -14,7 +14,7 @@
 //! reach, [`super::reach`]: a friction estimate as precise, in torque, as the mass): an
 //! estimate that still moves more than that over the window is not yet the payload's value.
 
-use super::derive::{inertias_and_gravity, reach, tip_body_size};
+use super::derive::{gravity_or_standard, inertias_and_gravity, reach, tip_body_size};
 use super::GainByUnit;
 use crate::dynamics::kinematics::{forward_kinematics, KinematicsWs};
 use crate::model::{Model, BASE};
@@ -25,13 +25,6 @@ const EFFORT_SHARE: f64 = 0.5;
 /// The precision asked of a payload estimate, as a fraction of its full scale: 2 % of the
 /// mass (the accuracy a payload identification is expected to reach, issue "Any arm").
 pub const PRECISION: f64 = 0.02;
-
-fn gravity(model: &Model) -> f64 {
-    match model.gravity().norm() {
-        x if x > 0.0 => x,
-        _ => 9.80665,
-    }
-}
 
 /// Per joint, the length of the chain from the joint to the tip frame, m (0 for joints not
 /// on the tip's chain).
@@ -53,7 +46,7 @@ fn levers(model: &Model) -> Vec<f64> {
 pub fn payload_scale(model: &Model, q0: &[f64]) -> Result<f64, ControlError> {
     let n = model.dof();
     let (_, _, g_arm) = inertias_and_gravity(model, q0)?;
-    let g = gravity(model);
+    let g = gravity_or_standard(model);
     let gdir = if model.gravity().norm() > 0.0 {
         model.gravity().normalize()
     } else {
@@ -89,6 +82,6 @@ pub fn default_tolerance(model: &Model, q0: &[f64]) -> Result<GainByUnit, Contro
         kg: m,
         kg_m: m * rb,
         kg_m2: m * rb * rb,
-        friction: Some(m * gravity(model) * reach(model)),
+        friction: Some(m * gravity_or_standard(model) * reach(model)),
     })
 }

@@ -31,7 +31,9 @@ pub struct Pd {
     model: Option<(Model, RneaWs)>,
     /// Integral of the servo error.
     z: Vec<f64>,
+    /// The compensation torque, and the friction part of it (scratch).
     g: Vec<f64>,
+    friction: Vec<f64>,
 }
 
 impl Pd {
@@ -68,6 +70,7 @@ impl Pd {
             }),
             z: vec![0.0; n],
             g: vec![0.0; n],
+            friction: vec![0.0; n],
         })
     }
     /// The integral state.
@@ -114,10 +117,11 @@ impl Pd {
         if let Some((m, ws)) = &mut self.model {
             gravity_torque(m, ws, y.q, &mut self.g)?;
             if !m.frictionless() {
-                for (i, j) in m.joints().iter().enumerate() {
-                    let c = crate::estimation::sign(r.qd[i]) * j.friction.coulomb;
-                    self.g[i] += j.friction.viscous * r.qd[i] + c;
-                }
+                m.friction_torque(r.qd, &mut self.friction);
+                self.g
+                    .iter_mut()
+                    .zip(&self.friction)
+                    .for_each(|(g, f)| *g += f);
             }
         }
         Ok(())

@@ -250,10 +250,10 @@ impl Supervisor {
         y: &Measurement,
         r: &Reference,
         tau: &[f64],
-        (resid, floor): (f64, f64),
+        resid: f64,
     ) -> Result<(), ControlError> {
         let in_mode = self.modes.in_mode(t);
-        self.stationarity.push_residual(resid, floor);
+        self.stationarity.push_residual(resid);
         match self.modes.mode() {
             Mode::Adaptive => {
                 self.signals.push();
@@ -285,6 +285,12 @@ impl Supervisor {
                 }
             }
             Mode::Pd => {
+                // What a tolerance-sized mismatch leaves in the estimator's rows: the floor of
+                // the PD-mode residual gate (the only reader; the dwell fills its window).
+                self.stationarity.push_floor(detection::tolerance_residual(
+                    self.estimator.rows(),
+                    self.stationarity.tolerance(),
+                ));
                 if !self.switch_back.due(self.step_index) {
                     return Ok(());
                 }
@@ -348,10 +354,8 @@ impl Controller for Supervisor {
         }
         let src = Residual::new(paused, self.estimator.as_ref(), self.adaptive.as_ref());
         let resid = src.value;
-        let floor =
-            detection::tolerance_residual(self.estimator.rows(), self.stationarity.tolerance());
         self.signals.update(t, y.qd, self.modes.mode(), &src);
-        self.supervise(t, y, r, tau, (resid, floor))?;
+        self.supervise(t, y, r, tau, resid)?;
         self.step_index += 1;
         self.applied.record(tau);
         Ok(())

@@ -77,10 +77,14 @@ impl Stationarity {
         }
     }
 
-    /// Every step: the prediction error and what the tolerance explains of it
-    /// ([`super::detection::tolerance_residual`]) into their window averages.
-    pub(super) fn push_residual(&mut self, resid: f64, floor: f64) {
+    /// Every step: the prediction error into the window average.
+    pub(super) fn push_residual(&mut self, resid: f64) {
         self.residual_avg.push(resid);
+    }
+
+    /// Every PD-mode step: what a tolerance-sized mismatch leaves of it
+    /// ([`super::detection::tolerance_residual`]) into its window average.
+    pub(super) fn push_floor(&mut self, floor: f64) {
         self.floor_avg.push(floor);
     }
 
@@ -162,12 +166,9 @@ impl Stationarity {
                 let p = self.cfg.tolerance.len().min(w.ncols());
                 let (mut moved, mut allowed) = (0.0, 0.0);
                 for i in 0..y.len() {
-                    let mut z = 0.0;
-                    for k in 0..p {
-                        z += w[(i, k)] * self.mismatch[k];
-                        allowed += (w[(i, k)] * self.cfg.tolerance[k]).powi(2);
-                    }
+                    let z: f64 = (0..p).map(|k| w[(i, k)] * self.mismatch[k]).sum();
                     moved += z * z;
+                    allowed += super::detection::tolerance_row(w, &self.cfg.tolerance, i).powi(2);
                 }
                 if allowed > 0.0 {
                     (moved / allowed).sqrt()
@@ -200,10 +201,12 @@ impl Stationarity {
         self.residual_ratio
     }
 
-    /// After a switch: an empty window.
+    /// After a switch: an empty window (of snapshots and of the gate's floor, which only the
+    /// PD mode fills).
     pub(super) fn restart(&mut self) {
         self.snap_filled = 0;
         self.snap_next = 0;
+        self.floor_avg.reset();
     }
 
     /// Back to the initial state: empty windows, no quiet level, no ratios.
