@@ -299,10 +299,13 @@ fn wrong_slice_lengths_are_errors_not_panics() {
 fn a_handed_over_estimate_with_indefinite_inertia_is_guarded() {
     let model = builtin("puma560").unwrap();
     let q0 = [0.0, 0.8, -1.2, 0.0, 0.6, 0.0];
+    // The last body: an estimate the handing-over does not project (a payload estimate
+    // would start physically consistent).
     let mut spec = AdaptiveSpec {
         law: LawKind::Thesis,
         lambda: vec![20.0; 6],
         gamma: GainSpec::Scalar(0.1),
+        estimate: sacm_core::config::EstimateSpec::Named("last-body".into()),
         ..Default::default()
     };
     let mut law = build_adaptive_law(&model, &mut spec, &ctx(&q0), "controller").unwrap();

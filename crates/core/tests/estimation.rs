@@ -412,18 +412,14 @@ fn adaptive_laws_with_exact_parameters_equal_their_fixed_model_laws() {
         let n = plant.dof();
         let par = Parameterization::new(&plant, &Unknowns::AllBodies, FrictionColumns::default())
             .unwrap();
-        // Computed torque adds its model's joint friction; these laws estimate no friction
-        // columns and compensate none, so their counterpart is computed torque on the same
-        // rigid body without friction.
-        let mut rigid = plant.clone();
-        for i in 0..n {
-            rigid.set_friction(i, Default::default()).unwrap();
-        }
+        // These laws estimate no friction columns, so they compensate the model's own joint
+        // friction as computed torque does (`b qd + c sign(qd_d)`): their counterpart is
+        // computed torque on the same model, friction included (the PUMA 560 has some).
         let mut ct = ComputedTorque::new(
             ComputedTorqueConfig {
                 lambda: vec![10.0; n],
             },
-            rigid,
+            plant.clone(),
         )
         .unwrap();
         let mut laws: Vec<Box<dyn Controller>> = vec![
@@ -486,7 +482,9 @@ fn adaptive_laws_with_exact_parameters_equal_their_fixed_model_laws() {
                 .collect();
             let mut want = vec![0.0; n];
             slotine_li_torque(&plant, &mut slws, q, qd, &qd_r, &qdd_r, &mut want).unwrap();
-            for i in 0..n {
+            // The model's own friction on the reference velocity qd_r (dissipative on s).
+            for (i, j) in plant.joints().iter().enumerate() {
+                want[i] += j.friction.viscous * qd_r[i] + j.friction.coulomb * qd_r[i].signum();
                 want[i] -= 100.0 * (qd[i] - qd_r[i]);
             }
             sl.reset();

@@ -1115,10 +1115,13 @@ fn the_guard_acting_inside_a_step_allocates_nothing() {
     let model = builtin("puma560").unwrap();
     let q0 = [0.0, 0.8, -1.2, 0.0, 0.6, 0.0];
     for law in [LawKind::Thesis, LawKind::CraigHsuSastry] {
+        // The last body: an estimate the handing-over does not project (a payload estimate
+        // would start physically consistent).
         let mut spec = AdaptiveSpec {
             law,
             lambda: vec![20.0; 6],
             gamma: GainSpec::Scalar(0.1),
+            estimate: sacm_core::config::EstimateSpec::Named("last-body".into()),
             ..Default::default()
         };
         let mut c = build_adaptive_law(&model, &mut spec, &ctx(&q0), "controller").unwrap();

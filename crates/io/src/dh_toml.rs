@@ -249,6 +249,7 @@ pub fn load_dh_str(text: &str, path: &str) -> Result<Model, LoadError> {
         pose("base", &file.base)?,
         pose("tool", &file.tool)?,
     )
+    .map(|m| m.with_source(sacm_core::model::ModelSource::Published))
     .map_err(|e| LoadError::InModel {
         path: path.into(),
         source: e,

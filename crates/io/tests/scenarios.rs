@@ -289,7 +289,10 @@ fn bad_adaptive_and_estimator_settings_are_clear_errors() {
             &["controller.psi[1]", "30", "< 2 lambda"],
         ),
         (
-            &["sensors.acceleration=false"],
+            &[
+                "controller.acceleration=\"measured\"",
+                "sensors.acceleration=false",
+            ],
             &["controller.acceleration", "measured"],
         ),
         (

@@ -337,17 +337,24 @@ fn puma560_no_false_switch_under_disturbance_alone() {
     }
 }
 
-/// Why the reversal mask is on by default: without it, the same disturbance-only PUMA run
-/// switches to PD at joint 1's velocity reversals (its 26 N m Coulomb friction sticks there,
-/// where `sign(qd)` does not model it).
+/// The Slotine-Li family compensates Coulomb friction on the reference velocity
+/// `c sign(qd_r)`, which is dissipative on `s` and does not flip with the measured velocity's
+/// sign at a reversal: on the disturbance-only PUMA run it raised 4 false alarms in 24 s with
+/// `sign(qd)` and the reversal mask off; now none, with the mask off as with it on.
 #[test]
-fn without_the_reversal_mask_the_puma_raises_false_alarms() {
-    let (_, s) = run(
-        "switching-cycle-puma",
-        &["event=[]", "controller.detection.reversal_speed=0"],
-    );
-    let sw = s.switching.unwrap();
-    assert!(sw.to_pd >= 1, "{sw:?}");
+fn reference_velocity_friction_raises_no_false_alarm_at_the_pumas_reversals() {
+    for seed in [1, 2] {
+        let (_, s) = run(
+            "switching-cycle-puma",
+            &[
+                &format!("seed={seed}"),
+                "event=[]",
+                "controller.detection.reversal_speed=0",
+            ],
+        );
+        let sw = s.switching.unwrap();
+        assert_eq!(sw.to_pd, 0, "seed {seed}: {sw:?}");
+    }
 }
 
 /// The thesis's algorithms on the PUMA 560 run to the end. With the Toolbox's masses

@@ -327,6 +327,61 @@ pub fn build_controller(
     })
 }
 
+/// An adaptive law's default `lambda_i`: the computed-torque laws' `omega_i`
+/// ([`super::default_lambda`]), at most the sampling bandwidth times the factor that keeps
+/// the loop within it while the estimate carries the payload the arm is sized for and the
+/// plant does not ([`super::adaptive_servo_factor`] of [`super::payload_inertia_ratio`]).
+pub fn adaptive_lambda(
+    model: &Model,
+    law: LawKind,
+    ctx: &BuildContext,
+) -> Result<Vec<f64>, ControlError> {
+    let slotine_li_form = matches!(law, LawKind::SlotineLi | LawKind::Composite);
+    let wt = super::sampling_bandwidth(ctx.period);
+    let rho = super::payload_inertia_ratio(model, ctx.q0)?;
+    Ok(super::default_lambda(model, ctx.q0, ctx.period)?
+        .iter()
+        .zip(&rho)
+        .map(|(l, r)| l.min(wt * super::adaptive_servo_factor(*r, slotine_li_form)))
+        .collect())
+}
+
+/// The adaptation signal of the thesis law or Craig-Hsu-Sastry, its defaults written back
+/// (`p_a = 1`, `p_b = 0.01`, the thesis's; `psi = lambda / 2`).
+fn act_signal(
+    a: &mut AdaptiveSpec,
+    n: usize,
+    path: &str,
+) -> Result<AdaptationSignal, ControlError> {
+    let at = |f: &str| format!("{path}.{f}");
+    Ok(if a.law == LawKind::Thesis {
+        let p_a = a.p_a.get_or_insert_with(|| vec![1.0; n]).clone();
+        let p_b = a.p_b.get_or_insert_with(|| vec![0.01; n]).clone();
+        per_joint(&at("p_a"), &p_a, n)?;
+        per_joint(&at("p_b"), &p_b, n)?;
+        AdaptationSignal::Thesis { p_a, p_b }
+    } else {
+        let lambda = a.lambda.clone();
+        let psi = a
+            .psi
+            .get_or_insert_with(|| lambda.iter().map(|l| 0.5 * l).collect())
+            .clone();
+        per_joint(&at("psi"), &psi, n)?;
+        AdaptationSignal::CraigHsuSastry { psi }
+    })
+}
+
+/// The weight `c_e` of the servo error in the signal of [`act_signal`] (the thesis's
+/// `4 lambda^3 p_b`, Craig-Hsu-Sastry's `psi`), per joint.
+fn act_error_weight(a: &mut AdaptiveSpec, n: usize, path: &str) -> Result<Vec<f64>, ControlError> {
+    Ok(match act_signal(a, n, path)? {
+        AdaptationSignal::Thesis { p_b, .. } => {
+            (0..n).map(|i| 4.0 * a.lambda[i].powi(3) * p_b[i]).collect()
+        }
+        AdaptationSignal::CraigHsuSastry { psi } => psi,
+    })
+}
+
 /// Builds the adaptive law of `a` at `path` (`controller`, or `controller.adaptive` inside
 /// the supervisor); fills in its derived defaults.
 pub fn build_adaptive_law(
@@ -338,37 +393,43 @@ pub fn build_adaptive_law(
     let n = plant.dof();
     let at = |f: &str| format!("{path}.{f}");
     let model = controller_model(plant, &a.model, &at("model"))?;
+    if a.lambda.is_empty() {
+        a.lambda = adaptive_lambda(&model, a.law, ctx)?;
+    }
     servo_lambda(&mut a.lambda, &model, ctx, path)?;
     super::resolve_estimate(&mut a.estimate, &model);
     a.friction = a.friction.resolve(&model);
     let par = parameterization(&model, &a.estimate, a.friction, path)?;
     if a.gamma == GainSpec::default() {
         // Every law takes the gradient gain; composite adaptation's P(0) also scales its
-        // gradient part, and its least-squares part tightens P from there.
-        a.gamma = GainSpec::ByUnit(super::default_gradient_gain(&model, &a.lambda, ctx.q0)?);
+        // gradient part, and its least-squares part tightens P from there. The adaptive
+        // computed-torque laws take it through their own error signal's weight `c_e`.
+        a.gamma = GainSpec::ByUnit(match a.law {
+            LawKind::Thesis | LawKind::CraigHsuSastry => {
+                let ce = act_error_weight(a, n, path)?;
+                super::default_act_gradient_gain(&model, &a.lambda, &ce, ctx.q0)?
+            }
+            LawKind::SlotineLi | LawKind::Composite => {
+                super::default_gradient_gain(&model, &a.lambda, ctx.q0)?
+            }
+        });
     }
     let gamma = gains(&a.gamma, &par, &at("gamma"))?;
     let b = bounds(&par, a.bounds_mode, &a.bounds, path)?;
     let root = |e| rooted(e, path);
     let law: Box<dyn AdaptiveLaw> = match a.law {
         LawKind::Thesis | LawKind::CraigHsuSastry => {
-            let signal = if a.law == LawKind::Thesis {
-                let p_a = a.p_a.get_or_insert_with(|| vec![1.0; n]).clone();
-                let p_b = a.p_b.get_or_insert_with(|| vec![0.01; n]).clone();
-                per_joint(&at("p_a"), &p_a, n)?;
-                per_joint(&at("p_b"), &p_b, n)?;
-                AdaptationSignal::Thesis { p_a, p_b }
-            } else {
-                let lambda = a.lambda.clone();
-                let psi = a
-                    .psi
-                    .get_or_insert_with(|| lambda.iter().map(|l| 0.5 * l).collect())
-                    .clone();
-                per_joint(&at("psi"), &psi, n)?;
-                AdaptationSignal::CraigHsuSastry { psi }
-            };
+            let signal = act_signal(a, n, path)?;
+            if a.acceleration == AccelerationChoice::Auto {
+                a.acceleration = if ctx.acceleration_measured {
+                    AccelerationChoice::Measured
+                } else {
+                    AccelerationChoice::Filtered
+                };
+            }
             let acceleration = match a.acceleration {
-                AccelerationChoice::Measured => {
+                // (auto is resolved above)
+                AccelerationChoice::Measured | AccelerationChoice::Auto => {
                     if !ctx.acceleration_measured {
                         return Err(err(
                             at("acceleration"),

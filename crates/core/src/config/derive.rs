@@ -371,6 +371,29 @@ pub fn default_gradient_gain(
     Ok(scaled(full_scale_ratio(model), wa * kd))
 }
 
+/// The gradient gain of the adaptive computed-torque laws (the thesis's and Craig-Hsu-Sastry)
+/// by unit: the rate of [`default_gradient_gain`] through their own error signal
+/// `sigma = c_e e + c_ed ed`. Their update `theta~' = -Gamma K^T H^-1 sigma` sees, for a slow
+/// `theta~`, the servo error `e ~ H^-1 K theta~ / lambda^2` (Eq. 4.25 at rest), so its rate is
+/// `Gamma |K_j|^2 c_e / (lambda^2 m^2)`: the Slotine-Li rate `Gamma |Y_j|^2 / K_D` with
+/// `K_D` replaced by `G_i = lambda_i^2 m_i^2 / c_e,i` (`m_i` the apparent inertia; for
+/// Craig-Hsu-Sastry's `c_e = lambda / 2`, `G = K_D m`; for the thesis's `c_e = 4 lambda^3 p_b`,
+/// `G = m^2 / (4 lambda p_b)`). The rate goes as `1 / m_i^2`, so the lightest joint sets it:
+/// `Gamma = omega_a min_i(G_i) (sigma / tau_s)^2`, no joint adapting faster than `omega_a`.
+pub fn default_act_gradient_gain(
+    model: &Model,
+    lambda: &[f64],
+    ce: &[f64],
+    q0: &[f64],
+) -> Result<super::GainByUnit, ControlError> {
+    let m = apparent_inertia(model, q0)?;
+    let g = (0..lambda.len())
+        .map(|i| (lambda[i] * m[i]).powi(2) / ce[i])
+        .fold(f64::INFINITY, f64::min);
+    let wa = lambda.iter().cloned().fold(f64::INFINITY, f64::min) / 10.0;
+    Ok(scaled(full_scale_ratio(model), wa * g))
+}
+
 /// Checks the coupled sampled loop `H(q0) qdd = -Kp e - Kv ed` at `period`
 /// ([`coupled_loop_radius`] < 1), the exact criterion for the loop linearised at `q0`.
 /// When it fails, the error names the first joint whose own loop on its apparent inertia

@@ -13,11 +13,18 @@
 //! and for friction the same fraction of the payload's full-scale torque `m_s g R` (`R` the
 //! reach, [`super::reach`]: a friction estimate as precise, in torque, as the mass): an
 //! estimate that still moves more than that over the window is not yet the payload's value.
+//!
+//! **Payload inertia ratio `rho_i`**: `H_ii(q0)` with the payload scale `m_s` as a point mass
+//! at the tip frame over `H_ii(q0)` without it. An adaptive law's model may carry that
+//! payload while the plant has dropped it (or not yet picked it up); its feedback acts
+//! through the estimated inertia, so the loop the plant sees is `rho_i` times stiffer than
+//! the one designed (the servo-bandwidth bound [`adaptive_servo_factor`] of the adaptive
+//! laws' default `lambda`).
 
 use super::derive::{gravity_or_standard, inertias_and_gravity, reach, tip_body_size};
 use super::GainByUnit;
 use crate::dynamics::kinematics::{forward_kinematics, KinematicsWs};
-use crate::model::{Model, BASE};
+use crate::model::{Model, Payload, BASE};
 use crate::signals::ControlError;
 
 /// The share of each effort limit the payload and the arm's own weight may use together.
@@ -28,7 +35,7 @@ pub const PRECISION: f64 = 0.02;
 
 /// Per joint, the length of the chain from the joint to the tip frame, m (0 for joints not
 /// on the tip's chain).
-fn levers(model: &Model) -> Vec<f64> {
+pub(super) fn levers(model: &Model) -> Vec<f64> {
     let n = model.dof();
     let tip = &model.frames()[model.tip_frame()];
     let mut l = vec![0.0; n];
@@ -84,4 +91,54 @@ pub fn default_tolerance(model: &Model, q0: &[f64]) -> Result<GainByUnit, Contro
         kg_m2: m * rb * rb,
         friction: Some(m * gravity_or_standard(model) * reach(model)),
     })
+}
+
+/// `rho_i`, per joint (module doc): at least 1.
+pub fn payload_inertia_ratio(model: &Model, q0: &[f64]) -> Result<Vec<f64>, ControlError> {
+    let (bare, _, _) = inertias_and_gravity(model, q0)?;
+    let tip = &model.frames()[model.tip_frame()];
+    if tip.body == BASE {
+        return Ok(vec![1.0; model.dof()]);
+    }
+    let mut loaded = model.clone();
+    let name = (0..)
+        .map(|k| format!("payload scale {k}"))
+        .find(|n| model.payloads().iter().all(|p| &p.name != n))
+        .expect("an unused name");
+    let m_s = payload_scale(model, q0)?;
+    loaded
+        .attach_payload(Payload::point_mass(
+            &name,
+            tip.body,
+            m_s,
+            tip.placement.trans,
+        ))
+        .map_err(|e| ControlError::Config {
+            field: "model".into(),
+            value: e.to_string(),
+            expected: "a model that can carry its payload scale at the tip frame".into(),
+        })?;
+    let (heavy, _, _) = inertias_and_gravity(&loaded, q0)?;
+    Ok(heavy
+        .iter()
+        .zip(&bare)
+        .map(|(h, b)| (h / b).max(1.0))
+        .collect())
+}
+
+/// The factor an adaptive law's servo bandwidth takes on a joint whose estimated inertia may
+/// be `rho` times the plant's (module doc), so that the loop the plant sees is no faster than
+/// the one designed at the sampling bandwidth:
+///
+/// - Slotine-Li and composite (`tau = H_hat qdd_r - K_D s`, `K_D = 2 lambda H`): the velocity
+///   feedback is `(lambda H_hat + K_D) / H = lambda (rho + 2)`, `3 lambda` as designed, so
+///   `3 / (rho + 2)`;
+/// - the thesis law and Craig-Hsu-Sastry (`tau = H_hat (qdd_d + 2 lambda ed + lambda^2 e)`):
+///   `2 lambda rho` against `2 lambda`, so `1 / rho`.
+pub fn adaptive_servo_factor(rho: f64, slotine_li_form: bool) -> f64 {
+    if slotine_li_form {
+        3.0 / (rho + 2.0)
+    } else {
+        1.0 / rho
+    }
 }

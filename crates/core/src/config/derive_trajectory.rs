@@ -13,8 +13,17 @@
 //!   gravity at `A` (`(tau_max - |g(A)|) / H_ii(A)`); a joint without any limit swings
 //!   `pi / 8` (the reference moves every joint);
 //! - `phi_i = pi i / n`, so no two joints move in phase.
+//!
+//! A joint whose model gives no effort or no velocity limit (a DH table, a URDF without
+//! `<limit>`) is given the authority of an actuator sized for the arm's weight: one that
+//! accelerates the tip of its lever `l_i` (the chain from the joint to the tip frame, at least
+//! the tip body's size) at `g` and moves it at `sqrt(g l_i)`, the speed of a pendulum of that
+//! length swinging through one radian: `a_i = g / l_i`, `v_i = sqrt(g / l_i)` (prismatic:
+//! `g`, `sqrt(g l_i)`). Its bandwidth is then at most `a_i / v_i = sqrt(g / l_i)`, as
+//! `omega_A,i` is for a joint with both limits ([`super::joint_bandwidths`]).
 
-use super::derive::{inertias_and_gravity, joint_bandwidths};
+use super::derive::{gravity_or_standard, inertias_and_gravity, joint_bandwidths, tip_body_size};
+use super::derive_payload::levers;
 use crate::model::Model;
 use crate::signals::ControlError;
 use crate::sim::trajectory::THESIS_MULTIPLIERS;
@@ -50,7 +59,20 @@ pub fn exciting_harmonic(
         })
         .collect();
     let (w, _) = joint_bandwidths(model, &a, period)?;
-    let omega = w.iter().cloned().fold(f64::INFINITY, f64::min) / 2.0 / 10.0;
+    let assumed = assumed_authority(model);
+    let omega = w
+        .iter()
+        .zip(joints)
+        .zip(&assumed)
+        .map(
+            |((w, j), (acc, v))| match (j.limits.effort, j.limits.velocity) {
+                (Some(_), Some(_)) => *w,
+                _ => w.min(acc / v),
+            },
+        )
+        .fold(f64::INFINITY, f64::min)
+        / 2.0
+        / 10.0;
     let (h, _, g) = inertias_and_gravity(model, &a)?;
     let b = joints
         .iter()
@@ -61,13 +83,13 @@ pub fn exciting_harmonic(
             if let (Some(lo), Some(hi)) = (j.limits.lower, j.limits.upper) {
                 b = b.min(LIMIT_SHARE * 0.5 * (hi - lo) / 2.0);
             }
-            if let Some(v) = j.limits.velocity {
-                b = b.min(LIMIT_SHARE * v / (omega * (k1 + k2)));
-            }
-            if let Some(tau) = j.limits.effort {
-                let spare = (tau - g[i].abs()).max(0.0) / h[i];
-                b = b.min(LIMIT_SHARE * spare / (omega * omega * (k1 * k1 + k2 * k2)));
-            }
+            let v = j.limits.velocity.unwrap_or(assumed[i].1);
+            b = b.min(LIMIT_SHARE * v / (omega * (k1 + k2)));
+            let spare = match j.limits.effort {
+                Some(tau) => (tau - g[i].abs()).max(0.0) / h[i],
+                None => assumed[i].0,
+            };
+            b = b.min(LIMIT_SHARE * spare / (omega * omega * (k1 * k1 + k2 * k2)));
             if b.is_finite() {
                 b
             } else {
@@ -85,4 +107,23 @@ pub fn exciting_harmonic(
         omega,
         multipliers,
     })
+}
+
+/// Per joint, the acceleration and speed an actuator sized for the arm's weight gives
+/// (module doc): `(g / l_i, sqrt(g / l_i))`, prismatic `(g, sqrt(g l_i))`.
+fn assumed_authority(model: &Model) -> Vec<(f64, f64)> {
+    let g = gravity_or_standard(model);
+    let rb = tip_body_size(model);
+    levers(model)
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let l = l.max(rb);
+            if model.prismatic[i] {
+                (g, (g * l).sqrt())
+            } else {
+                (g / l, (g / l).sqrt())
+            }
+        })
+        .collect()
 }

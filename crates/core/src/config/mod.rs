@@ -42,10 +42,13 @@ pub use build::{
 pub use build_supervisor::build_supervisor;
 pub use derive::{
     apparent_inertia, check_coupled_loop, check_sampled_loop, coupled_loop_radius,
-    default_gradient_gain, default_lambda, default_ls_gain, default_pd_gains, full_scale_ratio,
-    joint_bandwidths, reach, sampled_loop_radius, sampling_bandwidth, tip_body_size,
+    default_act_gradient_gain, default_gradient_gain, default_lambda, default_ls_gain,
+    default_pd_gains, full_scale_ratio, joint_bandwidths, reach, sampled_loop_radius,
+    sampling_bandwidth, tip_body_size,
 };
-pub use derive_payload::{default_tolerance, payload_scale, PRECISION};
+pub use derive_payload::{
+    adaptive_servo_factor, default_tolerance, payload_inertia_ratio, payload_scale, PRECISION,
+};
 pub use derive_trajectory::{exciting_harmonic, ExcitingHarmonic};
 pub use estimate_default::{resolve_estimate, AUTO_ESTIMATE};
 pub use sim::{
@@ -79,24 +82,38 @@ pub struct BuildContext<'a> {
 
 /// A PD regulator (Eq. 5.23, + integral, + gravity compensation), optionally with an
 /// on-line estimator beside it (Chapter 5).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PdControllerSpec {
-    /// N m/rad per joint. Default (empty): `m_i(q0) omega_i^2` on the apparent inertia
-    /// ([`default_pd_gains`]).
+    /// N m/rad per joint. Default (empty): `H_ii(q0) w_i^2` ([`default_pd_gains`]).
     pub kp: Vec<f64>,
-    /// N m s/rad per joint. Default (empty): `2 m_i(q0) omega_i` ([`default_pd_gains`]).
+    /// N m s/rad per joint. Default (empty): `2 H_ii(q0) w_i` ([`default_pd_gains`]).
     pub kv: Vec<f64>,
     /// N m/(rad s) per joint (default 0).
     pub ki: Option<Vec<f64>>,
     /// Largest integral torque per joint, N m (anti-windup; default 0).
     pub integral_limit: Option<Vec<f64>>,
-    /// Default false.
+    /// Default true, as [`PdSpec::gravity_compensation`] (`false`: Eq. 5.23 as written).
     pub gravity_compensation: bool,
     pub model: ControllerModelSpec,
     /// An on-line estimator running beside the regulator (default none).
     pub estimator: Option<EstimatorSpec>,
+}
+
+impl Default for PdControllerSpec {
+    fn default() -> Self {
+        let pd = PdSpec::default();
+        Self {
+            kp: pd.kp,
+            kv: pd.kv,
+            ki: pd.ki,
+            integral_limit: pd.integral_limit,
+            gravity_compensation: pd.gravity_compensation,
+            model: ControllerModelSpec::default(),
+            estimator: None,
+        }
+    }
 }
 
 /// Computed torque (Eqs. 4.20-4.26) with `Kp = lambda^2`, `Kv = 2 lambda`.

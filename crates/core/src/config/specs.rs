@@ -183,21 +183,37 @@ impl Default for EstimatorSpec {
 }
 
 /// The PD regulator of Eq. 5.23 (the supervisor's PD mode).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PdSpec {
-    /// Proportional gains, N m/rad per joint. Default (empty): `m_i(q0) omega_i^2`
+    /// Proportional gains, N m/rad per joint. Default (empty): `H_ii(q0) w_i^2`
     /// ([`super::default_pd_gains`]).
     pub kp: Vec<f64>,
-    /// Derivative gains, N m s/rad per joint. Default (empty): `2 m_i(q0) omega_i`.
+    /// Derivative gains, N m s/rad per joint. Default (empty): `2 H_ii(q0) w_i`.
     pub kv: Vec<f64>,
     /// Integral gains, N m/(rad s) per joint (default 0).
     pub ki: Option<Vec<f64>>,
     /// Largest integral torque per joint, N m (anti-windup; default 0).
     pub integral_limit: Option<Vec<f64>>,
-    /// Gravity compensation from the controller's model (default false).
+    /// Gravity compensation from the controller's model, with its joint friction fed forward
+    /// on the reference's velocity. Default true: the regulator of Takegaki and Arimoto,
+    /// whose equilibrium is the set-point itself; `false` is Eq. 5.23 as written, whose
+    /// equilibrium is off by `Kp^-1 g(q)` (measured on the Panda's default trajectory: 289
+    /// against 10 mm tip RMS, docs/DEFAULTS.md).
     pub gravity_compensation: bool,
+}
+
+impl Default for PdSpec {
+    fn default() -> Self {
+        Self {
+            kp: Vec::new(),
+            kv: Vec::new(),
+            ki: None,
+            integral_limit: None,
+            gravity_compensation: true,
+        }
+    }
 }
 
 /// The adaptive laws.
@@ -219,6 +235,9 @@ pub enum LawKind {
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum AccelerationChoice {
+    /// `measured` where the sensors deliver the acceleration, else `filtered` (resolved
+    /// when the law is built and written back).
+    Auto,
     /// From the sensors (needs them to deliver it).
     Measured,
     /// A filtered derivative of the velocity.
@@ -247,7 +266,8 @@ pub struct AdaptiveSpec {
     /// Adaptation gain (composite: the initial least-squares gain `P(0)`). Default: the
     /// gradient gain derived from the arm ([`super::default_gradient_gain`]).
     pub gamma: GainSpec,
-    /// Default `measured`.
+    /// Default `auto`: `measured` with sensors that deliver the acceleration
+    /// (`BuildContext::acceleration_measured`), else `filtered`.
     pub acceleration: AccelerationChoice,
     /// Bandwidth of the velocity filter that gives the acceleration, Hz (default 20 when
     /// `acceleration = filtered`).
@@ -276,7 +296,7 @@ impl Default for AdaptiveSpec {
             psi: None,
             kd: None,
             gamma: GainSpec::default(),
-            acceleration: AccelerationChoice::Measured,
+            acceleration: AccelerationChoice::Auto,
             acceleration_filter_hz: None,
             adapt_every: 1,
             estimate: EstimateSpec::default(),

@@ -244,11 +244,19 @@ impl Controller for SlotineLi {
                 }
                 let mut k = rr;
                 if fr.viscous {
-                    f += self.theta[k + i] * y.qd[i];
+                    f += self.theta[k + i] * self.qd_r[i];
                     k += n;
                 }
                 if fr.coulomb {
-                    f += self.theta[k + i] * sign(y.qd[i]);
+                    f += self.theta[k + i] * sign(self.qd_r[i]);
+                }
+                // The model's own friction where it is not estimated, known a priori.
+                let own = &self.model.joints()[i].friction;
+                if !fr.viscous {
+                    f += own.viscous * self.qd_r[i];
+                }
+                if !fr.coulomb {
+                    f += own.coulomb * sign(self.qd_r[i]);
                 }
                 self.feedforward[i] = f;
             }
@@ -264,13 +272,13 @@ impl Controller for SlotineLi {
             let mut k = rr;
             if fr.viscous {
                 for i in 0..n {
-                    self.ys[k] = y.qd[i] * self.s[i];
+                    self.ys[k] = self.qd_r[i] * self.s[i];
                     k += 1;
                 }
             }
             if fr.coulomb {
                 for i in 0..n {
-                    self.ys[k] = sign(y.qd[i]) * self.s[i];
+                    self.ys[k] = sign(self.qd_r[i]) * self.s[i];
                     k += 1;
                 }
             }

@@ -168,11 +168,12 @@ fn puma560_with(name: &str, armature: bool) -> Result<Model, ModelError> {
     let b = ModelBuilder::new(name)
         .gravity(Vector3::new(0.0, 0.0, -G))
         .allow_triangle_violations(true);
-    model_from_dh_with(
+    Ok(model_from_dh_with(
         b,
         DhConvention::Standard,
         &links,
         Se3::identity(),
         Se3::identity(),
-    )
+    )?
+    .with_source(super::ModelSource::Published))
 }

@@ -40,11 +40,15 @@ pub const BASE: usize = usize::MAX;
 /// estimate defaults to the payload, [`crate::config::resolve_estimate`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ModelSource {
-    /// Built in code (the built-ins, DH tables, a host's [`ModelBuilder`]).
+    /// Built in code (the thesis arm, a host's [`ModelBuilder`]).
     #[default]
     Code,
     /// Loaded from a URDF: a real arm whose tip carries what the user attaches.
     Urdf,
+    /// A real arm's published description in code or a DH table (the PUMA 560 built-in, a
+    /// DH TOML file): like a URDF, its links are known and its tip carries what the user
+    /// attaches.
+    Published,
 }
 
 /// A validated kinematic tree with its current inertial parameters.

@@ -57,6 +57,8 @@ pub struct Scenario {
     pub plant: PlantSpec,
     #[serde(deserialize_with = "crate::controller_toml::deserialize")]
     pub controller: ControllerSpec,
+    /// Default: the arm's exciting harmonic trajectory, every field derived.
+    #[serde(default)]
     pub trajectory: TrajectorySpec,
     #[serde(default)]
     pub initial: InitialSpec,

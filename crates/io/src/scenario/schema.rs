@@ -100,6 +100,19 @@ pub enum TrajectorySpec {
     },
 }
 
+impl Default for TrajectorySpec {
+    /// The arm's default exciting trajectory (every harmonic field derived).
+    fn default() -> Self {
+        TrajectorySpec::Harmonic {
+            a: Vec::new(),
+            b: Vec::new(),
+            phi: Vec::new(),
+            omega: None,
+            multipliers: None,
+        }
+    }
+}
+
 /// Initial state relative to the reference: `q(0) = q_d(0) - error`, `qd(0) = qd_d(0)`.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]

@@ -72,9 +72,19 @@ impl AdaptiveComputedTorque {
         Ok(())
     }
 
-    fn friction_torque(&self, qd: &[f64], tau: &mut [f64]) {
+    /// The estimated friction on the measured velocity; where it is not estimated, the
+    /// model's own as computed torque compensates it (`b qd + c sign(qd_d)`).
+    fn friction_torque(&self, qd: &[f64], qd_d: &[f64], tau: &mut [f64]) {
         let n = qd.len();
         let fr = self.par.friction();
+        for (i, j) in self.model.joints().iter().enumerate() {
+            if !fr.viscous {
+                tau[i] += j.friction.viscous * qd[i];
+            }
+            if !fr.coulomb {
+                tau[i] += j.friction.coulomb * sign(qd_d[i]);
+            }
+        }
         let mut k = self.par.rigid_count();
         if fr.viscous {
             for i in 0..n {
@@ -149,7 +159,7 @@ impl Controller for AdaptiveComputedTorque {
             }
             tau[i] = s;
         }
-        self.friction_torque(y.qd, tau);
+        self.friction_torque(y.qd, r.qd, tau);
         if !slow {
             return Ok(());
         }
