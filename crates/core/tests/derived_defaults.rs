@@ -216,3 +216,149 @@ fn gains_unstable_at_the_control_rate_are_refused_with_a_working_value() {
         .to_string();
     assert!(e.contains("[1]") && e.contains("joint 2"), "{e}");
 }
+
+/// The velocity noise the encoder default is derived from, against the sensor model itself:
+/// a joint moving at a slowly varying speed of one to five counts per sample (at a constant
+/// speed the quantisation error is a rotation by a fixed fraction of a count, whose
+/// differences have variance `beta (1 - beta)` instead of `1/6`; a varying speed sweeps
+/// `beta`), sampled by the realistic sensors with the default filter; the RMS of the measured
+/// velocity's error over 40 000 samples matches `quantisation_velocity_noise` to within a
+/// few per cent.
+#[test]
+fn the_quantisation_noise_formula_matches_the_realistic_sensors() {
+    use sacm_core::sim::sensors::{SensorKind, Sensors};
+    let fc = default_velocity_cutoff_hz(PERIOD);
+    assert!((fc - 309.6).abs() < 0.5, "{fc}");
+    for cpr in [65536.0, 524288.0] {
+        let mut s = Sensors::new(
+            SensorKind::Realistic {
+                counts_per_rev: cpr,
+                velocity_cutoff_hz: fc,
+                noise_q: 0.0,
+                noise_qd: 0.0,
+            },
+            1,
+            PERIOD,
+            7,
+        );
+        // One to five counts per sample at the coarser encoder.
+        let (v0, dv, w) = (0.3137, 0.2, 0.9);
+        let (mut sum, mut count) = (0.0, 0);
+        for k in 0..41_000 {
+            let t = k as f64 * PERIOD;
+            let q = 0.1 + v0 * t + dv / w * (1.0 - (w * t).cos());
+            let v = v0 + dv * (w * t).sin();
+            s.measure(&[q], &[v], &[0.0]);
+            if k >= 1000 {
+                sum += (s.qd[0] - v).powi(2);
+                count += 1;
+            }
+        }
+        let measured = (sum / count as f64).sqrt();
+        let predicted = quantisation_velocity_noise(std::f64::consts::TAU / cpr, PERIOD, fc);
+        assert!(
+            (measured / predicted - 1.0).abs() < 0.05,
+            "cpr {cpr}: {measured} against {predicted}"
+        );
+    }
+}
+
+/// The encoder default is the smallest power of two whose quantisation noise, through the
+/// derived PD damping, stays within 2 % of the payload torque on every joint: it meets the
+/// bound, and half as many counts would not.
+#[test]
+fn the_encoder_default_is_the_coarsest_that_keeps_the_payload_precision() {
+    for arm in ["puma560", "thesis-arm-5.40"] {
+        let model = builtin(arm).unwrap();
+        let q0 = vec![0.3; model.dof()];
+        let fc = default_velocity_cutoff_hz(PERIOD);
+        let cpr = default_counts_per_rev(&model, &q0, PERIOD, fc).unwrap();
+        assert_eq!(cpr.log2().fract(), 0.0, "{arm}: {cpr}");
+        let (_, kv) = default_pd_gains(&model, &q0, PERIOD).unwrap();
+        let m_s = payload_scale(&model, &q0).unwrap();
+        let g = model.gravity().norm();
+        // The lever of each joint to the tip frame, at least the tip body's size: here the
+        // distance from the joint's origin to the tip at q0 bounds it from below, so the
+        // worst joint's margin is checked with the smaller lever (a stricter test).
+        let worst = |counts: f64| {
+            let sv = quantisation_velocity_noise(std::f64::consts::TAU / counts, PERIOD, fc);
+            kv.iter().map(|k| k * sv).fold(0.0, f64::max)
+        };
+        let rb = tip_body_size(&model);
+        let allowed_min = PRECISION * m_s * g * rb;
+        let allowed_max = PRECISION * m_s * g * reach(&model);
+        assert!(worst(cpr) <= allowed_max * (1.0 + 1e-12), "{arm}");
+        assert!(
+            worst(cpr / 2.0) > allowed_min,
+            "{arm}: {cpr} is not the coarsest"
+        );
+    }
+}
+
+/// With the payload the arm is sized for in the estimate and not on the plant (just dropped),
+/// Slotine-Li's loop `H qdd = -(lambda H_hat + K_D) ed - lambda K_D e` (the feedforward
+/// `H_hat qdd_r` carries `lambda H_hat ed`) sampled at 1 kHz stays stable with the derived
+/// `lambda`, coupled through the full mass matrices.
+#[test]
+fn the_adaptive_lambda_keeps_the_dropped_payload_loop_stable() {
+    use nalgebra::{DMatrix, DVector};
+    use sacm_core::dynamics::crba::{crba, CrbaWs};
+    use sacm_core::model::Payload;
+    for arm in ["puma560", "thesis-arm-5.40"] {
+        let model = builtin(arm).unwrap();
+        let n = model.dof();
+        let q0 = vec![0.3; n];
+        let mut spec = AdaptiveSpec {
+            law: LawKind::Composite,
+            ..Default::default()
+        };
+        build_adaptive_law(&model, &mut spec, &ctx(&q0), "controller").unwrap();
+        let (lambda, kd) = (spec.lambda.clone(), spec.kd.clone().unwrap());
+        let mass = |m: &sacm_core::model::Model| {
+            let mut h = DMatrix::zeros(n, n);
+            crba(m, &mut CrbaWs::new(m), &q0, &mut h).unwrap();
+            h
+        };
+        let bare = mass(&model);
+        let mut loaded = model.clone();
+        let tip = &model.frames()[model.tip_frame()];
+        loaded
+            .attach_payload(Payload::point_mass(
+                "m_s",
+                tip.body,
+                payload_scale(&model, &q0).unwrap(),
+                tip.placement.trans,
+            ))
+            .unwrap();
+        let h_hat = mass(&loaded);
+        let inv = bare.clone().try_inverse().unwrap();
+        let l = DMatrix::from_diagonal(&DVector::from_column_slice(&lambda));
+        let k = DMatrix::from_diagonal(&DVector::from_column_slice(&kd));
+        let p = &inv * &l * &k;
+        let d = &inv * (&h_hat * &l + &k);
+        let t = PERIOD;
+        let eye = DMatrix::<f64>::identity(n, n);
+        let mut a = DMatrix::zeros(2 * n, 2 * n);
+        a.view_mut((0, 0), (n, n))
+            .copy_from(&(&eye - &p * (t * t / 2.0)));
+        a.view_mut((0, n), (n, n))
+            .copy_from(&(&eye * t - &d * (t * t / 2.0)));
+        a.view_mut((n, 0), (n, n)).copy_from(&(-&p * t));
+        a.view_mut((n, n), (n, n)).copy_from(&(&eye - &d * t));
+        let radius = a
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max);
+        println!("{arm}: lambda {lambda:?}, radius {radius}");
+        assert!(radius < 1.0, "{arm}: {radius}");
+        let wt = sampling_bandwidth(PERIOD);
+        let rho = payload_inertia_ratio(&model, &q0).unwrap();
+        for i in 0..n {
+            assert!(
+                lambda[i] * (rho[i] + 2.0) <= 3.0 * wt * (1.0 + 1e-12),
+                "{arm} joint {i}"
+            );
+        }
+    }
+}

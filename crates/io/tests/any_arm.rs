@@ -124,6 +124,71 @@ fn the_switching_cycle_runs_on_the_z1_with_its_urdf_friction() {
     );
 }
 
+/// The xArm7's URDF damps every joint (10, 5 and 2 N m s/rad on links down to 0.17 kg): the
+/// Slotine-Li family's friction compensation on the reference velocity keeps its last joint
+/// from running away in adaptive mode (with `b qd` on the measured velocity it stopped at
+/// 2.68 s, joint 7 at 3.23 rad/s).
+#[test]
+fn the_switching_cycle_runs_on_the_xarm7_with_its_stiff_urdf_damping() {
+    assert_any_arm_cycle(
+        "xArm7",
+        &[format!(
+            "model.name=\"{}\"",
+            repo("models/urdf/xarm7/xarm7.urdf")
+        )],
+    );
+}
+
+/// The PUMA 560 built-in gives no effort or velocity limits: its exciting trajectory takes the
+/// authority of an actuator sized for the arm's weight (without it the run stopped at 1 ms),
+/// and as a published description its estimate is the payload.
+#[test]
+fn the_switching_cycle_runs_on_the_puma_560_without_actuator_limits() {
+    assert_any_arm_cycle("PUMA 560", &["model.name=\"puma560\"".into()]);
+}
+
+/// Realistic sensors with the defaults derived for the arm (encoder counts and velocity
+/// filter, docs/DEFAULTS.md).
+#[test]
+fn the_switching_cycle_runs_on_the_ur5_with_realistic_sensors_derived_for_it() {
+    assert_any_arm_cycle(
+        "UR5 realistic",
+        &[
+            format!("model.name=\"{}\"", repo("models/urdf/ur5/ur5.urdf")),
+            "sensors.kind=\"realistic\"".into(),
+        ],
+    );
+}
+
+/// Every controller, with nothing but its kind named, runs a 10 s exciting trajectory to the
+/// end on a damped, frictional arm (the xArm7): the thesis law and Craig-Hsu-Sastry through
+/// their own adaptation gain, every law compensating the model's friction.
+#[test]
+fn every_controller_runs_on_a_frictional_urdf_arm_with_only_its_kind_named() {
+    let urdf = repo("models/urdf/xarm7/xarm7.urdf");
+    for controller in [
+        "kind = \"pd\"",
+        "kind = \"computed-torque\"",
+        "kind = \"adaptive\"\nlaw = \"thesis\"",
+        "kind = \"adaptive\"\nlaw = \"craig-hsu-sastry\"",
+        "kind = \"adaptive\"\nlaw = \"slotine-li\"",
+        "kind = \"adaptive\"\nlaw = \"composite\"",
+        "kind = \"supervisor\"",
+    ] {
+        let text = format!(
+            "name = \"k\"\nduration = 10.0\n[model]\nname = \"{urdf}\"\n[controller]\n{controller}\n"
+        );
+        let s = sacm_io::scenario::parse_scenario(&text, "k.toml", &[]).unwrap();
+        let mut r = resolve(&s).unwrap();
+        let out = r.simulation.run(&mut |_| {});
+        assert!(
+            out.stop.is_horizon(),
+            "{controller}: {}",
+            out.stop.describe()
+        );
+    }
+}
+
 /// The overlay `[arm."thesis-arm-5.40"]` applies to the thesis arm only: the thesis arm keeps
 /// Figure 3.2's payload steps, another arm gets the attach and detach of its own payload.
 #[test]

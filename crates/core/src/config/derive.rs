@@ -40,7 +40,7 @@ use crate::signals::ControlError;
 
 /// The continuous critically damped loop's crossover over its natural frequency,
 /// `sqrt(2 + sqrt(5))`.
-const CROSSOVER_RATIO: f64 = 2.058_171_027_271_492;
+pub(super) const CROSSOVER_RATIO: f64 = 2.058_171_027_271_492;
 /// The phase margin kept after the zero-order hold's delay, rad (60 degrees).
 const KEPT_MARGIN: f64 = std::f64::consts::PI / 3.0;
 

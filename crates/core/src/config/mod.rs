@@ -29,6 +29,7 @@ mod build_servo;
 mod build_supervisor;
 mod derive;
 mod derive_payload;
+mod derive_sensors;
 mod derive_trajectory;
 mod estimate_default;
 mod sim;
@@ -48,6 +49,9 @@ pub use derive::{
 };
 pub use derive_payload::{
     adaptive_servo_factor, default_tolerance, payload_inertia_ratio, payload_scale, PRECISION,
+};
+pub use derive_sensors::{
+    default_counts_per_rev, default_velocity_cutoff_hz, quantisation_velocity_noise,
 };
 pub use derive_trajectory::{exciting_harmonic, ExcitingHarmonic};
 pub use estimate_default::{resolve_estimate, AUTO_ESTIMATE};

@@ -148,9 +148,13 @@ pub struct SensorSpec {
     pub kind: SensorChoice,
     /// Ideal sensors only: measure joint accelerations too. Default false.
     pub acceleration: bool,
-    /// Encoder counts per revolution (realistic sensors; required there).
+    /// Encoder counts per revolution (realistic sensors). Default: the smallest power of two
+    /// whose quantisation noise, through the PD regulator's damping, stays within the
+    /// precision asked of the payload ([`super::default_counts_per_rev`]).
     pub counts_per_rev: Option<f64>,
-    /// Cut-off of the velocity filter, Hz (realistic sensors; required there).
+    /// Cut-off of the velocity filter, Hz (realistic sensors). Default: the filter that
+    /// delays as much as the hold at the sampling bandwidth's crossover (310 Hz at 1 kHz,
+    /// [`super::default_velocity_cutoff_hz`]).
     pub velocity_cutoff_hz: Option<f64>,
     /// Standard deviation of the position noise, rad or m. Default 0.
     pub noise_q: f64,
@@ -159,6 +163,25 @@ pub struct SensorSpec {
 }
 
 impl SensorSpec {
+    /// Fills the realistic sensors' derived defaults for `model` at `q0` sampled every
+    /// `period` s (written back; nothing for ideal sensors).
+    pub fn derive_defaults(
+        &mut self,
+        model: &Model,
+        q0: &[f64],
+        period: f64,
+    ) -> Result<(), ControlError> {
+        if self.kind != SensorChoice::Realistic {
+            return Ok(());
+        }
+        let fc = *self
+            .velocity_cutoff_hz
+            .get_or_insert_with(|| super::default_velocity_cutoff_hz(period));
+        if self.counts_per_rev.is_none() && fc.is_finite() && fc > 0.0 {
+            self.counts_per_rev = Some(super::default_counts_per_rev(model, q0, period, fc)?);
+        }
+        Ok(())
+    }
     /// The sensor model, checked.
     pub fn kind(&self) -> Result<SensorKind, ControlError> {
         match self.kind {

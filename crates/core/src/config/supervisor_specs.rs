@@ -132,8 +132,9 @@ pub struct SwitchBackSpec {
     /// Largest movement of each parameter over the window. Default (empty): 2 % of the
     /// payload the arm is sized for, by unit ([`super::default_tolerance`]).
     pub tolerance: GainSpec,
-    /// `parameters` (default): each parameter against its tolerance; `torque`: the movement
-    /// judged by its effect on the predicted torque.
+    /// `parameters` (default): each parameter against its tolerance (the thesis's);
+    /// `parameters-or-noise`: against the larger of its tolerance and its estimate's noise;
+    /// `torque`: the movement judged by its effect on the predicted torque.
     pub stationarity: StationarityMeasure,
     /// Mean prediction error at most this many times its quiet level (default 3; `inf` to
     /// ignore the residual).

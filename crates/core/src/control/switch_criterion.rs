@@ -72,6 +72,17 @@ pub enum SwitchCriterion {
 }
 
 impl SwitchCriterion {
+    /// The standard deviations of the estimate the bound takes (`None` for the criteria
+    /// that do not use the estimate's covariance).
+    pub fn confidence(&self) -> Option<f64> {
+        match self {
+            Self::UltimateBound { confidence, .. } | Self::PeakBound { confidence, .. } => {
+                Some(*confidence)
+            }
+            Self::None | Self::Thesis { .. } => None,
+        }
+    }
+
     pub fn name(&self) -> &'static str {
         match self {
             Self::None => "none",

@@ -66,6 +66,9 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
         velocity_bound: s.limits.velocity_bound(&plant).map_err(from_control)?,
     };
 
+    s.sensors
+        .derive_defaults(&plant, &q0, period)
+        .map_err(from_control)?;
     let sensors = s
         .sensors
         .build(n, period, s.seed.wrapping_mul(2).wrapping_add(1))

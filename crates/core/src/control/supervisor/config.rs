@@ -26,10 +26,16 @@ impl Mode {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum Stationarity {
-    /// Every parameter's movement over the window within its tolerance (the default,
-    /// measured better on the committed arms, docs/SUPERVISOR.md).
+    /// Every parameter's movement over the window within its tolerance (the default: the
+    /// thesis's test, measured better than the others, docs/SUPERVISOR.md).
     #[default]
     Parameters,
+    /// Every parameter's movement within the larger of its tolerance and `confidence`
+    /// standard deviations of the estimate (`sigma^2 tau_c Gamma_kk`, the ultimate bound's
+    /// covariance): an estimate that only jitters at the level its data allow is stationary,
+    /// one still converging is not. It hands over earlier and less precise estimates
+    /// (measured worse, docs/SUPERVISOR.md).
+    ParametersOrNoise,
     /// The movement's effect on the predicted torque within what a tolerance-sized mismatch
     /// leaves (`|W delta| <= sqrt(sum_k (W_k tol_k)^2)` over the rows at the check): a
     /// direction the path does not excite may still move.

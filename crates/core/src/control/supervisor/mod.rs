@@ -298,7 +298,10 @@ impl Supervisor {
                 if self.modes.within_pd_dwell(in_mode) || !self.stationarity.filled() {
                     return Ok(());
                 }
-                let gates = self.stationarity.gates(self.estimator.rows());
+                let gates = self.stationarity.gates(
+                    self.estimator.rows(),
+                    (self.estimator.gain(), self.estimator.covariance_time()),
+                );
                 let evidence = Evidence {
                     theta: self.estimator.estimate(),
                     gain: self.estimator.gain(),

@@ -20,6 +20,9 @@ pub(super) struct StationarityConfig {
     pub baseline_time: f64,
     /// Snapshots in the window (one per check instant, both ends included).
     pub snapshots: usize,
+    /// Standard deviations of the estimate a movement may reach under
+    /// `parameters-or-noise` (the criterion's `confidence`; 2 without one).
+    pub confidence: f64,
 }
 
 impl StationarityConfig {
@@ -35,6 +38,7 @@ impl StationarityConfig {
                 as usize)
                 .max(1)
                 + 1,
+            confidence: cfg.criterion.confidence().unwrap_or(2.0),
         }
     }
 }
@@ -153,12 +157,29 @@ impl Stationarity {
     /// tolerance-sized mismatch's, [`super::config::Stationarity`]), the window's mean
     /// prediction error within `residual_factor` times its quiet level (no quiet level yet:
     /// ratio 0).
-    pub(super) fn gates(&mut self, rows: Option<(&nalgebra::DMatrix<f64>, &[f64])>) -> bool {
+    /// `noise`: the estimator's gain `Gamma` and covariance time `tau_c`, with the window's
+    /// mean prediction error as `sigma` (`sigma^2 tau_c Gamma` the estimate's covariance).
+    pub(super) fn gates(
+        &mut self,
+        rows: Option<(&nalgebra::DMatrix<f64>, &[f64])>,
+        (gain, tau_c): (&nalgebra::DMatrix<f64>, f64),
+    ) -> bool {
+        let sigma = self.residual_avg.mean();
+        let with_noise = self.cfg.measure == super::config::Stationarity::ParametersOrNoise;
+        let c = self.cfg.confidence;
         let per_parameter = || {
             self.spread
                 .iter()
                 .zip(&self.cfg.tolerance)
-                .map(|(s, tol)| s / tol)
+                .enumerate()
+                .map(|(k, (s, tol))| {
+                    let allowed = if with_noise && k < gain.nrows() && sigma.is_finite() {
+                        tol.max(c * sigma * (tau_c * gain[(k, k)].max(0.0)).sqrt())
+                    } else {
+                        *tol
+                    };
+                    s / allowed
+                })
                 .fold(0.0, f64::max)
         };
         self.spread_ratio = match (self.cfg.measure, rows) {
