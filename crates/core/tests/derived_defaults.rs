@@ -362,3 +362,43 @@ fn the_adaptive_lambda_keeps_the_dropped_payload_loop_stable() {
         }
     }
 }
+
+/// `acceleration = "auto"` follows the sensors: measured where they deliver the acceleration,
+/// filtered otherwise, written back; `"measured"` without it stays a clear error.
+#[test]
+fn the_acceleration_source_follows_the_sensors() {
+    let model = builtin("puma560").unwrap();
+    let q0 = vec![0.3; model.dof()];
+    for (measured, want) in [
+        (true, AccelerationChoice::Measured),
+        (false, AccelerationChoice::Filtered),
+    ] {
+        for law in [LawKind::Thesis, LawKind::CraigHsuSastry] {
+            let mut spec = AdaptiveSpec {
+                law,
+                ..Default::default()
+            };
+            assert_eq!(spec.acceleration, AccelerationChoice::Auto);
+            let ctx = BuildContext {
+                acceleration_measured: measured,
+                ..ctx(&q0)
+            };
+            build_adaptive_law(&model, &mut spec, &ctx, "controller").unwrap();
+            assert_eq!(spec.acceleration, want, "{law:?}, measured {measured}");
+        }
+    }
+    let mut spec = AdaptiveSpec {
+        law: LawKind::Thesis,
+        acceleration: AccelerationChoice::Measured,
+        ..Default::default()
+    };
+    let ctx = BuildContext {
+        acceleration_measured: false,
+        ..ctx(&q0)
+    };
+    let e = build_adaptive_law(&model, &mut spec, &ctx, "controller")
+        .err()
+        .expect("measured acceleration without it is refused")
+        .to_string();
+    assert!(e.contains("controller.acceleration"), "{e}");
+}
