@@ -371,15 +371,17 @@ fn act_signal(
     })
 }
 
-/// The weight `c_e` of the servo error in the signal of [`act_signal`] (the thesis's
-/// `4 lambda^3 p_b`, Craig-Hsu-Sastry's `psi`), per joint.
-fn act_error_weight(a: &mut AdaptiveSpec, n: usize, path: &str) -> Result<Vec<f64>, ControlError> {
-    Ok(match act_signal(a, n, path)? {
-        AdaptationSignal::Thesis { p_b, .. } => {
-            (0..n).map(|i| 4.0 * a.lambda[i].powi(3) * p_b[i]).collect()
-        }
-        AdaptationSignal::CraigHsuSastry { psi } => psi,
-    })
+/// The weight `c_e` of the servo error in `signal` (the thesis's `4 lambda^3 p_b`,
+/// Craig-Hsu-Sastry's `psi`), per joint.
+fn act_error_weight(signal: &AdaptationSignal, lambda: &[f64]) -> Vec<f64> {
+    match signal {
+        AdaptationSignal::Thesis { p_b, .. } => lambda
+            .iter()
+            .zip(p_b)
+            .map(|(l, p)| 4.0 * l.powi(3) * p)
+            .collect(),
+        AdaptationSignal::CraigHsuSastry { psi } => psi.clone(),
+    }
 }
 
 /// Builds the adaptive law of `a` at `path` (`controller`, or `controller.adaptive` inside
@@ -400,26 +402,28 @@ pub fn build_adaptive_law(
     super::resolve_estimate(&mut a.estimate, &model);
     a.friction = a.friction.resolve(&model);
     let par = parameterization(&model, &a.estimate, a.friction, path)?;
+    let signal = match a.law {
+        LawKind::Thesis | LawKind::CraigHsuSastry => Some(act_signal(a, n, path)?),
+        LawKind::SlotineLi | LawKind::Composite => None,
+    };
     if a.gamma == GainSpec::default() {
         // Every law takes the gradient gain; composite adaptation's P(0) also scales its
         // gradient part, and its least-squares part tightens P from there. The adaptive
         // computed-torque laws take it through their own error signal's weight `c_e`.
-        a.gamma = GainSpec::ByUnit(match a.law {
-            LawKind::Thesis | LawKind::CraigHsuSastry => {
-                let ce = act_error_weight(a, n, path)?;
+        a.gamma = GainSpec::ByUnit(match &signal {
+            Some(s) => {
+                let ce = act_error_weight(s, &a.lambda);
                 super::default_act_gradient_gain(&model, &a.lambda, &ce, ctx.q0)?
             }
-            LawKind::SlotineLi | LawKind::Composite => {
-                super::default_gradient_gain(&model, &a.lambda, ctx.q0)?
-            }
+            None => super::default_gradient_gain(&model, &a.lambda, ctx.q0)?,
         });
     }
     let gamma = gains(&a.gamma, &par, &at("gamma"))?;
     let b = bounds(&par, a.bounds_mode, &a.bounds, path)?;
     let root = |e| rooted(e, path);
-    let law: Box<dyn AdaptiveLaw> = match a.law {
-        LawKind::Thesis | LawKind::CraigHsuSastry => {
-            let signal = act_signal(a, n, path)?;
+    // The thesis law and Craig-Hsu-Sastry have their signal; Slotine-Li and composite none.
+    let law: Box<dyn AdaptiveLaw> = match signal {
+        Some(signal) => {
             if a.acceleration == AccelerationChoice::Auto {
                 a.acceleration = if ctx.acceleration_measured {
                     AccelerationChoice::Measured
@@ -464,7 +468,7 @@ pub fn build_adaptive_law(
                 .map_err(root)?,
             )
         }
-        LawKind::SlotineLi | LawKind::Composite => {
+        None => {
             // tau = ... - K_D (ed + Lambda e): a PD of kv = K_D, kp = K_D lambda on H.
             let kp_of =
                 |kd: &[f64]| -> Vec<f64> { kd.iter().zip(&a.lambda).map(|(k, l)| k * l).collect() };

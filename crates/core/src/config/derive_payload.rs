@@ -24,7 +24,7 @@
 use super::derive::{gravity_or_standard, inertias_and_gravity, reach, tip_body_size};
 use super::GainByUnit;
 use crate::dynamics::kinematics::{forward_kinematics, KinematicsWs};
-use crate::model::{Model, Payload, BASE};
+use crate::model::{Inertia, Model, BASE};
 use crate::signals::ControlError;
 
 /// The share of each effort limit the payload and the arm's own weight may use together.
@@ -100,19 +100,14 @@ pub fn payload_inertia_ratio(model: &Model, q0: &[f64]) -> Result<Vec<f64>, Cont
     if tip.body == BASE {
         return Ok(vec![1.0; model.dof()]);
     }
-    let mut loaded = model.clone();
-    let name = (0..)
-        .map(|k| format!("payload scale {k}"))
-        .find(|n| model.payloads().iter().all(|p| &p.name != n))
-        .expect("an unused name");
     let m_s = payload_scale(model, q0)?;
+    let mut loaded = model.clone();
+    let own = model.own_inertia(tip.body);
     loaded
-        .attach_payload(Payload::point_mass(
-            &name,
+        .set_body_inertia(
             tip.body,
-            m_s,
-            tip.placement.trans,
-        ))
+            own.add(&Inertia::point_mass(m_s, tip.placement.trans)),
+        )
         .map_err(|e| ControlError::Config {
             field: "model".into(),
             value: e.to_string(),

@@ -10,8 +10,8 @@
 //! - `A_i`: the centre of the joint's range (`q0_i` where the joint is unlimited);
 //! - `B_i`: the largest amplitude using at most half of each limit: half the half-range in
 //!   position, half the velocity limit, half the acceleration the actuator has left after
-//!   gravity at `A` (`(tau_max - |g(A)|) / H_ii(A)`); a joint without any limit swings
-//!   `pi / 8` (the reference moves every joint);
+//!   gravity at `A` (`(tau_max - |g(A)|) / H_ii(A)`), with the authority below where the
+//!   model gives no effort or velocity limit;
 //! - `phi_i = pi i / n`, so no two joints move in phase.
 //!
 //! A joint whose model gives no effort or no velocity limit (a DH table, a URDF without
@@ -89,12 +89,7 @@ pub fn exciting_harmonic(
                 Some(tau) => (tau - g[i].abs()).max(0.0) / h[i],
                 None => assumed[i].0,
             };
-            b = b.min(LIMIT_SHARE * spare / (omega * omega * (k1 * k1 + k2 * k2)));
-            if b.is_finite() {
-                b
-            } else {
-                std::f64::consts::PI / 8.0
-            }
+            b.min(LIMIT_SHARE * spare / (omega * omega * (k1 * k1 + k2 * k2)))
         })
         .collect();
     let phi = (0..n)

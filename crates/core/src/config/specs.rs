@@ -43,8 +43,9 @@ pub struct ControllerModelSpec {
 /// (and single parameters as `body.param`); or the payload on the tip body (the body of the
 /// model's tip frame) beyond its own a priori inertia: `"payload"` (a rigid body, 10
 /// parameters) or `"payload-point-mass"` (mass and first moment; its inertia follows).
-/// Default `"auto"`: `"payload"` on an arm loaded from a URDF, `"last-body"` otherwise (the
-/// builders write the choice back, [`super::resolve_estimate`]).
+/// Default `"auto"`: `"payload"` on an arm loaded from a URDF or a published description
+/// (the PUMA 560, a DH table), `"last-body"` otherwise (the builders write the choice back,
+/// [`super::resolve_estimate`]).
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "serde", serde(untagged))]
@@ -200,7 +201,7 @@ pub struct PdSpec {
     /// on the reference's velocity. Default true: the regulator of Takegaki and Arimoto,
     /// whose equilibrium is the set-point itself; `false` is Eq. 5.23 as written, whose
     /// equilibrium is off by `Kp^-1 g(q)` (measured on the Panda's default trajectory: 289
-    /// against 10 mm tip RMS, docs/DEFAULTS.md).
+    /// against 66.1 mm tip RMS, docs/DEFAULTS.md).
     pub gravity_compensation: bool,
 }
 
@@ -264,7 +265,9 @@ pub struct AdaptiveSpec {
     /// controller's model, [`super::default_kd`]).
     pub kd: Option<Vec<f64>>,
     /// Adaptation gain (composite: the initial least-squares gain `P(0)`). Default: the
-    /// gradient gain derived from the arm ([`super::default_gradient_gain`]).
+    /// gradient gain derived from the arm ([`super::default_gradient_gain`]; the thesis law
+    /// and Craig-Hsu-Sastry through their own error signal,
+    /// [`super::default_act_gradient_gain`]).
     pub gamma: GainSpec,
     /// Default `auto`: `measured` with sensors that deliver the acceleration
     /// (`BuildContext::acceleration_measured`), else `filtered`.

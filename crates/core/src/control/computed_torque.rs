@@ -24,7 +24,6 @@ pub struct ComputedTorque {
     kp: Vec<f64>,
     kv: Vec<f64>,
     u: Vec<f64>,
-    friction: Vec<f64>,
 }
 
 impl ComputedTorque {
@@ -38,7 +37,6 @@ impl ComputedTorque {
             model,
             ws,
             u: vec![0.0; n],
-            friction: vec![0.0; n],
         })
     }
     /// The controller's model (its parameters are what it believes).
@@ -67,13 +65,8 @@ impl Controller for ComputedTorque {
                 r.qdd[i] + self.kv[i] * (r.qd[i] - y.qd[i]) + self.kp[i] * (r.q[i] - y.q[i]);
         }
         rnea(&self.model, &mut self.ws, y.q, y.qd, &self.u, tau)?;
-        if !self.model.frictionless() {
-            self.model.friction_torque(r.qd, &mut self.friction);
-            for (i, j) in self.model.joints().iter().enumerate() {
-                let viscous = j.friction.viscous;
-                tau[i] += self.friction[i] + viscous * (y.qd[i] - r.qd[i]);
-            }
-        }
+        self.model
+            .add_friction_compensation(Some(y.qd), Some(r.qd), tau);
         Ok(())
     }
     fn reset(&mut self) {}

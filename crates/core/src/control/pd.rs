@@ -31,9 +31,8 @@ pub struct Pd {
     model: Option<(Model, RneaWs)>,
     /// Integral of the servo error.
     z: Vec<f64>,
-    /// The compensation torque, and the friction part of it (scratch).
+    /// The compensation torque (scratch).
     g: Vec<f64>,
-    friction: Vec<f64>,
 }
 
 impl Pd {
@@ -70,7 +69,6 @@ impl Pd {
             }),
             z: vec![0.0; n],
             g: vec![0.0; n],
-            friction: vec![0.0; n],
         })
     }
     /// The integral state.
@@ -116,13 +114,7 @@ impl Pd {
     fn compensation(&mut self, y: &Measurement, r: &Reference) -> Result<(), ControlError> {
         if let Some((m, ws)) = &mut self.model {
             gravity_torque(m, ws, y.q, &mut self.g)?;
-            if !m.frictionless() {
-                m.friction_torque(r.qd, &mut self.friction);
-                self.g
-                    .iter_mut()
-                    .zip(&self.friction)
-                    .for_each(|(g, f)| *g += f);
-            }
+            m.add_friction_compensation(Some(r.qd), Some(r.qd), &mut self.g);
         }
         Ok(())
     }

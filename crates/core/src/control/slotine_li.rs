@@ -250,16 +250,14 @@ impl Controller for SlotineLi {
                 if fr.coulomb {
                     f += self.theta[k + i] * sign(self.qd_r[i]);
                 }
-                // The model's own friction where it is not estimated, known a priori.
-                let own = &self.model.joints()[i].friction;
-                if !fr.viscous {
-                    f += own.viscous * self.qd_r[i];
-                }
-                if !fr.coulomb {
-                    f += own.coulomb * sign(self.qd_r[i]);
-                }
                 self.feedforward[i] = f;
             }
+            // The model's own friction where it is not estimated, known a priori.
+            self.model.add_friction_compensation(
+                (!fr.viscous).then_some(&self.qd_r),
+                (!fr.coulomb).then_some(&self.qd_r),
+                &mut self.feedforward,
+            );
             // Adaptation. ys = Y_ind^T s (and the friction columns).
             let p = self.par.count();
             for k in 0..rr {

@@ -131,16 +131,7 @@ pub(crate) fn check_sample(n: usize, y: &Measurement, tau: &[f64]) -> Result<(),
 }
 
 /// `sign(x)` with `sign(0) = 0` (Coulomb friction columns).
-#[inline]
-pub(crate) fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
-}
+pub(crate) use crate::model::sign;
 
 /// Exact discretisation of the filter `1 / (s + lambda)` over a period `h`: `a = exp(-lambda h)`.
 pub(crate) fn filter_pole(lambda: f64, h: f64) -> f64 {

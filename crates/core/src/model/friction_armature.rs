@@ -6,18 +6,42 @@ use std::sync::Arc;
 
 use super::{check_armature, frictionless, Friction, Model, ModelError};
 
+/// `sign(x)` with `sign(0) = 0` (Coulomb friction).
+#[inline]
+pub(crate) fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
 impl Model {
     /// Friction torque `viscous qd + coulomb sign(qd)` per joint (`sign(0) = 0`).
     pub fn friction_torque(&self, qd: &[f64], out: &mut [f64]) {
         for ((o, j), &v) in out.iter_mut().zip(self.joints.iter()).zip(qd) {
-            let s = if v > 0.0 {
-                1.0
-            } else if v < 0.0 {
-                -1.0
-            } else {
-                0.0
-            };
-            *o = j.friction.viscous * v + j.friction.coulomb * s;
+            *o = j.friction.viscous * v + j.friction.coulomb * sign(v);
+        }
+    }
+    /// A controller's compensation of this model's joint friction, added to `tau`: the
+    /// viscous part `viscous v` on the velocity `viscous_on` and the Coulomb part
+    /// `coulomb sign(w)` on `coulomb_on` (`None`: that part is left out, e.g. where it is
+    /// estimated instead). Nothing for a frictionless model. No allocation.
+    pub fn add_friction_compensation(
+        &self,
+        viscous_on: Option<&[f64]>,
+        coulomb_on: Option<&[f64]>,
+        tau: &mut [f64],
+    ) {
+        if self.frictionless() {
+            return;
+        }
+        for (i, (t, j)) in tau.iter_mut().zip(self.joints.iter()).enumerate() {
+            let b = viscous_on.map_or(0.0, |v| j.friction.viscous * v[i]);
+            let c = coulomb_on.map_or(0.0, |w| j.friction.coulomb * sign(w[i]));
+            *t += b + c;
         }
     }
     /// Armature per joint, kg m^2 (see [`Joint::armature`](super::Joint::armature)).

@@ -21,6 +21,7 @@ pub mod payload_export;
 pub use builder::{JointSpec, ModelBuilder};
 pub use error::ModelError;
 pub(crate) use error::{check_armature, unknown};
+pub(crate) use friction_armature::sign;
 pub use inertia::{Inertia, PARAMETER_NAMES, PARAMS_PER_BODY};
 pub(crate) use joint::{frictionless, AxisKind};
 pub use joint::{Frame, Friction, Joint, JointKind, JointLimits};

@@ -77,14 +77,11 @@ impl AdaptiveComputedTorque {
     fn friction_torque(&self, qd: &[f64], qd_d: &[f64], tau: &mut [f64]) {
         let n = qd.len();
         let fr = self.par.friction();
-        for (i, j) in self.model.joints().iter().enumerate() {
-            if !fr.viscous {
-                tau[i] += j.friction.viscous * qd[i];
-            }
-            if !fr.coulomb {
-                tau[i] += j.friction.coulomb * sign(qd_d[i]);
-            }
-        }
+        self.model.add_friction_compensation(
+            (!fr.viscous).then_some(qd),
+            (!fr.coulomb).then_some(qd_d),
+            tau,
+        );
         let mut k = self.par.rigid_count();
         if fr.viscous {
             for i in 0..n {

@@ -157,7 +157,8 @@ impl Stationarity {
     /// tolerance-sized mismatch's, [`super::config::Stationarity`]), the window's mean
     /// prediction error within `residual_factor` times its quiet level (no quiet level yet:
     /// ratio 0).
-    /// `noise`: the estimator's gain `Gamma` and covariance time `tau_c`, with the window's
+    ///
+    /// `(gain, tau_c)`: the estimator's gain `Gamma` and covariance time `tau_c`, with the window's
     /// mean prediction error as `sigma` (`sigma^2 tau_c Gamma` the estimate's covariance).
     pub(super) fn gates(
         &mut self,
