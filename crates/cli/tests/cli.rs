@@ -1,22 +1,12 @@
 //! The `sacm` binary: outputs checked against the library, bad input reported without panics.
 #![allow(clippy::needless_range_loop)]
 
-use std::process::Command;
+mod common;
+
+use common::sacm;
 
 use sacm_core::dynamics::*;
 use serde_json::Value;
-
-fn sacm(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sacm"))
-        .args(args)
-        .output()
-        .expect("sacm runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
 
 fn tmp(name: &str, text: &str) -> String {
     let dir = std::env::temp_dir().join(format!("sacm-cli-test-{}", std::process::id()));

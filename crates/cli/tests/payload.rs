@@ -2,22 +2,11 @@
 //! identified payload in the tip frame and its exports) and the lines printed for it; no
 //! `payload` key when the estimate is not a payload.
 
-use std::process::Command;
+mod common;
+
+use common::sacm;
 
 use serde_json::Value;
-
-fn sacm(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sacm"))
-        .args(args)
-        .env("CI", "1")
-        .output()
-        .expect("sacm runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
 
 fn dir(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("sacm-payload-test-{}-{name}", std::process::id()));

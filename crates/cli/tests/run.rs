@@ -1,22 +1,11 @@
 //! `sacm run`, `sacm list`, `sacm bench sim`: outputs, determinism, divergence, bad input.
 
+mod common;
+
+use common::sacm;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use serde_json::Value;
-
-fn sacm(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sacm"))
-        .args(args)
-        .env("CI", "1")
-        .output()
-        .expect("sacm runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("sacm-run-test-{}-{name}", std::process::id()));
