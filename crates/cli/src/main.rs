@@ -7,6 +7,8 @@ mod model_cmd;
 mod payload_summary;
 mod reproduce;
 mod run_cmd;
+mod sweep_cmd;
+mod sweep_files;
 
 use clap::{Parser, Subcommand};
 
@@ -29,6 +31,11 @@ enum Command {
     /// Run every experiment of Sections 4.6 and 5.7 and the switching cycle, faithful and
     /// default, and write reproduction.json and REPRODUCTION.md.
     Reproduce(reproduce::ReproduceArgs),
+    /// Run a sweep file: a base scenario over axes of scenario keys (grid, random or Latin
+    /// hypercube), every case in parallel, resumable; results.parquet and summary.json.
+    Sweep(sweep_cmd::SweepArgs),
+    /// Join the folders of a sharded sweep (`sacm sweep --shard I/N`) into one table.
+    SweepMerge(sweep_cmd::MergeArgs),
     /// Name the built-in scenarios.
     List,
     /// Inspect models (built-in names, .urdf files, DH .toml files).
@@ -80,6 +87,8 @@ fn main() {
             Err(e) => Err(e),
         },
         Command::Reproduce(a) => reproduce::run(&a),
+        Command::Sweep(a) => sweep_cmd::sweep(&a),
+        Command::SweepMerge(a) => sweep_cmd::merge(&a),
         Command::List => {
             run_cmd::list();
             Ok(())

@@ -5,13 +5,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::Args;
-use sacm_core::sim::metrics::{summarize, Summary};
-use sacm_core::sim::RunOutput;
 use sacm_io::resolve::resolve;
 use sacm_io::scenario::{
     load_scenario, Scenario, BUILTIN_SCENARIOS, DEFAULT_SCENARIO, SIM_BENCH_SCENARIO,
 };
-use serde_json::{json, Value};
 
 use crate::CliError;
 
@@ -50,67 +47,6 @@ fn write(path: &Path, text: &str) -> Result<(), CliError> {
     std::fs::write(path, text).map_err(|e| CliError::Write {
         path: path.display().to_string(),
         source: e,
-    })
-}
-
-/// `summary.json`: the stop reason and every metric (deterministic: no wall-clock figures).
-pub fn summary_json(s: &Scenario, out: &RunOutput, m: &Summary) -> Value {
-    let (stopped_at, reason) = match &out.stop {
-        sacm_core::sim::StopReason::Horizon => (m.simulated_time, "horizon".to_string()),
-        sacm_core::sim::StopReason::Diverged { t, .. } => (*t, "diverged".into()),
-        sacm_core::sim::StopReason::Failed { t, .. } => (*t, "failed".into()),
-        _ => (m.simulated_time, "other".into()),
-    };
-    json!({
-        "scenario": s.name,
-        "controller": s.controller.kind(),
-        "stop": {"reason": reason, "t": stopped_at, "detail": out.stop.describe()},
-        "simulated_time_s": m.simulated_time,
-        "rows": m.rows,
-        "control_period_s": out.control_period,
-        "tip_error_mm": {"max": m.tip_error_max_mm, "rms": m.tip_error_rms_mm},
-        "joint_error_rad": {"max": m.joint_error_max, "rms": m.joint_error_rms},
-        "steady_state": {
-            "window_s": m.steady_window,
-            "tip_error_mean_mm": m.steady_tip_error_mean_mm,
-            "tip_error_max_mm": m.steady_tip_error_max_mm,
-            "joint_error_mean_abs_rad": m.steady_joint_error_mean_abs,
-            "joint_error_max_abs_rad": m.steady_joint_error_max_abs,
-        },
-        "torque_nm": {"peak": m.torque_peak, "rms": m.torque_rms},
-        "saturation_time_s": m.saturation_time,
-        "events": m.events.iter().map(|e| json!({
-            "t": e.t, "kind": e.kind,
-            "baseline_tip_error_mm": e.baseline_mm,
-            "max_deviation_mm": e.max_deviation_mm,
-            "band_mm": e.band_mm,
-            "reconverge_time_s": e.reconverge_time,
-            "joint_max_deviation_rad": e.joint_max_deviation,
-        })).collect::<Vec<_>>(),
-        "identification": m.identification.iter().map(|i| json!({
-            "param": i.param, "unit": i.unit,
-            "truth": i.truth, "estimate": i.estimate, "band": i.band,
-            "truth_changed_at_s": i.truth_changed_at,
-            "identification_time_s": i.time,
-            "steady_error_mean": i.steady_error_mean,
-            "steady_error_spread": i.steady_error_spread,
-        })).collect::<Vec<_>>(),
-        "switching": m.switching.as_ref().map(|s| json!({
-            "to_pd": s.to_pd, "to_adaptive": s.to_adaptive,
-            "false_alarms": s.false_alarms,
-            "first_adaptive_at_s": s.first_adaptive_at,
-            "time_in_pd_s": s.time_in_pd,
-            "changes": s.changes.iter().map(|c| json!({
-                "t": c.t, "kind": c.kind,
-                "detection_delay_s": c.detection_delay,
-                "back_to_adaptive_after_s": c.back_to_adaptive_after,
-            })).collect::<Vec<_>>(),
-        })),
-        "controller_counters": {
-            "guard_actions": out.counters.guard_actions,
-            "bound_actions": out.counters.bound_actions,
-            "skipped_updates": out.counters.skipped_updates,
-        },
     })
 }
 
@@ -177,23 +113,12 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
         path: dir.display().to_string(),
         source: e,
     })?;
-    let mut sim = resolved.simulation;
+    let mut resolved = resolved;
     let mut progress = Progress::new(resolved.scenario.duration);
-    let out = sim.run(&mut |t| progress.tick(t));
+    let run = sacm_io::run_summary::run_resolved(&mut resolved, &mut |t| progress.tick(t))?;
     progress.finish();
-    let summary = summarize(
-        &out.tape,
-        &out.events,
-        &out.saturated_steps,
-        out.control_period,
-        &resolved.metrics,
-    );
+    let (out, summary, js, payload) = (&run.output, &run.summary, &run.json, &run.payload);
     let s = &resolved.scenario;
-    let payload = crate::payload_summary::final_payload(&sim, &out)?;
-    let mut js = summary_json(s, &out, &summary);
-    if let Some(p) = &payload {
-        js["payload"] = crate::payload_summary::payload_json(p, &out);
-    }
     write(&dir.join("scenario.toml"), &resolved_text)?;
     write(
         &dir.join("summary.json"),
@@ -271,7 +196,7 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
         }
     }
     if let Some(p) = &payload {
-        crate::payload_summary::print(p, &out);
+        crate::payload_summary::print(p, out);
     }
     if out.stop.is_horizon() {
         Ok(0)

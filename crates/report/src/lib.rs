@@ -7,15 +7,20 @@
 //!
 //! - [`writers`]: [`write_csv`], `write_parquet` (feature `parquet`, on by default),
 //!   [`write_events_json`].
+//! - `table` (feature `parquet`): `write_rows_parquet`, a sweep's table of flat rows.
 //! - [`plots`]: [`plot_run`] (the figures of [`FIGURES`]).
 //! - [`error`]: [`ReportError`], which names the file involved.
 
 pub mod error;
 pub mod plots;
+#[cfg(feature = "parquet")]
+pub mod table;
 pub mod writers;
 
 pub use error::ReportError;
 pub use plots::{plot_run, FIGURES};
+#[cfg(feature = "parquet")]
+pub use table::write_rows_parquet;
 #[cfg(feature = "parquet")]
 pub use writers::write_parquet;
 pub use writers::{write_csv, write_events_json};

@@ -5,7 +5,6 @@ use std::io::IsTerminal;
 use std::path::Path;
 
 use rayon::prelude::*;
-use sacm_core::sim::metrics::summarize;
 use sacm_io::resolve::resolve;
 use sacm_io::scenario::load_scenario;
 
@@ -56,14 +55,8 @@ pub(super) fn run_all(
 fn run_one(e: &Exp, variant: &str, dir: &Path, plots: bool) -> Result<RunResult, CliError> {
     let s = load_scenario(&format!("{}/{variant}", e.id), &[])?;
     let mut r = resolve(&s)?;
-    let out = r.simulation.run(&mut |_| {});
-    let sum = summarize(
-        &out.tape,
-        &out.events,
-        &out.saturated_steps,
-        out.control_period,
-        &r.metrics,
-    );
+    let run = sacm_io::run_summary::run_resolved(&mut r, &mut |_| {})?;
+    let (out, sum) = (&run.output, &run.summary);
     std::fs::create_dir_all(dir).map_err(|source| CliError::Write {
         path: dir.display().to_string(),
         source,
@@ -73,10 +66,7 @@ fn run_one(e: &Exp, variant: &str, dir: &Path, plots: bool) -> Result<RunResult,
         path: dir.display().to_string(),
         source,
     })?;
-    let mut js = crate::run_cmd::summary_json(&r.scenario, &out, &sum);
-    if let Some(p) = crate::payload_summary::final_payload(&r.simulation, &out)? {
-        js["payload"] = crate::payload_summary::payload_json(&p, &out);
-    }
+    let js = &run.json;
     std::fs::write(
         dir.join("summary.json"),
         serde_json::to_string_pretty(&js).expect("json"),
@@ -95,7 +85,7 @@ fn run_one(e: &Exp, variant: &str, dir: &Path, plots: bool) -> Result<RunResult,
         )?;
     }
     Ok(RunResult {
-        values: e.figures.iter().map(|(q, _)| q.read(&out, &sum)).collect(),
+        values: e.figures.iter().map(|(q, _)| q.read(out, sum)).collect(),
         stop: out.stop.describe(),
     })
 }

@@ -1,0 +1,225 @@
+//! A run's `summary.json`: the stop reason, every metric and, when the controller's
+//! estimate is a payload (`estimate = "payload"` or `"payload-point-mass"`), the `payload`
+//! key. Shared by `sacm run`, `sacm reproduce` and `sacm sweep` (and any host running a
+//! scenario).
+//!
+//! The payload: with a supervisor that returned to adaptive mode, the estimator's estimate it
+//! handed to the adaptive law at the last return (the tape's `hat_*` row before that switch:
+//! the identification the PD mode ended with; afterwards the adaptive law keeps moving its
+//! own copy to track, not to identify); otherwise the final estimate (the last row). Reported
+//! in the model's tip frame and exported in each consumer's frame
+//! (sacm_core::model::payload_export).
+
+use sacm_core::estimation::{payload_report, PayloadReport};
+use sacm_core::sim::metrics::Summary;
+use sacm_core::sim::{RunOutput, Simulation};
+use serde_json::{json, Value};
+
+use crate::scenario::Scenario;
+use crate::LoadError;
+
+/// The run's payload estimate: its report, the row's time and what it is; `None` when the
+/// controller estimates no payload.
+pub struct RunPayload {
+    pub report: PayloadReport,
+    pub t: f64,
+    pub value: &'static str,
+}
+
+/// The tape row of the reported estimate (module doc) and what it is.
+fn reported_row(out: &RunOutput) -> Option<(usize, &'static str)> {
+    let rows = out.tape.len();
+    let last = rows.checked_sub(1)?;
+    let returned = out.tape.column("mode").and_then(|m| {
+        (1..m.len())
+            .rev()
+            .find(|&k| m[k - 1] == 0.0 && m[k] == 1.0)
+            .map(|k| k - 1)
+    });
+    Some(match returned {
+        Some(k) => (
+            k,
+            "estimate handed to the adaptive law at the last return to adaptive mode",
+        ),
+        None => (last, "final estimate"),
+    })
+}
+
+/// The report of the run's payload estimate; `None` when the controller estimates no
+/// payload.
+pub fn final_payload(sim: &Simulation, out: &RunOutput) -> Result<Option<RunPayload>, LoadError> {
+    let Some(par) = sim.controller.parameterization() else {
+        return Ok(None);
+    };
+    if par.payload().is_none() {
+        return Ok(None);
+    }
+    let Some((row, value)) = reported_row(out) else {
+        return Ok(None);
+    };
+    let theta: Option<Vec<f64>> = par
+        .names()
+        .iter()
+        .map(|n| {
+            out.tape
+                .column(&format!("hat_{n}"))
+                .and_then(|c| c.get(row).copied())
+        })
+        .collect();
+    let Some(theta) = theta else {
+        return Ok(None);
+    };
+    let t = out
+        .tape
+        .column("t")
+        .and_then(|c| c.get(row).copied())
+        .unwrap_or(f64::NAN);
+    let report =
+        payload_report(par, &sim.plant.model, &theta, None).map_err(|e| LoadError::Field {
+            field: "payload report".into(),
+            value: e.to_string(),
+            expected: "a payload estimate on the model's tip body".into(),
+        })?;
+    Ok(report.map(|report| RunPayload { report, t, value }))
+}
+
+fn matrix(m: &nalgebra::Matrix3<f64>) -> Value {
+    json!([
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]]
+    ])
+}
+
+/// The `payload` value of `summary.json`.
+pub fn payload_json(p: &RunPayload, out: &RunOutput) -> Value {
+    let r = &p.report;
+    let e = &r.exports;
+    let t = &e.tip;
+    json!({
+        "estimate": r.kind.name(),
+        "value": p.value,
+        "t": p.t,
+        "body": r.body,
+        "frame": e.tip_frame,
+        "mass": t.mass,
+        "com": [t.com.x, t.com.y, t.com.z],
+        "inertia": matrix(&t.inertia_com),
+        "consistent": r.consistent,
+        "projected": out.counters.consistency_projections,
+        "projected_for_report": !r.consistent,
+        "identifiable": r.identifiable,
+        "not_identifiable": r.not_identifiable,
+        "franka": {
+            "frame": e.franka_frame,
+            "mass": e.franka.load_mass,
+            "F_x_Cload": e.franka.f_x_cload,
+            "load_inertia": e.franka.load_inertia,
+        },
+        "ur": {
+            "frame": e.ur_frame,
+            "mass": e.ur.mass,
+            "cog": e.ur.cog,
+            "inertia": e.ur.inertia,
+        },
+        "urdf_frame": e.urdf_frame,
+        "urdf": e.urdf,
+    })
+}
+
+/// `summary.json`: the stop reason and every metric (deterministic: no wall-clock figures).
+pub fn summary_json(s: &Scenario, out: &RunOutput, m: &Summary) -> Value {
+    let (stopped_at, reason) = match &out.stop {
+        sacm_core::sim::StopReason::Horizon => (m.simulated_time, "horizon".to_string()),
+        sacm_core::sim::StopReason::Diverged { t, .. } => (*t, "diverged".into()),
+        sacm_core::sim::StopReason::Failed { t, .. } => (*t, "failed".into()),
+        _ => (m.simulated_time, "other".into()),
+    };
+    json!({
+        "scenario": s.name,
+        "controller": s.controller.kind(),
+        "stop": {"reason": reason, "t": stopped_at, "detail": out.stop.describe()},
+        "simulated_time_s": m.simulated_time,
+        "rows": m.rows,
+        "control_period_s": out.control_period,
+        "tip_error_mm": {"max": m.tip_error_max_mm, "rms": m.tip_error_rms_mm},
+        "joint_error_rad": {"max": m.joint_error_max, "rms": m.joint_error_rms},
+        "steady_state": {
+            "window_s": m.steady_window,
+            "tip_error_mean_mm": m.steady_tip_error_mean_mm,
+            "tip_error_max_mm": m.steady_tip_error_max_mm,
+            "joint_error_mean_abs_rad": m.steady_joint_error_mean_abs,
+            "joint_error_max_abs_rad": m.steady_joint_error_max_abs,
+        },
+        "torque_nm": {"peak": m.torque_peak, "rms": m.torque_rms},
+        "saturation_time_s": m.saturation_time,
+        "events": m.events.iter().map(|e| json!({
+            "t": e.t, "kind": e.kind,
+            "baseline_tip_error_mm": e.baseline_mm,
+            "max_deviation_mm": e.max_deviation_mm,
+            "band_mm": e.band_mm,
+            "reconverge_time_s": e.reconverge_time,
+            "joint_max_deviation_rad": e.joint_max_deviation,
+        })).collect::<Vec<_>>(),
+        "identification": m.identification.iter().map(|i| json!({
+            "param": i.param, "unit": i.unit,
+            "truth": i.truth, "estimate": i.estimate, "band": i.band,
+            "truth_changed_at_s": i.truth_changed_at,
+            "identification_time_s": i.time,
+            "steady_error_mean": i.steady_error_mean,
+            "steady_error_spread": i.steady_error_spread,
+        })).collect::<Vec<_>>(),
+        "switching": m.switching.as_ref().map(|s| json!({
+            "to_pd": s.to_pd, "to_adaptive": s.to_adaptive,
+            "false_alarms": s.false_alarms,
+            "first_adaptive_at_s": s.first_adaptive_at,
+            "time_in_pd_s": s.time_in_pd,
+            "changes": s.changes.iter().map(|c| json!({
+                "t": c.t, "kind": c.kind,
+                "detection_delay_s": c.detection_delay,
+                "back_to_adaptive_after_s": c.back_to_adaptive_after,
+            })).collect::<Vec<_>>(),
+        })),
+        "controller_counters": {
+            "guard_actions": out.counters.guard_actions,
+            "bound_actions": out.counters.bound_actions,
+            "skipped_updates": out.counters.skipped_updates,
+        },
+    })
+}
+
+/// What a run gives: its output, its metrics and its `summary.json` value (with the
+/// `payload` key when the controller estimates one).
+pub struct RunReport {
+    pub output: RunOutput,
+    pub summary: Summary,
+    pub json: Value,
+    pub payload: Option<RunPayload>,
+}
+
+/// Runs a resolved scenario (`progress` gets the simulated time now and then) and summarises
+/// it: the one path of `sacm run`, `sacm reproduce` and `sacm sweep`.
+pub fn run_resolved(
+    r: &mut crate::resolve::Resolved,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunReport, LoadError> {
+    let output = r.simulation.run(progress);
+    let summary = sacm_core::sim::metrics::summarize(
+        &output.tape,
+        &output.events,
+        &output.saturated_steps,
+        output.control_period,
+        &r.metrics,
+    );
+    let mut json = summary_json(&r.scenario, &output, &summary);
+    let payload = final_payload(&r.simulation, &output)?;
+    if let Some(p) = &payload {
+        json["payload"] = payload_json(p, &output);
+    }
+    Ok(RunReport {
+        output,
+        summary,
+        json,
+        payload,
+    })
+}
