@@ -138,6 +138,12 @@ pub enum CliError {
         path: String,
         source: std::io::Error,
     },
+    #[error("sweep case {id} ({sets}): {source}")]
+    Case {
+        id: String,
+        sets: String,
+        source: Box<sacm_io::LoadError>,
+    },
     #[error("{field} is {value}, expected {expected}")]
     Arg {
         field: String,

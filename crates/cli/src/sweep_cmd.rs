@@ -76,10 +76,10 @@ fn check_cases(all: &[Case]) -> Result<(), CliError> {
                 seen[a].push(v);
             }
         }
-        let bad = |e: sacm_io::LoadError| CliError::Arg {
-            field: format!("case {} ({})", c.id, c.sets.join(" ")),
-            value: e.to_string(),
-            expected: "a scenario that loads".into(),
+        let bad = |source: sacm_io::LoadError| CliError::Case {
+            id: c.id.clone(),
+            sets: c.sets.join(" "),
+            source: Box::new(source),
         };
         let s = sacm_io::scenario::load_scenario(&c.scenario, &c.sets).map_err(bad)?;
         if c.index == 0 {
@@ -114,6 +114,14 @@ pub fn sweep(a: &SweepArgs) -> Result<(), CliError> {
             .unwrap_or_else(|| format!("out/sweep-{}", spec.name)),
     );
     let header = SweepHeader::new(&spec, &all);
+    if a.fresh {
+        for sub in ["cases", "series"] {
+            let d = dir.join(sub);
+            if d.exists() {
+                std::fs::remove_dir_all(&d).map_err(io_err(&d))?;
+            }
+        }
+    }
     std::fs::create_dir_all(dir.join("cases")).map_err(io_err(&dir))?;
     let header_path = dir.join("sweep.json");
     if header_path.exists() && !a.fresh {
@@ -139,7 +147,8 @@ pub fn sweep(a: &SweepArgs) -> Result<(), CliError> {
             return None;
         }
         let v: Value = read_json(&dir.join("cases").join(format!("{}.json", c.id))).ok()?;
-        (serde_json::from_value::<Case>(v["case"].clone()).ok()? == *c)
+        (v["fingerprint"] == header.fingerprint.as_str()
+            && serde_json::from_value::<Case>(v["case"].clone()).ok()? == *c)
             .then(|| v["row"].as_object().cloned())
             .flatten()
     };
@@ -188,8 +197,10 @@ pub fn sweep(a: &SweepArgs) -> Result<(), CliError> {
                         sacm_report::write_parquet(&r.output.tape, d.join("timeseries.parquet"))?;
                     }
                 }
-                let text = serde_json::to_string_pretty(&json!({"case": c, "row": run.row}))
-                    .expect("json");
+                let text = serde_json::to_string_pretty(
+                    &json!({"fingerprint": header.fingerprint, "case": c, "row": run.row}),
+                )
+                .expect("json");
                 write_atomic(&dir.join("cases").join(format!("{}.json", c.id)), &text)?;
                 if let Some(b) = &bar {
                     b.inc(1);
@@ -220,7 +231,9 @@ pub fn sweep(a: &SweepArgs) -> Result<(), CliError> {
 /// `results.parquet` and `summary.json` of `rows` (in case order), and the groups printed.
 fn write_results(dir: &Path, header: &SweepHeader, rows: &[Row]) -> Result<(), CliError> {
     let columns = column_order(rows, &header.axes);
-    sacm_report::write_rows_parquet(rows, &columns, dir.join("results.parquet"))?;
+    crate::sweep_files::write_via_temporary(&dir.join("results.parquet"), |tmp| {
+        Ok(sacm_report::write_rows_parquet(rows, &columns, tmp)?)
+    })?;
     let groups = summarize_groups(rows, &header.group_by);
     let by_status = |s: &str| rows.iter().filter(|r| r["status"] == s).count();
     let summary = json!({
@@ -238,6 +251,7 @@ fn write_results(dir: &Path, header: &SweepHeader, rows: &[Row]) -> Result<(), C
         &dir.join("summary.json"),
         &(serde_json::to_string_pretty(&summary).expect("json") + "\n"),
     )?;
+    crate::sweep_files::write_plots(dir, header, rows)?;
     crate::sweep_files::print_groups(&groups);
     println!(
         "{} cases of {} -> {}",
@@ -268,7 +282,7 @@ pub fn merge(a: &MergeArgs) -> Result<(), CliError> {
                 });
             }
         }
-        for (k, row) in read_rows(d)? {
+        for (k, row) in read_rows(d, &h)? {
             if let Some(old) = rows.get(&k) {
                 if *old != row {
                     return Err(CliError::Arg {

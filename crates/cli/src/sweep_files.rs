@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use sacm_io::sweep::{Case, GroupSummary, Row, Spread, SuccessSpec, SweepSpec};
+
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -19,8 +20,11 @@ pub struct SweepHeader {
     pub group_by: Vec<String>,
     pub success: SuccessSpec,
     pub case_count: usize,
-    /// FNV-1a (64 bit) of every case's JSON, in order: two folders hold the same sweep when
-    /// their fingerprints agree.
+    /// Whether each case's time series is written.
+    pub series: bool,
+    /// FNV-1a (64 bit) of what makes the results: the base scenario as written and its
+    /// file's text, every case's overrides in order, the success rule, `series` and the
+    /// sacm version. Two folders hold the same sweep when their fingerprints agree.
     pub fingerprint: String,
 }
 
@@ -33,17 +37,29 @@ impl SweepHeader {
             group_by: spec.group_by.clone(),
             success: spec.success,
             case_count: cases.len(),
-            fingerprint: fingerprint(cases),
+            series: spec.series,
+            fingerprint: fingerprint(spec, cases),
         }
     }
 }
 
-pub fn fingerprint(cases: &[Case]) -> String {
+fn fingerprint(spec: &SweepSpec, cases: &[Case]) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for c in cases {
-        for b in serde_json::to_vec(c).expect("a case serialises") {
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes.iter().chain([0xffu8].iter()) {
             h ^= b as u64;
             h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    eat(env!("CARGO_PKG_VERSION").as_bytes());
+    eat(spec.scenario_as_written.as_bytes());
+    eat(spec.scenario_text.as_deref().unwrap_or("").as_bytes());
+    eat(&serde_json::to_vec(&spec.success).expect("json"));
+    eat(&[spec.series as u8]);
+    for c in cases {
+        eat(c.index.to_string().as_bytes());
+        for s in &c.sets {
+            eat(s.as_bytes());
         }
     }
     format!("{h:016x}")
@@ -67,17 +83,32 @@ pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, CliEr
 /// Writes `text` to a temporary file beside `path` and renames it: a killed sweep leaves
 /// whole result files or none.
 pub fn write_atomic(path: &Path, text: &str) -> Result<(), CliError> {
-    let tmp = path.with_extension("tmp");
-    let err = |source| CliError::Write {
-        path: path.display().to_string(),
-        source,
-    };
-    std::fs::write(&tmp, text).map_err(err)?;
-    std::fs::rename(&tmp, path).map_err(err)
+    write_via_temporary(path, |tmp| {
+        std::fs::write(tmp, text).map_err(|source| CliError::Write {
+            path: path.display().to_string(),
+            source,
+        })
+    })
 }
 
-/// Every `(case index, row)` under `dir/cases`, by index.
-pub fn read_rows(dir: &Path) -> Result<Vec<(usize, Row)>, CliError> {
+/// `write` into a temporary file beside `path`, then the rename.
+pub fn write_via_temporary(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), CliError>,
+) -> Result<(), CliError> {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".tmp");
+    let tmp = path.with_file_name(name);
+    write(&tmp)?;
+    std::fs::rename(&tmp, path).map_err(|source| CliError::Write {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+/// Every `(case index, row)` under `dir/cases`, by index; a file of another sweep (another
+/// fingerprint) or an index outside the sweep is an error.
+pub fn read_rows(dir: &Path, header: &SweepHeader) -> Result<Vec<(usize, Row)>, CliError> {
     let cases = dir.join("cases");
     let entries = std::fs::read_dir(&cases).map_err(|e| {
         CliError::Load(sacm_io::LoadError::Io {
@@ -98,6 +129,19 @@ pub fn read_rows(dir: &Path) -> Result<Vec<(usize, Row)>, CliError> {
             expected: "a case result written by sacm sweep".into(),
         };
         let k = v["case"]["index"].as_u64().ok_or_else(bad)? as usize;
+        if v["fingerprint"] != header.fingerprint.as_str() || k >= header.case_count {
+            return Err(CliError::Arg {
+                field: p.display().to_string(),
+                value: format!(
+                    "a result of another sweep (fingerprint {})",
+                    v["fingerprint"]
+                ),
+                expected: format!(
+                    "a case of sweep '{}' ({} cases, fingerprint {})",
+                    header.name, header.case_count, header.fingerprint
+                ),
+            });
+        }
         rows.push((k, v["row"].as_object().cloned().ok_or_else(bad)?));
     }
     rows.sort_by_key(|r| r.0);
@@ -153,7 +197,7 @@ fn spread(s: &Spread, f: fn(Option<f64>) -> String) -> String {
 /// The groups as a table on stdout.
 pub fn print_groups(groups: &[GroupSummary]) {
     println!(
-        "group | cases | horizon | cycle complete | detection ms p50/p95/max | return s p50/p95/max | identification s p50/p95/max | tip RMS mm p50/p95/max"
+        "group | cases | horizon | cycle complete | detection ms p50/p95/max | return s p50/p95/max | identification s p50/p95/max | tip RMS mm p50/p95/max | failures"
     );
     for g in groups {
         let name = if g.group.is_empty() {
@@ -166,7 +210,7 @@ pub fn print_groups(groups: &[GroupSummary]) {
                 .join(", ")
         };
         println!(
-            "{name} | {} | {} | {} | {} | {} | {} | {}",
+            "{name} | {} | {} | {} | {} | {} | {} | {} | {}",
             g.cases,
             g.horizon,
             g.cycle_rate.map_or("-".into(), |r| format!(
@@ -178,6 +222,85 @@ pub fn print_groups(groups: &[GroupSummary]) {
             spread(&g.return_time_s, s2),
             spread(&g.identification_time_s, s2),
             spread(&g.tip_rms_mm, s2),
+            g.failures
+                .iter()
+                .map(|(w, n)| format!("{w} {n}"))
+                .collect::<Vec<_>>()
+                .join(", "),
         );
     }
+}
+
+/// The figures plotted against each grouping axis: column, axis label, scale.
+const PLOTTED: [(&str, &str, f64); 3] = [
+    ("tip_error_mm.rms", "tip RMS error, mm", 1.0),
+    (
+        "cycle.detection_delay_max_s",
+        "largest detection delay of the run, ms",
+        1e3,
+    ),
+    (
+        "cycle.return_time_max_s",
+        "longest return to adaptive mode of the run, s",
+        1.0,
+    ),
+];
+
+fn file_part(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// `plots/FIGURE-by-AXIS.svg`: a box plot of each plotted figure over the values of each
+/// grouping axis (the other axes pooled), for the figures some row has.
+pub fn write_plots(dir: &Path, header: &SweepHeader, rows: &[Row]) -> Result<(), CliError> {
+    let plots = dir.join("plots");
+    for axis in &header.group_by {
+        let mut values: Vec<Value> = vec![];
+        for r in rows {
+            let v = r.get(axis).cloned().unwrap_or(Value::Null);
+            if !values.contains(&v) {
+                values.push(v);
+            }
+        }
+        for (col, label, scale) in PLOTTED {
+            if !rows
+                .iter()
+                .any(|r| r.get(col).and_then(Value::as_f64).is_some())
+            {
+                continue;
+            }
+            let groups: Vec<sacm_report::BoxGroup> = values
+                .iter()
+                .map(|v| sacm_report::BoxGroup {
+                    label: v.as_str().map_or(v.to_string(), String::from),
+                    values: rows
+                        .iter()
+                        .filter(|r| r.get(axis).unwrap_or(&Value::Null) == v)
+                        .filter_map(|r| r.get(col).and_then(Value::as_f64))
+                        .map(|x| scale * x)
+                        .collect(),
+                })
+                .collect();
+            std::fs::create_dir_all(&plots).map_err(|source| CliError::Write {
+                path: plots.display().to_string(),
+                source,
+            })?;
+            let path = plots.join(format!("{}-by-{}.svg", file_part(col), file_part(axis)));
+            sacm_report::plot_boxes(
+                &groups,
+                &format!("{}: {label} by {axis}", header.name),
+                label,
+                &path,
+            )?;
+        }
+    }
+    Ok(())
 }

@@ -180,3 +180,56 @@ fn list_cases_prints_one_plain_record_per_case() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn a_merge_refuses_a_result_of_another_sweep() {
+    let d = tmp("foreign");
+    let f = sweep_file(&d);
+    let a = d.join("a");
+    assert_eq!(sacm(&["sweep", &f, "--out", a.to_str().unwrap()]).0, 0);
+    let other = d.join("other.toml");
+    std::fs::write(
+        &other,
+        "scenario = \"switching-cycle\"\n[[axis]]\nkey = \"seed\"\nvalues = [7]\n",
+    )
+    .unwrap();
+    let b = d.join("b");
+    assert_eq!(
+        sacm(&[
+            "sweep",
+            other.to_str().unwrap(),
+            "--out",
+            b.to_str().unwrap()
+        ])
+        .0,
+        0
+    );
+    // A stray result of the first sweep in the second's folder.
+    std::fs::copy(
+        a.join("cases").join("3.json"),
+        b.join("cases").join("3.json"),
+    )
+    .unwrap();
+    let (code, _, err) = sacm(&[
+        "sweep-merge",
+        b.to_str().unwrap(),
+        "--out",
+        d.join("m").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("another sweep"), "{err}");
+    // --fresh starts the folder over: the stray file is gone.
+    assert_eq!(
+        sacm(&[
+            "sweep",
+            other.to_str().unwrap(),
+            "--fresh",
+            "--out",
+            b.to_str().unwrap()
+        ])
+        .0,
+        0
+    );
+    assert!(!b.join("cases").join("3.json").exists());
+    let _ = std::fs::remove_dir_all(&d);
+}

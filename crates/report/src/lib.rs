@@ -18,7 +18,7 @@ pub mod table;
 pub mod writers;
 
 pub use error::ReportError;
-pub use plots::{plot_run, FIGURES};
+pub use plots::{plot_boxes, plot_run, BoxGroup, FIGURES};
 #[cfg(feature = "parquet")]
 pub use table::write_rows_parquet;
 #[cfg(feature = "parquet")]

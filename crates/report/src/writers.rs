@@ -198,7 +198,7 @@ mod parquet_writer {
     use arrow_array::{ArrayRef, Float64Array, RecordBatch};
     use arrow_schema::{DataType, Field, Schema};
     use parquet::arrow::ArrowWriter;
-    use parquet::basic::Compression;
+    use parquet::basic::{Compression, Encoding, ZstdLevel};
     use parquet::file::properties::WriterProperties;
     use sacm_core::sim::tape::Tape;
 
@@ -224,8 +224,11 @@ mod parquet_writer {
             .with_metadata(HashMap::from([(JOINTS_METADATA_KEY.to_string(), joints)]))
     }
 
-    /// Writes the tape as an uncompressed Parquet file (one `Float64` column per tape column,
-    /// field metadata `"unit"`, one row group), readable by pyarrow, pandas and polars.
+    /// Writes the tape as a Parquet file (one `Float64` column per tape column, field
+    /// metadata `"unit"`, one row group), readable by pyarrow, pandas and polars: each
+    /// column's bytes split into streams (BYTE_STREAM_SPLIT: the exponents and high mantissa
+    /// bytes of a smooth series repeat) and compressed with zstd level 3 (BENCHMARKS.md gives
+    /// the ratio).
     pub fn write_parquet(tape: &Tape, path: impl AsRef<Path>) -> Result<(), ReportError> {
         let path = path.as_ref();
         checked_len(tape, path)?;
@@ -245,8 +248,11 @@ mod parquet_writer {
             RecordBatch::try_new(schema.clone(), arrays).map_err(arrow_err)?
         };
         let props = WriterProperties::builder()
-            .set_compression(Compression::UNCOMPRESSED)
+            .set_compression(Compression::ZSTD(
+                ZstdLevel::try_new(3).expect("zstd level 3 exists"),
+            ))
             .set_dictionary_enabled(false)
+            .set_encoding(Encoding::BYTE_STREAM_SPLIT)
             .build();
         let pq_err = |source| ReportError::Parquet {
             path: path.to_path_buf(),

@@ -42,6 +42,19 @@ pub fn build_supervisor(
         .clone();
     per_joint("controller.detection.lambda", &lambda, n)?;
     let lmax = lambda.iter().cloned().fold(0.0, f64::max);
+    if d.threshold == super::ThresholdKind::FalseAlarmRate {
+        let alpha = d.false_alarm_rate * d.window / 3600.0;
+        if !(alpha > 0.0 && alpha < 0.5) {
+            return Err(ControlError::Config {
+                field: "controller.detection.false_alarm_rate".into(),
+                value: d.false_alarm_rate.to_string(),
+                expected: format!(
+                    "false alarms per hour > 0 and below one per two windows ({} per hour)",
+                    1800.0 / d.window
+                ),
+            });
+        }
+    }
     let detector = DetectorConfig {
         window: d.window,
         factor: d.factor,
@@ -50,6 +63,12 @@ pub fn build_supervisor(
             _ => 0.0,
         }),
         baseline_time: d.baseline_time,
+        threshold: match d.threshold {
+            super::ThresholdKind::Factor => crate::control::Threshold::Factor,
+            super::ThresholdKind::FalseAlarmRate => crate::control::Threshold::Spread {
+                z: crate::control::z_for_false_alarm_rate(d.false_alarm_rate, d.window),
+            },
+        },
     };
     // Switch back.
     let b = &mut sv.switch_back;

@@ -65,7 +65,7 @@ pub use specs::{
     PayloadSpec, PdSpec,
 };
 pub use supervisor_specs::{
-    CriterionKind, DetectionSpec, IdentificationSpec, SupervisorSpec, SwitchBackSpec,
+    CriterionKind, DetectionSpec, IdentificationSpec, SupervisorSpec, SwitchBackSpec, ThresholdKind,
 };
 
 #[cfg(feature = "serde")]

@@ -55,6 +55,18 @@ impl Default for SupervisorSpec {
     }
 }
 
+/// The detection threshold's rule (`controller.detection.threshold`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum ThresholdKind {
+    /// `factor` times the baseline (the thesis's relative threshold).
+    #[default]
+    Factor,
+    /// The baseline plus the quiet spread at the stated `false_alarm_rate`.
+    FalseAlarmRate,
+}
+
 /// Abrupt-change detection (adaptive -> PD).
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
@@ -66,8 +78,14 @@ pub struct DetectionSpec {
     pub signal: DetectionSignal,
     /// Moving-average window, s (default 0.05).
     pub window: f64,
-    /// Alarm above `factor` x baseline (default 4)...
+    /// How the alarm threshold follows the residual's quiet level (default `factor`).
+    pub threshold: ThresholdKind,
+    /// `threshold = "factor"`: alarm above `factor` x baseline (default 4)...
     pub factor: f64,
+    /// `threshold = "false-alarm-rate"`: the stated rate of false alarms on a quiet residual,
+    /// per hour (default 0.01: one in 100 h); the threshold is the baseline plus `z` times
+    /// the window average's quiet spread, `z` the normal quantile of `rate window / 3600`.
+    pub false_alarm_rate: f64,
     /// ...and above this floor (default `1.5e-3 max(lambda)` for `tracking`, 0 else).
     pub floor: Option<f64>,
     /// Baseline time constant, s (default 1).
@@ -91,7 +109,9 @@ impl Default for DetectionSpec {
         Self {
             signal: DetectionSignal::ReferenceResidual,
             window: 0.05,
+            threshold: ThresholdKind::Factor,
             factor: 4.0,
+            false_alarm_rate: 0.01,
             floor: None,
             baseline_time: 1.0,
             reference_time: 1.0,

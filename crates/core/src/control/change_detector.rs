@@ -6,8 +6,88 @@
 //! error). The baseline `b` is set to the mean of `r` since the detector was reset when it is
 //! armed (the minimum dwell of the mode), then follows `m` with
 //! time constant `baseline_time` while there is no alarm:
-//! `b <- b + (h / baseline_time) (m - b)`. The alarm is `m > max(factor b, floor)`.
+//! `b <- b + (h / baseline_time) (m - b)`. The alarm is `m > max(t, floor)` with the
+//! threshold `t` by [`Threshold`]:
+//!
+//! - `Factor`: `t = factor b` (the thesis's relative threshold);
+//! - `Spread { z }`: `t = b + z s`, where `s^2` is the variance of `m` about its baseline,
+//!   learnt over the same samples as `b` (the window's averages once it is full) and then
+//!   following `(m - b)^2` with the same time constant. With `z` the standard normal
+//!   quantile of `1 - alpha`, a quiet `m` (mean `b`, spread `s`, near normal: an average of
+//!   many samples) crosses it with probability `alpha` per window; `alpha` is the stated
+//!   false-alarm rate times the window ([`z_for_false_alarm_rate`]).
+//!
 //! Buffers are allocated at construction; [`ChangeDetector::push`] does not allocate.
+
+/// How the alarm threshold follows the residual's quiet level.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Threshold {
+    /// `factor` times the baseline.
+    Factor,
+    /// The baseline plus `z` times the average's quiet spread.
+    Spread { z: f64 },
+}
+
+/// The upper standard normal quantile `z` with `P(Z > z) = p`, 0 < p < 1 (P. J. Acklam's
+/// rational approximation: relative error below 1.2e-9).
+pub fn normal_upper_quantile(p: f64) -> f64 {
+    let p = p.clamp(1e-300, 1.0 - 1e-16);
+    // Lower-tail quantile of q = 1 - p, computed from the tail that is small.
+    let (a, b, c, d) = (
+        [
+            -3.969683028665376e1,
+            2.209460984245205e2,
+            -2.759285104469687e2,
+            1.38357751867269e2,
+            -3.066479806614716e1,
+            2.506628277459239,
+        ],
+        [
+            -5.447609879822406e1,
+            1.615858368580409e2,
+            -1.556989798598866e2,
+            6.680131188771972e1,
+            -1.328068155288572e1,
+        ],
+        [
+            -7.784894002430293e-3,
+            -3.223964580411365e-1,
+            -2.400758277161838,
+            -2.549732539343734,
+            4.374664141464968,
+            2.938163982698783,
+        ],
+        [
+            7.784695709041462e-3,
+            3.224671290700398e-1,
+            2.445134137142996,
+            3.754408661907416,
+        ],
+    );
+    let tail = |r: f64| {
+        let q = (-2.0 * r.ln()).sqrt();
+        (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5])
+            / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0)
+    };
+    // The lower-tail quantile of 1 - p, i.e. z itself.
+    let lo = 1.0 - p;
+    if p < 0.02425 {
+        -tail(p)
+    } else if lo < 0.02425 {
+        tail(lo)
+    } else {
+        let q = lo - 0.5;
+        let r = q * q;
+        (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q
+            / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0)
+    }
+}
+
+/// `z` of [`Threshold::Spread`] for `rate` false alarms per hour with a `window`-second
+/// average: one window in `3600 / window` crosses, `alpha = rate window / 3600`.
+pub fn z_for_false_alarm_rate(rate_per_hour: f64, window: f64) -> f64 {
+    normal_upper_quantile(rate_per_hour * window / 3600.0)
+}
 
 /// Settings, fixed at construction.
 #[derive(Clone, Debug, PartialEq)]
@@ -20,6 +100,8 @@ pub struct DetectorConfig {
     pub floor: f64,
     /// Time constant of the baseline, s.
     pub baseline_time: f64,
+    /// How the threshold follows the baseline.
+    pub threshold: Threshold,
 }
 
 /// Moving-average change detector (state: the window, its sum, the baseline).
@@ -32,8 +114,12 @@ pub struct ChangeDetector {
     filled: usize,
     sum: f64,
     baseline: Option<f64>,
+    /// The average's variance about the baseline (`Threshold::Spread`).
+    spread2: f64,
     learn_sum: f64,
     learn_n: u64,
+    /// Sum and sum of squares of the full window's averages while learning.
+    learn_m: (f64, f64, u64),
 }
 
 impl ChangeDetector {
@@ -47,8 +133,10 @@ impl ChangeDetector {
             filled: 0,
             sum: 0.0,
             baseline: None,
+            spread2: 0.0,
             learn_sum: 0.0,
             learn_n: 0,
+            learn_m: (0.0, 0.0, 0),
         }
     }
     /// Adds a sample; returns the moving average.
@@ -60,11 +148,17 @@ impl ChangeDetector {
         }
         self.buf[self.next] = r;
         self.sum += r;
+        self.next = (self.next + 1) % self.buf.len();
         if self.baseline.is_none() {
             self.learn_sum += r;
             self.learn_n += 1;
+            if self.filled == self.buf.len() {
+                let m = self.mean();
+                self.learn_m.0 += m;
+                self.learn_m.1 += m * m;
+                self.learn_m.2 += 1;
+            }
         }
-        self.next = (self.next + 1) % self.buf.len();
         self.mean()
     }
     pub fn mean(&self) -> f64 {
@@ -77,7 +171,11 @@ impl ChangeDetector {
     /// `max(factor b, floor)`, or `inf` before the detector is armed.
     pub fn threshold(&self) -> f64 {
         match self.baseline {
-            Some(b) => (self.cfg.factor * b).max(self.cfg.floor),
+            Some(b) => match self.cfg.threshold {
+                Threshold::Factor => self.cfg.factor * b,
+                Threshold::Spread { z } => b + z * self.spread2.sqrt(),
+            }
+            .max(self.cfg.floor),
             None => f64::INFINITY,
         }
     }
@@ -90,11 +188,20 @@ impl ChangeDetector {
     /// Arms the detector; the baseline is the mean of every sample since the last reset
     /// (the whole dwell, so one quiet or loud window does not set it).
     pub fn arm(&mut self) {
-        self.baseline = Some(if self.learn_n > 0 {
+        let b = if self.learn_n > 0 {
             self.learn_sum / self.learn_n as f64
         } else {
             self.mean()
-        });
+        };
+        self.baseline = Some(b);
+        // The averages' mean square about b (their variance plus their mean's offset).
+        let (s1, s2, n) = self.learn_m;
+        self.spread2 = if n > 0 {
+            let n = n as f64;
+            (s2 / n - 2.0 * b * s1 / n + b * b).max(0.0)
+        } else {
+            0.0
+        };
     }
     /// One supervision step after [`ChangeDetector::push`]: `true` on alarm; without alarm
     /// the baseline follows the average.
@@ -110,13 +217,20 @@ impl ChangeDetector {
             return true;
         }
         if let Some(b) = &mut self.baseline {
-            *b += (self.period / self.cfg.baseline_time).min(1.0) * (m - *b);
+            let a = (self.period / self.cfg.baseline_time).min(1.0);
+            self.spread2 += a * ((m - *b).powi(2) - self.spread2);
+            *b += a * (m - *b);
         }
         false
     }
-    /// Arms the detector with a given baseline (a quiet level measured elsewhere).
+    /// Arms the detector with a given baseline (a quiet level measured elsewhere; the
+    /// spread stays what it was learnt or set).
     pub fn arm_with(&mut self, baseline: f64) {
         self.baseline = Some(baseline);
+    }
+    /// The average's quiet spread `s` ([`Threshold::Spread`]).
+    pub fn spread(&self) -> f64 {
+        self.spread2.sqrt()
     }
     /// Forgets the window and the baseline (disarmed).
     pub fn reset(&mut self) {
@@ -125,8 +239,10 @@ impl ChangeDetector {
         self.filled = 0;
         self.sum = 0.0;
         self.baseline = None;
+        self.spread2 = 0.0;
         self.learn_sum = 0.0;
         self.learn_n = 0;
+        self.learn_m = (0.0, 0.0, 0);
     }
     pub fn config(&self) -> &DetectorConfig {
         &self.cfg
@@ -144,9 +260,72 @@ mod tests {
                 factor: 4.0,
                 floor: 0.1,
                 baseline_time: 1.0,
+                threshold: Threshold::Factor,
             },
             0.001,
         )
+    }
+
+    #[test]
+    fn normal_quantiles_match_the_tables() {
+        // P(Z > z): 0.5 -> 0, 0.025 -> 1.959964, 1e-3 -> 3.090232, 1e-6 -> 4.753424,
+        // 1e-9 -> 5.997807, 0.9 -> -1.281552.
+        for (p, z) in [
+            (0.5, 0.0),
+            (0.025, 1.959963984540054),
+            (1e-3, 3.090232306167813),
+            (1e-6, 4.753424308822899),
+            (1e-9, 5.997807015007687),
+            (0.9, -1.2815515655446004),
+        ] {
+            let got = normal_upper_quantile(p);
+            assert!((got - z).abs() < 1e-6, "p {p}: {got} vs {z}");
+        }
+    }
+
+    #[test]
+    fn spread_threshold_alarms_at_its_stated_rate_on_gaussian_noise() {
+        // The average of 10 samples of N(1, 0.5^2) noise: the windows that cross b + z s
+        // are about alpha of them (alpha = 0.01 here, z = 2.326).
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut gauss = || {
+            // Box-Muller.
+            let (u, v): (f64, f64) = (rng.random_range(1e-12..1.0), rng.random_range(0.0..1.0));
+            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        };
+        let z = normal_upper_quantile(0.01);
+        let mut d = ChangeDetector::new(
+            DetectorConfig {
+                window: 0.01,
+                factor: 4.0,
+                floor: 0.0,
+                baseline_time: 1e9,
+                threshold: Threshold::Spread { z },
+            },
+            0.001,
+        );
+        for _ in 0..20_000 {
+            d.push(1.0 + 0.5 * gauss());
+        }
+        d.arm();
+        // The spread of a 10-sample average: 0.5 / sqrt(10).
+        assert!(
+            (d.spread() / (0.5 / 10f64.sqrt()) - 1.0).abs() < 0.05,
+            "{}",
+            d.spread()
+        );
+        let (mut alarms, mut windows) = (0, 0);
+        for k in 0..200_000 {
+            d.push(1.0 + 0.5 * gauss());
+            if k % 10 == 9 {
+                windows += 1;
+                alarms += d.check() as usize;
+            }
+        }
+        let rate = alarms as f64 / windows as f64;
+        // Binomial(20000, 0.01): sd 0.0007; 5 sd either side.
+        assert!((rate - 0.01).abs() < 0.0035, "{rate}");
     }
 
     #[test]

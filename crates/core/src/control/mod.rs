@@ -23,7 +23,9 @@ pub use adaptive_computed_torque::{
     AccelerationSource, AdaptationSignal, AdaptiveComputedTorque, AdaptiveConfig,
 };
 pub use adaptive_law::{AdaptiveLaw, LawStructure};
-pub use change_detector::{ChangeDetector, DetectorConfig};
+pub use change_detector::{
+    normal_upper_quantile, z_for_false_alarm_rate, ChangeDetector, DetectorConfig, Threshold,
+};
 pub use computed_torque::{ComputedTorque, ComputedTorqueConfig};
 pub use event::{ControllerEvent, EventData, PlantChange, SwitchReason};
 pub use open_loop::{OpenLoop, OpenLoopConfig};

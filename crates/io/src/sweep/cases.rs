@@ -53,7 +53,8 @@ fn grid_value(v: &AxisValues, k: usize) -> toml::Value {
     }
 }
 
-/// The value at `u` in [0, 1) of the axis (a uniform draw maps to a uniform value).
+/// The value at `u` in [0, 1) of the axis (a uniform draw maps to a uniform value; a real
+/// range with a step takes the nearest of its steps).
 fn sampled_value(v: &AxisValues, u: f64) -> toml::Value {
     let pick = |n: usize| ((u * n as f64) as usize).min(n - 1);
     match v {
@@ -62,7 +63,14 @@ fn sampled_value(v: &AxisValues, u: f64) -> toml::Value {
             let n = ((to - from) / step) as usize + 1;
             toml::Value::Integer(from + step * pick(n) as i64)
         }
-        AxisValues::Reals { from, to, .. } => toml::Value::Float(from + u * (to - from)),
+        AxisValues::Reals { from, to, step } => {
+            let x = from + u * (to - from);
+            // With a step, the nearest value of the grid from + k step (within the range).
+            toml::Value::Float(match step {
+                Some(s) => tidy((from + ((x - from) / s).round() * s).min(*to)),
+                None => x,
+            })
+        }
     }
 }
 

@@ -13,8 +13,19 @@ pub use record::{cell, flatten, run_case, CaseRun, Row, Status};
 pub use spec::{load_sweep, parse_sweep, Axis, AxisValues, Sampling, SuccessSpec, SweepSpec};
 pub use stats::{quantile, summarize_groups, GroupSummary, Spread};
 
+/// A column name's sort key: its `.`-separated parts, numbers by value
+/// (`identification.2` before `identification.10`).
+fn natural_key(name: &str) -> Vec<(u64, String)> {
+    name.split('.')
+        .map(|p| match p.parse::<u64>() {
+            Ok(n) => (n, String::new()),
+            Err(_) => (u64::MAX, p.to_string()),
+        })
+        .collect()
+}
+
 /// The table's column order: `case`, `case_id`, the axes, `status`, `reason`, the `cycle.*`
-/// columns, then every other column of any row, sorted.
+/// columns, then every other column of any row, sorted (numbers in names by value).
 pub fn column_order(rows: &[Row], axes: &[String]) -> Vec<String> {
     let mut front: Vec<String> = vec!["case".into(), "case_id".into()];
     front.extend(axes.iter().cloned());
@@ -34,6 +45,8 @@ pub fn column_order(rows: &[Row], axes: &[String]) -> Vec<String> {
         }
     }
     front.extend(cycle);
+    let mut rest: Vec<String> = rest.into_iter().collect();
+    rest.sort_by_cached_key(|k| natural_key(k));
     front.extend(rest);
     front
 }
@@ -146,6 +159,33 @@ range = { from = 1, to = 20 }"#,
             .count();
         // Binomial(200, 1/2): 5 standard deviations either side.
         assert!((65..=135).contains(&p), "{p}");
+    }
+
+    #[test]
+    fn columns_sort_numbers_by_value() {
+        let mut row = Row::new();
+        for k in [
+            "identification.10.t",
+            "identification.2.t",
+            "a",
+            "cycle.complete",
+            "status",
+        ] {
+            row.insert(k.into(), serde_json::Value::Null);
+        }
+        assert_eq!(
+            column_order(&[row], &[]),
+            [
+                "case",
+                "case_id",
+                "status",
+                "reason",
+                "cycle.complete",
+                "a",
+                "identification.2.t",
+                "identification.10.t"
+            ]
+        );
     }
 
     #[test]

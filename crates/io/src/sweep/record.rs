@@ -81,7 +81,8 @@ pub fn flatten(prefix: &str, v: &Value, out: &mut Row) {
 
 /// The `cycle.*` columns of a supervised run (none otherwise): `cycle.complete` is true when
 /// the run reached its horizon with no false alarm and every payload change was detected
-/// within `success.max_detection_delay_s` and followed by a return to the adaptive mode.
+/// within `success.max_detection_delay_s` and followed by a return to the adaptive mode;
+/// `cycle.failure` names the first condition missed ([`failure`]).
 fn cycle_columns(summary: &Value, success: &SuccessSpec, row: &mut Row) {
     let Some(sw) = summary.get("switching").filter(|s| !s.is_null()) else {
         return;
@@ -115,10 +116,47 @@ fn cycle_columns(summary: &Value, success: &SuccessSpec, row: &mut Row) {
         "cycle.return_time_max_s".into(),
         max_of("back_to_adaptive_after_s").into(),
     );
+    let complete = horizon && false_alarms == 0 && !changes.is_empty() && detected && returned;
+    row.insert("cycle.complete".into(), Value::Bool(complete));
     row.insert(
-        "cycle.complete".into(),
-        Value::Bool(horizon && false_alarms == 0 && !changes.is_empty() && detected && returned),
+        "cycle.failure".into(),
+        if complete {
+            Value::Null
+        } else {
+            Value::String(failure(horizon, false_alarms, &changes, success).into())
+        },
     );
+}
+
+/// The first condition an incomplete cycle misses, in this order: `stopped` (not at the
+/// horizon), `false alarm`, `no change`, then per change in time order `not detected`,
+/// `detected late`, `no return`.
+fn failure(
+    horizon: bool,
+    false_alarms: u64,
+    changes: &[Value],
+    success: &SuccessSpec,
+) -> &'static str {
+    if !horizon {
+        return "stopped";
+    }
+    if false_alarms > 0 {
+        return "false alarm";
+    }
+    if changes.is_empty() {
+        return "no change";
+    }
+    for c in changes {
+        match c["detection_delay_s"].as_f64() {
+            None => return "not detected",
+            Some(d) if d > success.max_detection_delay_s => return "detected late",
+            _ => {}
+        }
+        if c["back_to_adaptive_after_s"].as_f64().is_none() {
+            return "no return";
+        }
+    }
+    "incomplete"
 }
 
 /// The front columns every row has: the case, its axes, `status` and `reason`.

@@ -107,6 +107,11 @@ pub struct SweepSpec {
     /// The base scenario: a built-in name, a thesis experiment, or a `.toml` path (relative
     /// paths are taken from the sweep file's folder).
     pub scenario: String,
+    /// The base scenario as the sweep file writes it (what identifies the sweep, wherever
+    /// it is run from).
+    pub scenario_as_written: String,
+    /// The text of a scenario file (none for a built-in): part of the sweep's identity.
+    pub scenario_text: Option<String>,
     /// `--set` overrides applied to every case before its axis values.
     pub set: Vec<String>,
     pub sampling: Sampling,
@@ -319,6 +324,7 @@ pub fn parse_sweep(
             "a finite number of seconds > 0",
         ));
     }
+    let scenario_as_written = f.scenario.clone();
     let scenario = if f.scenario.to_ascii_lowercase().ends_with(".toml")
         && Path::new(&f.scenario).is_relative()
     {
@@ -326,9 +332,16 @@ pub fn parse_sweep(
     } else {
         f.scenario
     };
+    let scenario_text = scenario
+        .to_ascii_lowercase()
+        .ends_with(".toml")
+        .then(|| std::fs::read_to_string(&scenario).ok())
+        .flatten();
     Ok(SweepSpec {
         name: f.name.unwrap_or_else(|| stem.to_string()),
         scenario,
+        scenario_as_written,
+        scenario_text,
         set: f.set,
         sampling,
         count,

@@ -57,9 +57,12 @@ pub struct GroupSummary {
     pub horizon: usize,
     /// Cases that did not load or panicked.
     pub errors: usize,
-    /// Supervised cases whose cycle completed, and their share of the supervised cases.
+    /// Supervised cases whose cycle completed, and their share of the supervised cases and
+    /// those that did not load or panicked (when any case was supervised).
     pub cycle_complete: usize,
     pub cycle_rate: Option<f64>,
+    /// The incomplete cycles by their first failure (`cycle.failure`), most frequent first.
+    pub failures: Vec<(String, usize)>,
     /// Every payload change's detection delay, s (never: not detected).
     pub detection_delay_s: Spread,
     /// Every change's time back to the adaptive mode, s (never: stayed in PD).
@@ -98,6 +101,7 @@ fn summarize_group(group: Vec<(String, Value)>, rows: &[&Row]) -> GroupSummary {
     let (mut det, mut ret, mut ident, mut rms) = (vec![], vec![], vec![], vec![]);
     let mut supervised = 0;
     let mut complete = 0;
+    let mut failures: Vec<(String, usize)> = vec![];
     for r in rows {
         det.extend(family(
             r,
@@ -131,9 +135,21 @@ fn summarize_group(group: Vec<(String, Value)>, rows: &[&Row]) -> GroupSummary {
             supervised += 1;
             complete += c as usize;
         }
+        let why = match status(r) {
+            "error" | "panicked" => Some(status(r)),
+            _ => r.get("cycle.failure").and_then(Value::as_str),
+        };
+        if let Some(why) = why {
+            match failures.iter_mut().find(|f| f.0 == why) {
+                Some(f) => f.1 += 1,
+                None => failures.push((why.to_string(), 1)),
+            }
+        }
     }
+    failures.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
     GroupSummary {
         group,
+        failures,
         cases: rows.len(),
         horizon: rows.iter().filter(|r| status(r) == "ok").count(),
         errors: rows
@@ -141,7 +157,14 @@ fn summarize_group(group: Vec<(String, Value)>, rows: &[&Row]) -> GroupSummary {
             .filter(|r| matches!(status(r), "error" | "panicked"))
             .count(),
         cycle_complete: complete,
-        cycle_rate: (supervised > 0).then(|| complete as f64 / supervised as f64),
+        // A case that did not load or panicked completed no cycle.
+        cycle_rate: (supervised > 0).then(|| {
+            let failed = rows
+                .iter()
+                .filter(|r| matches!(status(r), "error" | "panicked"))
+                .count();
+            complete as f64 / (supervised + failed) as f64
+        }),
         detection_delay_s: Spread::of(&det),
         return_time_s: Spread::of(&ret),
         identification_time_s: Spread::of(&ident),

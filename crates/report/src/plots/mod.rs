@@ -3,6 +3,7 @@
 //! The PNGs are rasterised with an embedded DejaVu Sans (no system font or font library is
 //! needed); the SVGs reference the generic `sans-serif` family, laid out with DejaVu metrics.
 
+mod boxplot;
 mod draw;
 mod figures;
 mod fonts;
@@ -15,6 +16,7 @@ use plotters::style::RGBColor;
 use sacm_core::sim::tape::{EventRecord, Tape};
 
 use crate::error::ReportError;
+pub use boxplot::{plot_boxes, BoxGroup};
 use draw::{write_png, write_svg};
 use figures::figures;
 use fonts::ensure_font;

@@ -40,6 +40,12 @@ pub enum Stationarity {
     /// leaves (`|W delta| <= sqrt(sum_k (W_k tol_k)^2)` over the rows at the check): a
     /// direction the path does not excite may still move.
     Torque,
+    /// A test with no tolerance: the movement `d` against its covariance if the estimate
+    /// only jitters, `delta^T (2 sigma^2 tau_c Gamma)^-1 delta <= chi2_p(q)`, `q` the normal
+    /// probability of the criterion's `confidence` (2 standard deviations: 0.977), the
+    /// chi-square quantile by Wilson and Hilferty. A direction the data do not determine
+    /// (large `Gamma`) may move; a drift beyond the noise the data allow may not.
+    Covariance,
 }
 
 /// Which residual the change detector watches.

@@ -141,6 +141,7 @@ impl Supervisor {
                 p,
                 DetectorConfig {
                     window: cfg.stationarity_window,
+                    threshold: crate::control::Threshold::Factor,
                     ..cfg.detector.clone()
                 },
             ),

@@ -60,6 +60,17 @@ pub(super) struct Stationarity {
     residual_quiet: Option<f64>,
     spread_ratio: f64,
     residual_ratio: f64,
+    /// `covariance`: the factor of `Gamma` and the solve's vector (p x p, p).
+    chol: nalgebra::DMatrix<f64>,
+    solved: Vec<f64>,
+}
+
+/// The chi-square quantile with `p` degrees of freedom at the normal deviate `z` (Wilson and
+/// Hilferty 1931: `p (1 - 2/(9p) + z sqrt(2/(9p)))^3`, within 1 % of the tables for p >= 3
+/// at z <= 3).
+pub(super) fn chi2_quantile(p: usize, z: f64) -> f64 {
+    let a = 2.0 / (9.0 * p.max(1) as f64);
+    p as f64 * (1.0 - a + z * a.sqrt()).max(0.0).powi(3)
 }
 
 impl Stationarity {
@@ -77,8 +88,31 @@ impl Stationarity {
             residual_quiet: None,
             spread_ratio: f64::NAN,
             residual_ratio: f64::NAN,
+            chol: nalgebra::DMatrix::zeros(p, p),
+            solved: vec![0.0; p],
             cfg,
         }
+    }
+
+    /// `covariance`: `sqrt(d^T (2 sigma^2 tau_c Gamma)^-1 d / chi2_p(q))` (at most 1 when the
+    /// movement is within the noise); `None` when `Gamma` is not positive definite.
+    fn covariance_ratio(&mut self, gain: &nalgebra::DMatrix<f64>, s2: f64) -> Option<f64> {
+        let p = self.mismatch.len();
+        if gain.nrows() != p || gain.ncols() != p || !(s2 > 0.0 && s2.is_finite()) {
+            return None;
+        }
+        self.chol.copy_from(gain);
+        self.chol.scale_mut(s2);
+        crate::linalg::cholesky_in_place(&mut self.chol, 1e-14).ok()?;
+        self.solved.copy_from_slice(&self.mismatch);
+        crate::linalg::cholesky_solve_in_place(&self.chol, &mut self.solved);
+        let q: f64 = self
+            .solved
+            .iter()
+            .zip(&self.mismatch)
+            .map(|(a, b)| a * b)
+            .sum();
+        Some((q / chi2_quantile(p, self.cfg.confidence)).sqrt())
     }
 
     /// Every step: the prediction error into the window average.
@@ -166,6 +200,12 @@ impl Stationarity {
         (gain, tau_c): (&nalgebra::DMatrix<f64>, f64),
     ) -> bool {
         let sigma = self.residual_avg.mean();
+        let covariance = match self.cfg.measure {
+            super::config::Stationarity::Covariance => {
+                self.covariance_ratio(gain, 2.0 * sigma * sigma * tau_c)
+            }
+            _ => None,
+        };
         let with_noise = self.cfg.measure == super::config::Stationarity::ParametersOrNoise;
         let c = self.cfg.confidence;
         let per_parameter = || {
@@ -184,6 +224,9 @@ impl Stationarity {
                 .fold(0.0, f64::max)
         };
         self.spread_ratio = match (self.cfg.measure, rows) {
+            (super::config::Stationarity::Covariance, _) => {
+                covariance.unwrap_or_else(per_parameter)
+            }
             (super::config::Stationarity::Torque, Some((w, y))) if !y.is_empty() => {
                 let p = self.cfg.tolerance.len().min(w.ncols());
                 let (mut moved, mut allowed) = (0.0, 0.0);
