@@ -32,7 +32,7 @@ ARMS = [
 
 
 def run(sacm, out, sets):
-    args = [sacm, "run", "switching-cycle", "--out", out]
+    args = [sacm, "run", "switching-cycle", "--out", out, "--set", "output.csv=true"]
     for s in sets:
         args += ["--set", s]
     p = subprocess.run(args, capture_output=True, text=True)

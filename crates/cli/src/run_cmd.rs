@@ -125,8 +125,14 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
         &(serde_json::to_string_pretty(&js).expect("json") + "\n"),
     )?;
     sacm_report::write_events_json(&out.events, dir.join("events.json"))?;
-    if s.output.csv {
+    let values = out.tape.len() * out.tape.columns.len();
+    if s.output.csv.writes(values) {
         sacm_report::write_csv(&out.tape, dir.join("timeseries.csv"))?;
+    } else if s.output.csv == sacm_io::scenario::CsvChoice::default() {
+        eprintln!(
+            "note: timeseries.csv not written: {values} values, above output.csv = \"auto\"'s {} (output.csv = true writes it; timeseries.parquet has them all)",
+            sacm_io::scenario::CSV_AUTO_VALUES
+        );
     }
     if s.output.parquet {
         sacm_report::write_parquet(&out.tape, dir.join("timeseries.parquet"))?;

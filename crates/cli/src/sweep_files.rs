@@ -148,22 +148,13 @@ pub fn read_rows(dir: &Path, header: &SweepHeader) -> Result<Vec<(usize, Row)>, 
     Ok(rows)
 }
 
-/// A hive partition's value: characters other than letters, digits, `.`, `-` and `_`
-/// become `_`.
+/// A hive partition's value: a string as itself, anything else as its TOML text, through
+/// [`file_part`].
 fn partition_value(v: &toml::Value) -> String {
-    let s = match v {
-        toml::Value::String(s) => s.clone(),
-        other => other.to_string(),
-    };
-    s.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_') {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
+    match v {
+        toml::Value::String(s) => file_part(s),
+        other => file_part(&other.to_string()),
+    }
 }
 
 /// `dir/series/KEY=VALUE/.../case=ID`: readable as one dataset with hive partitioning
@@ -246,6 +237,7 @@ const PLOTTED: [(&str, &str, f64); 3] = [
     ),
 ];
 
+/// `s` with every character other than a letter, a digit, `.`, `-` and `_` made `_`.
 fn file_part(s: &str) -> String {
     s.chars()
         .map(|c| {

@@ -224,8 +224,12 @@ mod parquet_writer {
             .with_metadata(HashMap::from([(JOINTS_METADATA_KEY.to_string(), joints)]))
     }
 
+    /// Rows per row group of the time series (about 33 MB of values for 66 columns).
+    const ROW_GROUP: usize = 65_536;
+
     /// Writes the tape as a Parquet file (one `Float64` column per tape column, field
-    /// metadata `"unit"`, one row group), readable by pyarrow, pandas and polars: each
+    /// metadata `"unit"`, row groups of [`ROW_GROUP`] rows), readable by pyarrow, pandas
+    /// and polars: each
     /// column's bytes split into streams (BYTE_STREAM_SPLIT: the exponents and high mantissa
     /// bytes of a smooth series repeat) and compressed with zstd level 3 (BENCHMARKS.md gives
     /// the ratio).
@@ -233,19 +237,9 @@ mod parquet_writer {
         let path = path.as_ref();
         checked_len(tape, path)?;
         let schema = Arc::new(arrow_schema(tape));
-        let arrays: Vec<ArrayRef> = tape
-            .columns
-            .iter()
-            .map(|c| Arc::new(Float64Array::from(c.values.clone())) as ArrayRef)
-            .collect();
         let arrow_err = |source| ReportError::Arrow {
             path: path.to_path_buf(),
             source,
-        };
-        let batch = if arrays.is_empty() {
-            RecordBatch::new_empty(schema.clone())
-        } else {
-            RecordBatch::try_new(schema.clone(), arrays).map_err(arrow_err)?
         };
         let props = WriterProperties::builder()
             .set_compression(Compression::ZSTD(
@@ -253,14 +247,33 @@ mod parquet_writer {
             ))
             .set_dictionary_enabled(false)
             .set_encoding(Encoding::BYTE_STREAM_SPLIT)
+            .set_max_row_group_row_count(Some(ROW_GROUP))
             .build();
         let pq_err = |source| ReportError::Parquet {
             path: path.to_path_buf(),
             source,
         };
         let file = File::create(path).map_err(|e| ReportError::io(path, e))?;
-        let mut writer = ArrowWriter::try_new(file, schema, Some(props)).map_err(pq_err)?;
-        writer.write(&batch).map_err(pq_err)?;
+        let mut writer = ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(pq_err)?;
+        if tape.columns.is_empty() || tape.is_empty() {
+            writer
+                .write(&RecordBatch::new_empty(schema.clone()))
+                .map_err(pq_err)?;
+        }
+        // Row group by row group: the copy handed to Arrow is one group's, not the tape's.
+        let rows = tape.len();
+        let mut start = 0;
+        while start < rows && !tape.columns.is_empty() {
+            let end = (start + ROW_GROUP).min(rows);
+            let arrays: Vec<ArrayRef> = tape
+                .columns
+                .iter()
+                .map(|c| Arc::new(Float64Array::from(c.values[start..end].to_vec())) as ArrayRef)
+                .collect();
+            let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(arrow_err)?;
+            writer.write(&batch).map_err(pq_err)?;
+            start = end;
+        }
         writer.close().map_err(pq_err)?;
         Ok(())
     }

@@ -44,8 +44,12 @@ fn columns() -> Vec<(String, String)> {
 
 /// Sinusoidal tracking with a disturbance from t = 1 s, plus awkward values for round trips.
 fn synthetic_tape() -> Tape {
+    synthetic_tape_of(5000)
+}
+
+/// The same over `steps` milliseconds.
+fn synthetic_tape_of(steps: usize) -> Tape {
     let cols = columns();
-    let steps = 5000;
     let mut tape = Tape::with_columns(
         vec!["base".into(), "shoulder".into(), "elbow".into()],
         &cols,
@@ -233,6 +237,32 @@ fn events_json_is_an_array_of_t_kind_detail() {
     );
     write_events_json(&[], &path).unwrap();
     assert_eq!(fs::read_to_string(&path).unwrap(), "[]\n");
+}
+
+/// A long run's figures cost what its pixels do: a 10-minute tape's SVGs are within twice
+/// a 24-s tape's (M4 decimation, and dense dashed lines drawn solid; before, the dashed
+/// lines of a 10-minute run made its SVG 8 times larger).
+#[test]
+fn a_long_runs_plots_stay_about_the_size_of_a_short_runs() {
+    let sizes = |steps: usize, name: &str| -> Vec<(String, usize)> {
+        let dir = out_dir(name);
+        plot_run(&synthetic_tape_of(steps), &events(), &dir, "run").unwrap();
+        FIGURES
+            .iter()
+            .map(|f| {
+                let p = dir.join(format!("{f}.svg"));
+                (f.to_string(), fs::metadata(&p).unwrap().len() as usize)
+            })
+            .collect()
+    };
+    let short = sizes(24_000, "short");
+    let long = sizes(600_000, "long");
+    for ((f, s), (_, l)) in short.iter().zip(&long) {
+        assert!(
+            *l <= 2 * *s,
+            "{f}: {l} bytes for 10 minutes against {s} for 24 s"
+        );
+    }
 }
 
 #[test]

@@ -14,8 +14,8 @@ use serde::{Deserialize, Serialize};
 pub use builtins::{BUILTIN_SCENARIOS, DEFAULT_SCENARIO, SIM_BENCH_SCENARIO};
 pub use parse::{load_scenario, parse_scenario};
 pub use schema::{
-    EventSpec, InitialSpec, KernelChoice, LockSpec, MetricsSpec, ModelSpec, OutputSpec,
-    TrajectorySpec,
+    AutoWord, CsvChoice, EventSpec, InitialSpec, KernelChoice, LockSpec, MetricsSpec, ModelSpec,
+    OutputSpec, TrajectorySpec, CSV_AUTO_VALUES,
 };
 
 /// The simulated loop's tables: the core's configurations (`sacm_core::config`), laid over

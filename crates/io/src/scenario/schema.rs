@@ -208,11 +208,48 @@ impl Default for MetricsSpec {
     }
 }
 
+/// `output.csv`: `true`, `false`, or `"auto"` (the default): written while the time series
+/// has at most [`CSV_AUTO_VALUES`] values.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum CsvChoice {
+    Always(bool),
+    Auto(AutoWord),
+}
+
+/// The word `"auto"`.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum AutoWord {
+    Auto,
+}
+
+/// The largest time series `output.csv = "auto"` writes as CSV: 2 million values (about
+/// 32 MB of text; the 24-s switching cycle has 1.6 million). Larger runs get the Parquet
+/// file (zstd, a third of the CSV's size or less) unless `output.csv = true`.
+pub const CSV_AUTO_VALUES: usize = 2_000_000;
+
+impl CsvChoice {
+    /// Whether a series of `values` values is written as CSV.
+    pub fn writes(self, values: usize) -> bool {
+        match self {
+            CsvChoice::Always(b) => b,
+            CsvChoice::Auto(_) => values <= CSV_AUTO_VALUES,
+        }
+    }
+}
+
+impl Default for CsvChoice {
+    fn default() -> Self {
+        CsvChoice::Auto(AutoWord::Auto)
+    }
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSpec {
-    #[serde(default = "yes")]
-    pub csv: bool,
+    #[serde(default)]
+    pub csv: CsvChoice,
     #[serde(default = "yes")]
     pub parquet: bool,
     #[serde(default = "yes")]
@@ -222,7 +259,7 @@ pub struct OutputSpec {
 impl Default for OutputSpec {
     fn default() -> Self {
         Self {
-            csv: true,
+            csv: CsvChoice::default(),
             parquet: true,
             plots: true,
         }

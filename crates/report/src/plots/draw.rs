@@ -120,9 +120,15 @@ where
         }
 
         for series in &panel.series {
-            let style = series.color.stroke_width(s);
+            // A dense dashed line is drawn solid and lighter (DENSE_SAMPLES_PER_BUCKET).
+            let dashed = series.dashed && !series.dense;
+            let style = if series.dashed && series.dense {
+                series.color.mix(0.45).stroke_width(s)
+            } else {
+                series.color.stroke_width(s)
+            };
             for (r, run) in series.runs.iter().enumerate() {
-                let anno = if series.dashed {
+                let anno = if dashed {
                     chart.draw_series(DashedLineSeries::new(
                         run.iter().copied(),
                         7 * si,
@@ -137,7 +143,7 @@ where
                     continue;
                 }
                 let anno = anno.label(series.label.as_str());
-                if series.dashed {
+                if dashed {
                     anno.legend(move |(x, y)| {
                         EmptyElement::at((x, y))
                             + PathElement::new([(0, 0), (7 * si, 0)], style)

@@ -65,6 +65,7 @@ pub(super) fn figures(tape: &Tape, t: &[f64], t_range: (f64, f64), title: &str) 
             runs: runs(t, y, t_range),
             color,
             dashed,
+            dense: super::series::dense(y.len()),
         })
     };
     let with_title = |what: &str| {

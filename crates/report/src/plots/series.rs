@@ -7,12 +7,24 @@ use plotters::style::RGBColor;
 /// maximum and last point of each of `DECIMATE_BUCKETS` time buckets (which draws the same).
 const DECIMATE_BUCKETS: usize = 2000;
 
+/// Samples per decimation bucket above which a dashed line is drawn solid and lighter
+/// instead: the envelope of a long run zigzags inside each bucket, and dashing that path
+/// would cost a dash per pixel of its length (a 10-minute run's SVG 8 times a 24-s one's).
+pub(super) const DENSE_SAMPLES_PER_BUCKET: usize = 50;
+
 /// One drawn line: a label, its finite runs of `(t, y)` points (a gap at non-finite values).
 pub(super) struct Series {
     pub(super) label: String,
     pub(super) runs: Vec<Vec<(f64, f64)>>,
     pub(super) color: RGBColor,
     pub(super) dashed: bool,
+    /// More than [`DENSE_SAMPLES_PER_BUCKET`] samples per bucket were decimated.
+    pub(super) dense: bool,
+}
+
+/// Whether `samples` samples are dense in the sense of [`DENSE_SAMPLES_PER_BUCKET`].
+pub(super) fn dense(samples: usize) -> bool {
+    samples > DENSE_SAMPLES_PER_BUCKET * DECIMATE_BUCKETS
 }
 
 pub(super) struct Panel {
