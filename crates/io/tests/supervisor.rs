@@ -313,6 +313,28 @@ fn puma560_cycle_detects_the_drop_and_the_grasp_on_several_seeds() {
     }
 }
 
+/// The reference residual's floor follows the derived precision (2 % of the payload the arm
+/// is sized for), not the built-in's coarse stationarity tolerance: the PUMA's drop is
+/// detected sooner than with the floor at that tolerance, with no false alarm either way.
+#[test]
+fn the_detection_floor_follows_the_derived_precision_not_the_stationarity_tolerance() {
+    let delays = |sets: &[&str]| {
+        let (_, s) = run("switching-cycle-puma", sets);
+        let sw = s.switching.expect("a supervised run");
+        assert_eq!(sw.false_alarms, 0, "{sets:?}");
+        sw.changes
+            .iter()
+            .map(|c| c.detection_delay.expect("detected"))
+            .collect::<Vec<_>>()
+    };
+    let derived = delays(&[]);
+    let coarse =
+        delays(&["controller.detection.floor_tolerance={kg=0.3,kg_m=0.1,kg_m2=0.5,friction=2.0}"]);
+    for (d, c) in derived.iter().zip(&coarse) {
+        assert!(d < c, "derived floor {d} s, coarse floor {c} s");
+    }
+}
+
 /// With realistic sensors (17-bit encoders, velocity differentiated and filtered at 100 Hz)
 /// the PUMA cycle still detects both changes without a false alarm.
 #[test]

@@ -76,6 +76,14 @@ pub fn build_supervisor(
         b.tolerance = GainSpec::ByUnit(super::default_tolerance(&own, ctx.q0)?);
     }
     let tolerance = gains(&b.tolerance, &par, "controller.switch_back.tolerance")?;
+    if d.floor_tolerance == GainSpec::default() {
+        d.floor_tolerance = GainSpec::ByUnit(super::default_tolerance(&own, ctx.q0)?);
+    }
+    let detection_floor_tolerance = gains(
+        &d.floor_tolerance,
+        &par,
+        "controller.detection.floor_tolerance",
+    )?;
     let disturbance_bound = b
         .disturbance_bound
         .get_or_insert_with(|| vec![0.0; n])
@@ -127,6 +135,7 @@ pub fn build_supervisor(
         stationarity: b.stationarity,
         check_period: b.check_period,
         tolerance,
+        detection_floor_tolerance,
         residual_factor: b.residual_factor,
         hold: b.hold,
         criterion,

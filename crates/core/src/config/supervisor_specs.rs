@@ -90,6 +90,11 @@ pub struct DetectionSpec {
     pub floor: Option<f64>,
     /// Baseline time constant, s (default 1).
     pub baseline_time: f64,
+    /// The mismatch per parameter below which the reference residual never alarms (the
+    /// floor is what it leaves in the rows). Default (`[]`): the precision derived for the
+    /// arm, 2 % of the payload it is sized for by unit (docs/DEFAULTS.md), whatever
+    /// `controller.switch_back.tolerance` says (measured: docs/SUPERVISOR.md).
+    pub floor_tolerance: GainSpec,
     /// Time constant of the reference estimate of `reference-residual`, s (default 1).
     pub reference_time: f64,
     /// `reference-residual`: a joint's row is left out while its speed is below this, rad/s
@@ -114,6 +119,7 @@ impl Default for DetectionSpec {
             false_alarm_rate: 0.01,
             floor: None,
             baseline_time: 1.0,
+            floor_tolerance: GainSpec::default(),
             reference_time: 1.0,
             reversal_speed: 0.05,
             reversal_hold: 0.1,

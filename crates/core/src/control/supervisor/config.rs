@@ -115,6 +115,9 @@ pub struct SupervisorConfig {
     pub check_period: f64,
     /// Largest movement of each estimated parameter over the window.
     pub tolerance: Vec<f64>,
+    /// The mismatch per parameter below which the reference residual's detector never
+    /// alarms (its floor: what such a mismatch leaves in the rows).
+    pub detection_floor_tolerance: Vec<f64>,
     /// How the movement is judged against `tolerance`.
     pub stationarity: Stationarity,
     /// Mean prediction error over the window at most this many times its quiet level
@@ -160,6 +163,12 @@ impl SupervisorConfig {
             true,
         )?;
         check_gains("switch_back.tolerance", &self.tolerance, p, false)?;
+        check_gains(
+            "detection.floor_tolerance",
+            &self.detection_floor_tolerance,
+            p,
+            true,
+        )?;
         let pos = |field: &str, v: f64, zero_ok: bool| {
             if v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0)) {
                 Ok(())

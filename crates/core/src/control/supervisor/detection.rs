@@ -95,7 +95,9 @@ impl SignalConfig {
             reference_time: cfg.reference_time,
             reversal_speed: cfg.reversal_speed,
             reversal_hold: cfg.reversal_hold,
-            tolerance: cfg.tolerance[..rigid.min(cfg.tolerance.len())].to_vec(),
+            tolerance: cfg.detection_floor_tolerance
+                [..rigid.min(cfg.detection_floor_tolerance.len())]
+                .to_vec(),
         }
     }
 }
