@@ -233,3 +233,22 @@ fn a_merge_refuses_a_result_of_another_sweep() {
     assert!(!b.join("cases").join("3.json").exists());
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Every committed sweep file loads and lists its cases (docs/ROBUSTNESS.md and
+/// BENCHMARKS.md run them).
+#[test]
+fn the_committed_sweeps_load() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../sweeps");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().and_then(|x| x.to_str()) != Some("toml") {
+            continue;
+        }
+        let (code, out, err) = sacm(&["sweep", p.to_str().unwrap(), "--list-cases"]);
+        assert_eq!(code, 0, "{}: {err}", p.display());
+        assert!(out.lines().count() > 0, "{}", p.display());
+        n += 1;
+    }
+    assert!(n >= 5, "{n} sweep files");
+}
