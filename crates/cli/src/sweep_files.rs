@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use sacm_io::sweep::{Case, GroupSummary, Row, Spread, SuccessSpec, SweepSpec};
+use sacm_io::sweep::{quantile, Case, GroupSummary, Row, Spread, SuccessSpec, SweepSpec};
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -271,14 +271,26 @@ pub fn write_plots(dir: &Path, header: &SweepHeader, rows: &[Row]) -> Result<(),
             }
             let groups: Vec<sacm_report::BoxGroup> = values
                 .iter()
-                .map(|v| sacm_report::BoxGroup {
-                    label: v.as_str().map_or(v.to_string(), String::from),
-                    values: rows
+                .map(|v| {
+                    let mut x: Vec<f64> = rows
                         .iter()
                         .filter(|r| r.get(axis).unwrap_or(&Value::Null) == v)
                         .filter_map(|r| r.get(col).and_then(Value::as_f64))
                         .map(|x| scale * x)
-                        .collect(),
+                        .filter(|x| x.is_finite())
+                        .collect();
+                    x.sort_by(f64::total_cmp);
+                    let q = |p| quantile(&x, p);
+                    sacm_report::BoxGroup {
+                        label: v.as_str().map_or(v.to_string(), String::from),
+                        count: x.len(),
+                        five: q(0.0)
+                            .zip(q(0.25))
+                            .zip(q(0.5))
+                            .zip(q(0.75))
+                            .zip(q(1.0))
+                            .map(|((((a, b), c), d), e)| [a, b, c, d, e]),
+                    }
                 })
                 .collect();
             std::fs::create_dir_all(&plots).map_err(|source| CliError::Write {

@@ -1,7 +1,7 @@
 //! Box plots of a figure against the values of an axis (a sweep's `plots/`): per category a
 //! box from the first to the third quartile, a line at the median and whiskers to the
 //! smallest and largest value (no fences: every case is inside the whiskers), the count
-//! under the label.
+//! under the label. The statistics come from the caller.
 
 use std::path::Path;
 
@@ -11,21 +11,18 @@ use super::fonts::{ensure_font, font};
 use super::{AXIS, GRID, MEASURED};
 use crate::error::ReportError;
 
-/// One category of a box plot: its label and its values (non-finite ones are left out).
+/// One category of a box plot: its label, how many values it has, and their smallest value,
+/// quartiles and largest value (`None` without values; the caller computes them, e.g. with
+/// `sacm_io::sweep::quantile`).
 pub struct BoxGroup {
     pub label: String,
-    pub values: Vec<f64>,
+    pub count: usize,
+    /// `[min, q1, median, q3, max]`.
+    pub five: Option<[f64; 5]>,
 }
 
-/// The q-quantile of sorted `x` by linear interpolation (numpy's default).
-fn quantile(x: &[f64], q: f64) -> f64 {
-    let h = q * (x.len() - 1) as f64;
-    let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
-    x[lo] + (h - lo as f64) * (x[hi] - x[lo])
-}
-
-/// Writes the box plot of `groups` as an SVG at `path`; a category without finite values
-/// is drawn empty (its count 0).
+/// Writes the box plot of `groups` as an SVG at `path`; a category without values is drawn
+/// empty.
 pub fn plot_boxes(
     groups: &[BoxGroup],
     title: &str,
@@ -38,19 +35,11 @@ pub fn plot_boxes(
         source,
     };
     ensure_font().map_err(|e| plot_err(e.into()))?;
-    let sorted: Vec<Vec<f64>> = groups
+    let (mut lo, mut hi) = groups
         .iter()
-        .map(|g| {
-            let mut v: Vec<f64> = g.values.iter().copied().filter(|x| x.is_finite()).collect();
-            v.sort_by(f64::total_cmp);
-            v
-        })
-        .collect();
-    let (mut lo, mut hi) = sorted
-        .iter()
-        .flatten()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-            (a.min(x), b.max(x))
+        .filter_map(|g| g.five)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), f| {
+            (a.min(f[0]), b.max(f[4]))
         });
     if !lo.is_finite() {
         (lo, hi) = (0.0, 1.0);
@@ -77,8 +66,7 @@ pub fn plot_boxes(
             .map_err(boxed)?;
         let labels: Vec<String> = groups
             .iter()
-            .zip(&sorted)
-            .map(|(g, v)| format!("{} (n = {})", g.label, v.len()))
+            .map(|g| format!("{} (n = {})", g.label, g.count))
             .collect();
         chart
             .configure_mesh()
@@ -102,13 +90,11 @@ pub fn plot_boxes(
             .draw()
             .map_err(boxed)?;
         let line = ShapeStyle::from(&AXIS).stroke_width(1);
-        for (k, v) in sorted.iter().enumerate() {
-            if v.is_empty() {
+        for (k, g) in groups.iter().enumerate() {
+            let Some([min, q1, q2, q3, max]) = g.five else {
                 continue;
-            }
+            };
             let x = k as f64;
-            let (q1, q2, q3) = (quantile(v, 0.25), quantile(v, 0.5), quantile(v, 0.75));
-            let (min, max) = (v[0], v[v.len() - 1]);
             let w = 0.3;
             chart
                 .draw_series([Rectangle::new(
@@ -149,14 +135,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn quantiles_interpolate_between_order_statistics() {
-        let x = [1.0, 2.0, 3.0, 4.0, 5.0];
-        assert_eq!(quantile(&x, 0.25), 2.0);
-        assert_eq!(quantile(&x, 0.5), 3.0);
-        assert_eq!(quantile(&[1.0, 2.0], 0.75), 1.75);
-    }
-
-    #[test]
     fn a_box_plot_is_written_with_its_counts() {
         let dir = std::env::temp_dir().join(format!("sacm-box-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -165,11 +143,13 @@ mod tests {
             &[
                 BoxGroup {
                     label: "a".into(),
-                    values: vec![1.0, 2.0, 3.0, f64::NAN],
+                    count: 3,
+                    five: Some([1.0, 1.5, 2.0, 2.5, 3.0]),
                 },
                 BoxGroup {
                     label: "b".into(),
-                    values: vec![],
+                    count: 0,
+                    five: None,
                 },
             ],
             "t",
