@@ -11,7 +11,8 @@
 //!
 //! - `Factor`: `t = factor b` (the thesis's relative threshold);
 //! - `Spread { z }`: `t = b + z s`, where `s^2` is the variance of `m` about its baseline,
-//!   learnt over the same samples as `b` (the window's averages once it is full) and then
+//!   learnt over the same samples as `b` (the window's averages once it is full; 0 when the
+//!   detector is armed with a given baseline, [`ChangeDetector::arm_with`]) and then
 //!   following `(m - b)^2` with the same time constant. With `z` the standard normal
 //!   quantile of `1 - alpha`, a quiet `m` (mean `b`, spread `s`, near normal: an average of
 //!   many samples) crosses it with probability `alpha` per window; `alpha` is the stated
