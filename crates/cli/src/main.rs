@@ -133,6 +133,8 @@ pub enum CliError {
     Dynamics(#[from] sacm_core::dynamics::DynError),
     #[error(transparent)]
     Report(#[from] sacm_report::ReportError),
+    #[error(transparent)]
+    Reproduce(#[from] sacm_reproduce::ReproduceError),
     #[error("cannot write '{path}': {source}")]
     Write {
         path: String,

@@ -1,7 +1,7 @@
 //! `sacm run`, `sacm list` and `sacm bench sim`.
 
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args;
@@ -41,13 +41,6 @@ pub fn list() {
     for e in sacm_io::thesis_experiments::THESIS_EXPERIMENTS {
         println!("{:<28} {} (built-in {})", e.id, e.section, e.scenario);
     }
-}
-
-fn write(path: &Path, text: &str) -> Result<(), CliError> {
-    std::fs::write(path, text).map_err(|e| CliError::Write {
-        path: path.display().to_string(),
-        source: e,
-    })
 }
 
 /// A progress bar on a terminal, shown once a run has taken a second; none in CI or a pipe.
@@ -119,27 +112,23 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
     progress.finish();
     let (out, summary, js, payload) = (&run.output, &run.summary, &run.json, &run.payload);
     let s = &resolved.scenario;
-    write(&dir.join("scenario.toml"), &resolved_text)?;
-    write(
-        &dir.join("summary.json"),
-        &(serde_json::to_string_pretty(&js).expect("json") + "\n"),
-    )?;
-    sacm_report::write_events_json(&out.events, dir.join("events.json"))?;
     let values = out.tape.len() * out.tape.columns.len();
-    if s.output.csv.writes(values) {
-        sacm_report::write_csv(&out.tape, dir.join("timeseries.csv"))?;
-    } else if s.output.csv == sacm_io::scenario::CsvChoice::default() {
+    let csv = s.output.csv.writes(values);
+    if !csv && s.output.csv == sacm_io::scenario::CsvChoice::default() {
         eprintln!(
             "note: timeseries.csv not written: {values} values, above output.csv = \"auto\"'s {} (output.csv = true writes it; timeseries.parquet has them all)",
             sacm_io::scenario::CSV_AUTO_VALUES
         );
     }
-    if s.output.parquet {
-        sacm_report::write_parquet(&out.tape, dir.join("timeseries.parquet"))?;
-    }
-    if s.output.plots {
-        sacm_report::plot_run(&out.tape, &out.events, &dir, &s.name)?;
-    }
+    let files = sacm_report::RunFiles {
+        name: &s.name,
+        scenario_toml: &resolved_text,
+        summary: js,
+        csv,
+        parquet: s.output.parquet,
+        plots: s.output.plots,
+    };
+    sacm_report::write_run_dir(&dir, &files, out)?;
     println!(
         "{}: {} ({} rows) -> {}",
         s.name,

@@ -47,3 +47,37 @@ pub(crate) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<ControllerS
     }
     .map_err(D::Error::custom)
 }
+
+/// A controller's table (its `kind` and the variant's keys, as in a scenario's
+/// `[controller]`) read into the core's configuration over its defaults: what a host builds
+/// a controller from (the Python package's keyword arguments). Errors name the key path
+/// (`controller.detection.window`), under `origin`.
+pub fn controller_spec(
+    table: toml::Table,
+    origin: &str,
+) -> Result<ControllerSpec, crate::LoadError> {
+    deserialize(toml::Value::Table(table)).map_err(|e| crate::LoadError::Toml {
+        path: origin.to_string(),
+        message: e.to_string().trim_end().to_string(),
+    })
+}
+
+/// An estimator's table (as a scenario's `[controller.estimator]`, `kind` included) over the
+/// core's defaults; errors name the key path under `controller.estimator`.
+pub fn estimator_spec(
+    table: toml::Table,
+    origin: &str,
+) -> Result<sacm_core::config::EstimatorSpec, crate::LoadError> {
+    serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+        let path = e.path().to_string();
+        let at = if path == "." {
+            "controller.estimator".to_string()
+        } else {
+            format!("controller.estimator.{path}")
+        };
+        crate::LoadError::Toml {
+            path: origin.to_string(),
+            message: format!("{at}: {}", e.inner()),
+        }
+    })
+}

@@ -91,22 +91,21 @@ fn matrix(m: &nalgebra::Matrix3<f64>) -> Value {
     ])
 }
 
-/// The `payload` value of `summary.json`.
-pub fn payload_json(p: &RunPayload, out: &RunOutput) -> Value {
-    let r = &p.report;
+/// A payload report as JSON: what it is, the tip body and frame, mass, centre of mass and
+/// inertia about it (tip frame), consistency, identifiability and the exports (libfranka,
+/// UR, URDF): the `payload` value of `summary.json` without the run's own keys, and what a
+/// host reports of a controller's estimate.
+pub fn payload_report_json(r: &PayloadReport) -> Value {
     let e = &r.exports;
     let t = &e.tip;
     json!({
         "estimate": r.kind.name(),
-        "value": p.value,
-        "t": p.t,
         "body": r.body,
         "frame": e.tip_frame,
         "mass": t.mass,
         "com": [t.com.x, t.com.y, t.com.z],
         "inertia": matrix(&t.inertia_com),
         "consistent": r.consistent,
-        "projected": out.counters.consistency_projections,
         "projected_for_report": !r.consistent,
         "identifiable": r.identifiable,
         "not_identifiable": r.not_identifiable,
@@ -125,6 +124,16 @@ pub fn payload_json(p: &RunPayload, out: &RunOutput) -> Value {
         "urdf_frame": e.urdf_frame,
         "urdf": e.urdf,
     })
+}
+
+/// The `payload` value of `summary.json`: [`payload_report_json`] with the row it reports
+/// (`value`, `t`) and the run's consistency projections (`projected`).
+pub fn payload_json(p: &RunPayload, out: &RunOutput) -> Value {
+    let mut v = payload_report_json(&p.report);
+    v["value"] = json!(p.value);
+    v["t"] = json!(p.t);
+    v["projected"] = json!(out.counters.consistency_projections);
+    v
 }
 
 /// `summary.json`: the stop reason and every metric (deterministic: no wall-clock figures).

@@ -9,18 +9,21 @@
 //!   [`write_events_json`].
 //! - `table` (feature `parquet`): `write_rows_parquet`, a sweep's table of flat rows.
 //! - [`plots`]: [`plot_run`] (the figures of [`FIGURES`]).
+//! - [`run_dir`]: [`write_run_dir`], a run's whole folder (`sacm run --out`, `sacm.run(out=)`).
 //! - [`error`]: [`ReportError`], which names the file involved.
 
 pub mod error;
 pub mod plots;
+pub mod run_dir;
 #[cfg(feature = "parquet")]
 pub mod table;
 pub mod writers;
 
 pub use error::ReportError;
 pub use plots::{plot_boxes, plot_run, BoxGroup, FIGURES};
+pub use run_dir::{write_run_dir, RunFiles};
 #[cfg(feature = "parquet")]
-pub use table::write_rows_parquet;
+pub use table::{write_rows_parquet, write_rows_parquet_to};
+pub use writers::{events_value, write_csv, write_events_json};
 #[cfg(feature = "parquet")]
-pub use writers::write_parquet;
-pub use writers::{write_csv, write_events_json};
+pub use writers::{write_parquet, write_parquet_to};

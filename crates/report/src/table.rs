@@ -50,6 +50,18 @@ pub fn write_rows_parquet(
     path: impl AsRef<Path>,
 ) -> Result<(), ReportError> {
     let path = path.as_ref();
+    let file = File::create(path).map_err(|e| ReportError::io(path, e))?;
+    write_rows_parquet_to(rows, columns, file, path)
+}
+
+/// [`write_rows_parquet`] into any writer (a `Vec<u8>`: the file's bytes in memory); `path`
+/// names it in errors.
+pub fn write_rows_parquet_to<W: std::io::Write + Send>(
+    rows: &[Map<String, Value>],
+    columns: &[String],
+    sink: W,
+    path: &Path,
+) -> Result<(), ReportError> {
     let null = Value::Null;
     let get = |r: &'_ Map<String, Value>, c: &str| -> Value { r.get(c).unwrap_or(&null).clone() };
     let mut fields = vec![];
@@ -89,8 +101,7 @@ pub fn write_rows_parquet(
         path: path.to_path_buf(),
         source,
     };
-    let file = File::create(path).map_err(|e| ReportError::io(path, e))?;
-    let mut writer = ArrowWriter::try_new(file, schema, Some(props)).map_err(pq_err)?;
+    let mut writer = ArrowWriter::try_new(sink, schema, Some(props)).map_err(pq_err)?;
     writer.write(&batch).map_err(pq_err)?;
     writer.close().map_err(pq_err)?;
     Ok(())

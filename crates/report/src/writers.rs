@@ -7,7 +7,7 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 
 #[cfg(feature = "parquet")]
-pub use self::parquet_writer::{arrow_schema, write_parquet};
+pub use self::parquet_writer::{arrow_schema, write_parquet, write_parquet_to};
 use sacm_core::control::{EventData, PlantChange, SwitchReason};
 use sacm_core::sim::tape::{EventRecord, Tape};
 use serde::Serialize;
@@ -79,6 +79,13 @@ pub fn write_csv(tape: &Tape, path: impl AsRef<Path>) -> Result<(), ReportError>
 
 /// One event as JSON: `t`, `kind`, `detail`, then its typed fields.
 struct EventJson<'a>(&'a EventRecord);
+
+/// The events as the JSON array [`write_events_json`] writes (a non-finite number as
+/// `null`): what a host hands its users in memory.
+pub fn events_value(events: &[EventRecord]) -> serde_json::Value {
+    let list: Vec<EventJson<'_>> = events.iter().map(EventJson).collect();
+    serde_json::to_value(&list).expect("events are plain numbers and strings")
+}
 
 impl Serialize for EventJson<'_> {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
@@ -236,6 +243,18 @@ mod parquet_writer {
     pub fn write_parquet(tape: &Tape, path: impl AsRef<Path>) -> Result<(), ReportError> {
         let path = path.as_ref();
         checked_len(tape, path)?;
+        let file = File::create(path).map_err(|e| ReportError::io(path, e))?;
+        write_parquet_to(tape, file, path)
+    }
+
+    /// [`write_parquet`] into any writer (a `Vec<u8>` gives the file's bytes in memory);
+    /// `path` names it in errors.
+    pub fn write_parquet_to<W: std::io::Write + Send>(
+        tape: &Tape,
+        sink: W,
+        path: &Path,
+    ) -> Result<(), ReportError> {
+        checked_len(tape, path)?;
         let schema = Arc::new(arrow_schema(tape));
         let arrow_err = |source| ReportError::Arrow {
             path: path.to_path_buf(),
@@ -253,8 +272,7 @@ mod parquet_writer {
             path: path.to_path_buf(),
             source,
         };
-        let file = File::create(path).map_err(|e| ReportError::io(path, e))?;
-        let mut writer = ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(pq_err)?;
+        let mut writer = ArrowWriter::try_new(sink, schema.clone(), Some(props)).map_err(pq_err)?;
         if tape.columns.is_empty() || tape.is_empty() {
             writer
                 .write(&RecordBatch::new_empty(schema.clone()))

@@ -1,68 +1,50 @@
 //! Running the experiments: every (experiment, variant) job in parallel, each run's files
 //! written to its own directory, and the figures read off it.
 
-use std::io::IsTerminal;
 use std::path::Path;
 
 use rayon::prelude::*;
 use sacm_io::resolve::resolve;
 use sacm_io::scenario::load_scenario;
 
-use super::experiments::{Exp, EXPERIMENTS};
-use crate::CliError;
+use crate::experiments::{Exp, EXPERIMENTS};
+use crate::ReproduceError;
 
 /// What the report needs of one run.
-pub(super) struct RunResult {
+pub(crate) struct RunResult {
     pub values: Vec<Option<f64>>,
     pub stop: String,
 }
 
 /// Runs `jobs` (experiment index, variant) in parallel into `out/<id>-<variant>`, with plots
-/// when `plots`; the results in the order of `jobs`.
-pub(super) fn run_all(
+/// when `plots`; the results in the order of `jobs`. `progress` gets each finished run's name.
+pub(crate) fn run_all(
     jobs: &[(usize, &str)],
     out: &Path,
     plots: bool,
-) -> Vec<Result<RunResult, CliError>> {
-    let bar = if std::io::stderr().is_terminal() && std::env::var_os("CI").is_none() {
-        let b = indicatif::ProgressBar::new(jobs.len() as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs {msg}")
-                .expect("template"),
-        );
-        Some(b)
-    } else {
-        None
-    };
-    let results: Vec<Result<RunResult, CliError>> = jobs
-        .par_iter()
+    progress: &(dyn Fn(&str) + Sync),
+) -> Vec<Result<RunResult, ReproduceError>> {
+    jobs.par_iter()
         .map(|&(i, v)| {
             let e = &EXPERIMENTS[i];
             let r = run_one(e, v, &out.join(format!("{}-{v}", e.id)), plots);
-            if let Some(b) = &bar {
-                b.inc(1);
-                b.set_message(format!("{} {v}", e.id));
-            }
+            progress(&format!("{} {v}", e.id));
             r
         })
-        .collect();
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
-    results
+        .collect()
 }
 
-fn run_one(e: &Exp, variant: &str, dir: &Path, plots: bool) -> Result<RunResult, CliError> {
+fn run_one(e: &Exp, variant: &str, dir: &Path, plots: bool) -> Result<RunResult, ReproduceError> {
     let s = load_scenario(&format!("{}/{variant}", e.id), &[])?;
     let mut r = resolve(&s)?;
     let run = sacm_io::run_summary::run_resolved(&mut r, &mut |_| {})?;
     let (out, sum) = (&run.output, &run.summary);
-    std::fs::create_dir_all(dir).map_err(|source| CliError::Write {
+    std::fs::create_dir_all(dir).map_err(|source| ReproduceError::Write {
         path: dir.display().to_string(),
         source,
     })?;
     let text = toml::to_string(&r.scenario).expect("scenario serialises");
-    std::fs::write(dir.join("scenario.toml"), text).map_err(|source| CliError::Write {
+    std::fs::write(dir.join("scenario.toml"), text).map_err(|source| ReproduceError::Write {
         path: dir.display().to_string(),
         source,
     })?;
@@ -71,7 +53,7 @@ fn run_one(e: &Exp, variant: &str, dir: &Path, plots: bool) -> Result<RunResult,
         dir.join("summary.json"),
         serde_json::to_string_pretty(&js).expect("json"),
     )
-    .map_err(|source| CliError::Write {
+    .map_err(|source| ReproduceError::Write {
         path: dir.display().to_string(),
         source,
     })?;

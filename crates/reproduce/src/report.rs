@@ -6,10 +6,10 @@ use std::path::Path;
 
 use serde_json::{json, Value};
 
-use super::experiments::{why_not, EXPERIMENTS};
-use super::quantities::Q;
-use super::running::RunResult;
-use crate::CliError;
+use crate::experiments::{why_not, EXPERIMENTS};
+use crate::quantities::Q;
+use crate::running::RunResult;
+use crate::ReproduceError;
 
 fn fmt(v: Option<f64>) -> String {
     match v {
@@ -28,13 +28,13 @@ fn better(q: Q, default: Option<f64>, reference: Option<f64>) -> Option<bool> {
 }
 
 /// Writes the report of `results` (in the order of `jobs`, faithful then default per
-/// experiment) into `out` and prints where it went.
-pub(super) fn write(
+/// experiment) into `out`.
+pub(crate) fn write(
     quick: bool,
     out: &Path,
     jobs: &[(usize, &str)],
-    results: &[Result<RunResult, CliError>],
-) -> Result<(), CliError> {
+    results: &[Result<RunResult, ReproduceError>],
+) -> Result<crate::Reproduction, ReproduceError> {
     let mut rows: Vec<Value> = Vec::new();
     let mut md = String::new();
     md.push_str("# Reproduction of the thesis's experiments\n\n");
@@ -116,12 +116,12 @@ pub(super) fn write(
             ));
         }
     }
-    std::fs::create_dir_all(out).map_err(|source| CliError::Write {
+    std::fs::create_dir_all(out).map_err(|source| ReproduceError::Write {
         path: out.display().to_string(),
         source,
     })?;
     let w = |name: &str, text: String| {
-        std::fs::write(out.join(name), text).map_err(|source| CliError::Write {
+        std::fs::write(out.join(name), text).map_err(|source| ReproduceError::Write {
             path: out.join(name).display().to_string(),
             source,
         })
@@ -131,14 +131,10 @@ pub(super) fn write(
         serde_json::to_string_pretty(&rows).expect("json") + "\n",
     )?;
     w("REPRODUCTION.md", md)?;
-    println!(
-        "{} runs, {} figures -> {}",
-        jobs.len(),
-        rows.len(),
-        out.join("REPRODUCTION.md").display()
-    );
-    for e in &errors {
-        println!("  {e}");
-    }
-    Ok(())
+    Ok(crate::Reproduction {
+        rows,
+        runs: jobs.len(),
+        errors,
+        report: out.join("REPRODUCTION.md"),
+    })
 }

@@ -5,7 +5,7 @@ use sacm_core::sim::RunOutput;
 
 /// What is read off a run.
 #[derive(Clone, Copy)]
-pub(super) enum Q {
+pub(crate) enum Q {
     /// Largest tip-path deviation after the first event, mm.
     MaxDeviation,
     /// Identification time of `link3.m` after its last change, s.
@@ -31,7 +31,7 @@ pub(super) enum Q {
 }
 
 impl Q {
-    pub(super) fn name(self) -> String {
+    pub(crate) fn name(self) -> String {
         match self {
             Q::MaxDeviation => "max tip-path deviation after the change".into(),
             Q::IdTime => "identification time of the mass".into(),
@@ -46,7 +46,7 @@ impl Q {
             Q::SteadyTip => "steady-state tip-path error".into(),
         }
     }
-    pub(super) fn unit(self) -> &'static str {
+    pub(crate) fn unit(self) -> &'static str {
         match self {
             Q::MaxDeviation | Q::TipRms | Q::SteadyTip => "mm",
             Q::IdTime | Q::Back(_) => "s",
@@ -57,10 +57,10 @@ impl Q {
         }
     }
     /// Higher is better only for "bounded".
-    pub(super) fn higher_is_better(self) -> bool {
+    pub(crate) fn higher_is_better(self) -> bool {
         matches!(self, Q::Bounded)
     }
-    pub(super) fn read(self, out: &RunOutput, s: &Summary) -> Option<f64> {
+    pub(crate) fn read(self, out: &RunOutput, s: &Summary) -> Option<f64> {
         let mass = s.identification.iter().find(|i| i.unit == "kg");
         match self {
             Q::MaxDeviation => s.events.first().map(|e| e.max_deviation_mm),

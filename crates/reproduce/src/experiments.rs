@@ -3,10 +3,10 @@
 
 use sacm_io::thesis_experiments::{find, ThesisExperiment};
 
-use super::quantities::Q;
+use crate::quantities::Q;
 
 /// One experiment: a built-in, settings for both variants, and what the thesis reports.
-pub(super) struct Exp {
+pub(crate) struct Exp {
     /// A [`THESIS_EXPERIMENTS`](sacm_io::thesis_experiments::THESIS_EXPERIMENTS) id.
     pub id: &'static str,
     pub figures: &'static [(Q, Option<f64>)],
@@ -15,7 +15,7 @@ pub(super) struct Exp {
 }
 
 impl Exp {
-    pub(super) fn def(&self) -> &'static ThesisExperiment {
+    pub(crate) fn def(&self) -> &'static ThesisExperiment {
         find(self.id)
             .expect("every reproduced experiment is defined")
             .0
@@ -25,7 +25,7 @@ impl Exp {
 /// Why the default run does not beat the thesis's figure, as far as we know (the measured
 /// evidence is in docs/REPRODUCTION_NOTES.md); written into the report for every row marked
 /// "no".
-pub(super) fn why_not(id: &str, q: Q) -> &'static str {
+pub(crate) fn why_not(id: &str, q: Q) -> &'static str {
     match (id, q) {
         (id, Q::MaxDeviation) if id.starts_with("4.6.2") => {
             "the servo bandwidth, which the thesis does not state: every law runs at \
@@ -60,7 +60,7 @@ pub(super) fn why_not(id: &str, q: Q) -> &'static str {
     }
 }
 
-pub(super) const EXPERIMENTS: &[Exp] = &[
+pub(crate) const EXPERIMENTS: &[Exp] = &[
     Exp {
         id: "4.6.2-small",
         figures: &[(Q::MaxDeviation, Some(0.58))],

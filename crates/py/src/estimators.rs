@@ -1,0 +1,168 @@
+//! The on-line estimators alone: `sacm.TorqueEstimator` (filtered torque regressor) and
+//! `sacm.EnergyEstimator` (the thesis's energy least squares), fed by the host's samples.
+
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use sacm_core::config::{build_estimator, EstimatorSpec};
+use sacm_core::estimation::{payload_report, Estimator};
+use sacm_core::model::Model;
+use sacm_core::signals::Measurement;
+
+use crate::convert::{config_to_py, json_to_py, kind_table, state, value_error};
+use crate::model::PyModel;
+
+pub struct EstCore {
+    e: Box<dyn Estimator>,
+    model: Model,
+    spec: EstimatorSpec,
+    period: f64,
+    last_t: Option<f64>,
+}
+
+impl EstCore {
+    fn build(
+        model: &PyModel,
+        kind: &str,
+        class: &str,
+        period: f64,
+        config: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        if !(period.is_finite() && period > 0.0) {
+            return Err(value_error(format!(
+                "period is {period}, expected a positive number of seconds"
+            )));
+        }
+        let t = kind_table(config, "controller.estimator", kind, class)?;
+        let mut spec = sacm_io::estimator_spec(t, &format!("sacm.{class}")).map_err(value_error)?;
+        let e = build_estimator(&mut spec, &model.model, period, "controller.estimator")
+            .map_err(value_error)?;
+        Ok(Self {
+            e,
+            model: model.model.clone(),
+            spec,
+            period,
+            last_t: None,
+        })
+    }
+
+    fn update(
+        &mut self,
+        t: f64,
+        q: Bound<'_, PyAny>,
+        qd: Bound<'_, PyAny>,
+        tau: Bound<'_, PyAny>,
+        qdd: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let n = self.model.dof();
+        if let Some(prev) = self.last_t {
+            let on_time = (t - prev - self.period).abs() <= 0.5 * self.period;
+            if !on_time {
+                return Err(value_error(format!(
+                    "t is {t}, expected the next sample {} s (the last was at {prev} s, period {} s)",
+                    prev + self.period,
+                    self.period
+                )));
+            }
+        } else if !t.is_finite() {
+            return Err(value_error(format!("t is {t}, expected a finite time (s)")));
+        }
+        let (q, qd, tau) = (
+            state(&q, "q", n)?,
+            state(&qd, "qd", n)?,
+            state(&tau, "tau", n)?,
+        );
+        let qdd = qdd.map(|a| state(&a, "qdd", n)).transpose()?;
+        let y = Measurement {
+            q: &q,
+            qd: &qd,
+            qdd: qdd.as_deref(),
+            tau: Some(&tau),
+        };
+        self.e.update(&y, &tau).map_err(value_error)?;
+        self.last_t = Some(t);
+        Ok(())
+    }
+
+    fn estimate(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let d = PyDict::new(py);
+        let par = self.e.parameterization();
+        let theta = self.e.estimate();
+        for (name, v) in par.names().iter().zip(theta) {
+            d.set_item(name, *v)?;
+        }
+        if par.payload().is_some() {
+            if let Some(r) = payload_report(par, &self.model, theta, None).map_err(value_error)? {
+                let j = sacm_io::run_summary::payload_report_json(&r);
+                d.set_item("payload", json_to_py(py, &j)?)?;
+            }
+        }
+        Ok(d.into_any().unbind())
+    }
+}
+
+macro_rules! estimator_class {
+    ($rust:ident, $py:literal, $kind:literal, $doc:literal) => {
+        #[doc = $doc]
+        #[pyclass(name = $py, module = "sacm")]
+        pub struct $rust(EstCore);
+
+        #[pymethods]
+        impl $rust {
+            #[new]
+            #[pyo3(signature = (model, /, period=0.001, **config))]
+            fn new(
+                model: PyRef<'_, PyModel>,
+                period: f64,
+                config: Option<&Bound<'_, PyDict>>,
+            ) -> PyResult<Self> {
+                EstCore::build(&model, $kind, $py, period, config).map(Self)
+            }
+
+            /// One sample at `t` (s, one period after the last): joint positions `q` (rad or
+            /// m), velocities `qd`, and the torque `tau` (N m) applied over the period that
+            /// just ended; `qdd` where measured.
+            #[pyo3(signature = (t, q, qd, tau, qdd=None))]
+            fn update(
+                &mut self,
+                t: f64,
+                q: Bound<'_, PyAny>,
+                qd: Bound<'_, PyAny>,
+                tau: Bound<'_, PyAny>,
+                qdd: Option<Bound<'_, PyAny>>,
+            ) -> PyResult<()> {
+                self.0.update(t, q, qd, tau, qdd)
+            }
+
+            /// The estimate by parameter name, and `payload` (mass, com, inertia, exports)
+            /// where a payload is estimated.
+            fn estimate(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+                self.0.estimate(py)
+            }
+
+            /// Back to the initial estimate and gain.
+            fn reset(&mut self) {
+                self.0.e.reset();
+                self.0.last_t = None;
+            }
+
+            /// The configuration as built (derived defaults filled in).
+            #[getter]
+            fn config(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+                config_to_py(py, &self.0.spec)
+            }
+        }
+    };
+}
+
+estimator_class!(
+    PyTorqueEstimator,
+    "TorqueEstimator",
+    "torque",
+    "Recursive least squares on the filtered torque regressor (momentum form: no acceleration needed). Keywords: the scenario's [controller.estimator] keys (estimate, gamma0, forgetting, filter_hz, ...)."
+);
+estimator_class!(
+    PyEnergyEstimator,
+    "EnergyEstimator",
+    "energy",
+    "The thesis's energy least-squares estimator (Eqs. 5.19, 5.36-5.38). Keywords: the scenario's [controller.estimator] keys."
+);
