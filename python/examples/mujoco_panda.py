@@ -5,7 +5,8 @@ The arm is the committed Panda URDF (models/urdf/panda/panda.urdf; the fingers f
 0.02 m, visual and collision meshes dropped: no contacts), loaded by both MuJoCo and sacm
 from the same file. The loop is this script's: MuJoCo integrates the arm (1 ms, the
 ``implicitfast`` integrator: the URDF gives joint damping), sacm's supervisor computes the
-torque every millisecond from MuJoCo's joint positions and velocities. The reference, the
+torque every millisecond from MuJoCo's joint positions and velocities and the torque
+MuJoCo applied over the last period (the command clipped at the URDF's effort limits). The reference, the
 controller's configuration and the payload events are the built-in ``switching-cycle`` on
 this arm (``sacm.Scenario``: every gain derived from the arm): at 8 s a payload the size the
 arm is built for is grasped, at 16 s it is dropped; here that is done to MuJoCo's model, by
@@ -114,6 +115,7 @@ def cosimulate(verbose=False):
     h = scen.period
     steps = int(round(scen.duration / h))
     switches, identified = [], None
+    applied = None  # the torque MuJoCo applied over the last period (after the limits)
     for k in range(steps):
         t = k * h
         for e, values in ((attach, loaded), (detach, saved)):
@@ -123,8 +125,9 @@ def cosimulate(verbose=False):
                 mujoco.mj_setConst(m, mujoco.MjData(m))
         q_d, qd_d, qdd_d = scen.reference(t)
         before = ctrl.mode
-        tau = ctrl.step(t, d.qpos, d.qvel, q_d, qd_d, qdd_d)
-        tau = np.clip(tau, -effort, effort)
+        tau = ctrl.step(t, d.qpos, d.qvel, q_d, qd_d, qdd_d, tau_measured=applied)
+        tau = np.clip(tau, -effort, effort)  # the URDF's effort limits, as sacm's actuators
+        applied = tau
         if ctrl.mode != before:
             switches.append((t, ctrl.mode))
             if ctrl.mode == "adaptive" and attach["t"] < t < detach["t"] and identified is None:

@@ -2,10 +2,7 @@
 //! keys), JSON values (summaries, events, configurations) into Python objects, numpy arrays
 //! of states in and out, and the core's errors as Python exceptions.
 
-use numpy::{
-    AllowTypeChange, PyArrayDyn, PyArrayLike, PyArrayMethods, PyReadonlyArrayDyn,
-    PyUntypedArrayMethods,
-};
+use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -20,8 +17,21 @@ pub fn runtime_error(e: impl std::fmt::Display) -> PyErr {
     PyRuntimeError::new_err(e.to_string())
 }
 
+/// How deeply a configuration value may nest (a dict or list that contains itself would
+/// otherwise recurse without end).
+const MAX_DEPTH: usize = 32;
+
 /// A Python value as a TOML value; `path` names it in errors (`controller.pd.kp`).
 pub fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
+    to_toml_at(v, path, 0)
+}
+
+fn to_toml_at(v: &Bound<'_, PyAny>, path: &str, depth: usize) -> PyResult<toml::Value> {
+    if depth > MAX_DEPTH {
+        return Err(value_error(format!(
+            "{path} nests deeper than {MAX_DEPTH} levels, expected a configuration value (does it contain itself?)"
+        )));
+    }
     if v.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(v.extract()?));
     }
@@ -44,12 +54,12 @@ pub fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
         return Ok(toml::Value::String(v.extract()?));
     }
     if let Ok(d) = v.cast::<PyDict>() {
-        return Ok(toml::Value::Table(table(d, path)?));
+        return Ok(toml::Value::Table(table_at(d, path, depth + 1)?));
     }
     if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
         let mut out = Vec::new();
         for (i, x) in v.try_iter()?.enumerate() {
-            out.push(to_toml(&x?, &format!("{path}[{i}]"))?);
+            out.push(to_toml_at(&x?, &format!("{path}[{i}]"), depth + 1)?);
         }
         return Ok(toml::Value::Array(out));
     }
@@ -57,7 +67,7 @@ pub fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
     if v.hasattr("tolist")? {
         let l = v.call_method0("tolist")?;
         if !l.is(v) {
-            return to_toml(&l, path);
+            return to_toml_at(&l, path, depth + 1);
         }
     }
     Err(value_error(format!(
@@ -69,6 +79,10 @@ pub fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
 
 /// A dict of keyword arguments as a TOML table under `path` (`controller`).
 pub fn table(d: &Bound<'_, PyDict>, path: &str) -> PyResult<toml::Table> {
+    table_at(d, path, 0)
+}
+
+fn table_at(d: &Bound<'_, PyDict>, path: &str, depth: usize) -> PyResult<toml::Table> {
     let mut t = toml::Table::new();
     for (k, v) in d.iter() {
         let key: String = k
@@ -82,7 +96,7 @@ pub fn table(d: &Bound<'_, PyDict>, path: &str) -> PyResult<toml::Table> {
         if v.is_none() {
             continue;
         }
-        t.insert(key, to_toml(&v, &sub)?);
+        t.insert(key, to_toml_at(&v, &sub, depth)?);
     }
     Ok(t)
 }
@@ -131,88 +145,96 @@ pub fn config_to_py<T: serde::Serialize>(py: Python<'_>, v: &T) -> PyResult<Py<P
     json_to_py(py, &j)
 }
 
-/// A float64 array argument: a numpy array, or anything numpy turns into one.
-pub type ArrayArg<'py> = PyArrayLike<'py, f64, numpy::IxDyn, AllowTypeChange>;
-
-/// An array argument's values (row-major) and shape, every value checked finite.
-pub fn values(a: &ArrayArg<'_>, name: &str) -> PyResult<(Vec<f64>, Vec<usize>)> {
-    let (v, shape) = borrowed(a, name)?;
-    Ok((v.into_owned(), shape))
-}
-
-/// [`values`] without a copy where the array is contiguous.
-pub fn borrowed<'a>(
-    a: &'a ArrayArg<'_>,
-    name: &str,
-) -> PyResult<(std::borrow::Cow<'a, [f64]>, Vec<usize>)> {
-    let shape = a.shape().to_vec();
-    let v: std::borrow::Cow<'a, [f64]> = match a.as_slice() {
-        Ok(s) => std::borrow::Cow::Borrowed(s),
-        Err(_) => std::borrow::Cow::Owned(a.as_array().iter().copied().collect()),
-    };
-    finite(&v, &shape, name)?;
-    Ok((v, shape))
-}
-
-/// A dynamics argument, read in place where it can be: a C-contiguous float64 array
-/// (`Borrowed`, numpy's shared borrow held: nothing writes it while the GIL is released), or
-/// anything else numpy turns into one (`Converted`).
+/// A dynamics or state argument, read in place where it can be.
 pub enum Arg<'py> {
-    /// One state (1-D): read in place under the GIL, which the call keeps throughout, so no
-    /// other Python code runs while it is read (numpy's borrow registry costs more than the
-    /// call).
+    /// One state (1-D, C-contiguous, aligned float64): read under the GIL, which one-state
+    /// calls never release, so no other Python code runs while it is read (numpy's borrow
+    /// registry costs more than the thesis arm's RNEA).
     Held(Bound<'py, PyArrayDyn<f64>>),
+    /// A batch: numpy's shared borrow held while the GIL is released, against other Rust
+    /// code; as with numpy's own GIL-free loops, another Python thread must not write the
+    /// array meanwhile.
     Borrowed(PyReadonlyArrayDyn<'py, f64>),
-    Converted(ArrayArg<'py>),
 }
 
 impl<'py> Arg<'py> {
+    /// `obj` as it is when it is a usable float64 array, else as numpy converts it
+    /// (`numpy.require(numpy.asarray(obj), float64, "CA")`: lists, integer arrays, strided or
+    /// misaligned views); objects and complex numbers are refused.
     pub fn new(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Self> {
         if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
-            if a.is_c_contiguous() && a.ndim() == 1 {
-                return Ok(Arg::Held(a.clone()));
-            }
-            if a.is_c_contiguous() {
-                if let Ok(r) = a.try_readonly() {
-                    return Ok(Arg::Borrowed(r));
-                }
+            if let Some(arg) = Self::direct(a) {
+                return Ok(arg);
             }
         }
-        obj.extract::<ArrayArg<'py>>()
-            .map(Arg::Converted)
-            .map_err(|_| {
-                value_error(format!(
-                    "{name} is {}, expected an array of numbers",
-                    obj.get_type()
-                        .name()
-                        .map(|n| n.to_string())
-                        .unwrap_or_default()
-                ))
-            })
+        let np = obj.py().import("numpy")?;
+        let arr = np.call_method1("asarray", (obj,)).map_err(|e| {
+            value_error(format!(
+                "{name} is {}, expected an array of numbers ({e})",
+                short_repr(obj)
+            ))
+        })?;
+        let dtype = arr.getattr("dtype")?;
+        let kind: String = dtype.getattr("kind")?.extract()?;
+        if !matches!(kind.as_str(), "b" | "i" | "u" | "f") {
+            return Err(value_error(format!(
+                "{name} is {} (dtype {}), expected an array of real numbers",
+                short_repr(obj),
+                dtype.str()?
+            )));
+        }
+        let arr = np.call_method1("require", (arr, "float64", "CA"))?;
+        let a = arr.cast::<PyArrayDyn<f64>>()?;
+        Self::direct(a).ok_or_else(|| {
+            runtime_error(format!(
+                "{name}: numpy.require did not give an aligned C-contiguous array"
+            ))
+        })
     }
 
-    /// The values (row-major, without a copy where contiguous) and shape, every value
-    /// checked finite.
-    pub fn values(&self, name: &str) -> PyResult<(std::borrow::Cow<'_, [f64]>, Vec<usize>)> {
-        match self {
-            Arg::Held(a) => {
-                // SAFETY: contiguous float64 (checked in `new`); the GIL is held from here to
-                // the end of the call's use of the slice (one-state calls never release it),
-                // so nothing can write the array meanwhile.
-                let s = unsafe { a.as_slice() }.map_err(runtime_error)?;
-                let shape = a.shape().to_vec();
-                finite(s, &shape, name)?;
-                Ok((std::borrow::Cow::Borrowed(s), shape))
-            }
-            Arg::Borrowed(r) => {
-                let s = r.as_slice().map_err(runtime_error)?;
-                let shape = r.shape().to_vec();
-                finite(s, &shape, name)?;
-                Ok((std::borrow::Cow::Borrowed(s), shape))
-            }
-            Arg::Converted(a) => borrowed(a, name),
+    fn direct(a: &Bound<'py, PyArrayDyn<f64>>) -> Option<Self> {
+        if !a.is_c_contiguous() {
+            return None;
         }
+        if a.ndim() == 1 {
+            // SAFETY: only tried here (alignment and contiguity); see `values`.
+            return unsafe { a.as_slice() }
+                .is_ok()
+                .then(|| Arg::Held(a.clone()));
+        }
+        let r = a.try_readonly().ok()?;
+        r.as_slice().is_ok().then_some(Arg::Borrowed(r))
     }
+
+    /// The values (row-major, in place) and shape, every value checked finite.
+    pub fn values(&self, name: &str) -> PyResult<(&[f64], Vec<usize>)> {
+        let (s, shape) = match self {
+            // SAFETY: contiguous, aligned float64 (checked in `direct`); the GIL is held from
+            // here to the end of the call's use of the slice (one-state calls never release
+            // it), so nothing can write the array meanwhile.
+            Arg::Held(a) => (unsafe { a.as_slice() }, a.shape().to_vec()),
+            Arg::Borrowed(r) => (r.as_slice(), r.shape().to_vec()),
+        };
+        let s = s.map_err(runtime_error)?;
+        finite(s, &shape, name)?;
+        Ok((s, shape))
+    }
+}
+
+/// `obj`'s repr, cut to 60 characters.
+fn short_repr(obj: &Bound<'_, PyAny>) -> String {
+    let r = obj.repr().map(|r| r.to_string()).unwrap_or_default();
+    match r.char_indices().nth(60) {
+        Some((i, _)) => format!("{}...", &r[..i]),
+        None => r,
+    }
+}
+
+/// An argument's values (row-major, copied) and shape, every value checked finite.
+pub fn values(a: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<usize>)> {
+    let arg = Arg::new(a, name)?;
+    let (v, shape) = arg.values(name)?;
+    Ok((v.to_vec(), shape))
 }
 
 fn finite(v: &[f64], shape: &[usize], name: &str) -> PyResult<()> {
@@ -228,15 +250,14 @@ fn finite(v: &[f64], shape: &[usize], name: &str) -> PyResult<()> {
 
 /// A one-state argument (`(n,)`): its values, checked.
 pub fn state(a: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
-    let arg = Arg::new(a, name)?;
-    let (v, shape) = arg.values(name)?;
+    let (v, shape) = values(a, name)?;
     if shape != [n] {
         return Err(value_error(format!(
             "{name} has shape {}, expected ({n},)",
             shape_text(&shape)
         )));
     }
-    Ok(v.into_owned())
+    Ok(v)
 }
 
 /// The keyword table of a controller or estimator class, `kind` set to the class's kind

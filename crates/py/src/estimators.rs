@@ -16,7 +16,10 @@ pub struct EstCore {
     model: Model,
     spec: EstimatorSpec,
     period: f64,
-    last_t: Option<f64>,
+    /// The first sample's time and the samples so far: sample k is due at t0 + k T (the
+    /// controllers' `Periodic` contract, within T/2).
+    t0: Option<f64>,
+    samples: u64,
 }
 
 impl EstCore {
@@ -41,7 +44,8 @@ impl EstCore {
             model: model.model.clone(),
             spec,
             period,
-            last_t: None,
+            t0: None,
+            samples: 0,
         })
     }
 
@@ -54,17 +58,17 @@ impl EstCore {
         qdd: Option<Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let n = self.model.dof();
-        if let Some(prev) = self.last_t {
-            let on_time = (t - prev - self.period).abs() <= 0.5 * self.period;
-            if !on_time {
+        if !t.is_finite() {
+            return Err(value_error(format!("t is {t}, expected a finite time (s)")));
+        }
+        if let Some(t0) = self.t0 {
+            let due = t0 + self.samples as f64 * self.period;
+            if (t - due).abs() > 0.5 * self.period {
                 return Err(value_error(format!(
-                    "t is {t}, expected the next sample {} s (the last was at {prev} s, period {} s)",
-                    prev + self.period,
-                    self.period
+                    "t is {t}, expected the next sample at {due} s (t0 = {t0} s + {} periods of {} s)",
+                    self.samples, self.period
                 )));
             }
-        } else if !t.is_finite() {
-            return Err(value_error(format!("t is {t}, expected a finite time (s)")));
         }
         let (q, qd, tau) = (
             state(&q, "q", n)?,
@@ -79,7 +83,8 @@ impl EstCore {
             tau: Some(&tau),
         };
         self.e.update(&y, &tau).map_err(value_error)?;
-        self.last_t = Some(t);
+        self.t0.get_or_insert(t);
+        self.samples += 1;
         Ok(())
     }
 
@@ -142,7 +147,8 @@ macro_rules! estimator_class {
             /// Back to the initial estimate and gain.
             fn reset(&mut self) {
                 self.0.e.reset();
-                self.0.last_t = None;
+                self.0.t0 = None;
+                self.0.samples = 0;
             }
 
             /// The configuration as built (derived defaults filled in).

@@ -10,19 +10,21 @@ use sacm_core::dynamics::{self as dy, Workspace};
 use sacm_core::model::{Model, Payload};
 use sacm_core::spatial::Se3;
 
-use crate::convert::{batch_of, shape_text, value_error, values, Arg, ArrayArg};
+use crate::convert::{batch_of, shape_text, value_error, values, Arg};
 
 /// A manipulator: its structure, inertial parameters and payloads, and a workspace for its
 /// dynamics. Units: SI (rad, m, kg, N m, s).
 #[pyclass(name = "Model", module = "sacm")]
 pub struct PyModel {
     pub model: Model,
-    ws: Workspace,
+    /// One-state calls' workspace (they hold the GIL, so the lock is never contended);
+    /// batches make their own.
+    ws: std::sync::Mutex<Workspace>,
 }
 
 impl PyModel {
     pub fn new(model: Model) -> Self {
-        let ws = Workspace::new(&model);
+        let ws = std::sync::Mutex::new(Workspace::new(&model));
         Self { model, ws }
     }
 
@@ -40,7 +42,7 @@ impl PyModel {
     /// [`PARALLEL_FROM`] states is split into chunks run on the cores (rayon, one workspace
     /// per chunk: every state's result is the same bits as alone).
     fn eval<'py, F, M>(
-        &mut self,
+        &self,
         py: Python<'py>,
         args: &[(&str, &Bound<'py, PyAny>)],
         out_shape: &[usize],
@@ -76,8 +78,15 @@ impl PyModel {
         }
         let states = batch.unwrap_or(1);
         let per: usize = out_shape.iter().product();
-        let mut out = vec![0.0; states * per];
-        let (model, ws) = (&self.model, &mut self.ws);
+        let len = states.saturating_mul(per);
+        let mut out: Vec<f64> = Vec::new();
+        out.try_reserve_exact(len).map_err(|_| {
+            pyo3::exceptions::PyMemoryError::new_err(format!(
+                "the result of {states} states needs {len} numbers: more memory than there is"
+            ))
+        })?;
+        out.resize(len, 0.0);
+        let model = &self.model;
         let inputs = &inputs;
         // States [from, from + out.len() / per) into `out`.
         let run = |ws: &mut Workspace, from: usize, out: &mut [f64]| -> Result<(), String> {
@@ -98,11 +107,12 @@ impl PyModel {
         };
         // One state: no GIL release (it costs more than the call); a batch without the GIL.
         if batch.is_none() {
-            run(ws, 0, &mut out).map_err(value_error)?;
+            let mut ws = self.ws.lock().unwrap_or_else(|e| e.into_inner());
+            run(&mut ws, 0, &mut out).map_err(value_error)?;
         } else {
             py.detach(|| -> Result<(), String> {
                 if states < PARALLEL_FROM || per == 0 {
-                    return run(ws, 0, &mut out);
+                    return run(&mut Workspace::new(model), 0, &mut out);
                 }
                 let chunk = states
                     .div_ceil(4 * rayon::current_num_threads())
@@ -178,7 +188,9 @@ impl PyModel {
         let mut locks = Vec::new();
         if let Some(d) = lock {
             for (k, v) in d.iter() {
-                let name: String = k.extract()?;
+                let name: String = k.extract().map_err(|_| {
+                    value_error(format!("a key of lock is {k}, expected a joint name"))
+                })?;
                 let x: f64 = v.extract().map_err(|_| {
                     value_error(format!(
                         "lock[{name:?}] is {v}, expected a number (rad or m)"
@@ -220,6 +232,7 @@ impl PyModel {
             .map_err(value_error)
     }
 
+    /// The model's name (the URDF robot's, or the built-in's).
     #[getter]
     fn name(&self) -> String {
         self.model.name().to_string()
@@ -231,6 +244,7 @@ impl PyModel {
         self.model.dof()
     }
 
+    /// The movable joints, in the order of every state vector.
     #[getter]
     fn joint_names(&self) -> Vec<String> {
         self.model
@@ -246,6 +260,7 @@ impl PyModel {
         self.model.joints().iter().map(|j| j.body.clone()).collect()
     }
 
+    /// Every named frame (`fk` and `jacobian` take one).
     #[getter]
     fn frame_names(&self) -> Vec<String> {
         self.model.frames().iter().map(|f| f.name.clone()).collect()
@@ -266,8 +281,15 @@ impl PyModel {
     }
 
     #[setter]
-    fn set_parameters(&mut self, pi: ArrayArg<'_>) -> PyResult<()> {
-        let (v, _) = values(&pi, "parameters")?;
+    fn set_parameters(&mut self, pi: &Bound<'_, PyAny>) -> PyResult<()> {
+        let (v, shape) = values(pi, "parameters")?;
+        let p = self.model.n_parameters();
+        if shape != [p] {
+            return Err(value_error(format!(
+                "parameters has shape {}, expected ({p},): 10 per body",
+                shape_text(&shape)
+            )));
+        }
         self.model.set_parameters(&v).map_err(value_error)
     }
 
@@ -326,7 +348,7 @@ impl PyModel {
             .map_err(value_error)
     }
 
-    /// Names of the attached payloads.
+    /// Names of the attached payloads (`attach_payload`).
     #[getter]
     fn payloads(&self) -> Vec<String> {
         self.model
@@ -338,9 +360,11 @@ impl PyModel {
 
     /// Inverse dynamics `tau = M(q) qdd + C(q, qd) qd + g(q)`, N m (the motor armature
     /// included where the model has one; joint damping and friction are the plant's, not
-    /// the rigid-body dynamics', as in Pinocchio). One state `(n,)` or a batch `(N, n)`.
+    /// the rigid-body dynamics', as in Pinocchio). `q` rad (m for a prismatic joint), `qd`
+    /// rad/s, `qdd` rad/s^2: one state `(n,)` each, or a batch `(N, n)` each (result
+    /// `(N, n)`).
     fn rnea<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
@@ -352,8 +376,9 @@ impl PyModel {
         })
     }
 
-    /// The joint-space mass matrix `M(q)`, `(n, n)` (`(N, n, n)` for a batch), kg m^2.
-    fn crba<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    /// The joint-space mass matrix `M(q)`, `(n, n)` (`(N, n, n)` for a batch), kg m^2;
+    /// `q` rad (m), `(n,)` or `(N, n)`.
+    fn crba<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.dof();
         self.eval(py, &[("q", q)], &[n, n], || {
             let mut m = DMatrix::zeros(n, n);
@@ -365,9 +390,10 @@ impl PyModel {
         })
     }
 
-    /// Forward dynamics: `qdd` for the joint torques `tau` (N m), rad/s^2.
+    /// Forward dynamics: `qdd` (rad/s^2) for the joint torques `tau` (N m) at `q` (rad),
+    /// `qd` (rad/s); `(n,)` each or `(N, n)` each.
     fn aba<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
@@ -379,21 +405,17 @@ impl PyModel {
         })
     }
 
-    /// The gravity torque `g(q)`, N m.
-    fn gravity<'py>(
-        &mut self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    /// The gravity torque `g(q)`, N m; `q` rad, `(n,)` or `(N, n)`.
+    fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.dof();
         self.eval(py, &[("q", q)], &[n], || {
             |m, ws, s, o| dy::gravity_torque(m, &mut ws.rnea, s[0], o).map_err(|e| e.to_string())
         })
     }
 
-    /// `C(q, qd) qd + g(q)`, N m.
+    /// `C(q, qd) qd + g(q)`, N m; `q` rad, `qd` rad/s, `(n,)` or `(N, n)` each.
     fn nonlinear_effects<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
@@ -406,9 +428,10 @@ impl PyModel {
         })
     }
 
-    /// The Coriolis matrix `C(q, qd)` with `Mdot - 2 C` skew, `(n, n)`, N m s/rad.
+    /// The Coriolis matrix `C(q, qd)` with `Mdot - 2 C` skew, `(n, n)` (`(N, n, n)`),
+    /// N m s/rad; `q` rad, `qd` rad/s.
     fn coriolis<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
@@ -425,10 +448,11 @@ impl PyModel {
         })
     }
 
-    /// The joint-torque regressor `Y(q, qd, qdd)`, `(n, 10 * bodies)`: `rnea = Y @
+    /// The joint-torque regressor `Y(q, qd, qdd)` (`q` rad, `qd` rad/s, `qdd` rad/s^2),
+    /// `(n, 10 * bodies)` (`(N, n, 10 * bodies)`): `rnea = Y @
     /// parameters` (the armature term `armature * qdd` aside).
     fn regressor<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
@@ -447,9 +471,10 @@ impl PyModel {
         })
     }
 
-    /// Kinetic energy `qd^T M(q) qd / 2`, J (a float; `(N,)` for a batch).
+    /// Kinetic energy `qd^T M(q) qd / 2`, J (a float; `(N,)` for a batch); `q` rad, `qd`
+    /// rad/s.
     fn kinetic_energy<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
@@ -463,9 +488,9 @@ impl PyModel {
         })
     }
 
-    /// Potential energy in gravity (zero at the base's height), J.
+    /// Potential energy in gravity (zero at the base's height), J; `q` rad.
     fn potential_energy<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
@@ -481,7 +506,7 @@ impl PyModel {
     /// The world pose of `frame` (default: the tip frame), a 4x4 homogeneous transform (m).
     #[pyo3(signature = (q, frame=None))]
     fn fk<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         frame: Option<&str>,
@@ -501,7 +526,7 @@ impl PyModel {
     /// `LOCAL_WORLD_ALIGNED`).
     #[pyo3(signature = (q, frame=None))]
     fn jacobian<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         frame: Option<&str>,
@@ -523,16 +548,17 @@ impl PyModel {
     /// state, the median of `passes` timed passes of `calls` calls, no Python in the loop.
     #[pyo3(signature = (q, qd, qdd, calls=10000, passes=21))]
     fn _rust_rnea_ns(
-        &mut self,
-        q: ArrayArg<'_>,
-        qd: ArrayArg<'_>,
-        qdd: ArrayArg<'_>,
+        &self,
+        q: &Bound<'_, PyAny>,
+        qd: &Bound<'_, PyAny>,
+        qdd: &Bound<'_, PyAny>,
         calls: usize,
         passes: usize,
     ) -> PyResult<f64> {
-        let (q, _) = values(&q, "q")?;
-        let (qd, _) = values(&qd, "qd")?;
-        let (qdd, _) = values(&qdd, "qdd")?;
+        let (q, _) = values(q, "q")?;
+        let (qd, _) = values(qd, "qd")?;
+        let (qdd, _) = values(qdd, "qdd")?;
+        let mut ws = self.ws.lock().unwrap_or_else(|e| e.into_inner());
         let mut tau = vec![0.0; self.model.dof()];
         let mut times = Vec::with_capacity(passes);
         for _ in 0..passes.max(1) {
@@ -540,7 +566,7 @@ impl PyModel {
             for _ in 0..calls.max(1) {
                 dy::rnea(
                     &self.model,
-                    &mut self.ws.rnea,
+                    &mut ws.rnea,
                     std::hint::black_box(&q),
                     &qd,
                     &qdd,

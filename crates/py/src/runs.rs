@@ -23,7 +23,11 @@ pub fn sets(set: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
     if let Ok(d) = s.cast::<PyDict>() {
         let mut out = Vec::new();
         for (k, v) in d.iter() {
-            let key: String = k.extract()?;
+            let key: String = k.extract().map_err(|_| {
+                value_error(format!(
+                    "a key of set is {k}, expected a scenario key (a string)"
+                ))
+            })?;
             out.push(set_string(&key, &to_toml(&v, &key)?));
         }
         return Ok(out);

@@ -66,11 +66,13 @@ def test_the_configuration_is_the_cores_defaults_derived_from_the_arm():
     s2 = sacm.Supervisor(m, detection={"window": 0.1})
     assert s2.config["detection"]["window"] == 0.1
     assert s2.config["pd"] == c["pd"]
-    # Every class, with nothing but the arm.
+    # Every class, with nothing but the arm: at rest on the reference each holds the arm
+    # against gravity (PD's gravity compensation; the model-based laws' g(q)).
+    q = np.array([0.1, -0.4, 0.3, 0.2, -0.1, 0.5])
+    z = np.zeros(6)
     for cls in (sacm.PD, sacm.ComputedTorque, sacm.Adaptive):
-        ctrl = cls(m)
-        tau = ctrl.step(0.0, np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6))
-        assert tau.shape == (6,) and np.all(np.isfinite(tau))
+        tau = cls(m, q0=q).step(0.0, q, z, q, z, z)
+        assert np.allclose(tau, m.gravity(q), rtol=1e-9, atol=1e-9), (cls.__name__, tau)
     assert sacm.Adaptive(m, law="slotine-li").config["law"] == "slotine-li"
     assert sacm.PD(m).mode is None and s.mode in ("pd", "adaptive")
 

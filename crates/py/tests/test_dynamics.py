@@ -77,6 +77,31 @@ def test_a_batch_is_the_states_one_by_one_bit_for_bit(name):
         assert np.array_equal(batch, one(f, *args)), f.__name__
 
 
+def test_a_batch_releases_the_gil():
+    """Another Python thread runs while a batch computes."""
+    import threading
+
+    m = sacm.Model.builtin("puma560")
+    q, qd, qdd = states(m.dof, 300_000, 2)
+    done = threading.Event()
+    progress = []
+
+    def count():
+        while not done.is_set():
+            progress.append(1)
+
+    t = threading.Thread(target=count)
+    t.start()
+    while not progress:  # the counter runs
+        pass
+    before = len(progress)
+    m.regressor(q, qd, qdd)
+    during = len(progress) - before
+    done.set()
+    t.join()
+    assert during > 1000, during
+
+
 def test_identities_between_the_algorithms():
     m = sacm.Model.builtin("puma560")
     q, qd, qdd = states(m.dof, 20, 3)
@@ -138,11 +163,14 @@ def test_parameters_and_payloads_change_the_dynamics():
     (lambda m: m.crba(np.zeros((4, 3, 1))), "q has shape"),
     (lambda m: m.rnea(np.zeros((4, 3)), np.zeros(3), np.zeros(3)), "qd has shape"),
     (lambda m: m.fk([0, 0, 0], frame="nope"), "no frame named 'nope'"),
-    (lambda m: setattr(m, "parameters", np.zeros(5)), "parameter vector has 5 entries, expected 30"),
+    (lambda m: setattr(m, "parameters", np.zeros(5)), "parameters has shape (5,), expected (30,)"),
     (lambda m: m.attach_payload("p", -1.0), "mass is -1"),
     (lambda m: m.attach_payload("p", 1.0, com=[0, np.nan, 0]), "com is [0.0, NaN, 0.0]"),
     (lambda m: m.attach_payload("p", 1.0, inertia=np.diag([1.0, np.inf, 1.0])), "inertia[1][1] is inf"),
     (lambda m: setattr(m, "parameters", np.full(30, np.nan)), "parameters[0] is NaN"),
+    (lambda m: setattr(m, "parameters", np.ones((3, 10))), "parameters has shape (3, 10), expected (30,)"),
+    (lambda m: m.rnea(None, [0, 0, 0], [0, 0, 0]), "q is None (dtype object), expected an array of real numbers"),
+    (lambda m: m.rnea(np.ones(3) * 1j, [0, 0, 0], [0, 0, 0]), "expected an array of real numbers"),
     (lambda m: m.detach_payload("nothing"), "nothing"),
 ])
 def test_bad_input_is_a_value_error_naming_it(call, message):
@@ -150,6 +178,34 @@ def test_bad_input_is_a_value_error_naming_it(call, message):
     with pytest.raises(ValueError) as e:
         call(m)
     assert message in str(e.value)
+
+
+def test_misaligned_and_strided_arrays_are_read_right():
+    m = sacm.Model.builtin("puma560")
+    q = np.linspace(-1, 1, 6)
+    raw = np.zeros(6 * 8 + 1, dtype=np.uint8)
+    misaligned = np.frombuffer(raw.data, dtype=np.float64, count=6, offset=1)
+    assert not misaligned.flags.aligned
+    raw[1:] = np.frombuffer(q.tobytes(), dtype=np.uint8)
+    assert np.array_equal(misaligned, q)
+    assert np.array_equal(m.gravity(misaligned), m.gravity(q))
+    strided = np.repeat(q, 2)[::2]
+    assert np.array_equal(m.gravity(strided), m.gravity(q))
+    assert np.array_equal(m.gravity(q.tolist()), m.gravity(q))
+    batch = np.tile(q, (3, 2))[:, ::2]  # (3, 6), not contiguous
+    assert np.array_equal(m.gravity(batch), m.gravity(np.ascontiguousarray(batch)))
+
+
+def test_a_self_containing_configuration_is_a_value_error():
+    m = sacm.Model.builtin("thesis-arm")
+    d = {}
+    d["a"] = d
+    with pytest.raises(ValueError, match="nests deeper than"):
+        sacm.Supervisor(m, detection=d)
+    lst = []
+    lst.append(lst)
+    with pytest.raises(ValueError, match="nests deeper than"):
+        sacm.PD(m, kp=lst)
 
 
 def test_loading_errors_name_the_file_and_field(repo):

@@ -12,12 +12,11 @@ sacm's plant:
 import importlib.util
 import sys
 
+import mujoco  # noqa: F401  (scripts/test.sh installs it: a missing MuJoCo fails, not skips)
 import numpy as np
 import pytest
 
 import sacm
-
-mujoco = pytest.importorskip("mujoco")
 
 
 def load(path, name):

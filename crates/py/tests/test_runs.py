@@ -56,7 +56,9 @@ def test_a_list_of_sets_and_a_diverging_run(tmp_path):
     # A divergence bound the regulation's first motion exceeds.
     r = sacm.run("pd-regulation", set=["limits.max_velocity=0.05"])
     assert not r.completed and "diverged" in r.stop and r.summary["stop"]["reason"] == "diverged"
-    assert r.timeseries.num_rows > 0  # what was computed up to then
+    # What was computed up to then: the rows end at the stop.
+    t = r.timeseries.column("t").to_numpy()
+    assert len(t) >= 1 and t[-1] <= r.summary["stop"]["t"] < r.scenario["duration"]
 
 
 def test_bad_runs_raise_value_errors_naming_the_key():
@@ -106,7 +108,7 @@ def ray_cluster():
     """A Ray cluster on this machine: a head and a worker node, each its own raylet and
     processes (Ray's own multi-node test cluster), shut down after the tests."""
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
-    ray = pytest.importorskip("ray")
+    import ray  # scripts/test.sh installs it: a missing Ray fails, not skips
     from ray.cluster_utils import Cluster
 
     cluster = Cluster(initialize_head=True,
