@@ -8,12 +8,13 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sacm_core::config::{build_controller, BuildContext};
 use sacm_core::control::{Controller, Periodic};
-use sacm_core::estimation::payload_report;
 use sacm_core::model::Model;
 use sacm_core::signals::{Measurement, Reference};
 use sacm_core::sim::tape::EventRecord;
 
-use crate::convert::{config_to_py, json_to_py, kind_table, runtime_error, state, value_error};
+use crate::convert::{
+    config_to_py, estimate_dict, json_to_py, kind_table, runtime_error, state, value_error,
+};
 use crate::model::PyModel;
 
 /// What every controller class holds.
@@ -165,20 +166,10 @@ impl Core {
 
     /// The estimate by parameter name, and `payload` where the estimate is a payload.
     pub fn estimate(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        let d = PyDict::new(py);
-        let (Some(par), Some(theta)) = (self.c.parameterization(), self.c.estimate()) else {
-            return Ok(d.into_any().unbind());
-        };
-        for (name, v) in par.names().iter().zip(theta) {
-            d.set_item(name, *v)?;
+        match (self.c.parameterization(), self.c.estimate()) {
+            (Some(par), Some(theta)) => estimate_dict(py, par, theta, &self.model),
+            _ => Ok(PyDict::new(py).into_any().unbind()),
         }
-        if par.payload().is_some() {
-            if let Some(r) = payload_report(par, &self.model, theta, None).map_err(value_error)? {
-                let j = sacm_io::run_summary::payload_report_json(&r);
-                d.set_item("payload", json_to_py(py, &j)?)?;
-            }
-        }
-        Ok(d.into_any().unbind())
     }
 
     pub fn config(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {

@@ -138,6 +138,30 @@ pub fn json_to_py(py: Python<'_>, v: &serde_json::Value) -> PyResult<Py<PyAny>> 
     })
 }
 
+/// An estimate as a dict: parameter name to value, and `payload` (the payload report: mass,
+/// centre of mass, inertia about it in the tip frame, the exports) where the estimate is a
+/// payload on `model`'s tip body.
+pub fn estimate_dict(
+    py: Python<'_>,
+    par: &sacm_core::estimation::Parameterization,
+    theta: &[f64],
+    model: &sacm_core::model::Model,
+) -> PyResult<Py<PyAny>> {
+    let d = PyDict::new(py);
+    for (name, v) in par.names().iter().zip(theta) {
+        d.set_item(name, *v)?;
+    }
+    if par.payload().is_some() {
+        let report =
+            sacm_core::estimation::payload_report(par, model, theta, None).map_err(value_error)?;
+        if let Some(r) = report {
+            let j = sacm_io::run_summary::payload_report_json(&r);
+            d.set_item("payload", json_to_py(py, &j)?)?;
+        }
+    }
+    Ok(d.into_any().unbind())
+}
+
 /// A serialisable configuration as a Python dict (through TOML's data model: the
 /// scenario's keys and values).
 pub fn config_to_py<T: serde::Serialize>(py: Python<'_>, v: &T) -> PyResult<Py<PyAny>> {

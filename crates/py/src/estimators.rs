@@ -4,11 +4,11 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sacm_core::config::{build_estimator, EstimatorSpec};
-use sacm_core::estimation::{payload_report, Estimator};
+use sacm_core::estimation::Estimator;
 use sacm_core::model::Model;
 use sacm_core::signals::Measurement;
 
-use crate::convert::{config_to_py, json_to_py, kind_table, state, value_error};
+use crate::convert::{config_to_py, estimate_dict, kind_table, state, value_error};
 use crate::model::PyModel;
 
 pub struct EstCore {
@@ -89,19 +89,12 @@ impl EstCore {
     }
 
     fn estimate(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        let d = PyDict::new(py);
-        let par = self.e.parameterization();
-        let theta = self.e.estimate();
-        for (name, v) in par.names().iter().zip(theta) {
-            d.set_item(name, *v)?;
-        }
-        if par.payload().is_some() {
-            if let Some(r) = payload_report(par, &self.model, theta, None).map_err(value_error)? {
-                let j = sacm_io::run_summary::payload_report_json(&r);
-                d.set_item("payload", json_to_py(py, &j)?)?;
-            }
-        }
-        Ok(d.into_any().unbind())
+        estimate_dict(
+            py,
+            self.e.parameterization(),
+            self.e.estimate(),
+            &self.model,
+        )
     }
 }
 
