@@ -10,12 +10,17 @@ use crate::scenario::ControllerSpec;
 const KINDS: &str = "\"pd\", \"computed-torque\", \"adaptive\", \"supervisor\" or \"open-loop\"";
 
 fn typed<T: DeserializeOwned>(table: toml::Table) -> Result<T, String> {
+    typed_at(table, "controller")
+}
+
+/// `table` read into `T`, an error naming its key path under `root`.
+fn typed_at<T: DeserializeOwned>(table: toml::Table, root: &str) -> Result<T, String> {
     serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
         let path = e.path().to_string();
         if path == "." {
-            format!("controller: {}", e.inner())
+            format!("{root}: {}", e.inner())
         } else {
-            format!("controller.{path}: {}", e.inner())
+            format!("{root}.{path}: {}", e.inner())
         }
     })
 }
@@ -68,16 +73,8 @@ pub fn estimator_spec(
     table: toml::Table,
     origin: &str,
 ) -> Result<sacm_core::config::EstimatorSpec, crate::LoadError> {
-    serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
-        let path = e.path().to_string();
-        let at = if path == "." {
-            "controller.estimator".to_string()
-        } else {
-            format!("controller.estimator.{path}")
-        };
-        crate::LoadError::Toml {
-            path: origin.to_string(),
-            message: format!("{at}: {}", e.inner()),
-        }
+    typed_at(table, "controller.estimator").map_err(|message| crate::LoadError::Toml {
+        path: origin.to_string(),
+        message,
     })
 }

@@ -23,8 +23,8 @@ pub struct Core {
     period: f64,
     model: Model,
     config: sacm_core::config::ControllerSpec,
-    last: Vec<f64>,
-    has_last: bool,
+    /// The last command (the torque applied over the last period unless measured).
+    last: Option<Vec<f64>>,
     events: Vec<EventRecord>,
     view: Vec<f64>,
     mode_column: Option<usize>,
@@ -66,7 +66,6 @@ impl Core {
         q0: &[f64],
         acceleration_measured: bool,
     ) -> PyResult<Self> {
-        let n = arm.dof();
         let ctx = BuildContext {
             period,
             q0,
@@ -81,8 +80,7 @@ impl Core {
             period,
             model: arm,
             config: spec,
-            last: vec![0.0; n],
-            has_last: false,
+            last: None,
             events: Vec::new(),
             view,
             mode_column,
@@ -117,11 +115,7 @@ impl Core {
             .map(|a| state(&a, "tau_measured", n))
             .transpose()?;
         let qdd = qdd.map(|a| state(&a, "qdd", n)).transpose()?;
-        let applied: Option<&[f64]> = match &tau_m {
-            Some(v) => Some(v),
-            None if self.has_last => Some(&self.last),
-            None => None,
-        };
+        let applied: Option<&[f64]> = tau_m.as_deref().or(self.last.as_deref());
         let y = Measurement {
             q: &q,
             qd: &qd,
@@ -148,15 +142,14 @@ impl Core {
                 "the controller's torque at t = {t} s is {tau:?}: not finite"
             )));
         }
-        self.last.copy_from_slice(&tau);
-        self.has_last = true;
-        Ok(PyArray1::from_vec(py, tau))
+        let out = PyArray1::from_slice(py, &tau);
+        self.last = Some(tau);
+        Ok(out)
     }
 
     pub fn reset(&mut self) {
         self.c.reset();
-        self.has_last = false;
-        self.last.iter_mut().for_each(|x| *x = 0.0);
+        self.last = None;
         self.events.clear();
     }
 
@@ -201,7 +194,7 @@ impl Core {
     ) -> PyResult<f64> {
         let n = self.model.dof();
         let mut tau = vec![0.0; n];
-        let applied = self.last.clone();
+        let applied = self.last.clone().unwrap_or_else(|| vec![0.0; n]);
         let period = self.period;
         let t1 = std::time::Instant::now();
         for k in 0..steps.max(1) {
