@@ -6,15 +6,21 @@
 # Needs the Rust toolchain and python3 (3.9 or later) with pip and venv.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-echo "== cargo test --workspace --release"
-cargo test --workspace --release
-cargo build --release -q -p sacm # the command line the Python tests compare against
+# The `fast` profile (Cargo.toml): release's optimisation, built in parallel without LTO or
+# debug info (the simulation tests run at release speed; the build takes half as long).
+echo "== cargo test --workspace --profile fast"
+cargo test --workspace --profile fast
+cargo build --profile fast -q -p sacm # the command line the Python tests compare against
 venv=${SACM_VENV:-target/py-venv}
 [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
 venv=$(cd "$venv" && pwd)
 py="$venv/bin/python"
 echo "== the Python package ($("$py" --version)) in $venv"
 "$py" -m pip install -q --disable-pip-version-check -r crates/py/requirements-test.txt
-"$py" -m pip install -q --disable-pip-version-check --force-reinstall --no-deps ./crates/py
+# The extension in the same profile (maturin's PEP 517 build takes cargo arguments from
+# MATURIN_PEP517_ARGS), so it reuses the crates built above; a user's `pip install` builds
+# it in release.
+MATURIN_PEP517_ARGS="--profile fast" \
+  "$py" -m pip install -q --disable-pip-version-check --force-reinstall --no-deps ./crates/py
 echo "== pytest crates/py/tests"
-SACM_BIN="$PWD/target/release/sacm" "$py" -m pytest -q crates/py/tests
+SACM_BIN="$PWD/target/fast/sacm" "$py" -m pytest -q crates/py/tests
