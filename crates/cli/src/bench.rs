@@ -70,14 +70,14 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
             black_box(&tau);
         }
     });
-    println!("rnea {rnea_ns:.1} ns");
+    outln!("rnea {rnea_ns:.1} ns");
     let crba_ns = median_ns(r, ns, || {
         for (q, _, _) in &states {
             crba(&model, &mut ws.crba, q, &mut m).unwrap();
             black_box(&m);
         }
     });
-    println!("crba {crba_ns:.1} ns");
+    outln!("crba {crba_ns:.1} ns");
     // Forward dynamics at the torque of each state's own acceleration.
     let taus: Vec<Vec<f64>> = states
         .iter()
@@ -93,21 +93,21 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
             black_box(&out);
         }
     });
-    println!("aba {aba_ns:.1} ns");
+    outln!("aba {aba_ns:.1} ns");
     let reg_ns = median_ns(r, ns, || {
         for (q, qd, qdd) in &states {
             joint_torque_regressor(&model, &mut ws.regressor, q, qd, qdd, &mut y).unwrap();
             black_box(&y);
         }
     });
-    println!("regressor {reg_ns:.1} ns");
+    outln!("regressor {reg_ns:.1} ns");
     let fk_ns = median_ns(r, ns, || {
         for (q, _, _) in &states {
             forward_kinematics(&model, &mut ws.kinematics, q).unwrap();
             black_box(&ws.kinematics.o);
         }
     });
-    println!("fk {fk_ns:.1} ns");
+    outln!("fk {fk_ns:.1} ns");
     let jac_ns = median_ns(r, ns, || {
         for (q, _, _) in &states {
             forward_kinematics(&model, &mut ws.kinematics, q).unwrap();
@@ -115,7 +115,7 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
             black_box(&jac);
         }
     });
-    println!("jacobian {jac_ns:.1} ns");
+    outln!("jacobian {jac_ns:.1} ns");
     if let Some(name) = with_kernels.generated_kernel() {
         let model = &with_kernels;
         let kernel = if model.generated_symmetric_variant() {
@@ -129,7 +129,7 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
                 black_box(&tau);
             }
         });
-        println!("rnea-generated {ns_rnea:.1} ns (kernel {kernel})");
+        outln!("rnea-generated {ns_rnea:.1} ns (kernel {kernel})");
         // Both traced forward dynamics, the default (CRBA) first.
         for method in [GeneratedForward::Crba, GeneratedForward::Aba] {
             let mut m = model.clone();
@@ -140,7 +140,7 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
                     black_box(&out);
                 }
             });
-            println!(
+            outln!(
                 "fd-generated-{} {ns_fd:.1} ns (kernel {kernel})",
                 method.name()
             );
@@ -151,7 +151,7 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
                 black_box(&ws.kinematics.o);
             }
         });
-        println!("fk-generated {ns_fk:.1} ns (kernel {kernel})");
+        outln!("fk-generated {ns_fk:.1} ns (kernel {kernel})");
     }
     Ok(())
 }
@@ -272,7 +272,7 @@ pub fn run_control(a: &ControlBenchArgs) -> Result<(), CliError> {
                     black_box(&tau);
                 }
             });
-            println!("{label} {case_name} {ns:.1} ns");
+            outln!("{label} {case_name} {ns:.1} ns");
         }
         let _ = p;
     }

@@ -83,7 +83,7 @@ pub fn run(a: &DynamicsArgs) -> Result<(), CliError> {
             path: p.clone(),
             source: e,
         })?,
-        None => println!("{text}"),
+        None => outln!("{text}"),
     }
     Ok(())
 }

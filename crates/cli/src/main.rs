@@ -1,6 +1,26 @@
 //! `sacm`: switching adaptive control of manipulators, command line.
 #![allow(clippy::needless_range_loop)]
 
+/// Writes a line to standard output. A closed pipe (`sacm model show | head -1`) ends the
+/// program quietly with status 0, as the reader asked for no more; another write error is
+/// reported (status 2). `println!` would panic on either.
+macro_rules! outln {
+    () => { $crate::write_stdout(format_args!("\n")) };
+    ($($arg:tt)*) => { $crate::write_stdout(format_args!("{}\n", format_args!($($arg)*))) };
+}
+/// [`outln!`] without the newline.
+macro_rules! out {
+    ($($arg:tt)*) => { $crate::write_stdout(format_args!($($arg)*)) };
+}
+/// Writes a line to standard error; a write error is ignored (nowhere left to report it),
+/// where `eprintln!` would panic.
+macro_rules! errln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
+
 mod bench;
 mod dynamics_cmd;
 mod model_cmd;
@@ -117,7 +137,19 @@ fn main() {
         } => bench::run_control(&a),
     };
     if let Err(e) = result {
-        eprintln!("error: {e}");
+        errln!("error: {e}");
+        std::process::exit(2);
+    }
+}
+
+/// The body of [`outln!`] and [`out!`].
+pub fn write_stdout(args: std::fmt::Arguments) {
+    use std::io::Write as _;
+    if let Err(e) = std::io::stdout().lock().write_fmt(args) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        errln!("error: cannot write to standard output: {e}");
         std::process::exit(2);
     }
 }

@@ -19,7 +19,7 @@ pub struct ShowArgs {
 
 pub fn list() {
     for (name, what) in BUILTINS {
-        println!("{name:<18} {what}");
+        outln!("{name:<18} {what}");
     }
 }
 
@@ -31,7 +31,7 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
     let model = load(&a.model, &a.locks)?;
     let n = model.dof();
     let g = model.gravity();
-    println!(
+    outln!(
         "model {}  ({} dof, gravity [{}, {}, {}] m/s^2)",
         model.name(),
         n,
@@ -40,7 +40,7 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
         g.z
     );
     match model.generated_kernel() {
-        Some(k) => println!(
+        Some(k) => outln!(
             "generated dynamics kernels: {k}{} (forward dynamics traced as the {})",
             if model.generated_symmetric_variant() {
                 ", variant for bodies symmetric about their x-y plane"
@@ -50,14 +50,20 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
             model.generated_forward().name().to_uppercase()
         ),
         None => {
-            println!("generated dynamics kernels: none for this structure (generic recursions)")
+            outln!("generated dynamics kernels: none for this structure (generic recursions)")
         }
     }
-    println!();
-    println!("joints (the order of q, tau and of every matrix):");
-    println!(
+    outln!();
+    outln!("joints (the order of q, tau and of every matrix):");
+    outln!(
         "  {:>2}  {:<24} {:<10} {:<20} {:<24} {:>9} {:>9}",
-        "#", "joint", "type", "parent", "axis (joint frame)", "lower", "upper"
+        "#",
+        "joint",
+        "type",
+        "parent",
+        "axis (joint frame)",
+        "lower",
+        "upper"
     );
     for (i, j) in model.joints().iter().enumerate() {
         let parent = if j.parent == BASE {
@@ -66,7 +72,7 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
             model.joints()[j.parent].body.clone()
         };
         let axis = format!("[{:.3}, {:.3}, {:.3}]", j.axis.x, j.axis.y, j.axis.z);
-        println!(
+        outln!(
             "  {:>2}  {:<24} {:<10} {:<20} {:<24} {:>9} {:>9}",
             i,
             j.name,
@@ -77,18 +83,23 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
             fmt_opt(j.limits.upper)
         );
     }
-    println!();
-    println!("bodies (inertial parameters in the body = joint frame):");
-    println!(
+    outln!();
+    outln!("bodies (inertial parameters in the body = joint frame):");
+    outln!(
         "  {:>2}  {:<24} {:>10} {:>28} {:>10} {:>10}",
-        "#", "body", "mass kg", "centre of mass m", "viscous", "coulomb"
+        "#",
+        "body",
+        "mass kg",
+        "centre of mass m",
+        "viscous",
+        "coulomb"
     );
     let mut total = 0.0;
     for (i, j) in model.joints().iter().enumerate() {
         let inertia = model.inertia(i);
         total += inertia.mass;
         let c = inertia.com();
-        println!(
+        outln!(
             "  {:>2}  {:<24} {:>10.4} {:>28} {:>10.4} {:>10.4}",
             i,
             j.body,
@@ -98,25 +109,29 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
             j.friction.coulomb
         );
     }
-    println!("  total moving mass {total:.4} kg");
+    outln!("  total moving mass {total:.4} kg");
     let tip = &model.frames()[model.tip_frame()];
     let tip_body = if tip.body == BASE {
         "base".to_string()
     } else {
         model.joints()[tip.body].body.clone()
     };
-    println!(
+    outln!(
         "  tip frame '{}' on {} at [{:.4}, {:.4}, {:.4}]",
-        tip.name, tip_body, tip.placement.trans.x, tip.placement.trans.y, tip.placement.trans.z
+        tip.name,
+        tip_body,
+        tip.placement.trans.x,
+        tip.placement.trans.y,
+        tip.placement.trans.z
     );
-    println!();
+    outln!();
     let all = BaseParameters::compute(&model, None, 20 * n + 40, 1, DEFAULT_TOLERANCE)?;
     let last: Vec<usize> = ((n - 1) * PARAMS_PER_BODY..n * PARAMS_PER_BODY).collect();
     let base_last =
         BaseParameters::compute(&model, Some(&last), 20 * n + 40, 1, DEFAULT_TOLERANCE)?;
-    println!("inertial parameters: {} ({} per body: m, mc_x, mc_y, mc_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz)", model.n_parameters(), PARAMS_PER_BODY);
-    println!("base parameters, every body unknown: {}", all.count());
-    println!(
+    outln!("inertial parameters: {} ({} per body: m, mc_x, mc_y, mc_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz)", model.n_parameters(), PARAMS_PER_BODY);
+    outln!("base parameters, every body unknown: {}", all.count());
+    outln!(
         "base parameters, only the last body ('{}') unknown: {}",
         model.joints()[n - 1].body,
         base_last.count()
@@ -131,7 +146,7 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
         let par = match Parameterization::new(&model, &unknowns, FrictionColumns::default()) {
             Ok(p) => p,
             Err(e) if unknowns == Unknowns::Payload => {
-                println!("estimate = {label}: not available ({e})");
+                outln!("estimate = {label}: not available ({e})");
                 continue;
             }
             Err(e) => {
@@ -142,13 +157,13 @@ pub fn show(a: &ShowArgs) -> Result<(), CliError> {
                 })
             }
         };
-        println!("estimate = {label}: theta =");
+        outln!("estimate = {label}: theta =");
         for i in 0..par.rigid_count() {
-            println!("  {:<16} = {}", par.names()[i], par.combination(&model, i));
+            outln!("  {:<16} = {}", par.names()[i], par.combination(&model, i));
         }
     }
     for w in model.warnings() {
-        println!("warning: {w}");
+        outln!("warning: {w}");
     }
     Ok(())
 }
@@ -190,7 +205,7 @@ pub fn structure(a: &StructureArgs) -> Result<(), CliError> {
         "gravity": [g.x, g.y, g.z],
         "joints": joints,
     });
-    println!(
+    outln!(
         "{}",
         serde_json::to_string_pretty(&out).expect("JSON of numbers")
     );

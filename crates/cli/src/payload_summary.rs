@@ -14,7 +14,7 @@ pub fn print(p: &RunPayload, out: &RunOutput) {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    println!(
+    outln!(
         "payload ({}, {} at t = {} s) in frame {}: mass {:.4} kg, com [{}] m, {}; consistency projections during the run: {}",
         r.kind.name(),
         p.value,
@@ -30,23 +30,23 @@ pub fn print(p: &RunPayload, out: &RunOutput) {
         out.counters.consistency_projections
     );
     if !r.not_identifiable.is_empty() {
-        println!(
+        outln!(
             "  not identifiable on this arm (reported as 0): {}",
             r.not_identifiable.join(", ")
         );
     }
-    println!(
+    outln!(
         "  libfranka setLoad({:.6}, {{{}}}, {{{}}})  // flange frame {}",
         e.franka.load_mass,
         v(&e.franka.f_x_cload),
         v(&e.franka.load_inertia),
         e.franka_frame
     );
-    println!(
+    outln!(
         "  UR set_payload({:.6}, [{}])  # tool flange frame {}",
         e.ur.mass,
         v(&e.ur.cog),
         e.ur_frame
     );
-    print!("{}", e.urdf);
+    out!("{}", e.urdf);
 }

@@ -37,14 +37,14 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    println!(
+    outln!(
         "{} runs, {} figures -> {}",
         r.runs,
         r.rows.len(),
         r.report.display()
     );
     for e in &r.errors {
-        println!("  {e}");
+        outln!("  {e}");
     }
     Ok(())
 }

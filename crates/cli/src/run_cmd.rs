@@ -35,11 +35,11 @@ pub fn list() {
         } else {
             ""
         };
-        println!("{name:<28} {what}{mark}");
+        outln!("{name:<28} {what}{mark}");
     }
-    println!("\nthesis experiments (ID runs our defaults, ID/faithful the thesis's algorithms):");
+    outln!("\nthesis experiments (ID runs our defaults, ID/faithful the thesis's algorithms):");
     for e in sacm_io::thesis_experiments::THESIS_EXPERIMENTS {
-        println!("{:<28} {} (built-in {})", e.id, e.section, e.scenario);
+        outln!("{:<28} {} (built-in {})", e.id, e.section, e.scenario);
     }
 }
 
@@ -94,7 +94,7 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
     let resolved = resolve(&scenario)?;
     let resolved_text = toml::to_string(&resolved.scenario).expect("scenario serialises");
     if a.dump_scenario {
-        print!("{resolved_text}");
+        out!("{resolved_text}");
         return Ok(0);
     }
     let dir = PathBuf::from(
@@ -115,7 +115,7 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
     let values = out.tape.len() * out.tape.columns.len();
     let csv = s.output.csv.writes(values);
     if !csv && s.output.csv == sacm_io::scenario::CsvChoice::default() {
-        eprintln!(
+        errln!(
             "note: timeseries.csv not written: {values} values, above output.csv = \"auto\"'s {} (output.csv = true writes it; timeseries.parquet has them all)",
             sacm_io::scenario::CSV_AUTO_VALUES
         );
@@ -129,19 +129,21 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
         plots: s.output.plots,
     };
     sacm_report::write_run_dir(&dir, &files, out)?;
-    println!(
+    outln!(
         "{}: {} ({} rows) -> {}",
         s.name,
         out.stop.describe(),
         out.tape.len(),
         dir.display()
     );
-    println!(
+    outln!(
         "tip error max {:.4} mm, rms {:.4} mm; steady state {:.4} mm",
-        summary.tip_error_max_mm, summary.tip_error_rms_mm, summary.steady_tip_error_mean_mm
+        summary.tip_error_max_mm,
+        summary.tip_error_rms_mm,
+        summary.steady_tip_error_mean_mm
     );
     for e in &summary.events {
-        println!(
+        outln!(
             "event {} at {} s: max deviation {:.4} mm, re-converged {}",
             e.kind,
             e.t,
@@ -153,7 +155,7 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
         );
     }
     for i in summary.identification.iter().filter(|i| i.unit == "kg") {
-        println!(
+        outln!(
             "{}: estimate {:.4} {} (truth {:.4}), identified {} (band {:.3}), steady error {:.4} +- {:.4}",
             i.param,
             i.estimate,
@@ -169,7 +171,7 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
         );
     }
     if let Some(sw) = &summary.switching {
-        println!(
+        outln!(
             "supervisor: {} switches to PD, {} to adaptive (first at {}), {} false alarms, {:.2} s in PD",
             sw.to_pd,
             sw.to_adaptive,
@@ -179,7 +181,7 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
             sw.time_in_pd
         );
         for c in &sw.changes {
-            println!(
+            outln!(
                 "  {} at {} s: detected {}, back to adaptive {}",
                 c.kind,
                 c.t,
@@ -196,7 +198,7 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
     if out.stop.is_horizon() {
         Ok(0)
     } else {
-        eprintln!(
+        errln!(
             "error: the run {}; everything computed up to then is in {}",
             out.stop.describe(),
             dir.display()
@@ -253,9 +255,9 @@ pub fn bench(a: &BenchSimArgs) -> Result<(), CliError> {
         f.sort_by(f64::total_cmp);
         f[f.len() / 2]
     };
-    println!("real-time factor {:.1}", median(&mut factors));
+    outln!("real-time factor {:.1}", median(&mut factors));
     if let Some(k) = kernel {
-        println!(
+        outln!(
             "real-time factor {:.1} with the generic recursions instead of the generated kernels ({k})",
             median(&mut generic_factors)
         );

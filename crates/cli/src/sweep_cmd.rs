@@ -103,7 +103,7 @@ pub fn sweep(a: &SweepArgs) -> Result<(), CliError> {
     let all = cases(&spec)?;
     if a.list_cases {
         for c in &all {
-            println!("{}", serde_json::to_string(c).expect("a case serialises"));
+            outln!("{}", serde_json::to_string(c).expect("a case serialises"));
         }
         return Ok(());
     }
@@ -154,7 +154,7 @@ pub fn sweep(a: &SweepArgs) -> Result<(), CliError> {
     };
     let mut rows: Vec<Option<Row>> = mine.iter().map(|c| done(c)).collect();
     let pending: Vec<usize> = (0..mine.len()).filter(|&k| rows[k].is_none()).collect();
-    eprintln!(
+    errln!(
         "sweep {}: {} cases{}, {} to run, {} already done",
         spec.name,
         mine.len(),
@@ -253,7 +253,7 @@ fn write_results(dir: &Path, header: &SweepHeader, rows: &[Row]) -> Result<(), C
     )?;
     crate::sweep_files::write_plots(dir, header, rows)?;
     crate::sweep_files::print_groups(&groups);
-    println!(
+    outln!(
         "{} cases of {} -> {}",
         rows.len(),
         header.case_count,

@@ -187,7 +187,7 @@ fn spread(s: &Spread, f: fn(Option<f64>) -> String) -> String {
 
 /// The groups as a table on stdout.
 pub fn print_groups(groups: &[GroupSummary]) {
-    println!(
+    outln!(
         "group | cases | horizon | cycle complete | detection ms p50/p95/max | return s p50/p95/max | identification s p50/p95/max | tip RMS mm p50/p95/max | failures"
     );
     for g in groups {
@@ -200,7 +200,7 @@ pub fn print_groups(groups: &[GroupSummary]) {
                 .collect::<Vec<_>>()
                 .join(", ")
         };
-        println!(
+        outln!(
             "{name} | {} | {} | {} | {} | {} | {} | {} | {}",
             g.cases,
             g.horizon,

@@ -214,3 +214,47 @@ fn bench_dynamics_prints_one_line_per_algorithm() {
         assert!(v > 0.0 && line.ends_with(" ns"));
     }
 }
+
+/// Issue "Faults and hostile input": a reader that closes the pipe early (`sacm model show |
+/// head -1`) ends the command quietly with status 0 (it panicked with "failed printing to
+/// stdout"). The pipe's read end is closed before the command starts, so its first write
+/// fails, whatever the pipe's buffer.
+#[test]
+fn closed_stdout_pipe_exits_zero_without_a_message() {
+    let run_dir = std::env::temp_dir().join(format!("sacm-cli-pipe-{}", std::process::id()));
+    let run_out = run_dir.to_string_lossy().into_owned();
+    let states = tmp(
+        "pipe-states.json",
+        r#"{"q": [[0.1, 0.5, -0.9]], "qd": [[0, 0, 0]], "qdd": [[0, 0, 0]], "tau": [[0, 0, 0]]}"#,
+    );
+    let commands: Vec<Vec<&str>> = vec![
+        vec!["model", "show"],
+        vec!["model", "show", "puma560"],
+        vec!["model", "list"],
+        vec!["model", "structure", "thesis-arm"],
+        vec!["list"],
+        vec!["dynamics", "--model", "thesis-arm", "--states", &states],
+        vec![
+            "run",
+            "pd-regulation",
+            "--set",
+            "duration=0.05",
+            "--out",
+            &run_out,
+        ],
+    ];
+    for args in commands {
+        let (reader, writer) = std::io::pipe().expect("a pipe");
+        drop(reader);
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_sacm"))
+            .args(&args)
+            .env("CI", "1")
+            .stdout(writer)
+            .output()
+            .expect("sacm runs");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert!(err.is_empty(), "{args:?} printed on a closed pipe: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&run_dir);
+}

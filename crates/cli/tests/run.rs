@@ -168,6 +168,7 @@ fn bad_scenarios_exit_non_zero_naming_the_problem() {
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
+    let _ = std::fs::remove_file(&f);
 }
 
 #[test]
