@@ -430,6 +430,7 @@ fn core_simulation(sensors: &SensorSpec) -> Result<sacm_core::sim::Simulation, S
         .build(&arm())
         .map_err(|e| e.to_string())?,
         disturbance: disturbance.build(3, None, 8).map_err(|e| e.to_string())?,
+        faults: sacm_core::sim::faults::Faults::none(3),
         events: vec![],
         q0: q0.to_vec(),
         qd0: vec![0.0; 3],

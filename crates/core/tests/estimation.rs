@@ -86,6 +86,7 @@ fn simulation(
         sensors: Sensors::new(SensorKind::Ideal { acceleration }, n, period, 1),
         actuators: Actuators::new(n, None),
         disturbance: Disturbance::none(n),
+        faults: sacm_core::sim::faults::Faults::none(n),
         events,
         q0,
         qd0,

@@ -60,6 +60,7 @@ fn sim(
         ),
         actuators: Actuators::new(n, None),
         disturbance: Disturbance::none(n),
+        faults: sacm_core::sim::faults::Faults::none(n),
         events,
         q0,
         qd0: vec![0.0; n],

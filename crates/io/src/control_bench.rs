@@ -161,6 +161,7 @@ pub fn cases(model: &Model, unknowns: &Unknowns) -> Result<Vec<(String, Case)>, 
             start,
             hand_back: HandBack::Estimator,
             pause_estimator,
+            safe_mode_exit: Default::default(),
         };
         Supervisor::new(cfg, pd, estimator, law, model.clone())
     };

@@ -78,3 +78,15 @@ pub fn estimator_spec(
         message,
     })
 }
+
+/// The measurement guard's table (as a scenario's `[guard]`) over the core's defaults; errors
+/// name the key path under `guard`.
+pub fn guard_spec(
+    table: toml::Table,
+    origin: &str,
+) -> Result<sacm_core::config::GuardSpec, crate::LoadError> {
+    typed_at(table, "guard").map_err(|message| crate::LoadError::Toml {
+        path: origin.to_string(),
+        message,
+    })
+}

@@ -6,7 +6,7 @@
 mod check;
 pub mod control_bench;
 mod controller_toml;
-pub use controller_toml::{controller_spec, estimator_spec};
+pub use controller_toml::{controller_spec, estimator_spec, guard_spec};
 pub mod dh_toml;
 pub mod error;
 pub mod resolve;

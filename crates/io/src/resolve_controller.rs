@@ -2,7 +2,7 @@
 //! (`sacm_core::config::build_controller`) from the scenario's configuration, which the core
 //! completes with every default it derives (written back into the scenario).
 
-use sacm_core::config::{build_controller, BuildContext};
+use sacm_core::config::{build_guarded, BuildContext, GuardSpec};
 use sacm_core::control::Controller;
 use sacm_core::model::Model;
 
@@ -31,10 +31,11 @@ fn read_samples(spec: &mut ControllerSpec) -> Result<(), LoadError> {
     Ok(())
 }
 
-/// Builds the controller of a scenario; fills in the defaults it derives (an open-loop
-/// controller's file is read here).
+/// Builds the controller of a scenario behind its measurement guard; fills in the defaults
+/// it derives (an open-loop controller's file is read here).
 pub(crate) fn controller(
     spec: &mut ControllerSpec,
+    guard: &mut GuardSpec,
     plant: &Model,
     period: f64,
     q0: &[f64],
@@ -46,5 +47,5 @@ pub(crate) fn controller(
         q0,
         acceleration_measured,
     };
-    build_controller(plant, spec, &ctx).map_err(crate::check::from_control)
+    build_guarded(plant, spec, guard, &ctx).map_err(crate::check::from_control)
 }

@@ -6,14 +6,15 @@
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sacm_core::config::{build_controller, BuildContext};
+use sacm_core::config::{build_guarded, BuildContext, GuardSpec};
 use sacm_core::control::{Controller, Periodic};
 use sacm_core::model::Model;
 use sacm_core::signals::{Measurement, Reference};
 use sacm_core::sim::tape::EventRecord;
 
 use crate::convert::{
-    config_to_py, estimate_dict, json_to_py, kind_table, runtime_error, state, value_error,
+    config_to_py, estimate_dict, json_to_py, kind_table, measurement, runtime_error, state,
+    value_error,
 };
 use crate::model::PyModel;
 
@@ -23,11 +24,13 @@ pub struct Core {
     period: f64,
     model: Model,
     config: sacm_core::config::ControllerSpec,
+    guard: GuardSpec,
     /// The last command (the torque applied over the last period unless measured).
     last: Option<Vec<f64>>,
     events: Vec<EventRecord>,
     view: Vec<f64>,
     mode_column: Option<usize>,
+    safe_column: Option<usize>,
 }
 
 impl Core {
@@ -53,15 +56,27 @@ impl Core {
             None => vec![0.0; n],
             Some(a) => state(&a, "q0", n)?,
         };
-        let t = kind_table(config, "controller", kind, class)?;
-        let spec = sacm_io::controller_spec(t, &format!("sacm.{class}")).map_err(value_error)?;
-        Self::from_spec(arm, spec, period, &q0, acceleration_measured)
+        let mut t = kind_table(config, "controller", kind, class)?;
+        let origin = format!("sacm.{class}");
+        let guard = match t.remove("guard") {
+            None => GuardSpec::default(),
+            Some(toml::Value::Table(g)) => sacm_io::guard_spec(g, &origin).map_err(value_error)?,
+            Some(other) => {
+                return Err(value_error(format!(
+                    "guard is {other}, expected a dict of the guard's settings (docs/FAULTS.md)"
+                )))
+            }
+        };
+        let spec = sacm_io::controller_spec(t, &origin).map_err(value_error)?;
+        Self::from_spec(arm, spec, guard, period, &q0, acceleration_measured)
     }
 
-    /// Builds the controller of `spec` (its derived defaults filled in) for `arm`.
+    /// Builds the controller of `spec` behind the measurement guard `guard` (the derived
+    /// defaults of both filled in) for `arm`.
     pub fn from_spec(
         arm: Model,
         mut spec: sacm_core::config::ControllerSpec,
+        mut guard: GuardSpec,
         period: f64,
         q0: &[f64],
         acceleration_measured: bool,
@@ -71,8 +86,9 @@ impl Core {
             q0,
             acceleration_measured,
         };
-        let inner = build_controller(&arm, &mut spec, &ctx).map_err(value_error)?;
-        let mode_column = inner.view_columns().iter().position(|(c, _)| c == "mode");
+        let inner = build_guarded(&arm, &mut spec, &mut guard, &ctx).map_err(value_error)?;
+        let column = |name: &str| inner.view_columns().iter().position(|(c, _)| c == name);
+        let (mode_column, safe_column) = (column("mode"), column("safe_mode"));
         let view = vec![0.0; inner.view_columns().len()];
         let c = Periodic::new(inner, period).map_err(value_error)?;
         Ok(Self {
@@ -80,10 +96,12 @@ impl Core {
             period,
             model: arm,
             config: spec,
+            guard,
             last: None,
             events: Vec::new(),
             view,
             mode_column,
+            safe_column,
         })
     }
 
@@ -105,16 +123,18 @@ impl Core {
         if !t.is_finite() {
             return Err(value_error(format!("t is {t}, expected a finite time (s)")));
         }
-        let (q, qd) = (state(&q, "q", n)?, state(&qd, "qd", n)?);
+        // The measurements as they come: a non-finite one is a sensor fault, refused by the
+        // measurement guard (the last command held, then the safe mode), not an error.
+        let (q, qd) = (measurement(&q, "q", n)?, measurement(&qd, "qd", n)?);
         let (rq, rqd, rqdd) = (
             state(&q_d, "q_d", n)?,
             state(&qd_d, "qd_d", n)?,
             state(&qdd_d, "qdd_d", n)?,
         );
         let tau_m = tau_measured
-            .map(|a| state(&a, "tau_measured", n))
+            .map(|a| measurement(&a, "tau_measured", n))
             .transpose()?;
-        let qdd = qdd.map(|a| state(&a, "qdd", n)).transpose()?;
+        let qdd = qdd.map(|a| measurement(&a, "qdd", n)).transpose()?;
         let applied: Option<&[f64]> = tau_m.as_deref().or(self.last.as_deref());
         let y = Measurement {
             q: &q,
@@ -136,11 +156,6 @@ impl Core {
                 detail: ev.detail,
                 data: ev.data,
             });
-        }
-        if tau.iter().any(|x| !x.is_finite()) {
-            return Err(runtime_error(format!(
-                "the controller's torque at t = {t} s is {tau:?}: not finite"
-            )));
         }
         let out = PyArray1::from_slice(py, &tau);
         self.last = Some(tau);
@@ -165,13 +180,23 @@ impl Core {
         }
     }
 
+    /// The controller's configuration with the guard's under `guard`, every derived default
+    /// spelt out.
     pub fn config(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        config_to_py(py, &self.config)
+        let mut j = serde_json::to_value(&self.config).map_err(runtime_error)?;
+        let g = serde_json::to_value(&self.guard).map_err(runtime_error)?;
+        if let Some(m) = j.as_object_mut() {
+            m.insert("guard".into(), g);
+        }
+        config_to_py(py, &j)
     }
 
     pub fn mode(&mut self) -> Option<&'static str> {
-        let k = self.mode_column?;
         self.c.view(&mut self.view);
+        if self.safe_column.is_some_and(|k| self.view[k] != 0.0) {
+            return Some("safe");
+        }
+        let k = self.mode_column?;
         Some(if self.view[k] == 0.0 {
             "pd"
         } else {
@@ -301,7 +326,8 @@ macro_rules! controller_class {
                 self.0.config(py)
             }
 
-            /// The supervisor's mode (`"pd"` or `"adaptive"`); None for other controllers.
+            /// `"safe"` while the measurement guard's safe mode is on (docs/FAULTS.md), else the
+            /// supervisor's mode (`"pd"` or `"adaptive"`); None for other controllers.
             #[getter]
             fn mode(&mut self) -> Option<&'static str> {
                 self.0.mode()

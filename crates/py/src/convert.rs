@@ -232,6 +232,13 @@ impl<'py> Arg<'py> {
 
     /// The values (row-major, in place) and shape, every value checked finite.
     pub fn values(&self, name: &str) -> PyResult<(&[f64], Vec<usize>)> {
+        let (s, shape) = self.raw()?;
+        finite(s, &shape, name)?;
+        Ok((s, shape))
+    }
+
+    /// [`Arg::values`] without the finiteness check.
+    fn raw(&self) -> PyResult<(&[f64], Vec<usize>)> {
         let (s, shape) = match self {
             // SAFETY: contiguous, aligned float64 (checked in `direct`); the GIL is held from
             // here to the end of the call's use of the slice (one-state calls never release
@@ -239,9 +246,7 @@ impl<'py> Arg<'py> {
             Arg::Held(a) => (unsafe { a.as_slice() }, a.shape().to_vec()),
             Arg::Borrowed(r) => (r.as_slice(), r.shape().to_vec()),
         };
-        let s = s.map_err(runtime_error)?;
-        finite(s, &shape, name)?;
-        Ok((s, shape))
+        Ok((s.map_err(runtime_error)?, shape))
     }
 }
 
@@ -282,6 +287,20 @@ pub fn state(a: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
         )));
     }
     Ok(v)
+}
+
+/// A measurement (`(n,)`): its values, shape checked, not their finiteness (a non-finite
+/// measurement is a sensor fault, which the controller's measurement guard handles).
+pub fn measurement(a: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
+    let arg = Arg::new(a, name)?;
+    let (v, shape) = arg.raw()?;
+    if shape != [n] {
+        return Err(value_error(format!(
+            "{name} has shape {}, expected ({n},)",
+            shape_text(&shape)
+        )));
+    }
+    Ok(v.to_vec())
 }
 
 /// The keyword table of a controller or estimator class, `kind` set to the class's kind

@@ -121,6 +121,7 @@ impl PyScenario {
         let core = Core::from_spec(
             self.arm.clone(),
             spec,
+            self.scenario.guard.clone(),
             self.period,
             &self.q0,
             self.acceleration,

@@ -117,6 +117,7 @@ impl Serialize for EventJson<'_> {
                         m.serialize_entry("signal", &signal)?;
                         m.serialize_entry("threshold", &threshold)?;
                     }
+                    SwitchReason::SafeMode => {}
                     SwitchReason::Converged => {
                         m.serialize_entry("spread_ratio", &spread_ratio)?;
                         m.serialize_entry("residual_ratio", &residual_ratio)?;
@@ -168,6 +169,22 @@ impl Serialize for EventJson<'_> {
                     m.serialize_entry("coulomb", &coulomb)?;
                 }
             },
+            EventData::SensorInvalid { reason, joint } => {
+                m.serialize_entry("reason", reason)?;
+                m.serialize_entry("joint", &joint.map(|j| j + 1))?;
+            }
+            EventData::SensorValid { invalid_for } => {
+                m.serialize_entry("invalid_for", &invalid_for)?
+            }
+            EventData::SafeMode { entered, reason } => {
+                m.serialize_entry("entered", &entered)?;
+                m.serialize_entry("reason", reason)?;
+            }
+            EventData::Fault { kind, joint, start } => {
+                m.serialize_entry("fault", kind)?;
+                m.serialize_entry("joint", &joint.map(|j| j + 1))?;
+                m.serialize_entry("start", &start)?;
+            }
             EventData::Stop { diverged } => m.serialize_entry("diverged", &diverged)?,
         }
         m.end()
@@ -177,7 +194,10 @@ impl Serialize for EventJson<'_> {
 /// Writes the events as a pretty-printed JSON array of `{"t", "kind", "detail", ...}`
 /// objects (in that key order, then the event's typed fields: a switch's `from`, `to`,
 /// `reason` and the values that decided it; a plant change's `change` and its values; a
-/// guard's `guard`; a stop's `diverged`), followed by a newline. A non-finite number is
+/// guard's `guard`; a refused sample's `reason` and `joint` (1-based, as the scenario numbers
+/// joints; null: every joint); the sensors' `invalid_for` when valid again; a safe mode's
+/// `entered` and `reason`; an injected fault's `fault`, `joint` and `start`; a stop's
+/// `diverged`), followed by a newline. A non-finite number is
 /// written as `null`.
 pub fn write_events_json(
     events: &[EventRecord],

@@ -7,7 +7,7 @@ use nalgebra::DMatrix;
 
 use super::build_servo::{pd_regulator, servo_lambda, PdGains};
 use super::specs::*;
-use super::{BuildContext, ControllerSpec};
+use super::{BuildContext, ControllerSpec, GuardSpec};
 use crate::control::{
     parameter_unit, AccelerationSource, AdaptationSignal, AdaptiveComputedTorque, AdaptiveConfig,
     AdaptiveLaw, CompositeConfig, ComputedTorque, ComputedTorqueConfig, ControlError, Controller,
@@ -260,9 +260,39 @@ pub fn build_estimator(
     Ok(est)
 }
 
-/// Builds the controller of `spec` for the arm `plant`; fills in the defaults it derives.
-/// Errors name the configuration's field under `controller` (e.g. `controller.pd.kp`).
+/// Builds the controller of `spec` for the arm `plant`, behind the measurement guard with its
+/// defaults ([`GuardSpec`], docs/FAULTS.md); fills in the defaults it derives. Errors name
+/// the configuration's field under `controller` (e.g. `controller.pd.kp`).
 pub fn build_controller(
+    plant: &Model,
+    spec: &mut ControllerSpec,
+    ctx: &BuildContext,
+) -> Result<Box<dyn Controller>, ControlError> {
+    build_guarded(plant, spec, &mut GuardSpec::default(), ctx)
+}
+
+/// [`build_controller`] behind the measurement guard `guard` (its derived fields written
+/// back; `guard.enabled = false`: the controller alone). An open-loop controller reads no
+/// measurement and is never guarded.
+pub fn build_guarded(
+    plant: &Model,
+    spec: &mut ControllerSpec,
+    guard: &mut GuardSpec,
+    ctx: &BuildContext,
+) -> Result<Box<dyn Controller>, ControlError> {
+    let inner = build_unguarded(plant, spec, ctx)?;
+    let model = match spec {
+        ControllerSpec::Pd(c) => &c.model,
+        ControllerSpec::ComputedTorque(c) => &c.model,
+        ControllerSpec::Adaptive(a) => &a.model,
+        ControllerSpec::Supervisor(s) => &s.model,
+        ControllerSpec::OpenLoop(_) => return Ok(inner),
+    };
+    let own = controller_model(plant, model, "controller.model")?;
+    guard.wrap(inner, &own, ctx, "guard")
+}
+
+fn build_unguarded(
     plant: &Model,
     spec: &mut ControllerSpec,
     ctx: &BuildContext,

@@ -148,6 +148,7 @@ pub fn build_supervisor(
         start: sv.start,
         hand_back: sv.hand_back,
         pause_estimator: sv.pause_estimator,
+        safe_mode_exit: sv.safe_mode_exit,
     };
     Supervisor::new(cfg, pd, est, ad, own).map_err(|e| rooted(e, "controller"))
 }

@@ -32,13 +32,15 @@ mod derive_payload;
 mod derive_sensors;
 mod derive_trajectory;
 mod estimate_default;
+mod faults;
+mod guard;
 mod sim;
 mod specs;
 mod supervisor_specs;
 
 pub use build::{
-    build_adaptive_law, build_controller, build_estimator, controller_model, default_kd, gains,
-    payload_inertia, per_joint, positive,
+    build_adaptive_law, build_controller, build_estimator, build_guarded, controller_model,
+    default_kd, gains, payload_inertia, per_joint, positive,
 };
 pub use build_supervisor::build_supervisor;
 pub use derive::{
@@ -55,6 +57,8 @@ pub use derive_sensors::{
 };
 pub use derive_trajectory::{exciting_harmonic, ExcitingHarmonic};
 pub use estimate_default::{resolve_estimate, AUTO_ESTIMATE};
+pub use faults::{FaultChoice, FaultSpec, JointRef, SensorLevels};
+pub use guard::{default_guard_window, GuardSpec};
 pub use sim::{
     ActuatorSpec, DisturbanceSpec, IntegratorChoice, LimitsSpec, PlantSpec, PulseSpec, RatesSpec,
     SensorChoice, SensorSpec,

@@ -160,6 +160,10 @@ pub struct SensorSpec {
     pub noise_q: f64,
     /// Standard deviation of the velocity noise, rad/s or m/s. Default 0.
     pub noise_qd: f64,
+    /// The measured torque is each joint's (joint torque sensors) rather than what the drives
+    /// report (their command after the limits; the two differ under a `torque-loss` fault).
+    /// Default false.
+    pub joint_torque: bool,
 }
 
 impl SensorSpec {
@@ -231,7 +235,9 @@ impl SensorSpec {
     }
     /// The sensors of `n` joints sampled every `period` s, their noise seeded by `seed`.
     pub fn build(&self, n: usize, period: f64, seed: u64) -> Result<Sensors, ControlError> {
-        Ok(Sensors::new(self.kind()?, n, period, seed))
+        let mut s = Sensors::new(self.kind()?, n, period, seed);
+        s.joint_torque = self.joint_torque;
+        Ok(s)
     }
 }
 

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::specs::{AdaptiveSpec, ControllerModelSpec, EstimatorSpec, GainSpec, PdSpec};
-use crate::control::{DetectionSignal, HandBack, Mode, StationarityMeasure};
+use crate::control::{DetectionSignal, HandBack, Mode, SafeModeExit, StationarityMeasure};
 
 /// The switching supervisor: PD + estimator, adaptive law, monitor.
 #[derive(Clone, Debug, PartialEq)]
@@ -23,6 +23,9 @@ pub struct SupervisorSpec {
     /// the law's prediction error feeds the detector and its estimate is handed back
     /// (default true).
     pub pause_estimator: bool,
+    /// The mode after the measurement guard's safe mode ends in adaptive mode: `keep`
+    /// (default) or `pd` (docs/FAULTS.md).
+    pub safe_mode_exit: SafeModeExit,
     /// The a priori model (PD gravity compensation, estimator, adaptive law, criterion).
     pub model: ControllerModelSpec,
     pub pd: PdSpec,
@@ -44,6 +47,7 @@ impl Default for SupervisorSpec {
             blend: 0.05,
             hand_back: HandBack::Estimator,
             pause_estimator: true,
+            safe_mode_exit: SafeModeExit::Keep,
             model: ControllerModelSpec::default(),
             pd: PdSpec::default(),
             estimator: EstimatorSpec::default(),

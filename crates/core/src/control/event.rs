@@ -10,6 +10,9 @@ pub enum SwitchReason {
     ChangeDetected,
     /// PD -> adaptive: the estimate is stationary and the switch-back criterion holds.
     Converged,
+    /// Adaptive -> PD: the measurement guard's safe mode ended (the arm resumes in the robust
+    /// mode; not a detection).
+    SafeMode,
 }
 
 impl SwitchReason {
@@ -17,6 +20,7 @@ impl SwitchReason {
         match self {
             SwitchReason::ChangeDetected => "change-detected",
             SwitchReason::Converged => "converged",
+            SwitchReason::SafeMode => "safe-mode",
         }
     }
 }
@@ -75,6 +79,24 @@ pub enum EventData {
     Guard { guard: &'static str },
     /// A plant change.
     Plant(PlantChange),
+    /// The measurement guard refused a sample (the first of a run of refused samples):
+    /// `reason` one of [`super::Invalid`]'s names, `joint` 0-based (`None`: the whole sample).
+    SensorInvalid {
+        reason: &'static str,
+        joint: Option<usize>,
+    },
+    /// The sensors are valid again after `invalid_for` seconds of refused samples.
+    SensorValid { invalid_for: f64 },
+    /// The guard's safe mode was entered (`reason`: the refusal that lasted beyond the window,
+    /// or `non-finite-torque`) or left (`sensors-valid`).
+    SafeMode { entered: bool, reason: &'static str },
+    /// A fault the runner injected started or ended (`kind`: the scenario's fault kind,
+    /// `joint` 0-based, `None`: every joint).
+    Fault {
+        kind: &'static str,
+        joint: Option<usize>,
+        start: bool,
+    },
     /// The run stopped before its horizon (`diverged`: the state left its bounds; else a
     /// step failed).
     Stop { diverged: bool },

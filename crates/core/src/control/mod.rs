@@ -9,6 +9,7 @@ mod adaptive_law;
 mod change_detector;
 mod computed_torque;
 mod event;
+mod guard;
 mod open_loop;
 mod pd;
 mod periodic;
@@ -28,13 +29,14 @@ pub use change_detector::{
 };
 pub use computed_torque::{ComputedTorque, ComputedTorqueConfig};
 pub use event::{ControllerEvent, EventData, PlantChange, SwitchReason};
+pub use guard::{GuardConfig, Guarded, Invalid};
 pub use open_loop::{OpenLoop, OpenLoopConfig};
 pub use pd::{Pd, PdConfig};
 pub use periodic::Periodic;
 pub use slotine_li::{CompositeConfig, SlotineLi, SlotineLiConfig};
 pub use supervisor::{
-    DetectionSignal, HandBack, IdentificationPhase, Mode, StationarityMeasure, Supervisor,
-    SupervisorConfig,
+    DetectionSignal, HandBack, IdentificationPhase, Mode, SafeModeExit, StationarityMeasure,
+    Supervisor, SupervisorConfig,
 };
 pub use switch_criterion::{
     evaluate as evaluate_criterion, CriterionInput, CriterionValue, CriterionWs, SwitchCriterion,
@@ -78,6 +80,11 @@ pub trait Controller: Send + Sync {
     ) -> Result<(), ControlError>;
     /// Back to the initial state (integrators, estimates, modes).
     fn reset(&mut self);
+    /// The samples since the last step were refused ([`Guarded`]): filters that difference or
+    /// integrate successive samples start again at the next step; estimates and gains are
+    /// kept. `safe_mode`: the guard's safe mode drove the arm meanwhile, so the controller
+    /// resumes from a state it did not steer (the supervisor resumes in its robust PD mode).
+    fn sensor_gap(&mut self, _safe_mode: bool) {}
     /// Names and units of the extra columns this controller records (state worth plotting).
     fn view_columns(&self) -> Vec<(String, String)> {
         Vec::new()
@@ -117,6 +124,9 @@ impl<T: Controller + ?Sized> Controller for Box<T> {
     }
     fn reset(&mut self) {
         (**self).reset()
+    }
+    fn sensor_gap(&mut self, safe_mode: bool) {
+        (**self).sensor_gap(safe_mode)
     }
     fn view_columns(&self) -> Vec<(String, String)> {
         (**self).view_columns()

@@ -343,6 +343,15 @@ impl Controller for SlotineLi {
             c.samples = 0;
         }
     }
+
+    fn sensor_gap(&mut self, _safe_mode: bool) {
+        self.applied.forget();
+        if let Some(c) = &mut self.composite {
+            c.est.gap();
+            c.impulse.fill(0.0);
+            c.samples = 0;
+        }
+    }
     estimate_accessors!();
     fn poll_event(&mut self) -> Option<ControllerEvent> {
         None

@@ -66,6 +66,11 @@ impl Controller for WithEstimator {
         self.estimator.reset();
         self.applied.forget();
     }
+    fn sensor_gap(&mut self, safe_mode: bool) {
+        self.inner.sensor_gap(safe_mode);
+        self.estimator.gap();
+        self.applied.forget();
+    }
     fn view_columns(&self) -> Vec<(String, String)> {
         let mut c = self.inner.view_columns();
         c.extend(self.estimator.parameterization().estimate_columns());

@@ -164,6 +164,10 @@ impl Estimator for EnergyLs {
     fn update(&mut self, y: &Measurement, tau: &[f64]) -> Result<(), ControlError> {
         let n = self.model.dof();
         super::check_sample(n, y, tau)?;
+        if !super::finite_sample(y, tau) {
+            self.gap();
+            return Ok(());
+        }
         self.regress(y.q, y.qd)?;
         let r = self.par.rigid_count();
         let p = self.par.count();
@@ -261,6 +265,9 @@ impl Estimator for EnergyLs {
         self.wf.fill(0.0);
         self.yf = 0.0;
         self.ekf = 0.0;
+        self.have_prev = false;
+    }
+    fn gap(&mut self) {
         self.have_prev = false;
     }
     fn reset(&mut self) {

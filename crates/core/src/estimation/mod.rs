@@ -112,6 +112,10 @@ pub trait Estimator: Send + Sync {
     fn bound_actions(&self) -> u64;
     /// Forgets the data (filters, gain) but keeps the estimate: a new identification.
     fn restart(&mut self);
+    /// Samples were missed or refused since the last update: the next update starts new
+    /// increments (no row spans the gap); the filters' sums, the gain and the estimate are
+    /// kept (each row is an equation of its own, so leaving one out keeps them consistent).
+    fn gap(&mut self);
     /// Back to the initial estimate and gain.
     fn reset(&mut self);
 }
@@ -128,6 +132,14 @@ pub(crate) fn check_sample(n: usize, y: &Measurement, tau: &[f64]) -> Result<(),
             ("tau_applied", Some(tau)),
         ],
     )
+}
+
+/// Whether every value of an estimator's sample is finite. A sample that is not is left out
+/// (the estimator's update pauses and the next sample starts new increments, as after
+/// [`Estimator::gap`]): one bad sample must not reach the estimate.
+pub(crate) fn finite_sample(y: &Measurement, tau: &[f64]) -> bool {
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    finite(y.q) && finite(y.qd) && y.qdd.is_none_or(finite) && finite(tau)
 }
 
 /// `sign(x)` with `sign(0) = 0` (Coulomb friction columns).

@@ -262,6 +262,10 @@ impl Estimator for TorqueLs {
     }
     fn update(&mut self, y: &Measurement, tau: &[f64]) -> Result<(), ControlError> {
         super::check_sample(self.model.dof(), y, tau)?;
+        if !super::finite_sample(y, tau) {
+            self.gap();
+            return Ok(());
+        }
         if self.filter(y, tau)? {
             let target = match &self.derived {
                 Some(d) => &d.target[..],
@@ -286,6 +290,9 @@ impl Estimator for TorqueLs {
             d.wf.fill(0.0);
             d.target.fill(0.0);
         }
+    }
+    fn gap(&mut self) {
+        self.have_prev = false;
     }
     fn reset(&mut self) {
         self.restart();

@@ -22,7 +22,7 @@
 //!   (standard deviation) of `d` over the last `steady_window` s.
 
 use super::tape::{EventRecord, Tape};
-use crate::control::{EventData, Mode};
+use crate::control::{EventData, Mode, SwitchReason};
 
 /// Windows and bands of the metrics.
 #[derive(Clone, Debug, PartialEq)]
@@ -132,6 +132,12 @@ fn switching(tape: &Tape, events: &[EventRecord], period: f64) -> Option<Switchi
     let sw: Vec<(f64, bool)> = events
         .iter()
         .filter_map(|e| match e.data {
+            // A switch to PD after the guard's safe mode is neither a detection nor a false
+            // alarm.
+            EventData::Switch {
+                reason: SwitchReason::SafeMode,
+                ..
+            } => None,
             EventData::Switch { to, .. } => Some((e.t, to == Mode::Pd)),
             _ => None,
         })

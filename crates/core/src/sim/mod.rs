@@ -1,10 +1,11 @@
 //! The closed-loop simulator: a plant with its own true parameters, sensors, a controller in
 //! the loop at its own rate with zero-order hold, actuators, disturbances, timed events, and a
-//! runner that owns the loop and returns a typed stop reason with everything recorded so far.
+//! runner that owns the loop (injected sensor and actuator faults on the way) and returns a typed stop reason with everything recorded so far.
 
 pub mod actuators;
 pub mod disturbance;
 pub mod events;
+pub mod faults;
 pub mod friction_loss;
 pub mod implicit;
 pub mod integrator;

@@ -9,6 +9,7 @@ use thiserror::Error;
 use super::actuators::Actuators;
 use super::disturbance::Disturbance;
 use super::events::{Drift, Event};
+use super::faults::Faults;
 use super::implicit::ImplicitEuler;
 use super::integrator::{DormandPrince, Rk4};
 use super::plant::Plant;
@@ -128,6 +129,8 @@ pub struct Simulation {
     pub actuators: Actuators,
     pub disturbance: Disturbance,
     pub events: Vec<Event>,
+    /// Injected sensor and actuator faults ([`Faults::none`] for none).
+    pub faults: Faults,
     /// Initial state.
     pub q0: Vec<f64>,
     pub qd0: Vec<f64>,
@@ -154,6 +157,7 @@ impl Simulation {
     pub fn run(&mut self, progress: &mut dyn FnMut(f64)) -> RunOutput {
         self.controller.reset();
         self.trajectory.reset();
+        self.faults.reset();
         let initial = Initial {
             model: self.plant.model.clone(),
             sensors: self.sensors.clone(),
@@ -202,6 +206,10 @@ impl Simulation {
             cols.push((c.into(), "m".into()));
         }
         cols.push(("tip_error".into(), "mm".into()));
+        let faults_at = (!self.faults.is_empty()).then(|| {
+            cols.push(("faults".into(), "active faults".into()));
+            cols.len() - 1
+        });
         let extra = self.controller.view_columns();
         let extra_at = cols.len();
         cols.extend(extra.iter().cloned());
@@ -224,6 +232,9 @@ impl Simulation {
         let (mut qdd_true, mut qr, mut qdr, mut qddr) =
             (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let (mut tau_cmd, mut tau, mut dist) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        // What the drives report: their output after the limits (`tau` is what the joints
+        // get, after any torque loss; measured instead with joint torque sensors).
+        let mut tau_drive = vec![0.0; n];
         let mut kin = KinematicsWs::new(&self.plant.model);
         let tip = self.plant.model.tip_frame();
         let mut stepper = match self.cfg.integrator {
@@ -284,6 +295,13 @@ impl Simulation {
                 }
             }
             self.sensors.measure(q, qd, &qdd_true);
+            self.faults.sensors(
+                t,
+                t_ctl,
+                &mut self.sensors.q,
+                &mut self.sensors.qd,
+                &mut records,
+            );
             if let Err(e) = self.trajectory.eval(t, &mut qr, &mut qdr, &mut qddr) {
                 stop = StopReason::Failed { t, error: e.into() };
                 break;
@@ -291,7 +309,11 @@ impl Simulation {
             let meas = Measurement {
                 q: &self.sensors.q,
                 qd: &self.sensors.qd,
-                tau: if k > 0 { Some(&tau) } else { None },
+                tau: match (k, self.sensors.joint_torque) {
+                    (0, _) => None,
+                    (_, true) => Some(&tau),
+                    (_, false) => Some(&tau_drive),
+                },
                 qdd: if self.sensors.has_acceleration() {
                     Some(&self.sensors.qdd)
                 } else {
@@ -316,6 +338,8 @@ impl Simulation {
                 });
             }
             self.actuators.apply(&tau_cmd, &mut tau);
+            tau_drive.copy_from_slice(&tau);
+            self.faults.actuators(&mut tau);
             self.disturbance.sample(t, qd, &mut dist);
             // Tip of the actual and of the desired configuration (kinematics are exact).
             let model = &self.plant.model;
@@ -335,6 +359,9 @@ impl Simulation {
             row[b..b + 3].copy_from_slice(p.as_slice());
             row[b + 3..b + 6].copy_from_slice(pd.as_slice());
             row[b + 6] = (p - pd).norm() * 1e3;
+            if let Some(c) = faults_at {
+                row[c] = self.faults.active_count() as f64;
+            }
             self.controller.view(&mut row[extra_at..truth_at]);
             if let Some(p) = &truth {
                 p.theta_of(&self.plant.model, &mut row[truth_at..]);

@@ -39,6 +39,10 @@ pub struct Sensors {
     /// Noise distributions of `q` and `qd` (built once).
     noise: Option<(Normal<f64>, Normal<f64>)>,
     started: bool,
+    /// The measured torque is each joint's (a joint torque sensor), not what its drive
+    /// reports having applied (the command after the limits; the two differ when a drive
+    /// fails, `sim::faults`).
+    pub joint_torque: bool,
 }
 
 impl Sensors {
@@ -63,6 +67,7 @@ impl Sensors {
             vel: vec![0.0; n],
             noise,
             started: false,
+            joint_torque: false,
         }
     }
     /// Whether `qdd` is measured.

@@ -11,6 +11,8 @@ mod nominal;
 mod plant;
 mod trajectory;
 
+use sacm_core::config::SensorLevels;
+use sacm_core::sim::faults::Faults;
 use sacm_core::sim::metrics::MetricsConfig;
 use sacm_core::sim::plant::Plant;
 use sacm_core::sim::{SimConfig, Simulation};
@@ -74,6 +76,27 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
         .build(n, period, s.seed.wrapping_mul(2).wrapping_add(1))
         .map_err(from_control)?;
     let actuators = s.actuators.build(&plant).map_err(from_control)?;
+    // What the sensors resolve and how noisy they are: the guard's tolerances where it does
+    // not state them, and the noise burst's unit.
+    let levels = SensorLevels::of(&s.sensors, &plant, &q0, period).map_err(from_control)?;
+    levels.fill_guard(&mut s.guard, n);
+    if s.guard.max_speed.is_empty() {
+        s.guard.max_speed = cfg.velocity_bound.clone().unwrap_or(vec![max_velocity; n]);
+    }
+    let faults = s
+        .faults
+        .iter()
+        .enumerate()
+        .map(|(k, f)| f.resolve(k, &plant, s.duration))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(from_control)?;
+    let (burst_q, burst_qd) = levels.burst_unit();
+    let faults = Faults::new(
+        faults,
+        vec![burst_q; n],
+        vec![burst_qd; n],
+        s.seed.wrapping_mul(2).wrapping_add(3),
+    );
     s.disturbance.check(n).map_err(from_control)?;
     let events = events::events(&mut s, &plant, &q0)?;
     let m = &s.metrics;
@@ -116,6 +139,7 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
         cfg,
         controller: crate::resolve_controller::controller(
             &mut s.controller,
+            &mut s.guard,
             &plant,
             period,
             &q0,
@@ -126,6 +150,7 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
         actuators,
         disturbance,
         events,
+        faults,
         q0,
         qd0: qd,
         plant: Plant::new(plant),

@@ -48,6 +48,7 @@ pub fn nominal_peak_torque(
             0,
         ),
         actuators: Actuators::new(n, None),
+        faults: sacm_core::sim::faults::Faults::none(n),
         disturbance: Disturbance::none(n),
         events: vec![],
         q0: q0.to_vec(),

@@ -21,8 +21,8 @@ pub use schema::{
 /// The simulated loop's tables: the core's configurations (`sacm_core::config`), laid over
 /// their defaults.
 pub use sacm_core::config::{
-    ActuatorSpec, DisturbanceSpec, IntegratorChoice, LimitsSpec, PlantSpec, PulseSpec, RatesSpec,
-    SensorChoice, SensorSpec,
+    ActuatorSpec, DisturbanceSpec, FaultChoice, FaultSpec, GuardSpec, IntegratorChoice, JointRef,
+    LimitsSpec, PlantSpec, PulseSpec, RatesSpec, SensorChoice, SensorSpec,
 };
 
 /// The controller part of a scenario: the core's configurations, each field optional in
@@ -72,6 +72,12 @@ pub struct Scenario {
     pub disturbance: DisturbanceSpec,
     #[serde(default, rename = "event")]
     pub events: Vec<EventSpec>,
+    /// Injected sensor and actuator faults (docs/FAULTS.md). Default none.
+    #[serde(default, rename = "fault", skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultSpec>,
+    /// The measurement guard every feedback controller runs behind (docs/FAULTS.md).
+    #[serde(default)]
+    pub guard: GuardSpec,
     #[serde(default)]
     pub metrics: MetricsSpec,
     #[serde(default)]

@@ -102,8 +102,10 @@ class _Controller:
     ) -> Array:
         """One period at `t` (s, on the grid t0 + k period): measured q (rad or m), qd; the
         reference q_d, qd_d, qdd_d; `tau_measured` the torque applied over the last period
-        (N m; None: the own last command); `qdd` measured accelerations. Returns the torque
-        (N m) to apply until the next instant."""
+        (N m; None: the own last command); `qdd` measured accelerations. A non-finite or
+        implausible measurement is not an error: the measurement guard refuses it (the last
+        command held, the safe mode beyond its window; docs/FAULTS.md). Returns the torque
+        (N m) to apply until the next instant, always finite."""
     def reset(self) -> None: ...
     def events(self) -> List[Dict[str, Any]]:
         """`t`, `kind`, `detail` and the typed fields of each event so far."""
@@ -112,10 +114,12 @@ class _Controller:
         payload is estimated."""
     @property
     def config(self) -> Dict[str, Any]:
-        """The configuration as built, every derived default filled in."""
+        """The configuration as built, every derived default filled in (the measurement
+        guard's under `guard`)."""
     @property
     def mode(self) -> Optional[str]:
-        """`"pd"` or `"adaptive"` for the supervisor; None otherwise."""
+        """`"safe"` in the measurement guard's safe mode; else `"pd"` or `"adaptive"` for the
+        supervisor, None for other controllers."""
     def view(self) -> Dict[str, float]:
         """The controller's recorded state (the run's controller columns)."""
     def _rust_step_ns(self, t0: float, q: Sequence[float], qd: Sequence[float],

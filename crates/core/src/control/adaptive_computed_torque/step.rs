@@ -205,6 +205,9 @@ impl Controller for AdaptiveComputedTorque {
         self.have_model = false;
         self.guard_event = false;
     }
+    fn sensor_gap(&mut self, _safe_mode: bool) {
+        self.filter_started = false;
+    }
 
     estimate_accessors!();
     fn poll_event(&mut self) -> Option<ControllerEvent> {

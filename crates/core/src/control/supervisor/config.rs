@@ -81,6 +81,22 @@ pub enum HandBack {
     Adaptive,
 }
 
+/// The mode the supervisor resumes in when the measurement guard's safe mode ends in adaptive
+/// mode (docs/FAULTS.md: measured on every fault kind and phase of both arms' cycles).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum SafeModeExit {
+    /// The mode it was in (default): the guard's reference rejoins the host's, so the
+    /// adaptive law does not adapt on the error the safe mode ran up; the cycle's later
+    /// changes are detected as without the fault.
+    #[default]
+    Keep,
+    /// PD, the estimator keeping its gain: the robust mode until the switch-back criterion
+    /// holds again (a change meanwhile is not detected, PD mode has no monitor).
+    Pd,
+}
+
 /// The identification phase after a switch to adaptive: the adaptation gain times
 /// `gain_scale` for `duration` seconds, then the tracking gain.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -137,6 +153,8 @@ pub struct SupervisorConfig {
     /// error (composite adaptation identifies with the same filtered rows): the law's
     /// residual feeds the detector and its estimate is handed back (whatever `hand_back`).
     pub pause_estimator: bool,
+    /// The mode after the guard's safe mode.
+    pub safe_mode_exit: SafeModeExit,
 }
 
 pub(super) fn config_error(field: &str, value: String, expected: &str) -> ControlError {

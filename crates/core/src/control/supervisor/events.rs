@@ -7,6 +7,8 @@ use crate::control::{ControllerEvent, EventData, SwitchReason};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) enum Reason {
     ChangeDetected,
+    /// Adaptive -> PD when the measurement guard's safe mode ended.
+    SafeMode,
     Converged,
     IdentificationDone,
 }
@@ -67,6 +69,16 @@ impl EventQueue {
                     r.threshold
                 ),
                 switch(SwitchReason::ChangeDetected),
+            ),
+            Reason::SafeMode => (
+                "switch",
+                format!(
+                    "from={} to={} reason=safe-mode t={:.4}",
+                    r.from.name(),
+                    r.to.name(),
+                    r.t
+                ),
+                switch(SwitchReason::SafeMode),
             ),
             Reason::Converged => (
                 "switch",

@@ -55,8 +55,8 @@ mod stationarity;
 mod switch_back;
 
 pub use config::{
-    DetectionSignal, HandBack, IdentificationPhase, Mode, Stationarity as StationarityMeasure,
-    SupervisorConfig,
+    DetectionSignal, HandBack, IdentificationPhase, Mode, SafeModeExit,
+    Stationarity as StationarityMeasure, SupervisorConfig,
 };
 
 use blend::{Blend, BlendConfig};
@@ -88,6 +88,9 @@ pub struct Supervisor {
     events: EventQueue,
     step_index: u64,
     applied: AppliedTorque,
+    /// Switch to PD at the next step: the guard's safe mode ended ([`Controller::sensor_gap`]).
+    resume_in_pd: bool,
+    safe_mode_exit: SafeModeExit,
 }
 
 impl Supervisor {
@@ -149,6 +152,8 @@ impl Supervisor {
             events: EventQueue::default(),
             step_index: 0,
             applied: AppliedTorque::new(n),
+            resume_in_pd: false,
+            safe_mode_exit: cfg.safe_mode_exit,
             name,
             pd,
             estimator,
@@ -210,19 +215,18 @@ impl Supervisor {
         y: &Measurement,
         r: &Reference,
         tau: &[f64],
+        reason: Reason,
     ) -> Result<(), ControlError> {
-        let rec = self.record(
-            t,
-            Mode::Adaptive,
-            Mode::Pd,
-            Reason::ChangeDetected,
-            f64::NAN,
-        );
+        let rec = self.record(t, Mode::Adaptive, Mode::Pd, reason, f64::NAN);
         self.pd.match_torque(y, r, tau)?;
         let paused = self.paused();
-        let from =
-            self.modes
-                .hand_to_pd(t, self.estimator.as_mut(), self.adaptive.as_mut(), paused);
+        let from = self.modes.hand_to_pd(
+            t,
+            self.estimator.as_mut(),
+            self.adaptive.as_mut(),
+            paused,
+            reason == Reason::ChangeDetected,
+        );
         self.restart_parts(t, from);
         self.events.push(rec);
         Ok(())
@@ -255,6 +259,9 @@ impl Supervisor {
     ) -> Result<(), ControlError> {
         let in_mode = self.modes.in_mode(t);
         self.stationarity.push_residual(resid);
+        if std::mem::take(&mut self.resume_in_pd) && self.modes.mode() == Mode::Adaptive {
+            return self.enter_pd(t, y, r, tau, Reason::SafeMode);
+        }
         match self.modes.mode() {
             Mode::Adaptive => {
                 self.signals.push();
@@ -279,7 +286,7 @@ impl Supervisor {
                     }
                 } else if self.signals.alarm() {
                     if dwelt {
-                        self.enter_pd(t, y, r, tau)?;
+                        self.enter_pd(t, y, r, tau, Reason::ChangeDetected)?;
                     }
                 } else {
                     self.stationarity.follow_quiet();
@@ -377,7 +384,20 @@ impl Controller for Supervisor {
         self.blend.reset();
         self.step_index = 0;
         self.applied.forget();
+        self.resume_in_pd = false;
         self.events.reset();
+    }
+
+    fn sensor_gap(&mut self, safe_mode: bool) {
+        self.estimator.gap();
+        self.adaptive.sensor_gap(safe_mode);
+        self.pd.sensor_gap(safe_mode);
+        self.applied.forget();
+        // The safe mode steered the arm; with `SafeModeExit::Pd` the arm goes to the robust
+        // mode (not a detection: the estimator keeps its gain).
+        self.resume_in_pd = safe_mode
+            && self.safe_mode_exit == SafeModeExit::Pd
+            && self.modes.mode() == Mode::Adaptive;
     }
 
     fn view_columns(&self) -> Vec<(String, String)> {

@@ -112,19 +112,23 @@ impl ModeMachine {
 
     /// Adaptive -> PD at `t` (after the PD torque was matched to the adaptive one): the
     /// estimator continues from the law's estimate with [`HandBack::Adaptive`] or when it
-    /// was `paused`, and restarts its gain; the identification phase ends. Returns the mode
-    /// left.
+    /// was `paused`, and restarts its gain when `new_identification` (a detected change; not
+    /// after the guard's safe mode, which changed no payload); the identification phase ends.
+    /// Returns the mode left.
     pub(super) fn hand_to_pd(
         &mut self,
         t: f64,
         estimator: &mut dyn Estimator,
         adaptive: &mut dyn AdaptiveLaw,
         paused: bool,
+        new_identification: bool,
     ) -> Mode {
         if self.cfg.hand_back == HandBack::Adaptive || paused {
             estimator.set_estimate(adaptive.theta());
         }
-        estimator.restart();
+        if new_identification {
+            estimator.restart();
+        }
         self.id_phase = false;
         adaptive.set_gain_scale(1.0);
         self.switch_to(t, Mode::Pd)
