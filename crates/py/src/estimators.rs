@@ -8,7 +8,7 @@ use sacm_core::estimation::Estimator;
 use sacm_core::model::Model;
 use sacm_core::signals::Measurement;
 
-use crate::convert::{config_to_py, estimate_dict, kind_table, state, value_error};
+use crate::convert::{config_to_py, estimate_dict, kind_table, measurement, value_error};
 use crate::model::PyModel;
 
 pub struct EstCore {
@@ -71,11 +71,12 @@ impl EstCore {
             }
         }
         let (q, qd, tau) = (
-            state(&q, "q", n)?,
-            state(&qd, "qd", n)?,
-            state(&tau, "tau", n)?,
+            measurement(&q, "q", n)?,
+            measurement(&qd, "qd", n)?,
+            measurement(&tau, "tau", n)?,
         );
-        let qdd = qdd.map(|a| state(&a, "qdd", n)).transpose()?;
+        // A non-finite sample is left out by the estimator (its update pauses), not an error.
+        let qdd = qdd.map(|a| measurement(&a, "qdd", n)).transpose()?;
         let y = Measurement {
             q: &q,
             qd: &qd,

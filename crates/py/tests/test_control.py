@@ -153,3 +153,60 @@ def test_the_energy_estimator_replays_a_runs_estimate_bit_for_bit(name):
         est.update(t[k], q[k], qd[k], tau[k - 1])
         e = est.estimate()
         assert np.array_equal([e[c] for c in names], hat[k]), (name, k)
+
+
+def test_a_nan_measurement_is_a_sensor_fault_not_an_error():
+    """Issue "Faults and hostile input": a non-finite measurement reaches the controller's
+    measurement guard, which holds the last command, enters the safe mode beyond its window
+    (mode "safe", a finite torque) and leaves it once the sensors are valid again."""
+    m = sacm.Model.builtin("thesis-arm")
+    s = sacm.Supervisor(m, q0=[0.0, 0.5, -0.5])
+    window = s.config["guard"]["window"]
+    assert 0.0 < window < 0.05
+    q, z = np.array([0.0, 0.5, -0.5]), np.zeros(3)
+    h = 1e-3
+    k = 0
+    for _ in range(200):
+        tau = s.step(k * h, q, z, q, z, z)
+        k += 1
+    last = tau.copy()
+    nan = np.full(3, np.nan)
+    held = s.step(k * h, nan, nan, q, z, z)
+    k += 1
+    assert np.array_equal(held, last), "one refused sample holds the last command"
+    assert s.mode == "pd"
+    for _ in range(int(round(window / h)) + 2):
+        tau = s.step(k * h, nan, nan, q, z, z)
+        k += 1
+    assert s.mode == "safe" and np.isfinite(tau).all()
+    for _ in range(int(round(window / h)) + 2):
+        tau = s.step(k * h, q, z, q, z, z)
+        k += 1
+    assert s.mode == "pd" and np.isfinite(tau).all()
+    kinds = [e["kind"] for e in s.events()]
+    assert "controller:sensor-invalid" in kinds and "controller:sensor-valid" in kinds
+    safe = [e for e in s.events() if e["kind"] == "controller:safe-mode"]
+    assert [e["entered"] for e in safe] == [True, False]
+    assert safe[0]["reason"] == "non-finite"
+
+
+def test_the_guard_is_configurable_and_can_be_turned_off():
+    m = sacm.Model.builtin("thesis-arm")
+    c = sacm.PD(m, guard={"window": 0.01})
+    assert c.config["guard"]["window"] == 0.01
+    with pytest.raises(ValueError, match="guard.window"):
+        sacm.PD(m, guard={"window": -1.0})
+    off = sacm.PD(m, guard={"enabled": False})
+    z = np.zeros(3)
+    tau = off.step(0.0, np.full(3, np.nan), z, z, z, z)
+    assert not np.isfinite(tau).all(), "unguarded, the NaN reaches the torque"
+
+
+def test_an_estimator_leaves_out_a_non_finite_sample():
+    arm = sacm.Model.builtin("puma560-rigid")
+    est = sacm.TorqueEstimator(arm, period=1e-3, estimate="payload")
+    before = dict(est.estimate())
+    nan = np.full(6, np.nan)
+    est.update(0.0, nan, nan, nan)
+    assert est.estimate().keys() == before.keys()
+    assert all(np.isfinite(v) for k, v in est.estimate().items() if k != "payload")
