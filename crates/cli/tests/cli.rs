@@ -258,3 +258,43 @@ fn closed_stdout_pipe_exits_zero_without_a_message() {
     }
     let _ = std::fs::remove_dir_all(&run_dir);
 }
+
+/// Issue "Faults and hostile input": hostile files through every loader of the command line
+/// exit with status 2 and a message naming the file or the field, never a panic (the
+/// generated cases of crates/io/tests/hostile.rs check the loaders themselves).
+#[test]
+fn hostile_files_exit_with_status_2_naming_the_file_or_field() {
+    let urdf = tmp(
+        "hostile.urdf",
+        "<robot name=\"x\"><link name=\"a\"><inertial><mass value=\"nan\"/></inertial></link>",
+    );
+    let dh = tmp(
+        "hostile-dh.toml",
+        "convention = \"standard\"\ngravity = [0, 0, nan]\n",
+    );
+    let scenario = tmp(
+        "hostile-scenario.toml",
+        "name = \"h\"\nduration = 1e308\n[model]\nname = \"thesis-arm\"\n[controller]\nkind = \"pd\"\n",
+    );
+    let states = tmp("hostile-states.json", "{\"q\": [[1e999, 0, 0]]}");
+    let kp = tmp(
+        "hostile-kp.toml",
+        "name = \"h\"\nduration = 1.0\n[model]\nname = \"thesis-arm\"\n[controller]\nkind = \"pd\"\nkp = [1e308, 1e308, 1e308]\n",
+    );
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["model", "show", &urdf], "hostile.urdf"),
+        (vec!["model", "show", &dh], "hostile-dh.toml"),
+        (vec!["run", &scenario], "duration"),
+        (vec!["run", &kp], "controller.kp"),
+        (
+            vec!["dynamics", "--model", "thesis-arm", "--states", &states],
+            "hostile-states.json",
+        ),
+    ];
+    for (args, needle) in cases {
+        let (code, _, err) = sacm(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}

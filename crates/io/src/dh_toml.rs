@@ -128,6 +128,10 @@ pub fn load_dh_file(path: &str) -> Result<Model, LoadError> {
 
 /// Parses DH TOML text; `path` names it in messages.
 pub fn load_dh_str(text: &str, path: &str) -> Result<Model, LoadError> {
+    dh_model(text, path).map_err(|e| e.in_file(path))
+}
+
+fn dh_model(text: &str, path: &str) -> Result<Model, LoadError> {
     let file: DhFile = toml::from_str(text).map_err(|e| LoadError::Toml {
         path: path.into(),
         message: e.to_string(),

@@ -38,4 +38,23 @@ pub enum LoadError {
     Model(#[from] ModelError),
     #[error("'{path}': {source}")]
     InModel { path: String, source: ModelError },
+    /// An error of a field or model built from the file `path`.
+    #[error("'{path}': {source}")]
+    InFile {
+        path: String,
+        source: Box<LoadError>,
+    },
+}
+
+impl LoadError {
+    /// `self` naming the file `path` when it does not already.
+    pub fn in_file(self, path: &str) -> Self {
+        match self {
+            LoadError::Field { .. } | LoadError::Model(_) => LoadError::InFile {
+                path: path.into(),
+                source: Box::new(self),
+            },
+            other => other,
+        }
+    }
 }

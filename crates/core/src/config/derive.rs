@@ -110,6 +110,11 @@ pub fn coupled_loop_radius(
         .copy_from(&(&eye * t - &d * (t * t / 2.0)));
     a.view_mut((n, 0), (n, n)).copy_from(&(-&p * t));
     a.view_mut((n, n), (n, n)).copy_from(&(&eye - &d * t));
+    // nalgebra's eigenvalue iterations do not end on a non-finite matrix (issue "Faults
+    // and hostile input": gains of 1e308 hung the build): such a loop is unbounded.
+    if a.iter().any(|x| !x.is_finite()) {
+        return Ok(f64::INFINITY);
+    }
     Ok(a.complex_eigenvalues()
         .iter()
         .map(|z| z.norm())
@@ -188,6 +193,9 @@ fn mode_limited_bandwidths(
         .expect("a Cholesky factor is invertible");
     let largest = |k: Vec<f64>| {
         let s = &linv * DMatrix::from_diagonal(&nalgebra::DVector::from_vec(k)) * linv.transpose();
+        if s.iter().any(|x| !x.is_finite()) {
+            return f64::INFINITY;
+        }
         ((&s + s.transpose()) * 0.5)
             .symmetric_eigenvalues()
             .iter()

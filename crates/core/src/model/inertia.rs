@@ -218,6 +218,16 @@ impl Inertia {
             });
         }
         let ic = self.inertia_about_com();
+        if ic.iter().any(|x| !x.is_finite()) {
+            // Finite parameters whose inertia about the centre of mass overflows (an
+            // eigenvalue iteration on it would not end).
+            return Err(ModelError::InvalidInertia {
+                body: body.to_string(),
+                reason: format!(
+                    "the inertia about the centre of mass is {ic:?}, expected finite numbers"
+                ),
+            });
+        }
         let asym = (ic - ic.transpose()).abs().max();
         if asym > tol {
             return Err(ModelError::InvalidInertia {
@@ -253,6 +263,11 @@ impl Inertia {
     /// inequalities (each at most the sum of the other two), if they do.
     pub fn triangle_violation(&self) -> Option<String> {
         let ic = self.inertia_about_com();
+        if ic.iter().any(|x| !x.is_finite()) {
+            return Some(format!(
+                "the inertia about the centre of mass is {ic:?}: not finite"
+            ));
+        }
         let tol = 1e-10 * self.moment_scale();
         let ev = SymmetricEigen::new(ic).eigenvalues;
         let (a, b, c) = (ev[0], ev[1], ev[2]);

@@ -81,6 +81,10 @@ pub fn damping_rate(model: &Model, ws: &mut CrbaWs, q: &[f64]) -> Result<f64, Dy
             value: m.determinant(),
         })?;
     let s = DMatrix::from_fn(n, n, |i, j| d[i].sqrt() * inv[(i, j)] * d[j].sqrt());
+    if s.iter().any(|x| !x.is_finite()) {
+        // The eigenvalue iteration would not end; the rate is unbounded.
+        return Ok(f64::INFINITY);
+    }
     Ok(s.symmetric_eigenvalues().max())
 }
 

@@ -25,12 +25,20 @@ pub enum LimitError {
         lower: f64,
         upper: f64,
     },
+    #[error("the reference of joint '{joint}' has {what} {value} at t = {t} s, expected a finite number")]
+    NonFinite {
+        joint: String,
+        what: &'static str,
+        value: f64,
+        t: f64,
+    },
     #[error(transparent)]
     Trajectory(#[from] TrajectoryError),
 }
 
-/// Samples `traj` at `t = k period` over `[0, duration]` and checks each joint's position
-/// against `[lower, upper]` and its speed against `velocity`, where the model gives them.
+/// Samples `traj` at `t = k period` over `[0, duration]` and checks that each joint's
+/// position, velocity and acceleration are finite, its position within `[lower, upper]` and
+/// its speed within `velocity`, where the model gives them.
 /// Resets the trajectory afterwards.
 pub fn check_reference_limits(
     model: &Model,
@@ -47,6 +55,20 @@ pub fn check_reference_limits(
             let t = k as f64 * period;
             traj.eval(t, &mut q, &mut qd, &mut qdd)?;
             for (i, j) in joints.iter().enumerate() {
+                for (what, v) in [
+                    ("position", q[i]),
+                    ("velocity", qd[i]),
+                    ("acceleration", qdd[i]),
+                ] {
+                    if !v.is_finite() {
+                        return Err(LimitError::NonFinite {
+                            joint: j.name.clone(),
+                            what,
+                            value: v,
+                            t,
+                        });
+                    }
+                }
                 let l = &j.limits;
                 let (lo, hi) = (
                     l.lower.unwrap_or(f64::NEG_INFINITY),

@@ -25,6 +25,9 @@ pub use nominal::nominal_peak_torque;
 pub use plant::plant_model;
 pub use trajectory::trajectory;
 
+/// The most control instants a run may have: 2^32 (50 days at 1 kHz).
+pub const MAX_STEPS: f64 = 4_294_967_296.0;
+
 /// A resolved scenario and the simulation it describes.
 pub struct Resolved {
     pub scenario: Scenario,
@@ -38,6 +41,17 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
     let mut s = s.clone();
     positive("duration", s.duration)?;
     let (period, _) = s.rates.period_and_substeps().map_err(from_control)?;
+    // Every part of a run walks its control instants (the reference-limit check, the nominal
+    // run, the loop): a horizon of more instants than this is refused before any of them.
+    if s.duration / period > MAX_STEPS {
+        return Err(field(
+            "duration",
+            s.duration,
+            format!(
+                "at most {MAX_STEPS:e} control periods of {period} s (rates.control_hz): a run's horizon"
+            ),
+        ));
+    }
     let max_velocity = s.limits.max_velocity().map_err(from_control)?;
     let plant = plant_model(&s)?;
     let n = plant.dof();
