@@ -1320,3 +1320,49 @@ fn a_singular_cartesian_target_is_an_error_without_allocation() {
     assert!(res, "a target on joint 1's axis was accepted");
     assert_eq!(n, 0, "allocations on the singular-target error path");
 }
+
+/// Issue "Faults and hostile input": the measurement guard's hold, safe mode (the model's
+/// prediction, the damping, the scale to the limits), exit and rejoin inside `step` allocate
+/// nothing (their events are formatted when polled, outside the step).
+#[test]
+fn the_measurement_guard_hold_safe_mode_and_rejoin_allocate_nothing() {
+    let plant = builtin("puma560").unwrap();
+    let q0 = [0.0, 0.8, -1.2, 0.0, 0.6, 0.0];
+    let mut spec = sacm_core::config::ControllerSpec::default();
+    let mut c = build_controller(&plant, &mut spec, &ctx(&q0)).unwrap();
+    let z = [0.0; 6];
+    let nan = [f64::NAN; 6];
+    let r = Reference {
+        q: &q0,
+        qd: &z,
+        qdd: &z,
+    };
+    let mut tau = [0.0; 6];
+    let mut total = 0;
+    for k in 0..400 {
+        // Valid, then 100 NaN samples (hold, then the safe mode), then valid again (the
+        // exit after the window, the rejoin).
+        let q: &[f64] = if (100..200).contains(&k) { &nan } else { &q0 };
+        let y = Measurement {
+            q,
+            qd: &z,
+            qdd: Some(&z),
+            tau: None,
+        };
+        let (res, n) = counting(|| c.step(k as f64 * PERIOD, &y, &r, &mut tau));
+        res.unwrap();
+        assert!(tau.iter().all(|x| x.is_finite()), "step {k}: {tau:?}");
+        if k > 0 {
+            total += n;
+        }
+    }
+    assert_eq!(total, 0, "allocations in the guard's steps");
+    let mut kinds = Vec::new();
+    while let Some(e) = c.poll_event() {
+        kinds.push(e.kind);
+    }
+    assert_eq!(
+        kinds,
+        ["sensor-invalid", "safe-mode", "safe-mode", "sensor-valid"]
+    );
+}
