@@ -87,7 +87,9 @@ class Model:
         """Benchmark peer: ns per Rust rnea call on this state."""
 
 class _Controller:
-    """Common methods of the controller classes."""
+    """Common methods of the controller classes. Every class also takes `guard={...}`: the
+    measurement guard's settings (`enabled`, `window`, `max_speed`, `position_tolerance`,
+    `velocity_noise`, `safe_rate`, `rejoin`; all derived when absent, docs/FAULTS.md)."""
 
     def step(
         self,
