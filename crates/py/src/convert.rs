@@ -279,13 +279,8 @@ fn finite(v: &[f64], shape: &[usize], name: &str) -> PyResult<()> {
 
 /// A one-state argument (`(n,)`): its values, checked.
 pub fn state(a: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
-    let (v, shape) = values(a, name)?;
-    if shape != [n] {
-        return Err(value_error(format!(
-            "{name} has shape {}, expected ({n},)",
-            shape_text(&shape)
-        )));
-    }
+    let v = measurement(a, name, n)?;
+    finite(&v, &[n], name)?;
     Ok(v)
 }
 

@@ -28,8 +28,7 @@ use serde::{Deserialize, Serialize};
 
 use super::derive::CROSSOVER_RATIO;
 use super::{
-    default_counts_per_rev, default_velocity_cutoff_hz, joint_bandwidths, per_joint, positive,
-    quantisation_velocity_noise, BuildContext, LimitsSpec,
+    joint_bandwidths, per_joint, positive, BuildContext, LimitsSpec, SensorLevels, SensorSpec,
 };
 use crate::control::{ControlError, Controller, GuardConfig, Guarded};
 use crate::model::Model;
@@ -104,14 +103,8 @@ impl GuardSpec {
                 .unwrap_or_else(|| vec![fallback; n]);
         }
         if self.position_tolerance.is_empty() || self.velocity_noise.is_empty() {
-            let fc = default_velocity_cutoff_hz(period);
-            let step = std::f64::consts::TAU / default_counts_per_rev(model, q0, period, fc)?;
-            if self.position_tolerance.is_empty() {
-                self.position_tolerance = vec![step; n];
-            }
-            if self.velocity_noise.is_empty() {
-                self.velocity_noise = vec![quantisation_velocity_noise(step, period, fc); n];
-            }
+            // The encoder the arm is derived to need, noise-free (ideal sensors' levels).
+            SensorLevels::of(&SensorSpec::default(), model, q0, period)?.fill_guard(self, n);
         }
         let safe_rate = *self.safe_rate.get_or_insert(2.0 * w_min);
         positive(&format!("{path}.safe_rate"), safe_rate)?;

@@ -140,9 +140,10 @@ pub struct Guarded {
     check: SampleCheck,
     safe: SafeTorque,
     state: State,
-    last_tau: Vec<f64>,
+    /// The controller has given a finite command (there is one to hold).
     have_tau: bool,
-    /// The torque output at the last step (zero before the first).
+    /// The torque output at the last step (zero before the first): while holding, the last
+    /// valid command.
     out: Vec<f64>,
     invalid_since: Option<f64>,
     notes: [Option<Note>; 4],
@@ -174,7 +175,6 @@ impl Guarded {
             }),
             safe: SafeTorque::new(model, cfg.safe_rate, cfg.torque_limit),
             state: State::Normal,
-            last_tau: vec![0.0; n],
             have_tau: false,
             out: vec![0.0; n],
             invalid_since: None,
@@ -235,7 +235,6 @@ impl Guarded {
         let r = self.rejoin.reference(t, r);
         self.inner.step(t, y, &r, tau)?;
         if tau.iter().all(|x| x.is_finite()) {
-            self.last_tau.copy_from_slice(tau);
             self.have_tau = true;
         } else {
             self.enter_safe(t, "non-finite-torque");
@@ -258,7 +257,7 @@ impl Controller for Guarded {
         r: &Reference,
         tau: &mut [f64],
     ) -> Result<(), ControlError> {
-        super::check_step(self.last_tau.len(), y, r, tau)?;
+        super::check_step(self.out.len(), y, r, tau)?;
         let verdict = self.check.check(t, y);
         self.last_ok = verdict.is_none();
         // The state the safe mode acts on: measured where valid, predicted elsewhere under
@@ -297,7 +296,7 @@ impl Controller for Guarded {
                     State::Holding { .. } => {}
                 }
                 if matches!(self.state, State::Holding { .. }) && self.have_tau {
-                    tau.copy_from_slice(&self.last_tau);
+                    tau.copy_from_slice(&self.out);
                 } else {
                     if !self.in_safe_mode() {
                         // Refused before any command: nothing to hold.
