@@ -1,116 +1,66 @@
 #!/usr/bin/env python3
 """Regenerates the outcome table of docs/FAULTS.md: every fault kind injected into the
 switching cycle of the thesis arm and of the Panda in each phase (adaptive tracking, PD with
-identification, the hand-over back to adaptive), one `sacm run` per case, the table written
-between the page's `<!-- fault-table -->` markers. Standard library only.
+identification, the hand-over back to adaptive). One command: it runs the three sweeps
+`sweeps/faults-*.toml` with `sacm sweep` (their cases in parallel) and formats the cases'
+rows (`cases/ID.json`: each run's summary, whose `faults.0.*` figures are the fault's
+outcome, read `metrics.fault_window` = 2 s after it ends) between the page's
+`<!-- fault-table -->` markers. Standard library only.
 
     python3 scripts/fault_table.py [--sacm target/release/sacm] [--out out/faults]
 """
 
 import argparse
-import csv
+import glob
 import json
 import os
+import shutil
 import subprocess
 import sys
 
-PANDA = [
-    'model.name="models/urdf/panda/panda.urdf"',
-    'model.lock=[{joint="panda_finger_joint1",value=0.02},{joint="panda_finger_joint2",value=0.02}]',
+# Sweep file, arm label, the mass parameter whose estimate the table shows, phase names in
+# the order of the sweep's values (each phase has the six kinds).
+SWEEPS = [
+    ("sweeps/faults-thesis.toml", "thesis arm", "link3.m", ["adaptive", "PD", "hand-over"]),
+    ("sweeps/faults-panda.toml", "Panda", "payload.m", ["adaptive", "PD"]),
+    ("sweeps/faults-panda-handover.toml", "Panda", "payload.m", ["hand-over"]),
 ]
-# Arm: label, settings, estimated mass column, phases (name, fault start, extra settings).
-ARMS = [
-    ("thesis arm", [], "hat_link3.m",
-     [("adaptive", 5.0, []), ("PD", 9.0, []), ("hand-over", 11.3, [])]),
-    ("Panda", PANDA, "hat_payload.m",
-     [("adaptive", 5.0, []), ("PD", 10.0, []),
-      # Its hand-over at 14.3 s would be read 2 s later, after the drop at 16 s: no drop.
-      ("hand-over", 14.25, ['event=[{kind="attach",t=8.0}]'])]),
-]
-# Kind, magnitude, joint (as in crates/io/tests/faults.rs).
-KINDS = [("nan", None, None), ("dropout", None, None), ("spike", 0.3, 2),
-         ("stuck", None, 2), ("noise-burst", 20.0, None), ("torque-loss", None, 2)]
-DURATION = 0.1
+KINDS_PER_PHASE = 6
 
 
-def fault(kind, t, magnitude, joint):
-    f = f'kind="{kind}",t={t},duration={DURATION}'
-    if magnitude is not None:
-        f += f",magnitude={magnitude}"
-    if joint is not None:
-        f += f",joint={joint}"
-    return "fault=[{" + f + "}]"
+def sweep(sacm, path, out):
+    r = subprocess.run([sacm, "sweep", path, "--out", out], capture_output=True, text=True,
+                       env={**os.environ, "CI": "1"})
+    if r.returncode != 0:
+        sys.exit(f"sacm sweep {path} failed ({r.returncode}): {r.stderr}")
 
 
-def run(sacm, out, sets):
-    args = [sacm, "run", "switching-cycle", "--out", out]
-    for s in sets:
-        args += ["--set", s]
-    r = subprocess.run(args, capture_output=True, text=True, env={**os.environ, "CI": "1"})
-    return r.returncode
+def rows_of(out):
+    cases = []
+    for f in glob.glob(os.path.join(out, "cases", "*.json")):
+        c = json.load(open(f))
+        cases.append((c["case"]["index"], c["row"]))
+    return [row for _, row in sorted(cases, key=lambda c: c[0])]
 
 
-def rows_over(path, t0, t1):
-    """The time series' rows with t in [t0, t1]."""
-    with open(path) as f:
-        return [r for r in csv.DictReader(f) if t0 - 1e-9 <= float(r["t"]) <= t1 + 1e-9]
-
-
-def case(sacm, out, arm, phase, kind, magnitude, joint):
-    label, sets, mass, _ = arm
-    name, t, extra = phase
-    d = os.path.join(out, f"{label.replace(' ', '-')}-{name}-{kind}")
-    code = run(sacm, d, sets + extra + [fault(kind, t, magnitude, joint), "output.csv=true",
-                             "output.plots=false"])
-    summary = json.load(open(os.path.join(d, "summary.json")))
-    events = json.load(open(os.path.join(d, "events.json")))
-    end = t if kind == "spike" else t + DURATION
-    rows = rows_over(os.path.join(d, "timeseries.csv"), t, end + 2.0)
-    row = rows[-1]
-    m, truth = float(row[mass]), float(row["true_" + mass[4:]])
-    tip = max(float(r["tip_error"]) for r in rows)
-    scale = truth if truth > 0 else summary_grasp(events)
-    safe_t, entered = 0.0, None
-    for e in events:
-        if e["kind"] == "controller:safe-mode":
-            if e["entered"]:
-                entered = e["t"]
-            elif entered is not None:
-                safe_t += e["t"] - entered
-                entered = None
-    sw = summary.get("switching") or {}
-    det = [c.get("detection_delay_s") for c in sw.get("changes", [])]
-    return {
-        "arm": label, "phase": f"{name} ({t} s)", "kind": kind,
-        "completed": code == 0 and summary["stop"]["reason"] == "horizon",
-        "refused": sum(e["kind"] == "controller:sensor-invalid" for e in events),
-        "safe": safe_t,
-        "detections": ", ".join("never" if x is None else f"{1e3 * x:.0f}" for x in det),
-        "false": sw.get("false_alarms"),
-        "err": 100.0 * (m - truth) / scale,
-        "tip": tip,
-    }
-
-
-def summary_grasp(events):
-    for e in events:
-        if e["kind"] == "payload-attach":
-            return e["mass"]
-    return 1.0
-
-
-def table(rows):
-    out = ["| arm | phase (fault at) | fault | run | refused stretches | safe mode, ms | "
-           "detections, ms | false alarms | mass error 2 s after, % | tip error max from the fault to 2 s after, mm |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        tip = "-" if r["tip"] is None else f"{r['tip']:.2f}"
-        out.append(
-            f"| {r['arm']} | {r['phase']} | {r['kind']} | "
-            f"{'horizon' if r['completed'] else 'STOPPED'} | {r['refused']} | "
-            f"{1e3 * r['safe']:.0f} | {r['detections']} | {r['false']} | "
-            f"{r['err']:+.2f} | {tip} |")
-    return "\n".join(out)
+def fmt_row(label, phase, mass, row):
+    fault = row["axis.fault"] if "axis.fault" in row else None
+    kind = row.get("faults.0.kind", "?")
+    t = row.get("faults.0.t")
+    delays = []
+    k = 0
+    while f"switching.changes.{k}.t" in row:
+        d = row.get(f"switching.changes.{k}.detection_delay_s")
+        delays.append("never" if d is None else f"{1e3 * d:.0f}")
+        k += 1
+    err = row.get(f"faults.0.estimate_error_percent.{mass}")
+    ran = row.get("status") == "ok" and row.get("stop.reason") == "horizon"
+    return (f"| {label} | {phase} ({t} s) | {kind} | {'horizon' if ran else 'STOPPED'} | "
+            f"{row.get('faults.0.refused_stretches')} | "
+            f"{1e3 * row.get('faults.0.safe_mode_s', 0.0):.0f} | {', '.join(delays)} | "
+            f"{row.get('switching.false_alarms')} | "
+            f"{'-' if err is None else format(err, '+.2f')} | "
+            f"{row.get('faults.0.tip_error_max_mm', 0.0):.2f} |"), fault
 
 
 def main():
@@ -119,17 +69,27 @@ def main():
     ap.add_argument("--out", default="out/faults")
     ap.add_argument("--doc", default="docs/FAULTS.md")
     a = ap.parse_args()
-    rows = []
-    for arm in ARMS:
-        for phase in arm[3]:
-            for kind, magnitude, joint in KINDS:
-                rows.append(case(a.sacm, a.out, arm, phase, kind, magnitude, joint))
-                print(rows[-1], file=sys.stderr)
+    lines = ["| arm | phase (fault at) | fault | run | refused stretches | safe mode, ms | "
+             "detections, ms | false alarms | mass error 2 s after, % | "
+             "tip error max from the fault to 2 s after, mm |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for path, label, mass, phases in SWEEPS:
+        out = os.path.join(a.out, os.path.splitext(os.path.basename(path))[0])
+        # A sweep resumes from the cases it finds; the table is this binary's.
+        shutil.rmtree(out, ignore_errors=True)
+        sweep(a.sacm, path, out)
+        rows = rows_of(out)
+        if len(rows) != KINDS_PER_PHASE * len(phases):
+            sys.exit(f"{path}: {len(rows)} cases, expected {KINDS_PER_PHASE * len(phases)}")
+        for i, row in enumerate(rows):
+            line, _ = fmt_row(label, phases[i // KINDS_PER_PHASE], mass, row)
+            lines.append(line)
+            print(line, file=sys.stderr)
     doc = open(a.doc).read()
     head, rest = doc.split("<!-- fault-table -->", 1)
     _, tail = rest.split("<!-- /fault-table -->", 1)
     open(a.doc, "w").write(
-        head + "<!-- fault-table -->\n" + table(rows) + "\n<!-- /fault-table -->" + tail)
+        head + "<!-- fault-table -->\n" + "\n".join(lines) + "\n<!-- /fault-table -->" + tail)
 
 
 if __name__ == "__main__":

@@ -48,5 +48,6 @@ pub mod signals;
 pub mod sim;
 pub mod sin_cos;
 pub mod spatial;
+pub mod stats;
 
 pub use model::{Model, ModelError};

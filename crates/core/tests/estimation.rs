@@ -150,6 +150,7 @@ fn est_config(filter: f64, gamma0: f64, rate: f64, k0: f64, period: f64) -> Esti
         },
         period,
         bounds: Bounds::unbounded(0),
+        gate: None,
     }
 }
 

@@ -179,6 +179,12 @@ fn adaptive_steps_and_estimator_updates_do_not_allocate() {
             },
             period: 1e-3,
             bounds: Bounds::unbounded(p),
+            gate: Some(GateConfig {
+                false_refusal: 1e-3,
+                level_time: 0.05,
+                persistence: 0.02,
+                relative_floor: 0.0,
+            }),
         };
         let adaptive = |signal: AdaptationSignal, acceleration: AccelerationSource, every| {
             AdaptiveComputedTorque::new(

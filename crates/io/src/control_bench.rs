@@ -56,6 +56,7 @@ fn est_config(p: usize) -> EstimatorConfig {
         },
         period: PERIOD,
         bounds: Bounds::unbounded(p),
+        gate: None,
     }
 }
 

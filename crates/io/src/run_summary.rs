@@ -189,10 +189,24 @@ pub fn summary_json(s: &Scenario, out: &RunOutput, m: &Summary) -> Value {
                 "back_to_adaptive_after_s": c.back_to_adaptive_after,
             })).collect::<Vec<_>>(),
         })),
+        "faults": m.faults.iter().map(|f| json!({
+            "kind": f.kind, "joint": f.joint.map(|j| j + 1),
+            "t": f.t, "end": f.end,
+            "refused_stretches": f.refused_stretches,
+            "safe_mode_s": f.safe_mode_s,
+            "tip_error_max_mm": f.tip_error_max_mm,
+            "estimate_error_percent": f.estimates.iter()
+                .map(|e| (e.param.clone(), json!(e.percent)))
+                .collect::<serde_json::Map<_, _>>(),
+        })).collect::<Vec<_>>(),
         "controller_counters": {
             "guard_actions": out.counters.guard_actions,
             "bound_actions": out.counters.bound_actions,
             "skipped_updates": out.counters.skipped_updates,
+            "consistency_projections": out.counters.consistency_projections,
+            "refused_samples": out.counters.refused_samples,
+            "gate_restarts": out.counters.gate_restarts,
+            "gate_restores": out.counters.gate_restores,
         },
     })
 }

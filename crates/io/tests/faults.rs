@@ -104,6 +104,12 @@ fn check_arm(arm: &Arm) {
                     "{case}: the safe mode was not left"
                 );
             }
+            // The reported mass never leaves the consistent set.
+            let masses = out.tape.column(arm.mass).unwrap();
+            assert!(
+                masses.iter().all(|m| *m >= 0.0),
+                "{case}: a negative mass estimate"
+            );
             // The payload's mass estimate 2 s after the fault ends.
             let end = if kind == "spike" { t } else { t + DURATION };
             let at = ((end + 2.0) / out.control_period).round() as usize;
@@ -117,19 +123,25 @@ fn check_arm(arm: &Arm) {
                 "{case}: mass {m:.4} kg, truth {truth} kg, {:+.2} %",
                 100.0 * err
             ));
-            if kind == "torque-loss" {
-                // A torque loss is seen only in the motion; its rows reach the estimator
-                // (docs/FAULTS.md, a known gap): reported, not asserted.
-                continue;
-            }
+            // A torque loss is seen only in the motion: its rows reach the estimator, whose
+            // innovation gate refuses them, restarts and gives the estimate back.
             assert!(err.abs() <= 0.05, "{case}: mass {m} against {truth}");
+            if kind == "torque-loss" {
+                assert!(
+                    has(&out.events, |d| matches!(
+                        d,
+                        EventData::EstimateRestored | EventData::IdentificationRestarted
+                    )) || out.counters.refused_samples > 0,
+                    "{case}: the gate did not act"
+                );
+            }
         }
     }
     println!("{}", table.join("\n"));
 }
 
 #[test]
-fn every_sensor_fault_in_every_phase_of_the_thesis_arm_cycle_keeps_torque_and_estimate() {
+fn every_fault_in_every_phase_of_the_thesis_arm_cycle_keeps_torque_and_estimate() {
     check_arm(&Arm {
         label: "thesis arm",
         sets: vec![],
@@ -144,7 +156,7 @@ fn every_sensor_fault_in_every_phase_of_the_thesis_arm_cycle_keeps_torque_and_es
 }
 
 #[test]
-fn every_sensor_fault_in_every_phase_of_the_panda_cycle_keeps_torque_and_estimate() {
+fn every_fault_in_every_phase_of_the_panda_cycle_keeps_torque_and_estimate() {
     let sets = vec![
         format!("model.name=\"{}\"", repo("models/urdf/panda/panda.urdf")),
         "model.lock=[{joint=\"panda_finger_joint1\",value=0.02},{joint=\"panda_finger_joint2\",value=0.02}]".into(),
@@ -255,4 +267,54 @@ fn the_pd_exit_resumes_in_pd_without_counting_a_false_alarm() {
         &r.metrics,
     );
     assert_eq!(sum.switching.unwrap().false_alarms, 0);
+}
+
+/// The innovation gate refuses no sample of the fault-free cycles (so the run is the one the
+/// thesis's estimators give, bit for bit, on the thesis arm), yet refuses the rows of a torque
+/// loss and gives the estimate back after it.
+#[test]
+fn the_innovation_gate_refuses_nothing_without_a_fault_and_undoes_a_torque_loss() {
+    let panda = vec![
+        format!("model.name=\"{}\"", repo("models/urdf/panda/panda.urdf")),
+        "model.lock=[{joint=\"panda_finger_joint1\",value=0.02},{joint=\"panda_finger_joint2\",value=0.02}]".into(),
+    ];
+    let run = |sets: &[String]| {
+        let mut r = resolve(&load_scenario("switching-cycle", sets).unwrap()).unwrap();
+        r.simulation.run(&mut |_| {})
+    };
+    for sets in [vec![], panda] {
+        let out = run(&sets);
+        assert!(out.stop.is_horizon());
+        assert_eq!(out.counters.refused_samples, 0, "{sets:?}");
+        assert_eq!(out.counters.gate_restarts, 0, "{sets:?}");
+    }
+    let mut off = vec!["controller.estimator.gate.enabled=false".to_string()];
+    let a = run(&[]);
+    let b = run(&off);
+    for c in ["tau_cmd1", "tau_cmd2", "tau_cmd3", "hat_link3.m"] {
+        let (x, y) = (a.tape.column(c).unwrap(), b.tape.column(c).unwrap());
+        assert!(
+            x.iter().zip(y).all(|(x, y)| x.to_bits() == y.to_bits()),
+            "{c}"
+        );
+    }
+    // A torque loss in the PD phase: its rows refused, the identification restarted and the
+    // estimate of before given back; without the gate the estimate is off by far more.
+    let loss = fault_set("torque-loss", 9.0, None, Some(2));
+    let with = run(std::slice::from_ref(&loss));
+    assert!(with.counters.refused_samples > 0);
+    assert!(has(&with.events, |d| matches!(
+        d,
+        EventData::EstimateRestored
+    )));
+    off.push(loss);
+    let without = run(&off);
+    let at = (11.1 / with.control_period).round() as usize;
+    let err = |o: &sacm_core::sim::RunOutput| {
+        let m = o.tape.column("hat_link3.m").unwrap()[at];
+        let t = o.tape.column("true_link3.m").unwrap()[at];
+        ((m - t) / t).abs()
+    };
+    assert!(err(&with) <= 0.05, "with the gate: {}", err(&with));
+    assert!(err(&without) > 0.10, "without the gate: {}", err(&without));
 }

@@ -93,7 +93,7 @@ impl EstCore {
         estimate_dict(
             py,
             self.e.parameterization(),
-            self.e.estimate(),
+            self.e.consistent_estimate(),
             &self.model,
         )
     }

@@ -210,3 +210,39 @@ def test_an_estimator_leaves_out_a_non_finite_sample():
     est.update(0.0, nan, nan, nan)
     assert est.estimate().keys() == before.keys()
     assert all(np.isfinite(v) for k, v in est.estimate().items() if k != "payload")
+
+
+def test_the_estimators_gate_undoes_a_torque_loss_and_can_be_turned_off():
+    """A drive that delivers no torque on joint 2 for 0.1 s while it reports the command:
+    the gate refuses those rows and gives the identified payload back after them; without
+    the gate (`gate={"enabled": False}`) they pull the estimate away."""
+    arm = sacm.Model.builtin("puma560-rigid")
+    truth = sacm.Model.builtin("puma560-rigid")
+    truth.attach_payload("load", 2.0, com=[0.0, 0.0, 0.05])
+    h = 1e-3
+    w = np.arange(1, 7)
+
+    def identify(**config):
+        est = sacm.TorqueEstimator(arm, period=h, estimate="payload", **config)
+        for k in range(6000):
+            t = k * h
+            q = 0.5 * np.sin(0.7 * w * t)
+            qd = 0.35 * w * np.cos(0.7 * w * t)
+            qdd = -0.245 * w * w * np.sin(0.7 * w * t)
+            tau = truth.rnea(q, qd, qdd)
+            if 4.0 <= t < 4.1:
+                tau[1] += 50.0  # the torque reported is not the torque the joint felt
+            est.update(t, q, qd, tau, qdd=qdd)
+        return est
+
+    gated = identify()
+    g = gated.config["gate"]
+    assert g["enabled"] and g["persistence"] > 0 and g["level_time"] > g["persistence"]
+    assert 0 < g["relative_floor"] < 0.01
+    off = identify(gate={"enabled": False})
+    m_gated = gated.estimate()["payload"]["mass"]
+    m_off = off.estimate()["payload"]["mass"]
+    assert abs(m_gated - 2.0) < 0.02, m_gated
+    assert abs(m_off - 2.0) > 2 * abs(m_gated - 2.0), (m_off, m_gated)
+    with pytest.raises(ValueError, match="gate.false_refusal"):
+        sacm.TorqueEstimator(arm, period=h, gate={"false_refusal": 2.0})

@@ -128,6 +128,10 @@ impl Serialize for EventJson<'_> {
                 }
             }
             EventData::IdentificationDone => m.serialize_entry("phase_over", "identification")?,
+            EventData::IdentificationRestarted => {
+                m.serialize_entry("restarted", "identification")?
+            }
+            EventData::EstimateRestored => m.serialize_entry("restored", "estimate")?,
             EventData::Guard { guard } => m.serialize_entry("guard", guard)?,
             EventData::Plant(c) => match c {
                 PlantChange::Payload {

@@ -242,6 +242,15 @@ pub fn build_estimator(
         },
         period,
         bounds: bounds(&par, spec.bounds_mode, &spec.bounds, path)?,
+        gate: spec.gate.resolve(
+            match spec.kind {
+                EstimatorKind::Energy => 1,
+                EstimatorKind::Torque => model.dof(),
+            },
+            2.0 * PI * spec.filter_hz,
+            period,
+            path,
+        )?,
     };
     let at = |e| rooted(e, path);
     let mut est: Box<dyn Estimator> = match spec.kind {
@@ -543,6 +552,7 @@ pub fn build_adaptive_law(
                         },
                         period: ctx.period,
                         bounds: Bounds::unbounded(par.count()),
+                        gate: None,
                     },
                     weight: c.weight,
                 })

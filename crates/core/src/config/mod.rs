@@ -33,6 +33,7 @@ mod derive_sensors;
 mod derive_trajectory;
 mod estimate_default;
 mod faults;
+mod gate;
 mod guard;
 mod sim;
 mod specs;
@@ -58,6 +59,7 @@ pub use derive_sensors::{
 pub use derive_trajectory::{exciting_harmonic, ExcitingHarmonic};
 pub use estimate_default::{resolve_estimate, AUTO_ESTIMATE};
 pub use faults::{FaultChoice, FaultSpec, JointRef, SensorLevels};
+pub use gate::GateSpec;
 pub use guard::{default_guard_window, GuardSpec};
 pub use sim::{
     ActuatorSpec, DisturbanceSpec, IntegratorChoice, LimitsSpec, PlantSpec, PulseSpec, RatesSpec,

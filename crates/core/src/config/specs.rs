@@ -162,6 +162,9 @@ pub struct EstimatorSpec {
     pub bounds: Vec<BoundSpec>,
     /// The a priori model the estimator starts from (default: the controller's).
     pub model: ControllerModelSpec,
+    /// The innovation gate on the rows (default on, its fields derived:
+    /// [`super::GateSpec`]).
+    pub gate: super::GateSpec,
 }
 
 impl Default for EstimatorSpec {
@@ -179,6 +182,7 @@ impl Default for EstimatorSpec {
             bounds_mode: BoundsMode::Project,
             bounds: Vec::new(),
             model: ControllerModelSpec::default(),
+            gate: super::GateSpec::default(),
         }
     }
 }

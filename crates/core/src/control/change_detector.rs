@@ -29,60 +29,7 @@ pub enum Threshold {
     Spread { z: f64 },
 }
 
-/// The upper standard normal quantile `z` with `P(Z > z) = p`, 0 < p < 1 (P. J. Acklam's
-/// rational approximation: relative error below 1.2e-9).
-pub fn normal_upper_quantile(p: f64) -> f64 {
-    let p = p.clamp(1e-300, 1.0 - 1e-16);
-    // Lower-tail quantile of q = 1 - p, computed from the tail that is small.
-    let (a, b, c, d) = (
-        [
-            -3.969683028665376e1,
-            2.209460984245205e2,
-            -2.759285104469687e2,
-            1.38357751867269e2,
-            -3.066479806614716e1,
-            2.506628277459239,
-        ],
-        [
-            -5.447609879822406e1,
-            1.615858368580409e2,
-            -1.556989798598866e2,
-            6.680131188771972e1,
-            -1.328068155288572e1,
-        ],
-        [
-            -7.784894002430293e-3,
-            -3.223964580411365e-1,
-            -2.400758277161838,
-            -2.549732539343734,
-            4.374664141464968,
-            2.938163982698783,
-        ],
-        [
-            7.784695709041462e-3,
-            3.224671290700398e-1,
-            2.445134137142996,
-            3.754408661907416,
-        ],
-    );
-    let tail = |r: f64| {
-        let q = (-2.0 * r.ln()).sqrt();
-        (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5])
-            / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0)
-    };
-    // The lower-tail quantile of 1 - p, i.e. z itself.
-    let lo = 1.0 - p;
-    if p < 0.02425 {
-        -tail(p)
-    } else if lo < 0.02425 {
-        tail(lo)
-    } else {
-        let q = lo - 0.5;
-        let r = q * q;
-        (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q
-            / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0)
-    }
-}
+pub use crate::stats::normal_upper_quantile;
 
 /// `z` of [`Threshold::Spread`] for `rate` false alarms per hour with a `window`-second
 /// average: one window in `3600 / window` crosses, `alpha = rate window / 3600`.

@@ -75,6 +75,12 @@ pub enum EventData {
     },
     /// The identification phase after PD -> adaptive ended: the tracking gain from now on.
     IdentificationDone,
+    /// The estimator's innovation gate refused its rows beyond the gate's persistence and
+    /// restarted the identification (docs/FAULTS.md).
+    IdentificationRestarted,
+    /// The gate gave back the estimate and gain of before the last restart: the rows fit
+    /// them again, so the restart was a fault, not a change (docs/FAULTS.md).
+    EstimateRestored,
     /// A guard acted (`guard`: which one, e.g. `h-hat-positive-definite`).
     Guard { guard: &'static str },
     /// A plant change.

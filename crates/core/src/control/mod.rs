@@ -60,6 +60,24 @@ pub struct ControllerCounters {
     /// Times the consistency projection of a payload estimate acted (when an adaptive law
     /// takes the estimator's estimate over).
     pub consistency_projections: u64,
+    /// Samples the estimator's innovation gate refused.
+    pub refused_samples: u64,
+    /// Identifications the gate restarted (a refusal beyond its persistence).
+    pub gate_restarts: u64,
+    /// Estimates the gate gave back after a restart (the rows fitted them again).
+    pub gate_restores: u64,
+}
+
+impl ControllerCounters {
+    /// Adds an estimator's counts (bounds, consistency projections, the gate's).
+    pub fn add_estimator(&mut self, e: &dyn crate::estimation::Estimator) {
+        self.bound_actions += e.bound_actions();
+        self.consistency_projections += e.consistency_projections();
+        let g = e.gate_counters();
+        self.refused_samples += g.refusals;
+        self.gate_restarts += g.restarts;
+        self.gate_restores += g.restores;
+    }
 }
 
 /// A feedback law `tau = k(t, y, r)` with internal state.

@@ -82,7 +82,7 @@ impl Controller for WithEstimator {
     fn view(&self, out: &mut [f64]) {
         let k = self.inner_columns;
         self.inner.view(&mut out[..k]);
-        let th = self.estimator.estimate();
+        let th = self.estimator.consistent_estimate();
         out[k..k + th.len()].copy_from_slice(th);
         let b = k + th.len();
         out[b] = self.estimator.gain_norm();
@@ -93,11 +93,11 @@ impl Controller for WithEstimator {
         Some(self.estimator.parameterization())
     }
     fn estimate(&self) -> Option<&[f64]> {
-        Some(self.estimator.estimate())
+        Some(self.estimator.consistent_estimate())
     }
     fn counters(&self) -> ControllerCounters {
         let mut c = self.inner.counters();
-        c.bound_actions += self.estimator.bound_actions();
+        c.add_estimator(self.estimator.as_ref());
         c
     }
 }

@@ -65,6 +65,9 @@ pub struct EnergyLs {
     wf: Vec<f64>,
     yf: f64,
     ekf: f64,
+    /// The filtered work (increments) or power (thesis) before the known energy is taken
+    /// out: the row's full size, for the gate.
+    full: f64,
     w: DMatrix<f64>,
     a: f64,
     st: LsState,
@@ -88,8 +91,11 @@ impl EnergyLs {
                 expected: "estimate = \"payload\" with the energy estimator (a point mass's inertia is derived in the torque estimator only: kind = \"torque\")".into(),
             });
         }
-        let ls = LeastSquares::new(cfg.gain, p, 1)?;
+        let mut ls = LeastSquares::new(cfg.gain, p, 1)?;
         ls.check_period(cfg.period)?;
+        if let Some(g) = cfg.gate {
+            ls.set_gate(g)?;
+        }
         let n = model.dof();
         let np = model.n_parameters();
         let mut theta = vec![0.0; p];
@@ -111,6 +117,7 @@ impl EnergyLs {
             wf: vec![0.0; p],
             yf: 0.0,
             ekf: 0.0,
+            full: 0.0,
             w: DMatrix::zeros(1, p),
             a,
             st: LsState::new(ls, theta),
@@ -173,6 +180,7 @@ impl Estimator for EnergyLs {
         let p = self.par.count();
         let h = self.cfg.period;
         let fr = self.par.friction();
+        let mut restart = false;
         if self.have_prev {
             let a = self.a;
             let lam = self.cfg.filter_bandwidth;
@@ -202,6 +210,7 @@ impl Estimator for EnergyLs {
                         work += tau[i] * (y.q[i] - self.q_prev[i]);
                     }
                     self.yf = a * self.yf + work - (self.e_known - self.e_known_prev);
+                    self.full = a * self.full + work;
                     for k in 0..p {
                         self.w[(0, k)] = self.wf[k];
                     }
@@ -233,6 +242,7 @@ impl Estimator for EnergyLs {
                         power += tau[i] * self.qd_prev[i];
                     }
                     self.yf = a * self.yf + b * power;
+                    self.full = self.yf;
                     self.ekf = a * self.ekf + b * self.e_known_prev;
                 }
             }
@@ -240,7 +250,10 @@ impl Estimator for EnergyLs {
                 EnergyDiscretisation::Increments => self.yf,
                 EnergyDiscretisation::Thesis => self.yf - (self.e_known - lam * self.ekf),
             };
-            self.st.step(&self.w, &[target], h, &self.cfg.bounds);
+            self.st.ls.set_row_scale(self.full * self.full);
+            restart = self
+                .st
+                .step(&self.w, &[target], h, &self.cfg.bounds, &self.par);
         } else if self.disc == EnergyDiscretisation::Thesis {
             // Start the filters in steady state (`V_f = V / lambda_f`), so that `W(0) = 0`
             // and no initial transient `exp(-lambda_f t) E(0)` enters the equation.
@@ -255,16 +268,20 @@ impl Estimator for EnergyLs {
         self.q_prev.copy_from_slice(y.q);
         self.qd_prev.copy_from_slice(y.qd);
         self.have_prev = true;
+        if restart {
+            Estimator::restart(self);
+        }
         Ok(())
     }
 
     ls_estimator_accessors!();
 
     fn restart(&mut self) {
-        self.st.ls.restart();
+        self.st.restart();
         self.wf.fill(0.0);
         self.yf = 0.0;
         self.ekf = 0.0;
+        self.full = 0.0;
         self.have_prev = false;
     }
     fn gap(&mut self) {

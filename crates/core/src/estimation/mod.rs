@@ -12,6 +12,7 @@
 mod bounds;
 pub mod consistency;
 mod energy_ls;
+mod held;
 mod least_squares;
 mod ls_state;
 mod parameterization;
@@ -21,7 +22,9 @@ mod torque_ls;
 
 pub use bounds::{Bounds, BoundsMode};
 pub use energy_ls::{EnergyDiscretisation, EnergyLs};
-pub use least_squares::{Forgetting, LeastSquares, LsGainConfig};
+pub use least_squares::{
+    Forgetting, GateConfig, GateCounters, LeastSquares, LsGainConfig, Verdict,
+};
 pub(crate) use parameterization::estimate_accessors;
 pub use parameterization::{
     parameter_unit, FrictionChoice, FrictionColumns, Parameterization, Unknowns,
@@ -41,6 +44,9 @@ pub struct EstimatorConfig {
     /// Sample period, s.
     pub period: f64,
     pub bounds: Bounds,
+    /// The innovation gate on the rows (docs/FAULTS.md); `None`: every row is taken, as in
+    /// the thesis.
+    pub gate: Option<GateConfig>,
 }
 
 impl EstimatorConfig {
@@ -78,6 +84,12 @@ pub trait Estimator: Send + Sync {
     /// `theta`: base parameters, then friction coefficients (see
     /// [`Parameterization::names`]).
     fn estimate(&self) -> &[f64];
+    /// The estimate as reported and applied: [`Estimator::estimate`], a payload's projected
+    /// onto the physically consistent payloads (docs/FAULTS.md). `estimate` itself is the
+    /// least-squares solution, which the statistics of a supervisor read.
+    fn consistent_estimate(&self) -> &[f64] {
+        self.estimate()
+    }
     /// Sets the estimate (hand-over from another controller); it becomes the reset value of
     /// the bounds.
     fn set_estimate(&mut self, theta: &[f64]);
@@ -110,6 +122,15 @@ pub trait Estimator: Send + Sync {
     }
     /// How many times the bounds acted so far.
     fn bound_actions(&self) -> u64;
+    /// How many times a payload estimate was projected onto the physically consistent
+    /// payloads so far.
+    fn consistency_projections(&self) -> u64 {
+        0
+    }
+    /// The innovation gate's counts (refused samples, restarts).
+    fn gate_counters(&self) -> GateCounters {
+        GateCounters::default()
+    }
     /// Forgets the data (filters, gain) but keeps the estimate: a new identification.
     fn restart(&mut self);
     /// Samples were missed or refused since the last update: the next update starts new

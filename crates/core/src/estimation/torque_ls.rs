@@ -49,6 +49,8 @@ pub struct TorqueLs {
     last_formed: bool,
     wf: DMatrix<f64>,
     yf: Vec<f64>,
+    /// The filtered `h T` (the rows' full size, for the gate).
+    tf: Vec<f64>,
     a: f64,
     st: LsState,
     /// The point mass's derived inertia columns, when the estimate is one.
@@ -76,8 +78,11 @@ impl TorqueLs {
         let r = par.rigid_count();
         cfg.check(p)?;
         let n = model.dof();
-        let ls = LeastSquares::new(cfg.gain, p, n)?;
+        let mut ls = LeastSquares::new(cfg.gain, p, n)?;
         ls.check_period(cfg.period)?;
+        if let Some(g) = cfg.gate {
+            ls.set_gate(g)?;
+        }
         let np = model.n_parameters();
         let mut theta = vec![0.0; p];
         par.theta_of(&model, &mut theta);
@@ -98,6 +103,7 @@ impl TorqueLs {
             last_formed: false,
             wf: DMatrix::zeros(n, p),
             yf: vec![0.0; n],
+            tf: vec![0.0; n],
             a: filter_pole(cfg.filter_bandwidth, cfg.period),
             st: LsState::new(ls, theta),
             derived: par.derived_inertia_columns().map(|first| Derived {
@@ -227,6 +233,7 @@ impl TorqueLs {
                 let known = self.p_known[i] - self.p_known_prev[i]
                     + 0.5 * h * (self.r_known[i] + self.r_known_prev[i]);
                 self.yf[i] = a * self.yf[i] + h * tau[i] - known;
+                self.tf[i] = a * self.tf[i] + h * tau[i];
                 if let Some(d) = &mut self.derived {
                     for k in 0..6 {
                         let c = d.first + k;
@@ -271,8 +278,18 @@ impl Estimator for TorqueLs {
                 Some(d) => &d.target[..],
                 None => &self.yf[..],
             };
-            self.st
-                .step(&self.wf, target, self.cfg.period, &self.cfg.bounds);
+            let ms = self.tf.iter().map(|x| x * x).sum::<f64>() / self.tf.len() as f64;
+            self.st.ls.set_row_scale(ms);
+            let restart = self.st.step(
+                &self.wf,
+                target,
+                self.cfg.period,
+                &self.cfg.bounds,
+                &self.par,
+            );
+            if restart {
+                Estimator::restart(self);
+            }
         }
         Ok(())
     }
@@ -282,9 +299,10 @@ impl Estimator for TorqueLs {
     }
 
     fn restart(&mut self) {
-        self.st.ls.restart();
+        self.st.restart();
         self.wf.fill(0.0);
         self.yf.fill(0.0);
+        self.tf.fill(0.0);
         self.have_prev = false;
         if let Some(d) = &mut self.derived {
             d.wf.fill(0.0);

@@ -20,6 +20,7 @@
 //!   `0` if never) and `t_i` the first instant after which `|d| <= b` until the end (`0` if it
 //!   never leaves, `None` if outside at the end); steady-state error mean and spread
 //!   (standard deviation) of `d` over the last `steady_window` s.
+//! - per injected fault: [`super::fault_metrics`].
 
 use super::tape::{EventRecord, Tape};
 use crate::control::{EventData, Mode, SwitchReason};
@@ -35,6 +36,9 @@ pub struct MetricsConfig {
     pub identification_band: f64,
     /// Floor of the band, as a fraction of the largest true value of the same unit.
     pub identification_floor: f64,
+    /// How long after an injected fault ends its outcome is read, s (default 2: the time
+    /// docs/FAULTS.md asks the estimate to be back within 5 % by).
+    pub fault_window: f64,
 }
 
 impl Default for MetricsConfig {
@@ -46,6 +50,7 @@ impl Default for MetricsConfig {
             steady_window: 1.0,
             identification_band: 0.05,
             identification_floor: 0.01,
+            fault_window: 2.0,
         }
     }
 }
@@ -98,6 +103,8 @@ pub struct Summary {
     pub identification: Vec<IdentificationMetrics>,
     /// Mode switches of a supervisor (`None` for other controllers).
     pub switching: Option<SwitchingMetrics>,
+    /// Each injected fault's outcome, `fault_window` after it ends.
+    pub faults: Vec<super::fault_metrics::FaultMetrics>,
 }
 
 /// A plant change and what the supervisor did about it.
@@ -297,6 +304,7 @@ pub fn summarize(
         events: ems,
         identification: identification(tape, t, steady, cfg),
         switching: switching(tape, events, period),
+        faults: super::fault_metrics::fault_metrics(tape, events, period, cfg.fault_window),
     }
 }
 

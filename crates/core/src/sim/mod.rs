@@ -5,6 +5,7 @@
 pub mod actuators;
 pub mod disturbance;
 pub mod events;
+pub mod fault_metrics;
 pub mod faults;
 pub mod friction_loss;
 pub mod implicit;

@@ -129,7 +129,15 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
             "a fraction >= 0",
         ));
     }
+    if !(m.fault_window.is_finite() && m.fault_window >= 0.0) {
+        return Err(field(
+            "metrics.fault_window",
+            m.fault_window,
+            "a time >= 0 s",
+        ));
+    }
     let metrics = MetricsConfig {
+        fault_window: m.fault_window,
         pre_window: m.pre_window,
         band_factor: m.band_factor,
         band_floor_mm: m.band_floor_mm,

@@ -192,6 +192,9 @@ pub struct MetricsSpec {
     pub identification_band: f64,
     /// Floor of that band, as a fraction of the largest true value of the same unit.
     pub identification_floor: f64,
+    /// How long after an injected fault ends its outcome is read, s (the summary's
+    /// `faults`).
+    pub fault_window: f64,
 }
 
 impl Default for MetricsSpec {
@@ -204,6 +207,7 @@ impl Default for MetricsSpec {
             steady_window: d.steady_window,
             identification_band: d.identification_band,
             identification_floor: d.identification_floor,
+            fault_window: d.fault_window,
         }
     }
 }

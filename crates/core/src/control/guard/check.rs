@@ -3,6 +3,10 @@
 //! Per joint `j`, a sample is refused when
 //! - any of its values is not finite (`q_j`, `qd_j`, and `qdd_j`, `tau_j` when given):
 //!   [`Invalid::NonFinite`];
+//! - its velocity is beyond the joint's speed limit by more than three standard deviations of
+//!   the velocity noise, `|qd_j| > v_max,j + 3 sigma_v,j` ([`Invalid::Speed`]: the plant
+//!   cannot move that fast, so a velocity-only glitch out of range is refused; one within it
+//!   is no larger than a sample of real motion);
 //! - its position moved farther from the last valid one than the joint can move in the time
 //!   between them: `|q_j - q_j,valid| > v_max,j (t - t_valid) + 2 tol_j` ([`Invalid::Jump`],
 //!   an encoder glitch);
@@ -35,6 +39,7 @@ fn least_displacement(dt: f64, v1: f64, v0: f64) -> f64 {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Invalid {
     NonFinite,
+    Speed,
     Jump,
     Frozen,
     Stale,
@@ -44,6 +49,7 @@ impl Invalid {
     pub fn name(self) -> &'static str {
         match self {
             Invalid::NonFinite => "non-finite",
+            Invalid::Speed => "implausible-velocity",
             Invalid::Jump => "implausible-jump",
             Invalid::Frozen => "frozen-position",
             Invalid::Stale => "stale-sample",
@@ -136,6 +142,8 @@ impl SampleCheck {
                 && y.tau.is_none_or(|a| a[j].is_finite());
             let verdict = if !finite {
                 Some(Invalid::NonFinite)
+            } else if y.qd[j].abs() > self.cfg.max_speed[j] + 3.0 * self.cfg.velocity_noise[j] {
+                Some(Invalid::Speed)
             } else if !self.have_valid {
                 None
             } else if (y.q[j] - self.valid_q[j]).abs()

@@ -11,6 +11,10 @@ pub(super) enum Reason {
     SafeMode,
     Converged,
     IdentificationDone,
+    /// The estimator's innovation gate restarted the identification.
+    RowsRefused,
+    /// The gate gave back the estimate of before a restart (the rows fit it again).
+    EstimateRestored,
 }
 
 /// One switch, with the values that decided it.
@@ -99,6 +103,22 @@ impl EventQueue {
                 "tracking",
                 format!("identification phase over at t={:.4}: tracking gain", r.t),
                 EventData::IdentificationDone,
+            ),
+            Reason::RowsRefused => (
+                "estimator",
+                format!(
+                    "identification restarted at t={:.4}: rows refused beyond the gate's persistence",
+                    r.t
+                ),
+                EventData::IdentificationRestarted,
+            ),
+            Reason::EstimateRestored => (
+                "estimator",
+                format!(
+                    "estimate restored at t={:.4}: the rows fit the estimate of before the restart again",
+                    r.t
+                ),
+                EventData::EstimateRestored,
             ),
         };
         Some(ControllerEvent { kind, detail, data })

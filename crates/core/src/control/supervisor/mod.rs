@@ -91,6 +91,9 @@ pub struct Supervisor {
     /// Switch to PD at the next step: the guard's safe mode ended ([`Controller::sensor_gap`]).
     resume_in_pd: bool,
     safe_mode_exit: SafeModeExit,
+    /// The estimate reported ([`Controller::estimate`]): the one in use, a payload's
+    /// projected onto the physically consistent payloads (refreshed every step).
+    reported: Vec<f64>,
 }
 
 impl Supervisor {
@@ -154,6 +157,7 @@ impl Supervisor {
             applied: AppliedTorque::new(n),
             resume_in_pd: false,
             safe_mode_exit: cfg.safe_mode_exit,
+            reported: estimator.consistent_estimate().to_vec(),
             name,
             pd,
             estimator,
@@ -246,6 +250,34 @@ impl Supervisor {
         if self.signals.arm_at_switch(quiet, rows) {
             self.stationarity.set_quiet();
         }
+        self.events.push(rec);
+    }
+
+    /// `reported` = the estimate in use, consistent (the estimator's own consistent one; the
+    /// adaptive law's projected here: the law adapts its unconstrained estimate, projected
+    /// only when it takes one over).
+    fn refresh_reported(&mut self) {
+        match self.modes.mode() {
+            Mode::Pd => self
+                .reported
+                .copy_from_slice(self.estimator.consistent_estimate()),
+            Mode::Adaptive => {
+                self.reported.copy_from_slice(self.adaptive.theta());
+                self.switch_back
+                    .parameterization()
+                    .project_payload(&mut self.reported);
+            }
+        }
+    }
+
+    /// The estimator's gate restarted the identification (its rows refused beyond the
+    /// gate's persistence) or gave back the estimate of before a restart: the switch-back's
+    /// evidence starts over.
+    fn gate_acted(&mut self, t: f64, reason: Reason) {
+        let mode = self.modes.mode();
+        let rec = self.record(t, mode, mode, reason, f64::NAN);
+        self.stationarity.restart();
+        self.switch_back.restart();
         self.events.push(rec);
     }
 
@@ -347,7 +379,15 @@ impl Controller for Supervisor {
         let paused = self.paused();
         if let Some(a) = applied {
             if !paused {
+                let before = self.estimator.gate_counters();
                 self.estimator.update(y, a)?;
+                let after = self.estimator.gate_counters();
+                if after.restarts != before.restarts {
+                    self.gate_acted(t, Reason::RowsRefused);
+                }
+                if after.restores != before.restores {
+                    self.gate_acted(t, Reason::EstimateRestored);
+                }
             }
         }
         self.signals.servo_errors(y, r);
@@ -369,6 +409,7 @@ impl Controller for Supervisor {
         self.supervise(t, y, r, tau, resid)?;
         self.step_index += 1;
         self.applied.record(tau);
+        self.refresh_reported();
         Ok(())
     }
 
@@ -386,6 +427,7 @@ impl Controller for Supervisor {
         self.applied.forget();
         self.resume_in_pd = false;
         self.events.reset();
+        self.refresh_reported();
     }
 
     fn sensor_gap(&mut self, safe_mode: bool) {
@@ -440,12 +482,10 @@ impl Controller for Supervisor {
         Some(self.switch_back.parameterization())
     }
 
-    /// The estimate in use: the estimator's in PD mode, the adaptive law's in adaptive mode.
+    /// The estimate in use (the estimator's in PD mode, the adaptive law's in adaptive
+    /// mode), a payload's projected onto the physically consistent payloads.
     fn estimate(&self) -> Option<&[f64]> {
-        Some(match self.modes.mode() {
-            Mode::Pd => self.estimator.estimate(),
-            Mode::Adaptive => self.adaptive.theta(),
-        })
+        Some(&self.reported)
     }
 
     fn poll_event(&mut self) -> Option<ControllerEvent> {
@@ -457,7 +497,7 @@ impl Controller for Supervisor {
 
     fn counters(&self) -> ControllerCounters {
         let mut c = self.adaptive.counters();
-        c.bound_actions += self.estimator.bound_actions();
+        c.add_estimator(self.estimator.as_ref());
         c
     }
 }

@@ -18,11 +18,13 @@
 //! `(1 - eps) exp(eps) <= 1`.
 
 mod forgetting;
+mod gate;
 #[cfg(test)]
 mod tests;
 mod update;
 
 pub use forgetting::Forgetting;
+pub use gate::{GateConfig, GateCounters, Verdict};
 
 use nalgebra::DMatrix;
 
@@ -61,6 +63,12 @@ pub struct LeastSquares {
     /// Updates skipped because `S` was not positive definite.
     skipped: u64,
     restarts: u64,
+    /// The innovation gate, when the owner set one ([`LeastSquares::set_gate`]).
+    gate: Option<gate::Gate>,
+    /// The gate's verdict on the last sample (`Accept` without a gate).
+    verdict: Verdict,
+    /// The next sample's row size ([`LeastSquares::set_row_scale`]).
+    row_scale: f64,
 }
 
 impl LeastSquares {
@@ -91,9 +99,84 @@ impl LeastSquares {
             norm: 0.0,
             skipped: 0,
             restarts: 0,
+            gate: None,
+            verdict: Verdict::Accept,
+            row_scale: 0.0,
         };
         s.reset();
         Ok(s)
+    }
+
+    /// Gates every later sample by its innovation (module `gate`).
+    pub fn set_gate(&mut self, cfg: GateConfig) -> Result<(), ControlError> {
+        self.gate = Some(gate::Gate::new(cfg, self.s.nrows())?);
+        Ok(())
+    }
+
+    /// The size of the next sample's rows for the gate: the mean square per row of what the
+    /// rows are before the known share of the model is taken out (the filtered torque, not
+    /// the payload's share of it), so that the gate's floor scales with the torque the rows
+    /// integrate.
+    pub fn set_row_scale(&mut self, mean_square: f64) {
+        self.row_scale = mean_square;
+    }
+
+    /// The gate's verdict on the last sample (`Accept` without a gate).
+    pub fn verdict(&self) -> Verdict {
+        self.verdict
+    }
+
+    /// The gate's counts (zero without a gate).
+    pub fn gate_counters(&self) -> GateCounters {
+        self.gate.as_ref().map(|g| g.counters()).unwrap_or_default()
+    }
+
+    /// The gate's `chi2_m(1 - alpha) / m` (`None` without a gate).
+    pub(crate) fn gate_bound(&self) -> Option<f64> {
+        self.gate.as_ref().map(|g| g.bound())
+    }
+
+    /// Whether the gate's quiet level is learnt (false without a gate).
+    pub(crate) fn gate_learnt(&self) -> bool {
+        self.gate.as_ref().is_some_and(|g| g.learnt())
+    }
+
+    /// Whether the gate refuses samples now (false without a gate).
+    pub(crate) fn gate_armed(&self) -> bool {
+        self.gate.as_ref().is_some_and(|g| g.armed())
+    }
+
+    /// The gate's persistence, s (`None` without a gate).
+    pub(crate) fn gate_persistence(&self) -> Option<f64> {
+        self.gate.as_ref().map(|g| g.config().persistence)
+    }
+
+    /// Gives back a gain held at a restart (the restart was a fault, module `gate`).
+    pub(crate) fn restore(&mut self, gamma: &DMatrix<f64>) {
+        self.gamma.copy_from(gamma);
+        self.norm = frobenius(&self.gamma);
+        if let Some(g) = &mut self.gate {
+            g.restored();
+        }
+    }
+
+    /// The gate's verdict on a sample of `d2 = z^T S^-1 z`, `confident` as the gate defines,
+    /// recorded in `verdict` (fields apart: the update holds other borrows of `self`).
+    /// `row_scale`: the mean square of the sample's rows before any known share is taken
+    /// out ([`LeastSquares::set_row_scale`]), which scales the gate's floor.
+    fn judge(
+        gate: &mut Option<gate::Gate>,
+        verdict: &mut Verdict,
+        d2: f64,
+        confident: bool,
+        h: f64,
+        row_scale: f64,
+    ) -> Verdict {
+        *verdict = match gate {
+            Some(g) => g.judge(d2, confident, h, h * row_scale),
+            None => Verdict::Accept,
+        };
+        *verdict
     }
 
     /// Sets a diagonal `Gamma(0)` (e.g. scaled to the parameters' sizes) and resets to it.
@@ -132,10 +215,8 @@ impl LeastSquares {
             !(d.is_finite() && d > 0.0)
         });
         if bad {
-            let (skipped, restarts) = (self.skipped, self.restarts);
-            self.reset();
-            self.skipped = skipped;
-            self.restarts = restarts + 1;
+            self.reset_gain();
+            self.restarts += 1;
         }
     }
 
@@ -153,23 +234,32 @@ impl LeastSquares {
         self.restarts
     }
 
-    /// `Gamma = Gamma(0)`.
-    pub fn reset(&mut self) {
+    fn reset_gain(&mut self) {
         self.gamma.fill(0.0);
         for i in 0..self.initial.len() {
             self.gamma[(i, i)] = self.initial[i];
         }
         self.norm = frobenius(&self.gamma);
         self.lambda = 0.0;
+    }
+
+    /// `Gamma = Gamma(0)`, the counts and the gate's learnt level zero.
+    pub fn reset(&mut self) {
+        self.reset_gain();
         self.skipped = 0;
         self.restarts = 0;
+        self.verdict = Verdict::Accept;
+        if let Some(g) = &mut self.gate {
+            g.reset();
+        }
     }
-    /// Restarts the gain at `initial I` (e.g. when a change is detected).
+    /// Restarts the gain at `Gamma(0)` (e.g. when a change is detected); the counts and the
+    /// gate's learnt level are kept.
     pub fn restart(&mut self) {
-        let (skipped, restarts) = (self.skipped, self.restarts);
-        self.reset();
-        self.skipped = skipped;
-        self.restarts = restarts;
+        self.reset_gain();
+        if let Some(g) = &mut self.gate {
+            g.restart();
+        }
     }
 
     pub fn gamma(&self) -> &DMatrix<f64> {

@@ -69,11 +69,29 @@ impl LeastSquares {
         }
         self.innovation = (self.z.iter().map(|e| e * e).sum::<f64>() / m as f64).sqrt();
         self.innovation_rows[..m].copy_from_slice(&self.z[..m]);
+        // The estimate's share of S against the noise's (the gate's `confident`).
+        let share = (0..m).map(|i| self.s[(i, i)]).sum::<f64>() - m as f64 * a / h;
         if cholesky_in_place(&mut self.s, 1e-300).is_err() {
             self.skipped += 1;
+            self.verdict = super::Verdict::Accept;
             return false;
         }
         cholesky_solve_in_place(&self.s, &mut self.z);
+        if self.gate.is_some() {
+            let d2 = dot(&self.innovation_rows[..m], &self.z[..m]);
+            let confident = share <= m as f64 * a / h;
+            let v = Self::judge(
+                &mut self.gate,
+                &mut self.verdict,
+                d2,
+                confident,
+                h,
+                self.row_scale,
+            );
+            if v != super::Verdict::Accept {
+                return false;
+            }
+        }
         // theta -= G S^-1 e.
         for c in 0..m {
             let zc = self.z[c];
@@ -147,7 +165,22 @@ impl LeastSquares {
         self.innovation_rows[0] = e;
         if !(s.is_finite() && s > 0.0) {
             self.skipped += 1;
+            self.verdict = super::Verdict::Accept;
             return false;
+        }
+        if self.gate.is_some() {
+            let confident = s - a / h <= a / h;
+            let v = Self::judge(
+                &mut self.gate,
+                &mut self.verdict,
+                e * e / s,
+                confident,
+                h,
+                self.row_scale,
+            );
+            if v != super::Verdict::Accept {
+                return false;
+            }
         }
         let f = e / s;
         for r in 0..p {

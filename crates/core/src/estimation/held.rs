@@ -1,0 +1,147 @@
+//! The estimates held at a restart while the innovation gate is disarmed (module
+//! `least_squares::gate`): given back, with their gain, if the rows fit one of them better
+//! than the current estimate by the gate's bound (`chi2_m(1 - alpha) / m`, a ratio of mean
+//! squares as the gate's own test) for longer than the gate's persistence. The comparison is
+//! between two estimates on the same rows, so it holds whatever the rows' error level (noise,
+//! discretisation, the motion's regime).
+//!
+//! Two are held: the **established** estimate (the one of the last restart made while the
+//! gate was armed: the estimate the data had confirmed), and the **latest** (the one of a
+//! later restart made while disarmed: an identification in progress that a fault or another
+//! change interrupted). A fault during tracking is undone by the first, a fault during an
+//! identification by the second.
+
+use nalgebra::DMatrix;
+
+use super::LeastSquares;
+
+#[derive(Clone, Debug)]
+struct Slot {
+    theta: Vec<f64>,
+    gamma: DMatrix<f64>,
+    active: bool,
+    /// Time since the restart, and time the rows fitted this estimate in a row, s.
+    since: f64,
+    quiet_for: f64,
+}
+
+impl Slot {
+    fn new(p: usize) -> Self {
+        Self {
+            theta: vec![0.0; p],
+            gamma: DMatrix::zeros(p, p),
+            active: false,
+            since: 0.0,
+            quiet_for: 0.0,
+        }
+    }
+
+    fn hold(&mut self, theta: &[f64], gamma: &DMatrix<f64>) {
+        self.theta.copy_from_slice(theta);
+        self.gamma.copy_from(gamma);
+        self.active = true;
+        self.since = 0.0;
+        self.quiet_for = 0.0;
+    }
+
+    /// Whether the rows `w`, `y` have fitted this estimate better than the current one
+    /// (`theta`) by the gate's bound for longer than `persistence`, counted from
+    /// `persistence` after the restart on (the filtered rows have refilled).
+    fn fitted(
+        &mut self,
+        w: &DMatrix<f64>,
+        y: &[f64],
+        h: f64,
+        theta: &[f64],
+        ls: &LeastSquares,
+    ) -> bool {
+        let (Some(persistence), Some(bound)) = (ls.gate_persistence(), ls.gate_bound()) else {
+            return false;
+        };
+        if !self.active {
+            return false;
+        }
+        self.since += h;
+        if self.since < persistence {
+            return false;
+        }
+        let fits = bound * residual(w, y, &self.theta) < residual(w, y, theta);
+        self.quiet_for = if fits { self.quiet_for + h } else { 0.0 };
+        self.quiet_for > persistence
+    }
+}
+
+/// `|W theta - y|^2` over the rows of `y`.
+fn residual(w: &DMatrix<f64>, y: &[f64], theta: &[f64]) -> f64 {
+    let mut sq = 0.0;
+    for (i, yi) in y.iter().enumerate() {
+        let mut z = -yi;
+        for (k, t) in theta.iter().enumerate() {
+            z += w[(i, k)] * t;
+        }
+        sq += z * z;
+    }
+    sq
+}
+
+/// The two held estimates (module doc). Preallocated; nothing allocates after `new`.
+#[derive(Clone, Debug)]
+pub(crate) struct HeldEstimates {
+    established: Slot,
+    latest: Slot,
+}
+
+impl HeldEstimates {
+    pub(crate) fn new(p: usize) -> Self {
+        Self {
+            established: Slot::new(p),
+            latest: Slot::new(p),
+        }
+    }
+
+    /// At a restart: holds `theta` and `gamma` as the established estimate when the gate
+    /// was `armed` (or none is held), else as the latest.
+    pub(crate) fn hold(&mut self, theta: &[f64], gamma: &DMatrix<f64>, armed: bool) {
+        if armed || !self.established.active {
+            self.established.hold(theta, gamma);
+            self.latest.active = false;
+        } else {
+            self.latest.hold(theta, gamma);
+        }
+    }
+
+    pub(crate) fn active(&self) -> bool {
+        self.established.active || self.latest.active
+    }
+
+    /// Checks this sample's rows against each held estimate; when one has fitted long
+    /// enough, writes it and its gain into `theta` and `ls`, lets both go and returns true.
+    pub(crate) fn restore(
+        &mut self,
+        w: &DMatrix<f64>,
+        y: &[f64],
+        h: f64,
+        theta: &mut [f64],
+        ls: &mut LeastSquares,
+    ) -> bool {
+        let latest = self.latest.fitted(w, y, h, theta, ls);
+        let established = self.established.fitted(w, y, h, theta, ls);
+        let slot = if latest {
+            &self.latest
+        } else if established {
+            &self.established
+        } else {
+            return false;
+        };
+        theta.copy_from_slice(&slot.theta);
+        ls.restore(&slot.gamma);
+        self.release();
+        true
+    }
+
+    /// The new identification is established: nothing is held any more.
+    pub(crate) fn release(&mut self) {
+        self.established.active = false;
+        self.latest.active = false;
+    }
+}
