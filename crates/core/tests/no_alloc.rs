@@ -183,6 +183,7 @@ fn adaptive_steps_and_estimator_updates_do_not_allocate() {
                 false_refusal: 1e-3,
                 level_time: 0.05,
                 persistence: 0.02,
+                correlation_time: 0.02,
                 relative_floor: 0.0,
             }),
         };

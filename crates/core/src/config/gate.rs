@@ -4,10 +4,13 @@
 //! - **`false_refusal`**: the probability that a quiet sample is refused, `1e-3` per sample
 //!   (stated, as a significance level is: at 1 kHz about one sample a second is lost by
 //!   chance, a thousandth of the data).
-//! - **`persistence`**: `tau_c = max(2 / lambda_f, T)`, the rows' correlation time (the
-//!   estimator's [`crate::estimation::Estimator::covariance_time`]): a quiet excursion of the
-//!   filtered rows lasts about that long; a refusal beyond it is data that disagrees with the
-//!   estimate.
+//! - **`persistence`**: `k tau_c`, `tau_c = max(2 / lambda_f, T)` the rows' correlation time
+//!   (the estimator's [`crate::estimation::Estimator::covariance_time`]). Quiet samples
+//!   about `tau_c` apart are nearly independent, and each is refused with probability
+//!   `alpha`, so a quiet refusal lasting `k tau_c` comes about `alpha^k / tau_c` times a
+//!   second; `k` is the least integer that keeps that within `false_restart_rate`
+//!   (`k = ceil(ln(r tau_c) / ln alpha)`: 3 at the defaults, 192 ms at `filter_hz` = 5).
+//!   A refusal beyond it is data that disagrees with the estimate.
 //! - **`level_time`**: the quiet level is a mean of `d^2 / m`, whose relative spread over `N`
 //!   independent samples is `sqrt(2 / (m N))`; samples are independent about every `tau_c`.
 //!   A level within `eps = 20 %` (the refusal probability then stays within a factor of
@@ -40,6 +43,9 @@ pub struct GateSpec {
     pub enabled: bool,
     /// Probability per sample that a quiet sample is refused (default 1e-3).
     pub false_refusal: f64,
+    /// Quiet refusals long enough to restart the identification, per hour (default 0.01,
+    /// the change detector's false-alarm rate).
+    pub false_restart_rate: f64,
     /// Time constant of the learnt quiet level, s (module doc).
     pub level_time: Option<f64>,
     /// A refusal longer than this restarts the identification, s (module doc).
@@ -53,6 +59,7 @@ impl Default for GateSpec {
         Self {
             enabled: true,
             false_refusal: 1e-3,
+            false_restart_rate: 0.01,
             level_time: None,
             persistence: None,
             relative_floor: None,
@@ -74,7 +81,18 @@ impl GateSpec {
         let tau_c = (2.0 / lambda_f).max(period);
         let n = 2.0 / (rows.max(1) as f64 * LEVEL_ACCURACY * LEVEL_ACCURACY);
         let level_time = *self.level_time.get_or_insert((n * tau_c).max(tau_c));
-        let persistence = *self.persistence.get_or_insert(tau_c);
+        positive(
+            &format!("{path}.gate.false_restart_rate"),
+            self.false_restart_rate,
+        )?;
+        let alpha = self.false_refusal.clamp(f64::MIN_POSITIVE, 0.5);
+        let r = self.false_restart_rate / 3600.0 * tau_c;
+        let k = if r < 1.0 {
+            (r.ln() / alpha.ln()).ceil().max(1.0)
+        } else {
+            1.0
+        };
+        let persistence = *self.persistence.get_or_insert(k * tau_c);
         let wh = super::sampling_bandwidth(period) * period;
         let relative_floor = *self.relative_floor.get_or_insert(wh * wh / 12.0);
         positive(&format!("{path}.gate.level_time"), level_time)?;
@@ -83,6 +101,7 @@ impl GateSpec {
             false_refusal: self.false_refusal,
             level_time,
             persistence,
+            correlation_time: tau_c,
             relative_floor,
         };
         cfg.check().map_err(|e| super::build::rooted(e, path))?;

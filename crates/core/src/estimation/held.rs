@@ -1,9 +1,10 @@
 //! The estimates held at a restart while the innovation gate is disarmed (module
-//! `least_squares::gate`): given back, with their gain, if the rows fit one of them better
-//! than the current estimate by the gate's bound (`chi2_m(1 - alpha) / m`, a ratio of mean
-//! squares as the gate's own test) for longer than the gate's persistence. The comparison is
-//! between two estimates on the same rows, so it holds whatever the rows' error level (noise,
-//! discretisation, the motion's regime).
+//! `least_squares::gate`): given back, with their gain, if the rows fit one of them for longer
+//! than the rows' correlation time, either better than the current estimate by the gate's
+//! bound (`chi2_m(1 - alpha) / m`, a ratio of mean squares as the gate's own test: it holds
+//! whatever the rows' error level, noise, discretisation or the motion's regime), or within
+//! the gate's quiet bound (its level or its floor: the restart was a fault the current
+//! estimate was spared, and the held gain's information is worth keeping).
 //!
 //! Two are held: the **established** estimate (the one of the last restart made while the
 //! gate was armed: the estimate the data had confirmed), and the **latest** (the one of a
@@ -44,9 +45,10 @@ impl Slot {
         self.quiet_for = 0.0;
     }
 
-    /// Whether the rows `w`, `y` have fitted this estimate better than the current one
-    /// (`theta`) by the gate's bound for longer than `persistence`, counted from
-    /// `persistence` after the restart on (the filtered rows have refilled).
+    /// Whether the rows `w`, `y` have fitted this estimate, better than the current one
+    /// (`theta`) by the gate's bound or within the gate's quiet bound, for longer than `tau_c`
+    /// (the gate's correlation time), counted from `tau_c` after the restart on (the filtered
+    /// rows have refilled).
     fn fitted(
         &mut self,
         w: &DMatrix<f64>,
@@ -55,7 +57,7 @@ impl Slot {
         theta: &[f64],
         ls: &LeastSquares,
     ) -> bool {
-        let (Some(persistence), Some(bound)) = (ls.gate_persistence(), ls.gate_bound()) else {
+        let (Some(persistence), Some(bound)) = (ls.gate_correlation_time(), ls.gate_bound()) else {
             return false;
         };
         if !self.active {
@@ -65,7 +67,9 @@ impl Slot {
         if self.since < persistence {
             return false;
         }
-        let fits = bound * residual(w, y, &self.theta) < residual(w, y, theta);
+        let held = residual(w, y, &self.theta);
+        let fits = bound * held < residual(w, y, theta)
+            || ls.gate_quiet(h * held / y.len().max(1) as f64, h);
         self.quiet_for = if fits { self.quiet_for + h } else { 0.0 };
         self.quiet_for > persistence
     }

@@ -20,20 +20,22 @@
 //! `level_time / (bound - 1)`). It never refuses an innovation within `relative_floor` of the
 //! rows (their discretisation error).
 //!
-//! - A refusal longer than `persistence` means the rows no longer fit the estimate, whatever
-//!   the cause: [`Verdict::Restart`], the identification restarts.
+//! - An armed gate's refusal longer than `persistence` means the rows no longer fit the
+//!   estimate, whatever the cause: [`Verdict::Restart`], the identification restarts.
 //! - At the start and after any restart (this one, or a detected change) the gate is
 //!   disarmed: the estimate may be off, and the identification's rows must reach it. It arms
 //!   when the level is learnt and the samples have been quiet (`d^2 / m <= L bound`) for
 //!   `level_time` in a row. Meanwhile it refuses only a sample whose innovation relative to
 //!   its rows, `d^2 / (h |y|^2)` (`y` the rows before the model's known share is taken out),
-//!   is beyond `bound` times the largest accepted since the restart at least `persistence`
-//!   ago (over blocks of `persistence`, so from about `2 persistence` after the restart on):
+//!   is beyond `bound` times the largest accepted since the restart at least `tau_c` ago
+//!   (`correlation_time`, over blocks of `tau_c`, so from about `2 tau_c` after the restart
+//!   on):
 //!   the new identification's innovation decays from its largest, so such a
 //!   sample is a new event (a fault, another change; the filtered rows rise smoothly, hence
-//!   the comparison with a past), and its persistence restarts the identification again.
+//!   the comparison with a past), and a refusal longer than `tau_c` restarts the
+//!   identification again (the identification is under way: nothing established is lost).
 //! - Meanwhile the estimates of before the restart are held (`super::super::held`): if the
-//!   rows fit one better than the current estimate by `bound` for longer than `persistence`,
+//!   rows fit one better than the current estimate by `bound` for longer than `tau_c`,
 //!   the restart was a fault, not a change, and the held estimate and gain come back.
 
 use crate::signals::ControlError;
@@ -47,8 +49,12 @@ pub struct GateConfig {
     /// Time constant of the quiet level's mean, s; the gate refuses from this much learnt
     /// time on.
     pub level_time: f64,
-    /// A refusal lasting longer than this, s, restarts the identification.
+    /// An armed gate's refusal lasting longer than this, s, restarts the identification.
     pub persistence: f64,
+    /// The rows' correlation time `tau_c`, s: the disarmed gate's envelope compares with
+    /// samples at least this old, its refusals restart after this long, and a held estimate
+    /// comes back after fitting better for this long.
+    pub correlation_time: f64,
     /// The rows' relative precision `eps`: a sample is never refused for an innovation
     /// within `eps |y|` (the rows' own discretisation error).
     pub relative_floor: f64,
@@ -77,6 +83,7 @@ impl GateConfig {
         for (field, v) in [
             ("level_time", self.level_time),
             ("persistence", self.persistence),
+            ("correlation_time", self.correlation_time),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return bad(field, v, "a finite time > 0 s");
@@ -122,7 +129,7 @@ pub(crate) struct Gate {
     /// Time quiet in a row while disarmed after a restart, s.
     quiet_for: f64,
     /// Since the last restart: the largest accepted `d^2 / (h |y|^2)` over blocks of
-    /// `persistence` that ended at least `persistence` ago (`envelope`), over the block before
+    /// `correlation_time` that ended at least as long ago (`envelope`), over the block before
     /// the current one and over the current one; the current block's time.
     envelope: f64,
     last_block_max: f64,
@@ -189,14 +196,14 @@ impl Gate {
         if !self.armed {
             // Disarmed (from the start, and after each restart): the identification's
             // innovation decays from its largest; one beyond the bound times the largest of
-            // at least `persistence` ago is a new event (a fault, another change). The
+            // at least `correlation_time` ago is a new event (a fault, another change). The
             // filtered rows respond smoothly, so the comparison is with a past long enough
             // for a fault's rise to show.
             self.track_envelope(h);
             // False for a NaN, which is refused.
             let within = r <= self.bound * self.envelope.max(eps * eps);
             if self.envelope_ready && !within {
-                return self.refuse(u, false, h);
+                return self.refuse(u, false, h, self.cfg.correlation_time);
             }
             self.block_max = self.block_max.max(r);
             self.refused_for = 0.0;
@@ -213,7 +220,7 @@ impl Gate {
             return Verdict::Accept;
         }
         if !self.quiet(u, floor) {
-            return self.refuse(u, confident, h);
+            return self.refuse(u, confident, h, self.cfg.persistence);
         }
         self.refused_for = 0.0;
         if confident {
@@ -222,11 +229,12 @@ impl Gate {
         Verdict::Accept
     }
 
-    /// Closes the current block of the envelope when it has lasted `persistence`.
+    /// Closes the current block of the envelope when it has lasted `correlation_time`.
     fn track_envelope(&mut self, h: f64) {
         self.block_time += h;
-        if self.block_time >= self.cfg.persistence {
-            // The block before this one is at least `persistence` old: it joins the envelope.
+        if self.block_time >= self.cfg.correlation_time {
+            // The block before this one is at least `correlation_time` old: it joins the
+            // envelope.
             if self.blocks > 0 {
                 self.envelope = self.envelope.max(self.last_block_max);
                 self.envelope_ready = true;
@@ -238,14 +246,15 @@ impl Gate {
         }
     }
 
-    /// A refused sample; a confident one teaches the level at the bound (`learn`).
-    fn refuse(&mut self, u: f64, learn: bool, h: f64) -> Verdict {
+    /// A refused sample; a confident one teaches the level at the bound (`learn`); a refusal
+    /// longer than `persistence` restarts.
+    fn refuse(&mut self, u: f64, learn: bool, h: f64, persistence: f64) -> Verdict {
         self.counters.refusals += 1;
         self.refused_for += h;
         if learn && u.is_finite() {
             self.learn(self.bound * self.level, h);
         }
-        if self.refused_for > self.cfg.persistence {
+        if self.refused_for > persistence {
             self.counters.restarts += 1;
             return Verdict::Restart;
         }
@@ -320,6 +329,7 @@ mod tests {
             false_refusal: 1e-3,
             level_time: 0.1,
             persistence: 0.0105,
+            correlation_time: 0.0105,
             relative_floor: 0.0,
         };
         Gate::new(cfg, 3).unwrap()

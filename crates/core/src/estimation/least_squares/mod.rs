@@ -131,6 +131,16 @@ impl LeastSquares {
         self.gate.as_ref().map(|g| g.counters()).unwrap_or_default()
     }
 
+    /// Whether a mean square per row `u` (in the units of `d^2 / m`) is within the gate's
+    /// quiet bound, its level or its floor on this sample's rows (period `h`; false without a
+    /// gate or before the level is learnt).
+    pub(crate) fn gate_quiet(&self, u: f64, h: f64) -> bool {
+        self.gate.as_ref().is_some_and(|g| {
+            let eps = g.config().relative_floor;
+            g.quiet(u, eps * eps * self.row_scale * h)
+        })
+    }
+
     /// The gate's `chi2_m(1 - alpha) / m` (`None` without a gate).
     pub(crate) fn gate_bound(&self) -> Option<f64> {
         self.gate.as_ref().map(|g| g.bound())
@@ -146,9 +156,9 @@ impl LeastSquares {
         self.gate.as_ref().is_some_and(|g| g.armed())
     }
 
-    /// The gate's persistence, s (`None` without a gate).
-    pub(crate) fn gate_persistence(&self) -> Option<f64> {
-        self.gate.as_ref().map(|g| g.config().persistence)
+    /// The gate's correlation time, s (`None` without a gate).
+    pub(crate) fn gate_correlation_time(&self) -> Option<f64> {
+        self.gate.as_ref().map(|g| g.config().correlation_time)
     }
 
     /// Gives back a gain held at a restart (the restart was a fault, module `gate`).
