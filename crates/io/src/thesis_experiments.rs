@@ -74,14 +74,17 @@ pub const PD_DEFAULT: &[&str] = &[
     "controller.estimator.discretisation=\"increments\"",
 ];
 /// The thesis's algorithms in the supervisor: its adaptive law, its energy estimator as
-/// written, Eq. 5.34.
+/// written (every row taken: no innovation gate), Eq. 5.34.
 pub const CYCLE_FAITHFUL: &[&str] = &[
     "controller.adaptive.law=\"thesis\"",
     "controller.switch_back.criterion=\"thesis\"",
     "controller.estimator.kind=\"energy\"",
     "controller.estimator.discretisation=\"thesis\"",
     "controller.estimator.friction=\"none\"",
+    "controller.estimator.gate.enabled=false",
 ];
+/// The thesis's estimator of Chapter 5 as written: every row taken (no innovation gate).
+pub const PD_FAITHFUL: &[&str] = &["controller.estimator.gate.enabled=false"];
 
 pub const THESIS_EXPERIMENTS: &[ThesisExperiment] = &[
     ThesisExperiment {
@@ -185,7 +188,7 @@ pub const THESIS_EXPERIMENTS: &[ThesisExperiment] = &[
         id: "5.7.2",
         scenario: "pd-ls-large",
         both: &[],
-        faithful: &[],
+        faithful: PD_FAITHFUL,
         default: PD_DEFAULT,
     },
     ThesisExperiment {
@@ -193,7 +196,7 @@ pub const THESIS_EXPERIMENTS: &[ThesisExperiment] = &[
         id: "5.7.2-torque-limits",
         scenario: "pd-ls-large",
         both: &["actuators.torque_limit=[1200.0, 800.0, 150.0]"],
-        faithful: &[],
+        faithful: PD_FAITHFUL,
         default: PD_DEFAULT,
     },
     ThesisExperiment {
@@ -201,7 +204,7 @@ pub const THESIS_EXPERIMENTS: &[ThesisExperiment] = &[
         id: "5.7.3",
         scenario: "pd-ls-very-large",
         both: &[],
-        faithful: &[],
+        faithful: PD_FAITHFUL,
         default: PD_DEFAULT,
     },
     ThesisExperiment {
@@ -209,7 +212,7 @@ pub const THESIS_EXPERIMENTS: &[ThesisExperiment] = &[
         id: "5.7.4-5pct",
         scenario: "pd-ls-large",
         both: &[],
-        faithful: &[],
+        faithful: PD_FAITHFUL,
         default: PD_DEFAULT,
     },
     ThesisExperiment {
@@ -217,7 +220,7 @@ pub const THESIS_EXPERIMENTS: &[ThesisExperiment] = &[
         id: "5.7.4-25pct",
         scenario: "pd-ls-disturbance-medium",
         both: &[],
-        faithful: &[],
+        faithful: PD_FAITHFUL,
         default: PD_DEFAULT,
     },
     ThesisExperiment {
@@ -225,7 +228,7 @@ pub const THESIS_EXPERIMENTS: &[ThesisExperiment] = &[
         id: "5.7.4-50pct",
         scenario: "pd-ls-disturbance-large",
         both: &[],
-        faithful: &[],
+        faithful: PD_FAITHFUL,
         default: PD_DEFAULT,
     },
     ThesisExperiment {
