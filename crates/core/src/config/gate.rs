@@ -85,7 +85,14 @@ impl GateSpec {
             &format!("{path}.gate.false_restart_rate"),
             self.false_restart_rate,
         )?;
-        let alpha = self.false_refusal.clamp(f64::MIN_POSITIVE, 0.5);
+        let alpha = self.false_refusal;
+        if !(alpha > 0.0 && alpha < 1.0) {
+            return Err(super::build::err(
+                format!("{path}.gate.false_refusal"),
+                alpha,
+                "a probability in (0, 1)",
+            ));
+        }
         let r = self.false_restart_rate / 3600.0 * tau_c;
         let k = if r < 1.0 {
             (r.ln() / alpha.ln()).ceil().max(1.0)

@@ -57,8 +57,9 @@ pub struct ControllerCounters {
     pub bound_actions: u64,
     /// Estimator updates skipped (innovation not positive definite).
     pub skipped_updates: u64,
-    /// Times the consistency projection of a payload estimate acted (when an adaptive law
-    /// takes the estimator's estimate over).
+    /// Times the consistency projection of a payload estimate acted: when an adaptive law
+    /// takes the estimator's estimate over, and on every estimator sample whose reported
+    /// estimate it projects.
     pub consistency_projections: u64,
     /// Samples the estimator's innovation gate refused.
     pub refused_samples: u64,

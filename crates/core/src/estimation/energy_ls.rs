@@ -65,8 +65,9 @@ pub struct EnergyLs {
     wf: Vec<f64>,
     yf: f64,
     ekf: f64,
-    /// The filtered work (increments) or power (thesis) before the known energy is taken
-    /// out: the row's full size, for the gate.
+    /// The filtered sum of each joint's work (increments) or power (thesis) magnitude: the
+    /// row's full size for the gate (positive: the signed total crosses zero at every
+    /// extremum of the energy).
     full: f64,
     w: DMatrix<f64>,
     a: f64,
@@ -205,12 +206,14 @@ impl Estimator for EnergyLs {
                             k += 1;
                         }
                     }
-                    let mut work = 0.0;
+                    let (mut work, mut size) = (0.0, 0.0);
                     for i in 0..n {
-                        work += tau[i] * (y.q[i] - self.q_prev[i]);
+                        let w = tau[i] * (y.q[i] - self.q_prev[i]);
+                        work += w;
+                        size += w.abs();
                     }
                     self.yf = a * self.yf + work - (self.e_known - self.e_known_prev);
-                    self.full = a * self.full + work;
+                    self.full = a * self.full + size;
                     for k in 0..p {
                         self.w[(0, k)] = self.wf[k];
                     }
@@ -237,12 +240,14 @@ impl Estimator for EnergyLs {
                             k += 1;
                         }
                     }
-                    let mut power = 0.0;
+                    let (mut power, mut size) = (0.0, 0.0);
                     for i in 0..n {
-                        power += tau[i] * self.qd_prev[i];
+                        let p = tau[i] * self.qd_prev[i];
+                        power += p;
+                        size += p.abs();
                     }
                     self.yf = a * self.yf + b * power;
-                    self.full = self.yf;
+                    self.full = a * self.full + b * size;
                     self.ekf = a * self.ekf + b * self.e_known_prev;
                 }
             }
@@ -290,5 +295,6 @@ impl Estimator for EnergyLs {
     fn reset(&mut self) {
         self.restart();
         self.st.reset();
+        self.st.refresh_view(&self.par);
     }
 }

@@ -3,8 +3,9 @@
 //! than the rows' correlation time, either better than the current estimate by the gate's
 //! bound (`chi2_m(1 - alpha) / m`, a ratio of mean squares as the gate's own test: it holds
 //! whatever the rows' error level, noise, discretisation or the motion's regime), or within
-//! the gate's quiet bound (its level or its floor: the restart was a fault the current
-//! estimate was spared, and the held gain's information is worth keeping).
+//! the gate's quiet bound and no worse than the current estimate (its level or its floor:
+//! the restart was a fault the current estimate was spared, and the held gain's information
+//! is worth keeping).
 //!
 //! Two are held: the **established** estimate (the one of the last restart made while the
 //! gate was armed: the estimate the data had confirmed), and the **latest** (the one of a
@@ -46,7 +47,8 @@ impl Slot {
     }
 
     /// Whether the rows `w`, `y` have fitted this estimate, better than the current one
-    /// (`theta`) by the gate's bound or within the gate's quiet bound, for longer than `tau_c`
+    /// (`theta`) by the gate's bound, or within the gate's quiet bound and no worse than the
+    /// current one, for longer than `tau_c`
     /// (the gate's correlation time), counted from `tau_c` after the restart on (the filtered
     /// rows have refilled).
     fn fitted(
@@ -68,8 +70,11 @@ impl Slot {
             return false;
         }
         let held = residual(w, y, &self.theta);
-        let fits = bound * held < residual(w, y, theta)
-            || ls.gate_quiet(h * held / y.len().max(1) as f64, h);
+        let current = residual(w, y, theta);
+        // Better by the bound; or quiet and no worse than the current estimate (rows that
+        // carry little, at rest, fit any estimate: the current one has then not moved away).
+        let fits = bound * held < current
+            || (held <= current && ls.gate_quiet(h * held / y.len().max(1) as f64, h));
         self.quiet_for = if fits { self.quiet_for + h } else { 0.0 };
         self.quiet_for > persistence
     }
@@ -111,6 +116,9 @@ impl HeldEstimates {
             self.latest.active = false;
         } else {
             self.latest.hold(theta, gamma);
+            // The filters restart: both count from this restart on.
+            self.established.since = 0.0;
+            self.established.quiet_for = 0.0;
         }
     }
 

@@ -60,6 +60,7 @@ impl LsState {
     ) -> bool {
         if self.held.active() && self.held.restore(w, y, h, &mut self.theta, &mut self.ls) {
             self.last_error = self.ls.innovation();
+            self.reset_to.copy_from_slice(&self.theta);
             self.refresh_view(par);
             return false;
         }
@@ -86,7 +87,7 @@ impl LsState {
     }
 
     /// `view` = `theta`, a payload's projected (counted when it acts).
-    fn refresh_view(&mut self, par: &Parameterization) {
+    pub fn refresh_view(&mut self, par: &Parameterization) {
         self.view.copy_from_slice(&self.theta);
         if par.project_payload(&mut self.view) {
             self.consistency_projections += 1;

@@ -315,5 +315,6 @@ impl Estimator for TorqueLs {
     fn reset(&mut self) {
         self.restart();
         self.st.reset();
+        self.st.refresh_view(&self.par);
     }
 }

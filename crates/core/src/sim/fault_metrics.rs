@@ -69,6 +69,11 @@ pub fn fault_metrics(
         else {
             continue;
         };
+        // A fault that began after the last recorded instant (a run stopped meanwhile) has
+        // no outcome to read.
+        if e.t > last {
+            continue;
+        }
         let end = events[k + 1..]
             .iter()
             .find(|f| {
@@ -86,8 +91,8 @@ pub fn fault_metrics(
                     && r.t <= until + 0.5 * period
             })
             .count();
-        let safe_mode_s = safe.map_or(0.0, |s| {
-            s[span.clone()].iter().filter(|v| **v != 0.0).count() as f64 * period
+        let safe_mode_s = safe.and_then(|s| s.get(span.clone())).map_or(0.0, |s| {
+            s.iter().filter(|v| **v != 0.0).count() as f64 * period
         });
         let tip_error_max_mm = tip
             .get(span.clone())

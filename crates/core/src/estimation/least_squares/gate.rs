@@ -15,17 +15,18 @@
 //! `alpha` the stated probability that a quiet sample is refused. The level learns only from
 //! samples where the estimate is confident, `tr(W Gamma W^T) <= m a / h` (the estimate's
 //! share of `S` at most the noise's; with a broad prior `d^2` is small whatever the rows),
-//! first over `level_time` from the start, then from every armed sample, a refused one at
-//! the bound (a winsorised mean, so a level learnt low rises back within about
-//! `level_time / (bound - 1)`). It never refuses an innovation within `relative_floor` of the
+//! first over `level_time` from the start, then from every armed confident sample, a refused
+//! one at the bound (a winsorised mean, so a level learnt low rises back within about
+//! `level_time / (bound - 1)`; a run of refusals that ends in a restart gives back the level
+//! it had, so a fault teaches it nothing). It never refuses an innovation within `relative_floor` of the
 //! rows (their discretisation error).
 //!
 //! - An armed gate's refusal longer than `persistence` means the rows no longer fit the
 //!   estimate, whatever the cause: [`Verdict::Restart`], the identification restarts.
 //! - At the start and after any restart (this one, or a detected change) the gate is
 //!   disarmed: the estimate may be off, and the identification's rows must reach it. It arms
-//!   when the level is learnt and the samples have been quiet (`d^2 / m <= L bound`) for
-//!   `level_time` in a row. Meanwhile it refuses only a sample whose innovation relative to
+//!   when the level is learnt and the samples have been confident and quiet (`d^2 / m <= L
+//!   bound`) for `level_time` in a row. A non-finite innovation is refused in either state. Meanwhile it refuses only a sample whose innovation relative to
 //!   its rows, `d^2 / (h |y|^2)` (`y` the rows before the model's known share is taken out),
 //!   is beyond `bound` times the largest accepted since the restart at least `tau_c` ago
 //!   (`correlation_time`, over blocks of `tau_c`, so from about `2 tau_c` after the restart
@@ -46,8 +47,9 @@ use crate::stats::chi_square_upper_quantile;
 pub struct GateConfig {
     /// Probability that a sample at the quiet level is refused (Gaussian rows), per sample.
     pub false_refusal: f64,
-    /// Time constant of the quiet level's mean, s; the gate refuses from this much learnt
-    /// time on.
+    /// Time constant of the quiet level's mean, s: the level is learnt over this much
+    /// confident time from the start, and the gate arms after as long again of quiet
+    /// confident samples (the disarmed envelope test acts from `2 correlation_time` on).
     pub level_time: f64,
     /// An armed gate's refusal lasting longer than this, s, restarts the identification.
     pub persistence: f64,
@@ -138,8 +140,9 @@ pub(crate) struct Gate {
     /// Blocks closed since the restart; the envelope holds at least one.
     blocks: u32,
     envelope_ready: bool,
-    /// Time refused in a row, s.
+    /// Time refused in a row, s, and the level and learnt time when that run began.
     refused_for: f64,
+    level_before_run: (f64, f64),
     counters: GateCounters,
 }
 
@@ -161,6 +164,7 @@ impl Gate {
             blocks: 0,
             envelope_ready: false,
             refused_for: 0.0,
+            level_before_run: (0.0, 0.0),
             counters: GateCounters::default(),
         })
     }
@@ -186,6 +190,15 @@ impl Gate {
         let u = d2 / self.m;
         let eps = self.cfg.relative_floor;
         let floor = eps * eps * scale;
+        if !u.is_finite() {
+            // A non-finite innovation never reaches the estimate, armed or not.
+            let persistence = if self.armed {
+                self.cfg.persistence
+            } else {
+                self.cfg.correlation_time
+            };
+            return self.refuse(false, h, floor, persistence);
+        }
         // The innovation relative to the rows' size (scale-free: motion from rest or a
         // brisker motion grows both).
         let r = if u == 0.0 {
@@ -203,11 +216,11 @@ impl Gate {
             // False for a NaN, which is refused.
             let within = r <= self.bound * self.envelope.max(eps * eps);
             if self.envelope_ready && !within {
-                return self.refuse(u, false, h, self.cfg.correlation_time);
+                return self.refuse(false, h, floor, self.cfg.correlation_time);
             }
             self.block_max = self.block_max.max(r);
             self.refused_for = 0.0;
-            if !self.learnt() && confident && u.is_finite() {
+            if !self.learnt() && confident {
                 self.learn(u, h);
             }
             // Armed once the level is learnt and the samples have been quiet for as long.
@@ -220,7 +233,7 @@ impl Gate {
             return Verdict::Accept;
         }
         if !self.quiet(u, floor) {
-            return self.refuse(u, confident, h, self.cfg.persistence);
+            return self.refuse(confident, h, floor, self.cfg.persistence);
         }
         self.refused_for = 0.0;
         if confident {
@@ -246,16 +259,22 @@ impl Gate {
         }
     }
 
-    /// A refused sample; a confident one teaches the level at the bound (`learn`); a refusal
-    /// longer than `persistence` restarts.
-    fn refuse(&mut self, u: f64, learn: bool, h: f64, persistence: f64) -> Verdict {
+    /// A refused sample; a confident one teaches the level at the bound (`learn`, from the
+    /// floor when the level is below it); a refusal longer than `persistence` restarts, and
+    /// then the level goes back to what it was before the run (a fault teaches it nothing).
+    fn refuse(&mut self, learn: bool, h: f64, floor: f64, persistence: f64) -> Verdict {
+        if self.refused_for == 0.0 {
+            self.level_before_run = (self.level, self.learnt);
+        }
         self.counters.refusals += 1;
         self.refused_for += h;
-        if learn && u.is_finite() {
-            self.learn(self.bound * self.level, h);
+        if learn {
+            self.learn(self.bound * self.level.max(floor), h);
         }
         if self.refused_for > persistence {
             self.counters.restarts += 1;
+            self.refused_for = 0.0;
+            (self.level, self.learnt) = self.level_before_run;
             return Verdict::Restart;
         }
         Verdict::Refuse

@@ -165,6 +165,7 @@ impl LeastSquares {
     pub(crate) fn restore(&mut self, gamma: &DMatrix<f64>) {
         self.gamma.copy_from(gamma);
         self.norm = frobenius(&self.gamma);
+        self.verdict = Verdict::Accept;
         if let Some(g) = &mut self.gate {
             g.restored();
         }

@@ -9,8 +9,10 @@ use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, mirror_lower};
 
 impl LeastSquares {
     /// One sample: rows `w` (m x p, only the first `m` rows used), targets `y` (m), period
-    /// `h`. Updates `theta` and the gain. Returns `false` (and changes nothing) when the
-    /// innovation matrix is not positive definite.
+    /// `h`. Updates `theta` and the gain. Returns `false`, leaving `theta` and the gain as they
+    /// were, when the innovation matrix is not positive definite or the gate refuses the
+    /// sample ([`LeastSquares::verdict`]); the innovation and the gate's state are those of
+    /// this sample either way.
     pub fn update(&mut self, w: &DMatrix<f64>, y: &[f64], h: f64, theta: &mut [f64]) -> bool {
         let m = self.s.nrows();
         self.lambda = self.cfg.forgetting.rate(self.norm);
