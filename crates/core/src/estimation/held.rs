@@ -46,17 +46,17 @@ impl Slot {
         self.quiet_for = 0.0;
     }
 
-    /// Whether the rows `w`, `y` have fitted this estimate, better than the current one
-    /// (`theta`) by the gate's bound, or within the gate's quiet bound and no worse than the
-    /// current one, for longer than `tau_c`
-    /// (the gate's correlation time), counted from `tau_c` after the restart on (the filtered
-    /// rows have refilled).
+    /// Whether the rows `w`, `y` have fitted this estimate, better than the current one (whose
+    /// squared residual on them is `current`) by the gate's bound, or within the gate's quiet
+    /// bound and no worse than the current one, for longer than `tau_c` (the gate's
+    /// correlation time), counted from `tau_c` after the restart on (the filtered rows have
+    /// refilled).
     fn fitted(
         &mut self,
         w: &DMatrix<f64>,
         y: &[f64],
         h: f64,
-        theta: &[f64],
+        current: f64,
         ls: &LeastSquares,
     ) -> bool {
         let (Some(persistence), Some(bound)) = (ls.gate_correlation_time(), ls.gate_bound()) else {
@@ -70,7 +70,6 @@ impl Slot {
             return false;
         }
         let held = residual(w, y, &self.theta);
-        let current = residual(w, y, theta);
         // Better by the bound; or quiet and no worse than the current estimate (rows that
         // carry little, at rest, fit any estimate: the current one has then not moved away).
         let fits = bound * held < current
@@ -136,8 +135,10 @@ impl HeldEstimates {
         theta: &mut [f64],
         ls: &mut LeastSquares,
     ) -> bool {
-        let latest = self.latest.fitted(w, y, h, theta, ls);
-        let established = self.established.fitted(w, y, h, theta, ls);
+        // The current estimate's residual, once for both.
+        let current = residual(w, y, theta);
+        let latest = self.latest.fitted(w, y, h, current, ls);
+        let established = self.established.fitted(w, y, h, current, ls);
         let slot = if latest {
             &self.latest
         } else if established {
