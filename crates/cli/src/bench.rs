@@ -9,6 +9,7 @@ use nalgebra::DMatrix;
 use sacm_core::dynamics::base_parameters::random_states;
 use sacm_core::dynamics::generated::GeneratedForward;
 use sacm_core::dynamics::*;
+use sacm_core::model::Model;
 
 use crate::{load, CliError};
 
@@ -26,6 +27,10 @@ pub struct BenchArgs {
     /// Timed passes; the median is reported.
     #[arg(long, default_value_t = 21)]
     pub reps: usize,
+    /// Also time the batched calls (`rnea-batch`, `aba-batch`, `regressor-batch`: ns per
+    /// state) on batches of this many random states.
+    #[arg(long)]
+    pub batch: Option<usize>,
 }
 
 fn median_ns(reps: usize, n_states: usize, mut pass: impl FnMut()) -> f64 {
@@ -116,6 +121,9 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         }
     });
     outln!("jacobian {jac_ns:.1} ns");
+    if let Some(b) = a.batch {
+        bench_batch(&model, b, r)?;
+    }
     if let Some(name) = with_kernels.generated_kernel() {
         let model = &with_kernels;
         let kernel = if model.generated_symmetric_variant() {
@@ -153,6 +161,50 @@ pub fn run(a: &BenchArgs) -> Result<(), CliError> {
         });
         outln!("fk-generated {ns_fk:.1} ns (kernel {kernel})");
     }
+    Ok(())
+}
+
+/// The batched calls on `count` random states: ns per state.
+fn bench_batch(model: &Model, count: usize, reps: usize) -> Result<(), CliError> {
+    if count == 0 {
+        return Err(CliError::Arg {
+            field: "--batch".into(),
+            value: "0".into(),
+            expected: "a positive number of states".into(),
+        });
+    }
+    let n = model.dof();
+    let states = random_states(model, count, 43);
+    let flat = |k: usize| -> Vec<f64> {
+        states
+            .iter()
+            .flat_map(|s| match k {
+                0 => s.0.clone(),
+                1 => s.1.clone(),
+                _ => s.2.clone(),
+            })
+            .collect()
+    };
+    let (q, qd, qdd) = (flat(0), flat(1), flat(2));
+    let mut ws = BatchWs::new(model);
+    let mut tau = vec![0.0; count * n];
+    let mut out = vec![0.0; count * n];
+    let mut y = vec![0.0; count * n * 10 * n];
+    let t = median_ns(reps, count, || {
+        rnea_batch(model, &mut ws, &q, &qd, &qdd, &mut tau).unwrap();
+        black_box(&tau);
+    });
+    outln!("rnea-batch {t:.1} ns (per state, {count} states)");
+    let t = median_ns(reps, count, || {
+        aba_batch(model, &mut ws, &q, &qd, &tau, &mut out).unwrap();
+        black_box(&out);
+    });
+    outln!("aba-batch {t:.1} ns (per state, {count} states)");
+    let t = median_ns(reps, count, || {
+        regressor_batch(model, &mut ws, &q, &qd, &qdd, &mut y).unwrap();
+        black_box(&y);
+    });
+    outln!("regressor-batch {t:.1} ns (per state, {count} states)");
     Ok(())
 }
 

@@ -84,6 +84,24 @@ fn dynamics_hot_functions_do_not_allocate() {
     }
     let after = allocs();
     assert_eq!(after - before, 0, "allocations in hot functions");
+    // The batched calls, with a tail of three states.
+    let mut bws = BatchWs::new(&model);
+    let k = 7;
+    let (bq, bqd, bqdd) = (vec![0.1; k * n], vec![0.2; k * n], vec![0.3; k * n]);
+    let (mut btau, mut bout, mut by) = (
+        vec![0.0; k * n],
+        vec![0.0; k * n],
+        vec![0.0; k * n * 10 * n],
+    );
+    let before_batch = allocs();
+    rnea_batch(&model, &mut bws, &bq, &bqd, &bqdd, &mut btau).unwrap();
+    aba_batch(&model, &mut bws, &bq, &bqd, &btau, &mut bout).unwrap();
+    regressor_batch(&model, &mut bws, &bq, &bqd, &bqdd, &mut by).unwrap();
+    assert_eq!(
+        allocs() - before_batch,
+        0,
+        "allocations in the batched calls"
+    );
     // The counter works: an allocation is seen.
     let v = std::hint::black_box(vec![1u8; 16]);
     assert!(allocs() > after);

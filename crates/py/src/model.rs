@@ -40,13 +40,17 @@ impl PyModel {
     /// `(N, n)`, all alike), writing `out_shape` values per state; the result has a leading
     /// `N` axis for a batch. The GIL is released while it runs; a batch of more than
     /// [`PARALLEL_FROM`] states is split into chunks run on the cores (rayon, one workspace
-    /// per chunk: every state's result is the same bits as alone).
+    /// per chunk: every state's result is the same bits as alone). With `batched`, a batch
+    /// runs it on each chunk instead: the batched recursions, four states per SIMD register,
+    /// whose states are the single-state recursion's bits, and equal to rounding the
+    /// generated kernel that a single-state call on a known structure runs.
     fn eval<'py, F, M>(
         &self,
         py: Python<'py>,
         args: &[(&str, &Bound<'py, PyAny>)],
         out_shape: &[usize],
         make: M,
+        batched: Option<&BatchFn>,
     ) -> PyResult<Bound<'py, PyAny>>
     where
         F: FnMut(&Model, &mut Workspace, &[&[f64]; 3], &mut [f64]) -> Result<(), String>,
@@ -88,8 +92,18 @@ impl PyModel {
         out.resize(len, 0.0);
         let model = &self.model;
         let inputs = &inputs;
+        let batched = batched.filter(|_| batch.is_some());
         // States [from, from + out.len() / per) into `out`.
         let run = |ws: &mut Workspace, from: usize, out: &mut [f64]| -> Result<(), String> {
+            if let Some(b) = batched {
+                let count = out.len() / per.max(1);
+                let empty: &[f64] = &[];
+                let mut s = [empty; 3];
+                for (a, v) in inputs.iter().enumerate() {
+                    s[a] = &v[from * n..(from + count) * n];
+                }
+                return b(model, &mut dy::BatchWs::new(model), from, &s, out);
+            }
             let mut f = make();
             let empty: &[f64] = &[];
             for (j, o) in out.chunks_mut(per.max(1)).enumerate() {
@@ -141,6 +155,27 @@ impl PyModel {
         let a = numpy::ndarray::ArrayD::from_shape_vec(numpy::ndarray::IxDyn(&shape), out)
             .expect("the output holds the product of its shape");
         Ok(numpy::PyArray::from_owned_array(py, a).into_any())
+    }
+}
+
+/// A batched evaluation: `(model, workspace, index of the first state, inputs, outputs)`.
+type BatchFn<'a> = dyn Fn(&Model, &mut dy::BatchWs, usize, &[&[f64]; 3], &mut [f64]) -> Result<(), String>
+    + Sync
+    + 'a;
+
+/// A batch error with the state counted from the whole batch.
+fn batch_error(e: dy::DynError, from: usize) -> String {
+    match e {
+        dy::DynError::SingularState {
+            state,
+            joint,
+            value,
+        } => format!(
+            "state {}: the articulated inertia of joint '{joint}' is {value:e}, expected > 0 \
+             (singular mass matrix)",
+            from + state
+        ),
+        e => e.to_string(),
     }
 }
 
@@ -242,6 +277,13 @@ impl PyModel {
     #[getter]
     fn dof(&self) -> usize {
         self.model.dof()
+    }
+
+    /// The generated kernel a single-state `rnea` / `aba` runs on this structure (e.g.
+    /// `"puma560"`), or None (the generic recursions; batches always run the batched ones).
+    #[getter]
+    fn generated_kernel(&self) -> Option<&'static str> {
+        self.model.generated_kernel()
     }
 
     /// The movable joints, in the order of every state vector.
@@ -371,23 +413,41 @@ impl PyModel {
         qdd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.dof();
-        self.eval(py, &[("q", q), ("qd", qd), ("qdd", qdd)], &[n], || {
-            |m, ws, s, o| dy::rnea(m, &mut ws.rnea, s[0], s[1], s[2], o).map_err(|e| e.to_string())
-        })
+        let batched =
+            |m: &Model, ws: &mut dy::BatchWs, from: usize, s: &[&[f64]; 3], o: &mut [f64]| {
+                dy::rnea_batch(m, ws, s[0], s[1], s[2], o).map_err(|e| batch_error(e, from))
+            };
+        self.eval(
+            py,
+            &[("q", q), ("qd", qd), ("qdd", qdd)],
+            &[n],
+            || {
+                |m, ws, s, o| {
+                    dy::rnea(m, &mut ws.rnea, s[0], s[1], s[2], o).map_err(|e| e.to_string())
+                }
+            },
+            Some(&batched),
+        )
     }
 
     /// The joint-space mass matrix `M(q)`, `(n, n)` (`(N, n, n)` for a batch), kg m^2;
     /// `q` rad (m), `(n,)` or `(N, n)`.
     fn crba<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.dof();
-        self.eval(py, &[("q", q)], &[n, n], || {
-            let mut m = DMatrix::zeros(n, n);
-            move |md: &Model, ws: &mut Workspace, s: &[&[f64]; 3], o: &mut [f64]| {
-                dy::crba(md, &mut ws.crba, s[0], &mut m).map_err(|e| e.to_string())?;
-                rows_into(&m, o);
-                Ok(())
-            }
-        })
+        self.eval(
+            py,
+            &[("q", q)],
+            &[n, n],
+            || {
+                let mut m = DMatrix::zeros(n, n);
+                move |md: &Model, ws: &mut Workspace, s: &[&[f64]; 3], o: &mut [f64]| {
+                    dy::crba(md, &mut ws.crba, s[0], &mut m).map_err(|e| e.to_string())?;
+                    rows_into(&m, o);
+                    Ok(())
+                }
+            },
+            None,
+        )
     }
 
     /// Forward dynamics: `qdd` (rad/s^2) for the joint torques `tau` (N m) at `q` (rad),
@@ -400,17 +460,37 @@ impl PyModel {
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.dof();
-        self.eval(py, &[("q", q), ("qd", qd), ("tau", tau)], &[n], || {
-            |m, ws, s, o| dy::aba(m, &mut ws.aba, s[0], s[1], s[2], o).map_err(|e| e.to_string())
-        })
+        let batched =
+            |m: &Model, ws: &mut dy::BatchWs, from: usize, s: &[&[f64]; 3], o: &mut [f64]| {
+                dy::aba_batch(m, ws, s[0], s[1], s[2], o).map_err(|e| batch_error(e, from))
+            };
+        self.eval(
+            py,
+            &[("q", q), ("qd", qd), ("tau", tau)],
+            &[n],
+            || {
+                |m, ws, s, o| {
+                    dy::aba(m, &mut ws.aba, s[0], s[1], s[2], o).map_err(|e| e.to_string())
+                }
+            },
+            Some(&batched),
+        )
     }
 
     /// The gravity torque `g(q)`, N m; `q` rad, `(n,)` or `(N, n)`.
     fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.dof();
-        self.eval(py, &[("q", q)], &[n], || {
-            |m, ws, s, o| dy::gravity_torque(m, &mut ws.rnea, s[0], o).map_err(|e| e.to_string())
-        })
+        self.eval(
+            py,
+            &[("q", q)],
+            &[n],
+            || {
+                |m, ws, s, o| {
+                    dy::gravity_torque(m, &mut ws.rnea, s[0], o).map_err(|e| e.to_string())
+                }
+            },
+            None,
+        )
     }
 
     /// `C(q, qd) qd + g(q)`, N m; `q` rad, `qd` rad/s, `(n,)` or `(N, n)` each.
@@ -421,11 +501,17 @@ impl PyModel {
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.dof();
-        self.eval(py, &[("q", q), ("qd", qd)], &[n], || {
-            |m, ws, s, o| {
-                dy::nonlinear_effects(m, &mut ws.rnea, s[0], s[1], o).map_err(|e| e.to_string())
-            }
-        })
+        self.eval(
+            py,
+            &[("q", q), ("qd", qd)],
+            &[n],
+            || {
+                |m, ws, s, o| {
+                    dy::nonlinear_effects(m, &mut ws.rnea, s[0], s[1], o).map_err(|e| e.to_string())
+                }
+            },
+            None,
+        )
     }
 
     /// The Coriolis matrix `C(q, qd)` with `Mdot - 2 C` skew, `(n, n)` (`(N, n, n)`),
@@ -437,15 +523,21 @@ impl PyModel {
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.dof();
-        self.eval(py, &[("q", q), ("qd", qd)], &[n, n], || {
-            let mut c = DMatrix::zeros(n, n);
-            move |m: &Model, ws: &mut Workspace, s: &[&[f64]; 3], o: &mut [f64]| {
-                dy::coriolis_matrix(m, &mut ws.coriolis, s[0], s[1], &mut c)
-                    .map_err(|e| e.to_string())?;
-                rows_into(&c, o);
-                Ok(())
-            }
-        })
+        self.eval(
+            py,
+            &[("q", q), ("qd", qd)],
+            &[n, n],
+            || {
+                let mut c = DMatrix::zeros(n, n);
+                move |m: &Model, ws: &mut Workspace, s: &[&[f64]; 3], o: &mut [f64]| {
+                    dy::coriolis_matrix(m, &mut ws.coriolis, s[0], s[1], &mut c)
+                        .map_err(|e| e.to_string())?;
+                    rows_into(&c, o);
+                    Ok(())
+                }
+            },
+            None,
+        )
     }
 
     /// The joint-torque regressor `Y(q, qd, qdd)` (`q` rad, `qd` rad/s, `qdd` rad/s^2),
@@ -460,15 +552,36 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.model.dof();
         let p = self.model.n_parameters();
-        self.eval(py, &[("q", q), ("qd", qd), ("qdd", qdd)], &[n, p], || {
-            let mut y = DMatrix::zeros(n, p);
-            move |m: &Model, ws: &mut Workspace, s: &[&[f64]; 3], o: &mut [f64]| {
-                dy::joint_torque_regressor(m, &mut ws.regressor, s[0], s[1], s[2], &mut y)
-                    .map_err(|e| e.to_string())?;
-                rows_into(&y, o);
+        // Column-major blocks from the batch, row-major per state for numpy.
+        let batched =
+            |m: &Model, ws: &mut dy::BatchWs, from: usize, s: &[&[f64]; 3], o: &mut [f64]| {
+                let mut y = vec![0.0; o.len()];
+                dy::regressor_batch(m, ws, s[0], s[1], s[2], &mut y)
+                    .map_err(|e| batch_error(e, from))?;
+                for (src, dst) in y.chunks(n * p).zip(o.chunks_mut(n * p)) {
+                    for i in 0..n {
+                        for j in 0..p {
+                            dst[i * p + j] = src[i + j * n];
+                        }
+                    }
+                }
                 Ok(())
-            }
-        })
+            };
+        self.eval(
+            py,
+            &[("q", q), ("qd", qd), ("qdd", qdd)],
+            &[n, p],
+            || {
+                let mut y = DMatrix::zeros(n, p);
+                move |m: &Model, ws: &mut Workspace, s: &[&[f64]; 3], o: &mut [f64]| {
+                    dy::joint_torque_regressor(m, &mut ws.regressor, s[0], s[1], s[2], &mut y)
+                        .map_err(|e| e.to_string())?;
+                    rows_into(&y, o);
+                    Ok(())
+                }
+            },
+            Some(&batched),
+        )
     }
 
     /// Kinetic energy `qd^T M(q) qd / 2`, J (a float; `(N,)` for a batch); `q` rad, `qd`
@@ -479,13 +592,19 @@ impl PyModel {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.eval(py, &[("q", q), ("qd", qd)], &[], || {
-            |m, ws, s, o| {
-                o[0] =
-                    dy::kinetic_energy(m, &mut ws.rnea, s[0], s[1]).map_err(|e| e.to_string())?;
-                Ok(())
-            }
-        })
+        self.eval(
+            py,
+            &[("q", q), ("qd", qd)],
+            &[],
+            || {
+                |m, ws, s, o| {
+                    o[0] = dy::kinetic_energy(m, &mut ws.rnea, s[0], s[1])
+                        .map_err(|e| e.to_string())?;
+                    Ok(())
+                }
+            },
+            None,
+        )
     }
 
     /// Potential energy in gravity (zero at the base's height), J; `q` rad.
@@ -494,13 +613,19 @@ impl PyModel {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.eval(py, &[("q", q)], &[], || {
-            |m, ws, s, o| {
-                o[0] =
-                    dy::potential_energy(m, &mut ws.kinematics, s[0]).map_err(|e| e.to_string())?;
-                Ok(())
-            }
-        })
+        self.eval(
+            py,
+            &[("q", q)],
+            &[],
+            || {
+                |m, ws, s, o| {
+                    o[0] = dy::potential_energy(m, &mut ws.kinematics, s[0])
+                        .map_err(|e| e.to_string())?;
+                    Ok(())
+                }
+            },
+            None,
+        )
     }
 
     /// The world pose of `frame` (default: the tip frame), a 4x4 homogeneous transform (m).
@@ -512,13 +637,20 @@ impl PyModel {
         frame: Option<&str>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let f = self.frame(frame)?;
-        self.eval(py, &[("q", q)], &[4, 4], || {
-            move |m: &Model, ws: &mut Workspace, s: &[&[f64]; 3], o: &mut [f64]| {
-                dy::forward_kinematics(m, &mut ws.kinematics, s[0]).map_err(|e| e.to_string())?;
-                pose_into(&dy::frame_pose(m, &ws.kinematics, f), o);
-                Ok(())
-            }
-        })
+        self.eval(
+            py,
+            &[("q", q)],
+            &[4, 4],
+            || {
+                move |m: &Model, ws: &mut Workspace, s: &[&[f64]; 3], o: &mut [f64]| {
+                    dy::forward_kinematics(m, &mut ws.kinematics, s[0])
+                        .map_err(|e| e.to_string())?;
+                    pose_into(&dy::frame_pose(m, &ws.kinematics, f), o);
+                    Ok(())
+                }
+            },
+            None,
+        )
     }
 
     /// The geometric Jacobian of `frame`'s origin (default: the tip frame), `(6, n)`: rows 0-2
@@ -533,15 +665,22 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyAny>> {
         let f = self.frame(frame)?;
         let n = self.model.dof();
-        self.eval(py, &[("q", q)], &[6, n], || {
-            let mut j = DMatrix::zeros(6, n);
-            move |m: &Model, ws: &mut Workspace, s: &[&[f64]; 3], o: &mut [f64]| {
-                dy::forward_kinematics(m, &mut ws.kinematics, s[0]).map_err(|e| e.to_string())?;
-                dy::frame_jacobian(m, &ws.kinematics, f, &mut j).map_err(|e| e.to_string())?;
-                rows_into(&j, o);
-                Ok(())
-            }
-        })
+        self.eval(
+            py,
+            &[("q", q)],
+            &[6, n],
+            || {
+                let mut j = DMatrix::zeros(6, n);
+                move |m: &Model, ws: &mut Workspace, s: &[&[f64]; 3], o: &mut [f64]| {
+                    dy::forward_kinematics(m, &mut ws.kinematics, s[0])
+                        .map_err(|e| e.to_string())?;
+                    dy::frame_jacobian(m, &ws.kinematics, f, &mut j).map_err(|e| e.to_string())?;
+                    rows_into(&j, o);
+                    Ok(())
+                }
+            },
+            None,
+        )
     }
 
     /// The benchmark's peer (python/bench/overhead.py): ns per Rust `rnea` call on this

@@ -63,18 +63,30 @@ def states(n, count, seed):
             rng.uniform(-1, 1, (count, n)))
 
 
-@pytest.mark.parametrize("name", ["thesis-arm", "puma560"])
-def test_a_batch_is_the_states_one_by_one_bit_for_bit(name):
-    m = sacm.Model.builtin(name)
+@pytest.mark.parametrize("name", ["thesis-arm", "puma560", "models/urdf/panda/panda.urdf",
+                                  "models/urdf/xarm7/xarm7.urdf"])
+def test_a_batch_is_the_states_one_by_one_bit_for_bit(name, repo):
+    # rnea, aba and the regressor run the batched recursions (four states per SIMD register,
+    # a tail of 2 states here): each state is the single-state recursion's bits; a single
+    # call on a built-in runs its generated kernel instead, equal to rounding (1e-12 of the
+    # largest entry). The other calls run state by state.
+    m = (sacm.Model.from_urdf(str(repo / name)) if name.endswith(".urdf")
+         else sacm.Model.builtin(name))
     q, qd, qdd = states(m.dof, 50, 7)
     one = lambda f, *a: np.array([f(*(x[k] for x in a)) for k in range(len(a[0]))])
+    kernel = m.generated_kernel is not None
     for f, args in [(m.rnea, (q, qd, qdd)), (m.crba, (q,)), (m.aba, (q, qd, qdd)),
                     (m.gravity, (q,)), (m.nonlinear_effects, (q, qd)), (m.coriolis, (q, qd)),
                     (m.regressor, (q, qd, qdd)), (m.kinetic_energy, (q, qd)),
                     (m.potential_energy, (q,)), (m.fk, (q,)), (m.jacobian, (q,))]:
         batch = f(*args)
         assert batch.shape[0] == 50
-        assert np.array_equal(batch, one(f, *args)), f.__name__
+        single = one(f, *args)
+        if kernel and f.__name__ in ("rnea", "aba", "regressor"):
+            scale = max(1.0, float(np.abs(single).max()))
+            assert float(np.abs(batch - single).max()) <= 1e-12 * scale, f.__name__
+        else:
+            assert np.array_equal(batch, single), f.__name__
 
 
 def test_a_batch_releases_the_gil():

@@ -7,16 +7,17 @@
 use nalgebra::DMatrix;
 
 use super::crba::{crba_poses, CrbaWs};
+use super::lanes::rnea::Xfs;
+use super::lanes::xf::JointXf;
 use super::regressor::{regressor_poses, RegressorWs};
 use super::rnea::{rnea_poses, RneaWs};
-use super::{check_body_mask, check_len, joint_pose, DynError, Poses};
+use super::{check_body_mask, check_len, DynError};
 use crate::model::Model;
-use crate::spatial::Se3;
 
 /// Workspace of [`all_terms`].
 #[derive(Clone, Debug)]
 pub struct AllTermsWs {
-    pub poses: Vec<Se3>,
+    pub(crate) poses: Vec<JointXf<f64>>,
     pub crba: CrbaWs,
     pub rnea: RneaWs,
     pub regressor: RegressorWs,
@@ -25,7 +26,7 @@ pub struct AllTermsWs {
 impl AllTermsWs {
     pub fn new(model: &Model) -> Self {
         Self {
-            poses: vec![Se3::identity(); model.dof()],
+            poses: vec![JointXf::zero(); model.dof()],
             crba: CrbaWs::new(model),
             rnea: RneaWs::new(model),
             regressor: RegressorWs::new(model),
@@ -61,9 +62,9 @@ pub fn all_terms(
         });
     }
     for i in 0..n {
-        ws.poses[i] = joint_pose(model, i, q[i]);
+        ws.poses[i] = model.geometry[i].at(q[i]);
     }
-    let poses = Poses::Given(&ws.poses);
+    let poses = Xfs::Given(&ws.poses);
     if let Some(m) = terms.mass_matrix {
         crba_poses(model, &mut ws.crba, poses, m)?;
     }
@@ -89,7 +90,7 @@ pub fn nonlinear_effects_at_poses(
     rnea_poses(
         model,
         &mut ws.rnea,
-        Poses::Given(&ws.poses),
+        Xfs::Given(&ws.poses),
         Some(qd),
         None,
         true,

@@ -11,7 +11,7 @@ use nalgebra::DMatrix;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::regressor::{joint_torque_regressor, RegressorWs};
+use super::batch::{regressor_batch, BatchWs};
 use super::DynError;
 use crate::model::{JointKind, Model};
 
@@ -103,17 +103,31 @@ impl BaseParameters {
         }
         let p = columns.len();
         let samples = samples.max(p.div_ceil(n.max(1)) + 4);
+        // The states drawn one after the other, their regressors in one batched call.
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut ws = RegressorWs::new(model);
-        let mut y = DMatrix::zeros(n, p_full);
-        let mut w = DMatrix::zeros(samples * n, p);
-        let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let (mut q, mut qd, mut qdd) = (
+            vec![0.0; samples * n],
+            vec![0.0; samples * n],
+            vec![0.0; samples * n],
+        );
         for s in 0..samples {
-            random_state(model, &mut rng, &mut q, &mut qd, &mut qdd);
-            joint_torque_regressor(model, &mut ws, &q, &qd, &qdd, &mut y)?;
+            let k = s * n..(s + 1) * n;
+            random_state(
+                model,
+                &mut rng,
+                &mut q[k.clone()],
+                &mut qd[k.clone()],
+                &mut qdd[k],
+            );
+        }
+        let mut y = vec![0.0; samples * n * p_full];
+        regressor_batch(model, &mut BatchWs::new(model), &q, &qd, &qdd, &mut y)?;
+        let mut w = DMatrix::zeros(samples * n, p);
+        for s in 0..samples {
+            let ys = &y[s * n * p_full..(s + 1) * n * p_full];
             for (k, &c) in columns.iter().enumerate() {
                 for r in 0..n {
-                    w[(s * n + r, k)] = y[(r, c)];
+                    w[(s * n + r, k)] = ys[r + c * n];
                 }
             }
         }

@@ -17,7 +17,7 @@ pub fn kinetic_energy(
     qd: &[f64],
 ) -> Result<f64, DynError> {
     let n = model.dof();
-    check_ws(ws.v.len(), model)?;
+    check_ws(ws.twists.len(), model)?;
     check_len("q", q, n)?;
     check_len("qd", qd, n)?;
     let mut k = 0.0;
@@ -28,9 +28,9 @@ pub fn kinetic_energy(
         let v = if p == BASE {
             vj
         } else {
-            li.inv_act_motion(&ws.v[p]).add(&vj)
+            li.inv_act_motion(&ws.twists[p]).add(&vj)
         };
-        ws.v[i] = v;
+        ws.twists[i] = v;
         k += model.inertias[i].kinetic_energy(&v);
     }
     Ok(k + model.armature_energy(qd))

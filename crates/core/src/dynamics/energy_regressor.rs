@@ -56,7 +56,7 @@ fn energy_impl(
     potential: &mut [f64],
 ) -> Result<f64, DynError> {
     let n = model.dof();
-    check_ws(rnea.v.len(), model)?;
+    check_ws(rnea.twists.len(), model)?;
     check_len("qd", qd, n)?;
     check_len("kinetic energy regressor", kinetic, PARAMS_PER_BODY * n)?;
     check_len("potential energy regressor", potential, PARAMS_PER_BODY * n)?;
@@ -70,9 +70,9 @@ fn energy_impl(
         let v = if p == BASE {
             vj
         } else {
-            li.inv_act_motion(&rnea.v[p]).add(&vj)
+            li.inv_act_motion(&rnea.twists[p]).add(&vj)
         };
-        rnea.v[i] = v;
+        rnea.twists[i] = v;
         let (vl, w) = (v.v, v.w);
         let vxw = vl.cross(&w);
         let o = &kin.o[i];

@@ -11,12 +11,14 @@
 pub mod aba;
 pub mod all_terms;
 pub mod base_parameters;
+pub mod batch;
 pub mod coriolis;
 pub mod crba;
 pub mod energy;
 pub mod energy_regressor;
 pub mod generated;
 pub mod kinematics;
+pub mod lanes;
 pub mod momentum_regressor;
 pub mod regressor;
 pub mod rnea;
@@ -27,6 +29,7 @@ mod workspace;
 
 pub use aba::aba;
 pub use base_parameters::BaseParameters;
+pub use batch::{aba_batch, regressor_batch, rnea_batch, BatchWs};
 pub use coriolis::coriolis_matrix;
 pub use crba::crba;
 pub use energy::{kinetic_energy, potential_energy};
@@ -59,6 +62,12 @@ pub enum DynError {
     #[error("{what}: the articulated inertia of joint '{joint}' is {value:e}, expected > 0 (singular mass matrix)")]
     Singular {
         what: &'static str,
+        joint: String,
+        value: f64,
+    },
+    #[error("batched forward dynamics, state {state}: the articulated inertia of joint '{joint}' is {value:e}, expected > 0 (singular mass matrix)")]
+    SingularState {
+        state: usize,
         joint: String,
         value: f64,
     },
@@ -162,24 +171,6 @@ pub(crate) fn joint_pose(model: &Model, i: usize, q: f64) -> Se3 {
     Se3 {
         rot,
         trans: p.trans,
-    }
-}
-
-/// Where a recursive algorithm takes the joint transforms from: computed from `q`, or
-/// computed once by the caller and shared between algorithms at the same `q`.
-#[derive(Clone, Copy)]
-pub(crate) enum Poses<'a> {
-    At(&'a [f64]),
-    Given(&'a [Se3]),
-}
-
-impl Poses<'_> {
-    #[inline(always)]
-    pub(crate) fn get(&self, model: &Model, i: usize) -> Se3 {
-        match self {
-            Poses::At(q) => joint_pose(model, i, q[i]),
-            Poses::Given(p) => p[i],
-        }
     }
 }
 

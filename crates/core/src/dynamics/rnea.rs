@@ -6,27 +6,25 @@
 //! `tau_i = S_i^T f_i`, `f_p += pXi* f_i`. The joint's armature adds `armature_i qdd_i`
 //! wherever the acceleration enters (so `M` here is the mass matrix of [`super::crba()`]).
 
-use super::{base_acceleration, check_len, check_ws, generated, joint_axis, DynError, Poses};
-use crate::model::{Model, BASE};
-use crate::spatial::{Force, Motion, Se3};
+use super::lanes::rnea::{rnea as rnea_lanes, RneaLanes, Xfs};
+use super::{check_len, check_ws, generated, DynError};
+use crate::model::Model;
+use crate::spatial::Motion;
 
 /// Workspace of the Newton-Euler family.
 #[derive(Clone, Debug)]
 pub struct RneaWs {
-    pub li: Vec<Se3>,
-    pub v: Vec<Motion>,
-    pub a: Vec<Motion>,
-    pub f: Vec<Force>,
+    pub(crate) lanes: RneaLanes<f64>,
+    /// Body twists, the energy regressor's scratch.
+    pub(crate) twists: Vec<Motion>,
 }
 
 impl RneaWs {
     pub fn new(model: &Model) -> Self {
         let n = model.dof();
         Self {
-            li: vec![Se3::identity(); n],
-            v: vec![Motion::zero(); n],
-            a: vec![Motion::zero(); n],
-            f: vec![Force::zero(); n],
+            lanes: RneaLanes::new(n),
+            twists: vec![Motion::zero(); n],
         }
     }
 }
@@ -43,21 +41,21 @@ fn rnea_impl(
     tau: &mut [f64],
 ) -> Result<(), DynError> {
     check_len("q", q, model.dof())?;
-    rnea_poses(model, ws, Poses::At(q), qd, qdd, gravity, tau)
+    rnea_poses(model, ws, Xfs::At(q), qd, qdd, gravity, tau)
 }
 
 #[inline]
 pub(crate) fn rnea_poses(
     model: &Model,
     ws: &mut RneaWs,
-    poses: Poses,
+    poses: Xfs<f64>,
     qd: Option<&[f64]>,
     qdd: Option<&[f64]>,
     gravity: bool,
     tau: &mut [f64],
 ) -> Result<(), DynError> {
     let n = model.dof();
-    check_ws(ws.v.len(), model)?;
+    check_ws(ws.lanes.len(), model)?;
     if let Some(qd) = qd {
         check_len("qd", qd, n)?;
     }
@@ -65,52 +63,7 @@ pub(crate) fn rnea_poses(
         check_len("qdd", qdd, n)?;
     }
     check_len("tau", tau, n)?;
-    let a0 = if gravity {
-        base_acceleration(model)
-    } else {
-        Motion::zero()
-    };
-    for i in 0..n {
-        let li = poses.get(model, i);
-        let s = joint_axis(model, i);
-        let p = model.parents[i];
-        let (vp, ap) = if p == BASE {
-            (Motion::zero(), a0)
-        } else {
-            (ws.v[p], ws.a[p])
-        };
-        let mut v = li.inv_act_motion(&vp);
-        let mut a = li.inv_act_motion(&ap);
-        if let Some(qd) = qd {
-            let vj = s.scale(qd[i]);
-            v = v.add(&vj);
-            a = a.add(&v.cross_motion(&vj));
-        }
-        if let Some(qdd) = qdd {
-            a = a.add(&s.scale(qdd[i]));
-        }
-        let inertia = &model.inertias[i];
-        let mut f = inertia.mul_motion(&a);
-        if qd.is_some() {
-            f = f.add(&v.cross_force(&inertia.mul_motion(&v)));
-        }
-        ws.li[i] = li;
-        ws.v[i] = v;
-        ws.a[i] = a;
-        ws.f[i] = f;
-    }
-    for i in (0..n).rev() {
-        let f = ws.f[i];
-        tau[i] = joint_axis(model, i).dot(&f);
-        if let Some(qdd) = qdd {
-            tau[i] += model.armature[i] * qdd[i];
-        }
-        let p = model.parents[i];
-        if p != BASE {
-            let fp = ws.li[i].act_force(&f);
-            ws.f[p] = ws.f[p].add(&fp);
-        }
-    }
+    rnea_lanes(model, &mut ws.lanes, poses, qd, qdd, gravity, tau);
     Ok(())
 }
 
@@ -125,7 +78,7 @@ pub fn rnea(
 ) -> Result<(), DynError> {
     if let Some(k) = model.kernel {
         let n = model.dof();
-        check_ws(ws.v.len(), model)?;
+        check_ws(ws.lanes.len(), model)?;
         check_len("q", q, n)?;
         check_len("qd", qd, n)?;
         check_len("qdd", qdd, n)?;

@@ -1,6 +1,7 @@
 //! Building and validating a [`Model`].
 
 use nalgebra::Vector3;
+use std::sync::Arc;
 
 use super::{
     unknown, Frame, Friction, Inertia, Joint, JointKind, JointLimits, Model, ModelError, BASE,
@@ -241,6 +242,10 @@ impl ModelBuilder {
             .map(|j| super::AxisKind::of(&j.axis))
             .collect();
         let armature = joints.iter().map(|j| j.armature).collect();
+        let geometry: Vec<_> = joints
+            .iter()
+            .map(|j| super::JointGeom::new(&j.placement, &j.axis, j.kind == JointKind::Prismatic))
+            .collect();
         let mut support = vec![false; n * n];
         for b in 0..n {
             let mut k = b;
@@ -249,6 +254,17 @@ impl ModelBuilder {
                 k = joints[k].parent;
             }
         }
+        // Each body's subtree as the range `b .. subtree_end[b]` when the order is depth-first
+        // (as the loaders make it); `None` otherwise.
+        let mut end: Vec<usize> = (1..=n).collect();
+        for b in (0..n).rev() {
+            let p = joints[b].parent;
+            if p != BASE {
+                end[p] = end[p].max(end[b]);
+            }
+        }
+        let contiguous = (0..n).all(|b| (b..end[b]).all(|j| support[b * n + j]));
+        let subtree_end: Option<Arc<[usize]>> = contiguous.then(|| end.into());
         let frictionless = super::frictionless(&joints);
         let mut model = Model {
             name: self.name,
@@ -267,7 +283,9 @@ impl ModelBuilder {
             axes: axes.into(),
             prismatic: prismatic.into(),
             axis_kind: axis_kind.into(),
+            geometry: geometry.into(),
             support: support.into(),
+            subtree_end,
             armature,
             kernel: None,
             kernel_constants: Vec::new(),

@@ -11,6 +11,7 @@ pub mod builtin;
 pub mod dh;
 mod error;
 mod friction_armature;
+mod geometry;
 mod inertia;
 mod joint;
 mod kernel;
@@ -22,6 +23,7 @@ pub use builder::{JointSpec, ModelBuilder};
 pub use error::ModelError;
 pub(crate) use error::{check_armature, unknown};
 pub(crate) use friction_armature::sign;
+pub(crate) use geometry::{JointGeom, JointMotion, PlaceRot};
 pub use inertia::{Inertia, PARAMETER_NAMES, PARAMS_PER_BODY};
 pub(crate) use joint::{frictionless, AxisKind};
 pub use joint::{Frame, Friction, Joint, JointKind, JointLimits};
@@ -81,8 +83,13 @@ pub struct Model {
     pub(crate) prismatic: Arc<[bool]>,
     /// Axis-aligned joints take a cheaper rotation.
     pub(crate) axis_kind: Arc<[AxisKind]>,
+    /// Each joint's transform classified for the recursions ([`JointGeom`]).
+    pub(crate) geometry: Arc<[JointGeom]>,
     /// `support[a * n + b]`: body `a` is `b` or one of its ancestors.
     pub(crate) support: Arc<[bool]>,
+    /// `subtree_end[b]`: body `b`'s subtree is `b .. subtree_end[b]` (a depth-first order);
+    /// `None` when some subtree is not such a range.
+    pub(crate) subtree_end: Option<Arc<[usize]>>,
     /// Effective inertia of each body: own plus attached payloads.
     pub(crate) inertias: Vec<Inertia>,
     /// Armature per joint (see [`Joint::armature`]).

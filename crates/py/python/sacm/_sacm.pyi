@@ -32,6 +32,9 @@ class Model:
     @property
     def dof(self) -> int: ...
     @property
+    def generated_kernel(self) -> Optional[str]:
+        """The generated kernel a single-state rnea / aba runs (None: the recursions)."""
+    @property
     def joint_names(self) -> List[str]: ...
     @property
     def body_names(self) -> List[str]:
@@ -61,7 +64,8 @@ class Model:
         m (body frame), inertia about it kg m^2 (body axes; default a point mass)."""
     def detach_payload(self, name: str) -> None: ...
     def rnea(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
-        """Inverse dynamics, N m: `(n,)`, or `(N, n)` for a batch."""
+        """Inverse dynamics, N m: `(n,)`, or `(N, n)` for a batch (batches run the batched
+        recursions, four states per SIMD register)."""
     def crba(self, q: ArrayLike) -> Array:
         """Mass matrix, kg m^2: `(n, n)`, or `(N, n, n)`."""
     def aba(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> Array:
