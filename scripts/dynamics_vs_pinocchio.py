@@ -4,8 +4,10 @@
 For each URDF: `K` rounds, each running Pinocchio's C++ bench
 (`../shared/bench/pinocchio-cpp/run.sh`, the same method as `sacm bench dynamics`: 1000 random
 states, median of 21 passes) and then `sacm bench dynamics` (and, with `--batch N`, its batched
-calls); per round the ratio Pinocchio / sacm; printed: the median and range of the ratios over
-the rounds (these machines are noisy: only ratios taken side by side mean anything).
+calls). Printed per algorithm: each side's best time over the rounds and their ratio Pinocchio /
+sacm (noise only ever adds time, so the best of several is the steadiest figure), and the
+median and range of the per-round ratios (these machines are noisy: only ratios taken side by
+side mean anything).
 
     python3 scripts/dynamics_vs_pinocchio.py [--rounds 5] [--batch 1024] URDF...
 """
@@ -41,9 +43,9 @@ def main():
     a = ap.parse_args()
     if not os.path.exists(SACM):
         subprocess.run(["cargo", "build", "--release", "-q", "-p", "sacm"], cwd=ROOT, check=True)
-    print("| arm | algorithm | Pinocchio C++ ns | sacm ns | ratio (median, range) |"
-          + (" batch ns/state | batch ratio |" if a.batch else ""))
-    print("|---|---|---:|---:|---:|" + ("---:|---:|" if a.batch else ""))
+    print("| arm | algorithm | Pinocchio C++ ns | sacm ns | ratio of bests | per-round ratios "
+          "(median, range) |" + (" batch ns/state | batch ratio of bests |" if a.batch else ""))
+    print("|---|---|---:|---:|---:|---:|" + ("---:|---:|" if a.batch else ""))
     for urdf in a.urdfs:
         rounds = []
         for _ in range(a.rounds):
@@ -59,15 +61,13 @@ def main():
             pins = [p[algo] for p, _ in rounds]
             ours = [o[algo] for _, o in rounds]
             ratios = [p / o for p, o in zip(pins, ours)]
-            row = (f"| {name if k == 0 else ''} | {algo} | {statistics.median(pins):.1f} | "
-                   f"{statistics.median(ours):.1f} | **{statistics.median(ratios):.2f}x** "
+            row = (f"| {name if k == 0 else ''} | {algo} | {min(pins):.1f} | {min(ours):.1f} | "
+                   f"**{min(pins) / min(ours):.2f}x** | {statistics.median(ratios):.2f}x "
                    f"({min(ratios):.2f}-{max(ratios):.2f}) |")
             b = f"{algo}-batch"
             if a.batch and all(b in o for _, o in rounds):
                 bs = [o[b] for _, o in rounds]
-                br = [p / x for p, x in zip(pins, bs)]
-                row += (f" {statistics.median(bs):.1f} | **{statistics.median(br):.2f}x** "
-                        f"({min(br):.2f}-{max(br):.2f}) |")
+                row += f" {min(bs):.1f} | **{min(pins) / min(bs):.2f}x** |"
             elif a.batch:
                 row += " - | - |"
             print(row)

@@ -29,7 +29,7 @@ pub(crate) fn crba<T: Real>(
     for i in (0..n).rev() {
         let g = &model.geometry[i];
         let ic = ws.ic[i];
-        let mut f = ic.mul(&g.axis_times(T::splat(1.0)));
+        let mut f = ic.mul_axis(g);
         set(i, i, g.axis_dot(&f) + T::splat(model.armature[i]));
         let mut j = i;
         while model.parents[j] != BASE {
@@ -69,7 +69,7 @@ pub(crate) fn crba_columns(
     for i in (0..n).rev() {
         let g = &model.geometry[i];
         let ic = ws.ic[i];
-        let f = ic.mul(&g.axis_times(1.0));
+        let f = ic.mul_axis(g);
         let (chunk, lane) = (i / 4, i % 4);
         let col = &mut cols[chunk];
         for (dst, src) in [

@@ -69,6 +69,31 @@ impl<T: Real> Rig<T> {
             n: self.i.mul_vec(&m.w).add(&self.h.cross(&m.v)),
         }
     }
+    /// `I S` for the joint's motion subspace: for a coordinate axis `e_k`, `(e_k x h, I e_k)`
+    /// (signed), read off without products.
+    #[inline(always)]
+    pub fn mul_axis(&self, g: &JointGeom) -> Frc<T> {
+        match g.motion {
+            JointMotion::Axis { axis, neg } => {
+                let (h, z) = (&self.h, T::zero());
+                let f = match axis {
+                    0 => V3::new(z, -h.z, h.y),
+                    1 => V3::new(h.z, z, -h.x),
+                    _ => V3::new(-h.y, h.x, z),
+                };
+                let n = self.i.c[axis];
+                if neg {
+                    Frc {
+                        f: f.neg(),
+                        n: n.neg(),
+                    }
+                } else {
+                    Frc { f, n }
+                }
+            }
+            _ => self.mul(&g.axis_times(T::splat(1.0))),
+        }
+    }
     /// This inertia, of the body the joint moves, in the parent's frame about its origin:
     /// rotated, then shifted by the body origin `p` (parallel axes: `I' = I + (p . (h + h'))
     /// 1 - h p^T - p h'^T`, `h' = h + m p`).
