@@ -89,17 +89,11 @@ impl<T: Real> AbaLanes<T> {
 #[inline(always)]
 fn times_axis<T: Real>(g: &JointGeom, ia: &Art<T>) -> Frc<T> {
     match g.motion {
-        JointMotion::Axis { axis, neg } => {
-            let (f, n) = (ia.b.c[axis], ia.c.c[axis]);
-            if neg {
-                Frc {
-                    f: f.neg(),
-                    n: n.neg(),
-                }
-            } else {
-                Frc { f, n }
-            }
+        JointMotion::Axis { axis, neg } => Frc {
+            f: ia.b.c[axis],
+            n: ia.c.c[axis],
         }
+        .negated_if(neg),
         _ => ia.mul(&g.axis_times(T::splat(1.0))),
     }
 }

@@ -101,6 +101,17 @@ impl<T: Real> V3<T> {
     }
 }
 
+/// `e_k x u`.
+#[inline(always)]
+pub(crate) fn e_cross<T: Real>(k: usize, u: &V3<T>) -> V3<T> {
+    let z = T::zero();
+    match k {
+        0 => V3::new(z, -u.z, u.y),
+        1 => V3::new(u.z, z, -u.x),
+        _ => V3::new(-u.y, u.x, z),
+    }
+}
+
 /// A linear map of 3-vectors (a rotation), applied column by column by [`M3::conjugate`].
 pub trait Rotation<T> {
     fn apply(&self, v: &V3<T>) -> V3<T>;
@@ -277,6 +288,18 @@ impl<T: Real> Mot<T> {
 }
 
 impl<T: Real> Frc<T> {
+    /// `-self` when `neg`.
+    #[inline(always)]
+    pub fn negated_if(self, neg: bool) -> Self {
+        if neg {
+            Self {
+                f: self.f.neg(),
+                n: self.n.neg(),
+            }
+        } else {
+            self
+        }
+    }
     #[inline(always)]
     pub fn zero() -> Self {
         Self {

@@ -22,10 +22,7 @@ pub(crate) fn crba<T: Real>(
     mut set: impl FnMut(usize, usize, T),
 ) {
     let n = model.dof();
-    for i in 0..n {
-        ws.xf[i] = xfs.get(model, i);
-        ws.ic[i] = Rig::splat(&model.inertias[i]);
-    }
+    start(model, ws, xfs);
     for i in (0..n).rev() {
         let g = &model.geometry[i];
         let ic = ws.ic[i];
@@ -42,6 +39,15 @@ pub(crate) fn crba<T: Real>(
             let c = ic.in_parent(g, &ws.xf[i]);
             ws.ic[p] = ws.ic[p].add(&c);
         }
+    }
+}
+
+/// The joint transforms at the state, and every body's own inertia as its composite one.
+#[inline(always)]
+fn start<T: Real>(model: &Model, ws: &mut RneaLanes<T>, xfs: Xfs<T>) {
+    for i in 0..model.dof() {
+        ws.xf[i] = xfs.get(model, i);
+        ws.ic[i] = Rig::splat(&model.inertias[i]);
     }
 }
 
@@ -62,10 +68,7 @@ pub(crate) fn crba_columns(
     mut set: impl FnMut(usize, usize, f64),
 ) {
     let n = model.dof();
-    for i in 0..n {
-        ws.xf[i] = xfs.get(model, i);
-        ws.ic[i] = Rig::splat(&model.inertias[i]);
-    }
+    start(model, ws, xfs);
     for i in (0..n).rev() {
         let g = &model.geometry[i];
         let ic = ws.ic[i];

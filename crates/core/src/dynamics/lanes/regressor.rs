@@ -2,7 +2,7 @@
 //! wrench basis `A_i(v_i, a_i)`): Newton-Euler's forward pass, each ancestor's joint axis
 //! carried down into the body's frame, and `Y[j, 10 i + k] = S_j^T A_i[:, k]`.
 
-use super::algebra::{Mot, V3};
+use super::algebra::{e_cross, Mot, V3};
 use super::real::Real;
 use super::rigid::cross_axis;
 use super::rnea::{gravity_motion, Xfs};
@@ -30,17 +30,6 @@ impl<T: Real> RegressorLanes<T> {
     }
     pub fn len(&self) -> usize {
         self.v.len()
-    }
-}
-
-/// `e_k x u`.
-#[inline(always)]
-fn e_cross<T: Real>(k: usize, u: &V3<T>) -> V3<T> {
-    let z = T::zero();
-    match k {
-        0 => V3::new(z, -u.z, u.y),
-        1 => V3::new(u.z, z, -u.x),
-        _ => V3::new(-u.y, u.x, z),
     }
 }
 

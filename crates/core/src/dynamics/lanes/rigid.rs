@@ -1,7 +1,7 @@
 //! Rigid-body inertias over a [`Real`]: the model's constant ones applied to motions, and
 //! composite ones moved into a parent's frame.
 
-use super::algebra::{Frc, Mot, M3, V3};
+use super::algebra::{e_cross, Frc, Mot, M3, V3};
 use super::real::Real;
 use super::xf::JointXf;
 use crate::model::Inertia;
@@ -74,23 +74,11 @@ impl<T: Real> Rig<T> {
     #[inline(always)]
     pub fn mul_axis(&self, g: &JointGeom) -> Frc<T> {
         match g.motion {
-            JointMotion::Axis { axis, neg } => {
-                let (h, z) = (&self.h, T::zero());
-                let f = match axis {
-                    0 => V3::new(z, -h.z, h.y),
-                    1 => V3::new(h.z, z, -h.x),
-                    _ => V3::new(-h.y, h.x, z),
-                };
-                let n = self.i.c[axis];
-                if neg {
-                    Frc {
-                        f: f.neg(),
-                        n: n.neg(),
-                    }
-                } else {
-                    Frc { f, n }
-                }
+            JointMotion::Axis { axis, neg } => Frc {
+                f: e_cross(axis, &self.h),
+                n: self.i.c[axis],
             }
+            .negated_if(neg),
             _ => self.mul(&g.axis_times(T::splat(1.0))),
         }
     }
