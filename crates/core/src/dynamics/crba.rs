@@ -3,7 +3,7 @@
 //! Featherstone 2008, Table 6.2, in the bodies' own frames (Pinocchio's local CRBA): the
 //! composite inertia of each subtree is carried to the parent's frame, `Ic_p += pXi* Ic_i
 //! iXp`; the force `F = Ic_i S_i` is carried up the chain, `M_ji = S_j^T F` in frame `j`
-//! ([`super::lanes::rnea::crba`]). Both triangles are written; entries of bodies on
+//! (`lanes::crba`). Both triangles are written; entries of bodies on
 //! different branches are 0. The joints' armatures add to the diagonal, `M_ii +=
 //! armature_i`.
 

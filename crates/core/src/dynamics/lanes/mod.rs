@@ -3,10 +3,10 @@
 //! [`crate::dynamics::batch`] run the same code, so a batch lane equals the single-state
 //! result bit for bit.
 //!
-//! Joint transforms are split in two stages specialised when the model is built
-//! ([`xf`]): most URDF joints rotate about a coordinate axis of a frame placed by an
-//! identity or an axis permutation, which takes a few multiplications instead of full 3x3
-//! products.
+//! Joint transforms are applied in two stages specialised when the model is built
+//! (`xf.rs`): most URDF joints rotate about a coordinate axis of a frame placed by the
+//! identity or by a rotation about one coordinate axis, each stage a few multiplications
+//! instead of a full 3x3 product.
 
 pub(crate) mod aba;
 pub(crate) mod algebra;

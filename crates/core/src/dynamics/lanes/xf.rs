@@ -1,14 +1,15 @@
 //! Joint transforms applied by the cheapest operations their kind allows: the joint's motion
 //! (a rotation about a coordinate axis: four multiplications per vector; about a general
-//! axis; or a translation), then the constant placement's rotation (none when it is the
-//! identity; a general one is composed with the joint's rotation once per state, `P J(q)`,
-//! so each use costs one 3x3 product) and its offset (skipped when zero).
+//! axis; or a translation), then the constant placement's rotation (none for the identity;
+//! four multiplications per vector for one about a coordinate axis; a general one is composed
+//! with the joint's rotation once per state, `P J(q)`, so each use costs one 3x3 product) and
+//! its offset (skipped when zero).
 //!
 //! The body's pose in its parent is `X = (P, t) . J(q)`, the same transform as
 //! [`crate::dynamics::joint_pose`] (`rot = P R(q)`, `trans = t`, or `trans = t + P u q` for a
 //! prismatic joint), so every algorithm computes the same quantities as with full 3x3
-//! products, in fewer operations (Featherstone's axis-aligned joint trick, and the
-//! load-time specialisation the issue asks for: the kinds are found when the model is built).
+//! products, in fewer operations (Featherstone's axis-aligned joint trick, specialised at
+//! load time: the kinds are found when the model is built, [`crate::model::JointGeom`]).
 
 use super::algebra::{Frc, Mot, Rotation, M3, V3};
 use super::real::Real;
