@@ -10,6 +10,7 @@
 pub mod control;
 pub mod convert;
 pub mod estimators;
+mod eval;
 pub mod model;
 pub mod runs;
 pub mod scenario;

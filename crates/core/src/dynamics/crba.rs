@@ -10,8 +10,8 @@
 use nalgebra::DMatrix;
 
 use super::lanes::algebra::Frc;
-use super::lanes::crba::{crba as crba_lanes, crba_columns};
-use super::lanes::rnea::{RneaLanes, Xfs};
+use super::lanes::crba::{crba as crba_lanes, crba_columns, CrbaLanes};
+use super::lanes::rnea::Xfs;
 use super::lanes::F4;
 use super::{check_len, check_mat, check_ws, DynError};
 use crate::model::{Model, BASE};
@@ -19,7 +19,7 @@ use crate::model::{Model, BASE};
 /// Workspace of the composite-inertia family.
 #[derive(Clone, Debug)]
 pub struct CrbaWs {
-    pub(crate) lanes: RneaLanes<f64>,
+    pub(crate) lanes: CrbaLanes<f64>,
     /// The columns `Ic_k S_k`, four per SIMD register.
     pub(crate) cols: Vec<Frc<F4>>,
 }
@@ -27,7 +27,7 @@ pub struct CrbaWs {
 impl CrbaWs {
     pub fn new(model: &Model) -> Self {
         Self {
-            lanes: RneaLanes::new(model.dof()),
+            lanes: CrbaLanes::new(model.dof()),
             cols: vec![Frc::zero(); model.dof().div_ceil(4)],
         }
     }

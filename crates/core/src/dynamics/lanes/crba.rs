@@ -2,10 +2,10 @@
 //! over a [`Real`], and a single-state variant that carries four columns of `M` at once in
 //! SIMD lanes.
 
-use super::algebra::{Frc, M3};
+use super::algebra::{Frc, M3, V3};
 use super::real::{Real, F4};
 use super::rigid::Rig;
-use super::rnea::{RneaLanes, Xfs};
+use super::rnea::Xfs;
 use super::xf::JointXf;
 use crate::model::{Model, BASE};
 
@@ -17,7 +17,7 @@ use crate::model::{Model, BASE};
 #[inline(always)]
 pub(crate) fn crba<T: Real>(
     model: &Model,
-    ws: &mut RneaLanes<T>,
+    ws: &mut CrbaLanes<T>,
     xfs: Xfs<T>,
     mut set: impl FnMut(usize, usize, T),
 ) {
@@ -42,9 +42,33 @@ pub(crate) fn crba<T: Real>(
     }
 }
 
+/// Scratch of the composite-inertia recursion: the joint transforms and composite inertias.
+#[derive(Clone, Debug)]
+pub(crate) struct CrbaLanes<T> {
+    pub xf: Vec<JointXf<T>>,
+    pub ic: Vec<Rig<T>>,
+}
+
+impl<T: Real> CrbaLanes<T> {
+    pub fn new(n: usize) -> Self {
+        let zero = Rig {
+            m: T::zero(),
+            h: V3::zero(),
+            i: M3::zero(),
+        };
+        Self {
+            xf: vec![JointXf::zero(); n],
+            ic: vec![zero; n],
+        }
+    }
+    pub fn len(&self) -> usize {
+        self.xf.len()
+    }
+}
+
 /// The joint transforms at the state, and every body's own inertia as its composite one.
 #[inline(always)]
-fn start<T: Real>(model: &Model, ws: &mut RneaLanes<T>, xfs: Xfs<T>) {
+fn start<T: Real>(model: &Model, ws: &mut CrbaLanes<T>, xfs: Xfs<T>) {
     for i in 0..model.dof() {
         ws.xf[i] = xfs.get(model, i);
         ws.ic[i] = Rig::splat(&model.inertias[i]);
@@ -61,7 +85,7 @@ fn start<T: Real>(model: &Model, ws: &mut RneaLanes<T>, xfs: Xfs<T>) {
 #[inline(always)]
 pub(crate) fn crba_columns(
     model: &Model,
-    ws: &mut RneaLanes<f64>,
+    ws: &mut CrbaLanes<f64>,
     cols: &mut [Frc<F4>],
     ends: &[usize],
     xfs: Xfs<f64>,

@@ -3,7 +3,7 @@
 
 use super::algebra::{Frc, Mot, V3};
 use super::real::Real;
-use super::rigid::{cross_axis, inertia_mul, Rig};
+use super::rigid::{cross_axis, inertia_mul};
 use super::xf::JointXf;
 use crate::model::{Model, BASE};
 
@@ -25,14 +25,13 @@ impl<T: Real> Xfs<'_, T> {
     }
 }
 
-/// Scratch of the Newton-Euler and composite-inertia recursions.
+/// Scratch of the Newton-Euler recursion.
 #[derive(Clone, Debug)]
 pub(crate) struct RneaLanes<T> {
     pub xf: Vec<JointXf<T>>,
     pub v: Vec<Mot<T>>,
     pub a: Vec<Mot<T>>,
     pub f: Vec<Frc<T>>,
-    pub ic: Vec<Rig<T>>,
 }
 
 impl<T: Real> RneaLanes<T> {
@@ -42,14 +41,6 @@ impl<T: Real> RneaLanes<T> {
             v: vec![Mot::zero(); n],
             a: vec![Mot::zero(); n],
             f: vec![Frc::zero(); n],
-            ic: vec![
-                Rig {
-                    m: T::zero(),
-                    h: V3::zero(),
-                    i: super::algebra::M3::zero()
-                };
-                n
-            ],
         }
     }
     pub fn len(&self) -> usize {
