@@ -23,8 +23,10 @@ macro_rules! errln {
 
 mod bench;
 mod dynamics_cmd;
+mod identify_cmd;
 mod model_cmd;
 mod payload_summary;
+mod replay_cmd;
 mod reproduce;
 mod run_cmd;
 mod sweep_cmd;
@@ -63,6 +65,12 @@ enum Command {
         #[command(subcommand)]
         command: ModelCommand,
     },
+    /// Identify an arm's base parameters, friction and offsets (and a physically consistent
+    /// fit) from a robot log; write identification.json, the identified URDF and plots.
+    Identify(identify_cmd::IdentifyArgs),
+    /// Run a scenario's controller (its estimator and change detector) open loop over a robot
+    /// log: estimates, detector signal and threshold, events.
+    Replay(replay_cmd::ReplayArgs),
     /// Evaluate every dynamics quantity at the states of a JSON file.
     Dynamics(dynamics_cmd::DynamicsArgs),
     /// Measure speed.
@@ -129,6 +137,8 @@ fn main() {
             Ok(())
         }
         Command::Dynamics(a) => dynamics_cmd::run(&a),
+        Command::Identify(a) => identify_cmd::run(&a),
+        Command::Replay(a) => replay_cmd::run(&a),
         Command::Bench {
             command: BenchCommand::Dynamics(a),
         } => bench::run(&a),
@@ -178,6 +188,8 @@ pub enum CliError {
         sets: String,
         source: Box<sacm_io::LoadError>,
     },
+    #[error(transparent)]
+    Identify(Box<sacm_core::identification::IdentError>),
     #[error("{field} is {value}, expected {expected}")]
     Arg {
         field: String,

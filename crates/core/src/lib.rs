@@ -42,6 +42,7 @@ pub mod config;
 pub mod control;
 pub mod dynamics;
 pub mod estimation;
+pub mod identification;
 pub mod linalg;
 pub mod model;
 pub mod signals;

@@ -18,6 +18,7 @@ pub mod sweep;
 pub mod thesis_experiments;
 pub mod torque_csv;
 pub mod urdf;
+pub mod urdf_export;
 
 pub use error::LoadError;
 

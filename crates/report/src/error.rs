@@ -56,6 +56,14 @@ pub enum ReportError {
     /// The tape cannot be written as asked (ragged columns, no `t` column, ...).
     #[error("invalid tape for {path}: {reason}")]
     InvalidTape { path: PathBuf, reason: String },
+    /// A robot log cannot be read as asked (a missing column, a cell that is not a number).
+    #[error("{path}: {field} = {value}: expected {expected}")]
+    Log {
+        path: PathBuf,
+        field: String,
+        value: String,
+        expected: String,
+    },
 }
 
 impl ReportError {
@@ -66,7 +74,8 @@ impl ReportError {
             | ReportError::Json { path, .. }
             | ReportError::Plot { path, .. }
             | ReportError::Png { path, .. }
-            | ReportError::InvalidTape { path, .. } => path,
+            | ReportError::InvalidTape { path, .. }
+            | ReportError::Log { path, .. } => path,
             #[cfg(feature = "parquet")]
             ReportError::Arrow { path, .. } | ReportError::Parquet { path, .. } => path,
         }

@@ -9,18 +9,24 @@
 //!   [`write_events_json`].
 //! - `table` (feature `parquet`): `write_rows_parquet`, a sweep's table of flat rows.
 //! - [`plots`]: [`plot_run`] (the figures of [`FIGURES`]).
+//! - [`robot_log`]: robot logs (CSV, Parquet) for `sacm identify` / `replay`, and a run's
+//!   `log.parquet`.
 //! - [`run_dir`]: [`write_run_dir`], a run's whole folder (`sacm run --out`, `sacm.run(out=)`).
 //! - [`error`]: [`ReportError`], which names the file involved.
 
 pub mod error;
 pub mod plots;
+pub mod robot_log;
 pub mod run_dir;
 #[cfg(feature = "parquet")]
 pub mod table;
 pub mod writers;
 
 pub use error::ReportError;
-pub use plots::{plot_boxes, plot_run, BoxGroup, FIGURES};
+pub use plots::{plot_boxes, plot_run, plot_torque_fit, BoxGroup, FIGURES};
+#[cfg(feature = "parquet")]
+pub use robot_log::write_log_parquet;
+pub use robot_log::{log_tape, read_robot_log, LogOptions};
 pub use run_dir::{write_run_dir, RunFiles};
 #[cfg(feature = "parquet")]
 pub use table::{write_rows_parquet, write_rows_parquet_to};

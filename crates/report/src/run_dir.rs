@@ -1,6 +1,7 @@
 //! A run's folder, as `sacm run --out DIR` leaves it and any host (the Python package's
 //! `sacm.run(..., out=DIR)`) writes it: `scenario.toml`, `summary.json`, `events.json`,
-//! `timeseries.parquet` and `timeseries.csv` where asked, and the figures.
+//! `timeseries.parquet` and `timeseries.csv` where asked, `log.parquet` (what a robot would
+//! have logged: [`crate::robot_log`]), and the figures.
 
 use std::path::Path;
 
@@ -39,8 +40,12 @@ pub fn write_run_dir(dir: &Path, f: &RunFiles, out: &RunOutput) -> Result<(), Re
         crate::write_csv(&out.tape, dir.join("timeseries.csv"))?;
     }
     #[cfg(feature = "parquet")]
-    if f.parquet {
-        crate::write_parquet(&out.tape, dir.join("timeseries.parquet"))?;
+    {
+        if f.parquet {
+            crate::write_parquet(&out.tape, dir.join("timeseries.parquet"))?;
+        }
+        // What a robot would have logged (`sacm identify`, `sacm replay` read it).
+        crate::write_log_parquet(&out.tape, dir.join("log.parquet"))?;
     }
     if f.plots {
         crate::plot_run(&out.tape, &out.events, dir, f.name)?;

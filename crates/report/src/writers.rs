@@ -7,7 +7,9 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 
 #[cfg(feature = "parquet")]
-pub use self::parquet_writer::{arrow_schema, write_parquet, write_parquet_to};
+pub use self::parquet_writer::{
+    arrow_schema, arrow_schema_meta, write_parquet, write_parquet_meta_to, write_parquet_to,
+};
 use sacm_core::control::{EventData, PlantChange, SwitchReason};
 use sacm_core::sim::tape::{EventRecord, Tape};
 use serde::Serialize;
@@ -239,6 +241,11 @@ mod parquet_writer {
     /// The Arrow schema of a tape: one non-nullable `Float64` field per column, in tape order,
     /// each with field metadata `"unit"`; the joint names go in schema metadata `"joints"`.
     pub fn arrow_schema(tape: &Tape) -> Schema {
+        arrow_schema_meta(tape, &[])
+    }
+
+    /// [`arrow_schema`] with extra schema metadata entries.
+    pub fn arrow_schema_meta(tape: &Tape, extra: &[(&str, &str)]) -> Schema {
         let fields: Vec<Field> = tape
             .columns
             .iter()
@@ -251,8 +258,9 @@ mod parquet_writer {
             .collect();
         // One entry per metadata map keeps the encoded schema independent of hash order.
         let joints = serde_json::to_string(&tape.joints).expect("a Vec<String> always serialises");
-        Schema::new(fields)
-            .with_metadata(HashMap::from([(JOINTS_METADATA_KEY.to_string(), joints)]))
+        let mut meta = HashMap::from([(JOINTS_METADATA_KEY.to_string(), joints)]);
+        meta.extend(extra.iter().map(|(k, v)| (k.to_string(), v.to_string())));
+        Schema::new(fields).with_metadata(meta)
     }
 
     /// Rows per row group of the time series (about 33 MB of values for 66 columns).
@@ -278,8 +286,18 @@ mod parquet_writer {
         sink: W,
         path: &Path,
     ) -> Result<(), ReportError> {
+        write_parquet_meta_to(tape, sink, path, &[])
+    }
+
+    /// [`write_parquet_to`] with extra schema metadata entries.
+    pub fn write_parquet_meta_to<W: std::io::Write + Send>(
+        tape: &Tape,
+        sink: W,
+        path: &Path,
+        extra: &[(&str, &str)],
+    ) -> Result<(), ReportError> {
         checked_len(tape, path)?;
-        let schema = Arc::new(arrow_schema(tape));
+        let schema = Arc::new(arrow_schema_meta(tape, extra));
         let arrow_err = |source| ReportError::Arrow {
             path: path.to_path_buf(),
             source,

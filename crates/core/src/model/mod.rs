@@ -11,6 +11,7 @@ pub mod builtin;
 pub mod dh;
 mod error;
 mod friction_armature;
+pub(crate) use friction_armature::sign as friction_sign;
 mod geometry;
 mod inertia;
 mod joint;

@@ -14,6 +14,7 @@ pub mod integrator_choice;
 pub mod limits;
 pub mod metrics;
 pub mod plant;
+pub mod replay;
 pub mod runner;
 pub mod sensors;
 pub mod tape;

@@ -13,7 +13,7 @@ use super::faults::Faults;
 use super::implicit::ImplicitEuler;
 use super::integrator::{DormandPrince, Rk4};
 use super::plant::Plant;
-use super::sensors::Sensors;
+use super::sensors::{SensorKind, Sensors};
 use super::tape::{EventRecord, RowBlock, Tape};
 use super::trajectory::{Trajectory, TrajectoryError};
 use crate::control::EventData;
@@ -158,6 +158,9 @@ impl Simulation {
         self.controller.reset();
         self.trajectory.reset();
         self.faults.reset();
+        // No torque applied before the first instant (the measured acceleration there, with
+        // acceleration sensors, is the plant's under zero torque, as on a first run).
+        self.plant.tau.fill(0.0);
         let initial = Initial {
             model: self.plant.model.clone(),
             sensors: self.sensors.clone(),
@@ -181,9 +184,9 @@ impl Simulation {
         let mut cols: Vec<(String, String)> = vec![("t".into(), "s".into())];
         let unit = |i: usize| {
             if self.plant.model.joints()[i].kind.is_prismatic() {
-                ("m", "m/s", "N")
+                ("m", "m/s", "N", "m/s^2")
             } else {
-                ("rad", "rad/s", "N m")
+                ("rad", "rad/s", "N m", "rad/s^2")
             }
         };
         for (prefix, k) in [
@@ -195,11 +198,37 @@ impl Simulation {
             ("tau", 2),
             ("tau_cmd", 2),
             ("dist", 2),
+            ("qdd_d", 3),
         ] {
             for i in 0..n {
                 let u = unit(i);
-                let u = [u.0, u.1, u.2][k];
+                let u = [u.0, u.1, u.2, u.3][k];
                 cols.push((format!("{prefix}{}", i + 1), u.into()));
+            }
+        }
+        // What the sensors reported, where it can differ from the plant's state.
+        let measured =
+            matches!(self.sensors.kind, SensorKind::Realistic { .. }) || !self.faults.is_empty();
+        if measured {
+            for (prefix, k) in [("q_m", 0), ("qd_m", 1)] {
+                for i in 0..n {
+                    let u = unit(i);
+                    cols.push((format!("{prefix}{}", i + 1), [u.0, u.1][k].into()));
+                }
+            }
+        }
+        // The measured acceleration (where the sensors give one) and the torque the
+        // controller measured (where a fault can make it differ from `tau`).
+        let accel = self.sensors.has_acceleration();
+        if accel {
+            for i in 0..n {
+                cols.push((format!("qdd_m{}", i + 1), unit(i).3.into()));
+            }
+        }
+        let drive = !self.faults.is_empty();
+        if drive {
+            for i in 0..n {
+                cols.push((format!("tau_m{}", i + 1), unit(i).2.into()));
             }
         }
         for c in ["tip_x", "tip_y", "tip_z", "tip_d_x", "tip_d_y", "tip_d_z"] {
@@ -354,8 +383,28 @@ impl Simulation {
                 row[1 + 5 * n + i] = tau[i];
                 row[1 + 6 * n + i] = tau_cmd[i];
                 row[1 + 7 * n + i] = dist[i];
+                row[1 + 8 * n + i] = qddr[i];
             }
-            let b = 1 + 8 * n;
+            let mut b = 1 + 9 * n;
+            if measured {
+                row[b..b + n].copy_from_slice(&self.sensors.q);
+                row[b + n..b + 2 * n].copy_from_slice(&self.sensors.qd);
+                b += 2 * n;
+            }
+            if accel {
+                row[b..b + n].copy_from_slice(&self.sensors.qdd);
+                b += n;
+            }
+            if drive {
+                // What the controller reads at the next instant as the applied torque.
+                let m = if self.sensors.joint_torque {
+                    &tau
+                } else {
+                    &tau_drive
+                };
+                row[b..b + n].copy_from_slice(m);
+                b += n;
+            }
             row[b..b + 3].copy_from_slice(p.as_slice());
             row[b + 3..b + 6].copy_from_slice(pd.as_slice());
             row[b + 6] = (p - pd).norm() * 1e3;

@@ -4,7 +4,9 @@
 //! Column names (joints numbered from 1, as in the thesis): `t` (s); per joint `i`:
 //! `q{i}`, `qd{i}` (measured by the plant, rad or m), `q_d{i}`, `qd_d{i}` (desired),
 //! `e{i} = q_d{i} - q{i}` (servo error), `tau{i}` (applied, after saturation), `tau_cmd{i}`
-//! (commanded), `dist{i}` (disturbance torque); and `tip_x`, `tip_y`, `tip_z`, `tip_d_x`,
+//! (commanded), `dist{i}` (disturbance torque), `qdd_d{i}` (desired acceleration); `q_m{i}`,
+//! `qd_m{i}` (what the sensors reported, faults included; only with realistic sensors or
+//! faults, otherwise equal to `q{i}`, `qd{i}`); and `tip_x`, `tip_y`, `tip_z`, `tip_d_x`,
 //! `tip_d_y`, `tip_d_z` (m), `tip_error` (mm, distance between actual and desired tip).
 //! Controllers may add columns of their own (`Controller::view_columns`): estimators and
 //! adaptive laws add `hat_<param>` (the estimate), and the runner then adds `true_<param>`

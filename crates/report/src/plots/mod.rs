@@ -73,8 +73,26 @@ pub fn plot_run(
         path: out_dir.to_path_buf(),
         reason: "the tape has no `t` column".into(),
     })?;
-    let Some(t_range) = finite_range(t.iter().copied()) else {
+    let Some(t_range) = time_axis(t, out_dir)? else {
         return Ok(Vec::new());
+    };
+    let mut written = Vec::new();
+    for fig in figures(tape, t, t_range, title) {
+        let svg = out_dir.join(format!("{}.svg", fig.stem));
+        write_svg(&svg, &fig, events, t_range)?;
+        written.push(svg);
+        let png = out_dir.join(format!("{}.png", fig.stem));
+        write_png(&png, &fig, events, t_range)?;
+        written.push(png);
+    }
+    Ok(written)
+}
+
+/// The time axis of `t` (padded when it is a single instant; `None`: no finite time), with the
+/// font loaded and `out_dir` created.
+fn time_axis(t: &[f64], out_dir: &Path) -> Result<Option<(f64, f64)>, ReportError> {
+    let Some(t_range) = finite_range(t.iter().copied()) else {
+        return Ok(None);
     };
     let t_range = if t_range.1 > t_range.0 {
         t_range
@@ -86,14 +104,63 @@ pub fn plot_run(
         source: reason.into(),
     })?;
     std::fs::create_dir_all(out_dir).map_err(|e| ReportError::io(out_dir, e))?;
-    let mut written = Vec::new();
-    for fig in figures(tape, t, t_range, title) {
-        let svg = out_dir.join(format!("{}.svg", fig.stem));
-        write_svg(&svg, &fig, events, t_range)?;
-        written.push(svg);
-        let png = out_dir.join(format!("{}.png", fig.stem));
-        write_png(&png, &fig, events, t_range)?;
-        written.push(png);
-    }
-    Ok(written)
+    Ok(Some(t_range))
+}
+
+/// Colour of a second prediction (the consistent fit).
+const SECOND: RGBColor = RGBColor(44, 160, 44);
+
+/// The identification's figure `torque_fit.svg` / `.png` in `out_dir`: per joint, the measured
+/// torque (solid) and each prediction (dashed) over the held-out samples. `measured` and
+/// each prediction are `t.len() x joints.len()` row-major.
+pub fn plot_torque_fit(
+    t: &[f64],
+    joints: &[String],
+    measured: &[f64],
+    predictions: &[(&str, &[f64])],
+    out_dir: impl AsRef<Path>,
+    title: &str,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let out_dir = out_dir.as_ref();
+    let Some(t_range) = time_axis(t, out_dir)? else {
+        return Ok(Vec::new());
+    };
+    let n = joints.len();
+    let column =
+        |v: &[f64], j: usize| -> Vec<f64> { v.iter().skip(j).step_by(n.max(1)).copied().collect() };
+    let panels = (0..n)
+        .map(|j| {
+            let mut series = vec![series::Series {
+                label: "measured".into(),
+                runs: series::runs(t, &column(measured, j), t_range),
+                color: MEASURED,
+                dashed: false,
+                dense: series::dense(t.len()),
+            }];
+            for (k, (label, p)) in predictions.iter().enumerate() {
+                series.push(series::Series {
+                    label: label.to_string(),
+                    runs: series::runs(t, &column(p, j), t_range),
+                    color: if k == 0 { DESIRED } else { SECOND },
+                    dashed: true,
+                    dense: series::dense(t.len()),
+                });
+            }
+            series::Panel {
+                caption: joints[j].clone(),
+                y_desc: "torque [N m]".into(),
+                series,
+            }
+        })
+        .collect();
+    let fig = series::Figure {
+        stem: "torque_fit",
+        title: title.to_string(),
+        panels,
+    };
+    let svg = out_dir.join("torque_fit.svg");
+    write_svg(&svg, &fig, &[], t_range)?;
+    let png = out_dir.join("torque_fit.png");
+    write_png(&png, &fig, &[], t_range)?;
+    Ok(vec![svg, png])
 }
