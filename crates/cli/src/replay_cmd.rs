@@ -4,12 +4,10 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use sacm_core::sim::replay::{replay, ReplayReference};
-use sacm_io::resolve::resolve;
-use sacm_io::scenario::{load_scenario, LockSpec, DEFAULT_SCENARIO};
-use serde_json::json;
+use sacm_io::identify::{replay_log, replay_scenario, ReplaySpec};
+use sacm_io::scenario::DEFAULT_SCENARIO;
 
-use crate::identify_cmd::{arg, LogArgs};
+use crate::identify_cmd::LogArgs;
 use crate::CliError;
 
 #[derive(Args)]
@@ -42,92 +40,48 @@ pub fn run(args: &ReplayArgs) -> Result<(), CliError> {
         .scenario
         .clone()
         .unwrap_or_else(|| DEFAULT_SCENARIO.to_string());
-    let mut scenario = load_scenario(&name, &args.sets)?;
-    scenario.model.name = args.model.clone();
-    if !args.locks.is_empty() {
-        scenario.model.lock = args
-            .locks
-            .iter()
-            .map(|s| sacm_io::parse_lock(s).map(|(joint, value)| LockSpec { joint, value }))
-            .collect::<Result<_, _>>()?;
-    }
-    let mut resolved = resolve(&scenario)?;
-    let sim = &mut resolved.simulation;
-    let model = &sim.plant.model;
-    let joints: Vec<(String, bool)> = model
-        .joints()
-        .iter()
-        .map(|j| (j.name.clone(), j.kind.is_prismatic()))
-        .collect();
-    let log = args.log.read(model)?;
-    let reference = match args.reference.as_str() {
-        "log" => ReplayReference::Log,
-        "scenario" => ReplayReference::Trajectory(sim.trajectory.as_mut()),
-        s => return Err(arg("--reference", s, "log or scenario")),
+    let spec = ReplaySpec {
+        scenario: &name,
+        sets: &args.sets,
+        model: &args.model,
+        locks: &args.locks,
+        reference: &args.reference,
     };
-    let period = sim.cfg.control_period;
-    let out = replay(sim.controller.as_mut(), &joints, &log, period, reference)
-        .map_err(|e| CliError::Identify(Box::new(e)))?;
+    let resolved = replay_scenario(&spec)?;
+    let log = args.log.read(&resolved.simulation.plant.model)?;
+    let log_name = args.log.log.display().to_string();
+    let rep = replay_log(resolved, &log, &spec, &log_name)?;
     let dir = &args.out;
     std::fs::create_dir_all(dir).map_err(|e| CliError::Write {
         path: dir.display().to_string(),
         source: e,
     })?;
-    let kinds = |k: &str| -> Vec<f64> {
-        out.events
-            .iter()
-            .filter(|e| e.kind == k)
-            .map(|e| e.t)
-            .collect()
-    };
-    let estimate: serde_json::Map<String, serde_json::Value> = sim
-        .controller
-        .parameterization()
-        .zip(sim.controller.estimate())
-        .map(|(p, e)| {
-            p.names()
-                .iter()
-                .cloned()
-                .zip(e.iter().map(|v| json!(v)))
-                .collect()
-        })
-        .unwrap_or_default();
-    let summary = json!({
-        "scenario": resolved.scenario.name,
-        "model": args.model,
-        "log": args.log.log.display().to_string(),
-        "samples": out.tape.len(),
-        "stop": out.stop.describe(),
-        "controller": sim.controller.name(),
-        "switch_times": kinds("controller:switch"),
-        "events": out.events.len(),
-        "final_estimate": estimate,
-    });
     let path = dir.join("summary.json");
     std::fs::write(
         &path,
-        serde_json::to_string_pretty(&summary).expect("JSON") + "\n",
+        serde_json::to_string_pretty(&rep.summary).expect("JSON") + "\n",
     )
     .map_err(|e| CliError::Write {
         path: path.display().to_string(),
         source: e,
     })?;
+    let out = &rep.output;
     sacm_report::write_events_json(&out.events, dir.join("events.json"))?;
     sacm_report::write_parquet(&out.tape, dir.join("timeseries.parquet"))?;
-    if resolved.scenario.output.plots {
+    if rep.resolved.scenario.output.plots {
         sacm_report::plot_run(
             &out.tape,
             &out.events,
             dir,
-            &format!("replay of {}", args.log.log.display()),
+            &format!("replay of {log_name}"),
         )?;
     }
     outln!(
-        "replay: {} ({} samples, {} events, switches at {:?}) -> {}",
+        "replay: {} ({} samples, {} events, switches at {}) -> {}",
         out.stop.describe(),
         out.tape.len(),
         out.events.len(),
-        kinds("controller:switch"),
+        rep.summary["switch_times"],
         dir.display()
     );
     Ok(())

@@ -322,64 +322,48 @@ fn the_consistent_fit_is_feasible_and_close_to_the_plain_one() {
 fn bad_logs_name_what_is_wrong() {
     let d = dir("bad");
     let csv = d.join("log.csv");
-    std::fs::write(&csv, "t,q1,q2,q3,tau1,tau2\n0,0,0,0,1,1\n").unwrap();
-    let (code, _, err) = sacm(&[
-        "identify",
-        "--model",
-        "thesis-arm",
-        "--log",
-        csv.to_str().unwrap(),
-        "--out",
-        d.join("o").to_str().unwrap(),
-    ]);
-    assert_ne!(code, 0);
+    let out = d.join("o");
+    // `sacm identify` of the thesis arm on `text` with `extra` options: its stderr, after
+    // checking it failed.
+    let fails = |text: &str, extra: &[&str]| -> String {
+        std::fs::write(&csv, text).unwrap();
+        let mut args = vec![
+            "identify",
+            "--model",
+            "thesis-arm",
+            "--log",
+            csv.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let (code, _, err) = sacm(&args);
+        assert_ne!(code, 0, "{text}: {extra:?}");
+        err
+    };
+    let err = fails("t,q1,q2,q3,tau1,tau2\n0,0,0,0,1,1\n", &[]);
     assert!(err.contains("tau3") && err.contains("missing"), "{err}");
-    std::fs::write(&csv, "t,q1,q2,q3,tau1,tau2,tau3\n0,0,0,0,1,1,x\n").unwrap();
-    let (_, _, err) = sacm(&[
-        "identify",
-        "--model",
-        "thesis-arm",
-        "--log",
-        csv.to_str().unwrap(),
-    ]);
+    let err = fails("t,q1,q2,q3,tau1,tau2,tau3\n0,0,0,0,1,1,x\n", &[]);
     assert!(
         err.contains("line 2") && err.contains("tau3") && err.contains("'x'"),
         "{err}"
     );
-    std::fs::write(&csv, "t,q1,q2,q3,tau1,tau2,tau3\n0,0,0,0,1,1,1\n").unwrap();
-    let (_, _, err) = sacm(&[
-        "identify",
-        "--model",
-        "thesis-arm",
-        "--log",
-        csv.to_str().unwrap(),
-        "--column",
-        "joint1=q1",
-    ]);
+    let good = "t,q1,q2,q3,tau1,tau2,tau3\n0,0,0,0,1,1,1\n";
+    let err = fails(good, &["--column", "joint1=q1"]);
     assert!(err.contains("joint1=q1"), "{err}");
-    let (_, _, err) = sacm(&[
-        "identify",
-        "--model",
-        "thesis-arm",
-        "--log",
-        csv.to_str().unwrap(),
-        "--cutoff=-3",
-    ]);
-    assert!(err.contains("--cutoff"), "{err}");
+    let err = fails(good, &["--cutoff=-3"]);
+    assert!(err.contains("cutoff") && err.contains("'-3'"), "{err}");
+    // A log of another (larger) arm: its extra joint is named.
+    let err = fails(
+        "t,q1,q2,q3,q4,tau1,tau2,tau3,tau4\n0,0,0,0,0,1,1,1,1\n",
+        &[],
+    );
+    assert!(err.contains("q4"), "{err}");
     // Too short for the stencils: the length is named.
-    std::fs::write(
-        &csv,
+    let err = fails(
         "t,q1,q2,q3,tau1,tau2,tau3\n0,0,0,0,1,1,1\n0.001,0,0,0,1,1,1\n",
-    )
-    .unwrap();
-    let (code, _, err) = sacm(&[
-        "identify",
-        "--model",
-        "thesis-arm",
-        "--log",
-        csv.to_str().unwrap(),
-    ]);
-    assert_ne!(code, 0);
+        &[],
+    );
     assert!(err.contains("samples") || err.contains("length"), "{err}");
 }
 

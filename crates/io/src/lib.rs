@@ -9,6 +9,7 @@ mod controller_toml;
 pub use controller_toml::{controller_spec, estimator_spec, guard_spec};
 pub mod dh_toml;
 pub mod error;
+pub mod identify;
 pub mod resolve;
 mod resolve_controller;
 pub mod run_summary;

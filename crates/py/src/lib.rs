@@ -11,6 +11,7 @@ pub mod control;
 pub mod convert;
 pub mod estimators;
 mod eval;
+mod identify;
 pub mod model;
 pub mod runs;
 pub mod scenario;
@@ -36,5 +37,7 @@ fn _sacm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(runs::sweep_table, m)?)?;
     m.add_function(wrap_pyfunction!(runs::sweep_local, m)?)?;
     m.add_function(wrap_pyfunction!(runs::reproduce, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::identify, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::replay, m)?)?;
     Ok(())
 }

@@ -23,7 +23,7 @@ pub mod table;
 pub mod writers;
 
 pub use error::ReportError;
-pub use plots::{plot_boxes, plot_run, plot_torque_fit, BoxGroup, FIGURES};
+pub use plots::{plot_boxes, plot_identification, plot_run, plot_torque_fit, BoxGroup, FIGURES};
 #[cfg(feature = "parquet")]
 pub use robot_log::write_log_parquet;
 pub use robot_log::{log_tape, read_robot_log, LogOptions};

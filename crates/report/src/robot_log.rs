@@ -265,6 +265,16 @@ pub fn read_robot_log(
         }
         Ok(Some(out))
     };
+    // A log of more joints than the model: refused, not silently cut.
+    let extra = format!("q{}", n + 1);
+    if get(&extra).is_some() {
+        return Err(bad(
+            path,
+            extra,
+            "(present)",
+            format!("columns for the model's {n} joints only (is this the log of another arm?)"),
+        ));
+    }
     let pos = |i: usize| if prismatic[i] { 1.0 } else { angle };
     let tq = |_: usize| opts.torque_scale;
     let q = series("q", &pos, true)?.unwrap_or_default();

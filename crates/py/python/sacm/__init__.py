@@ -11,7 +11,10 @@ The library itself (a Rust core), not a wrapper around the command line:
 - ``sacm.Scenario``: a scenario resolved as ``sacm run`` resolves it, for your own loop
   (its arm, reference, start, period and controller);
 - ``sacm.run``, ``sacm.list_scenarios``, ``sacm.sweep``, ``sacm.reproduce``: scenario runs,
-  sweeps and the thesis's experiments as tables.
+  sweeps and the thesis's experiments as tables;
+- ``sacm.identify``, ``sacm.replay``: a robot log's identification (base parameters, friction,
+  offsets, a physically consistent fit, the identified URDF) and the supervisor's estimator
+  and detector replayed over it (docs/IDENTIFICATION.md).
 
 Units are SI throughout (rad, m, kg, N m, s). Configuration keywords are the scenario files'
 keys (docs/SCENARIOS.md), nested sections as dicts; every default is the core's. Bad input
@@ -47,7 +50,9 @@ __all__ = [
     "Scenario",
     "Supervisor",
     "TorqueEstimator",
+    "identify",
     "list_scenarios",
+    "replay",
     "reproduce",
     "run",
     "sweep",
@@ -153,3 +158,37 @@ def sweep(path: str, engine: str = "local", jobs: Optional[int] = None, address:
         rows = ray.get([task.remote(c, success) for c in cases])
         return _table(_sacm.sweep_table(rows, axes))
     raise ValueError(f"engine is {engine!r}, expected 'local' or 'ray'")
+
+
+def identify(model: str, log: str, **options: Any) -> Dict[str, Any]:
+    """Identifies ``model``'s base parameters, joint friction and torque offsets from the
+    robot log ``log`` (CSV or Parquet: ``t``, ``q1..``, optionally ``qd1..``, ``tau1..``), as
+    ``sacm identify``: zero-phase filtered differentiation, weighted batch least squares,
+    held-out residuals against the raw torques, and a physically consistent fit. Returns
+    ``identification.json``'s value as a dict (``test_residual_rms``,
+    ``consistent_test_residual_rms``, ``model_residual_rms``, ``base_parameters``, ...).
+
+    Keywords (defaults as the command's): ``lock`` (``{"joint": value}``), ``estimate``
+    (``"all"``, ``"last-body"``, ``"payload"`` or body names separated by commas),
+    ``friction`` (``"viscous+coulomb"``, ``"viscous"``, ``"coulomb"``, ``"none"``),
+    ``offsets``, ``train`` (0.5), ``cutoff`` (``"auto"``, ``"none"`` or Hz as a string),
+    ``order`` (4), ``consistent``, ``columns`` (``{"log name": "q1"}``), ``degrees``,
+    ``torque_scale``, ``time_scale``, ``torque_timing`` (``"sampled"`` or
+    ``"zero-order-hold"``), ``out`` (a folder: also write the report, the identified URDF and
+    the torque plots)."""
+    return _sacm.identify(model, log, **options)
+
+
+def replay(scenario: str, model: str, log: str, **options: Any) -> Dict[str, Any]:
+    """Runs ``scenario``'s controller (the supervisor's estimator and change detector) open
+    loop over the robot log ``log`` for the arm ``model``, as ``sacm replay``. Returns a dict:
+    ``timeseries`` (``pyarrow.Table``: the log's signals, the would-be command, ``mode``,
+    ``detect_signal``, ``detect_threshold``, the ``hat_*`` estimates), ``events`` and
+    ``summary`` (switch times, final estimate).
+
+    Keywords: ``lock``, ``set`` (scenario overrides, as ``sacm.run``), ``reference``
+    (``"log"``: the log's ``q_d``, ``qd_d``, ``qdd_d``; ``"scenario"``: the scenario's
+    trajectory), and the log options of :func:`identify`."""
+    r = _sacm.replay(scenario, model, log, **options)
+    r["timeseries"] = _table(r["timeseries"])
+    return r

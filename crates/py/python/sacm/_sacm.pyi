@@ -207,3 +207,34 @@ def sweep_plan(path: str) -> Tuple[List[str], str, List[str]]: ...
 def run_case_json(case: str, success: str) -> str: ...
 def sweep_table(rows: List[str], axes: List[str]) -> bytes: ...
 def sweep_local(path: str, jobs: Optional[int] = None) -> bytes: ...
+def identify(
+    model: str,
+    log: str,
+    lock: Optional[Dict[str, float]] = None,
+    estimate: str = "all",
+    friction: str = "viscous+coulomb",
+    offsets: bool = True,
+    train: float = 0.5,
+    cutoff: str = "auto",
+    order: int = 4,
+    consistent: bool = True,
+    columns: Optional[Dict[str, str]] = None,
+    degrees: bool = False,
+    torque_scale: float = 1.0,
+    time_scale: float = 1.0,
+    torque_timing: Optional[str] = None,
+    out: Optional[str] = None,
+) -> Dict[str, Any]: ...
+def replay(
+    scenario: str,
+    model: str,
+    log: str,
+    lock: Optional[Dict[str, float]] = None,
+    set: Optional[Union[Dict[str, Any], List[str]]] = None,
+    reference: str = "log",
+    columns: Optional[Dict[str, str]] = None,
+    degrees: bool = False,
+    torque_scale: float = 1.0,
+    time_scale: float = 1.0,
+    torque_timing: Optional[str] = None,
+) -> Dict[str, Any]: ...

@@ -164,3 +164,25 @@ pub fn plot_torque_fit(
     write_png(&png, &fig, &[], t_range)?;
     Ok(vec![svg, png])
 }
+
+/// [`plot_torque_fit`] of an identification: the raw measured torque, the plain fit's, the
+/// consistent fit's and the given model's predictions on the held-out samples.
+pub fn plot_identification(
+    id: &sacm_core::identification::Identification,
+    joints: &[String],
+    out_dir: impl AsRef<Path>,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let mut preds: Vec<(&str, &[f64])> = vec![("plain fit", &id.prediction)];
+    if let Some(c) = &id.consistent {
+        preds.push(("consistent fit", &c.prediction));
+    }
+    preds.push(("given model", &id.model_prediction));
+    plot_torque_fit(
+        &id.test_t,
+        joints,
+        &id.test_tau,
+        &preds,
+        out_dir,
+        "measured and predicted torque (held-out samples)",
+    )
+}
