@@ -155,7 +155,7 @@ pub fn identification_json(model: &Model, id: &Identification, source: &Source) 
         "samples": {"train": id.train_samples, "test": id.test_samples},
         "filter": {
             "cutoff_hz": id.filter.cutoff_hz,
-            "joint_spectrum_minima_hz": id.filter.joint_minima_hz.as_ref().map(|v| v.iter().map(|x| if x.is_finite() { json!(x) } else { Value::Null }).collect::<Vec<_>>()),
+            "joint_cutoffs_hz": id.filter.joint_cutoffs_hz.as_ref().map(|v| v.iter().map(|x| if x.is_finite() { json!(x) } else { Value::Null }).collect::<Vec<_>>()),
             "order": id.filter.order,
             "sample_interval_s": id.filter.h,
             "resampled": id.filter.resampled,

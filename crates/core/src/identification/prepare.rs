@@ -46,9 +46,9 @@ impl Default for PrepareConfig {
 pub struct FilterReport {
     /// Hz; `None`: not filtered.
     pub cutoff_hz: Option<f64>,
-    /// Hz, each joint's minimum of the acceleration spectrum (infinite: none below the band
+    /// Hz, each joint's cutoff from the acceleration spectrum (infinite: signal to the band
     /// edge), when the cutoff was chosen from the data.
-    pub joint_minima_hz: Option<Vec<f64>>,
+    pub joint_cutoffs_hz: Option<Vec<f64>>,
     pub order: usize,
     /// The sample interval of the grid, s.
     pub h: f64,
@@ -125,8 +125,8 @@ pub fn prepare(log: &RobotLog, n: usize, cfg: &PrepareConfig) -> Result<Prepared
         Cutoff::Hz(f) => (Some(f), None),
         Cutoff::Auto => {
             let channels: Vec<&[f64]> = q.iter().map(|c| c.as_slice()).collect();
-            let (c, minima) = cutoff_from_accelerations(&channels, grid.h)?;
-            (c, Some(minima))
+            let (c, joints) = cutoff_from_accelerations(&channels, grid.h)?;
+            (c, Some(joints))
         }
     };
     let filter = match cutoff {
@@ -207,7 +207,7 @@ pub fn prepare(log: &RobotLog, n: usize, cfg: &PrepareConfig) -> Result<Prepared
         tau_raw: vec![0.0; kept * n],
         filter: FilterReport {
             cutoff_hz: cutoff,
-            joint_minima_hz: bandwidth,
+            joint_cutoffs_hz: bandwidth,
             order: cfg.order,
             h: grid.h,
             resampled: grid.uneven,

@@ -1,22 +1,26 @@
 //! The low-pass cutoff from the accelerations' spectrum.
 //!
-//! The acceleration is the second difference of the positions. Its signal (the motion) has a
-//! spectrum that falls with frequency; the position sensor's noise (white in `q`: quantisation,
-//! electrical noise) reaches the acceleration multiplied by `(2 pi f)^4`, so it rises. The
-//! filter that best estimates the acceleration (Wiener's, for a signal and noise that cross
-//! once) passes the band where the signal dominates and stops where the noise does: its
-//! cutoff is where the two meet, the minimum of the acceleration's spectrum. Measured on
-//! fractional-octave bands (the periodogram of the Hann-windowed, detrended second differences,
-//! averaged per third of an octave, so that the minimum is a property of the spectrum and not
-//! of one noisy bin).
+//! The acceleration is the second difference of the positions. The position sensor's noise
+//! (white in `q`: quantisation, electrical noise) reaches it through the two differences'
+//! power gain `|D(w)|^4` (`D` the 5-point stencil's response, about `w^2` per difference), so
+//! it rises steeply toward the band edge, where it dominates whatever the arm does. Its level
+//! is read off the top third-octave band, and the noise's spectrum is that level times the
+//! gain. A band carries signal when its power is more than twice the noise's there (signal
+//! above noise: the Wiener filter keeps exactly those); a joint's cutoff is the upper edge of
+//! its highest such band. A motion with several bands (the reference's harmonics, a
+//! closed-loop resonance) keeps them all, where the spectrum's minimum alone would cut at the
+//! first dip.
 //!
 //! One cutoff serves every joint (the torque of each joint depends on every joint's
-//! acceleration, so the regression needs one filter on all signals): the highest of the
-//! joints' minima. A lower one would cut some joint's motion, a bias the least squares keep;
-//! a higher one passes noise, which averages out over the samples.
+//! acceleration, so the regression needs one filter on all signals): the median of the
+//! joints' (the upper one for an even count). Measured on six arms with realistic sensors,
+//! the joints' cutoffs cluster, with an outlier where a light joint's acceleration carries
+//! real but negligible high-frequency content (a UR10's last wrist at 271 Hz against 3-13 Hz
+//! for the others): the highest would pass every other joint's noise (held-out residual 15 N m
+//! against 2.4 N m at the shoulder), the lowest would cut most joints' motion.
 //!
-//! No minimum below the highest band (a noise-free log: the spectrum falls to the band edge):
-//! no filter.
+//! Signal up to the band below the top (a noise-free log: what the top band holds is motion,
+//! and nothing below falls under it): no filter.
 
 use rustfft::{num_complex::Complex, FftPlanner};
 
@@ -26,7 +30,7 @@ use super::IdentError;
 /// Bands per octave.
 const BANDS_PER_OCTAVE: f64 = 3.0;
 
-/// The cutoff (Hz; `None`: no filter) and every joint's band minimum (Hz), from the position
+/// The cutoff (Hz; `None`: no filter) and every joint's own (Hz; infinite: none), from the position
 /// channels sampled every `h` s.
 pub fn cutoff_from_accelerations(
     positions: &[&[f64]],
@@ -57,7 +61,7 @@ pub fn cutoff_from_accelerations(
     let f_lo = 2.0 * fs / m as f64;
     let f_hi = 0.5 * fs;
     let step = 2f64.powf(1.0 / BANDS_PER_OCTAVE);
-    let mut minima = Vec::with_capacity(positions.len());
+    let mut cutoffs = Vec::with_capacity(positions.len());
     for q in positions {
         derivative(q, h, &mut v)?;
         derivative(&v, h, &mut a)?;
@@ -77,8 +81,14 @@ pub fn cutoff_from_accelerations(
             *b = Complex::new((y - mean - slope * (k as f64 - kbar)) * w, 0.0);
         }
         fft.process(&mut buf);
-        // Band averages, lowest band first.
-        let mut bands: Vec<(f64, f64)> = Vec::new();
+        // Band averages, lowest band first: the spectrum, and the power gain `|D|^4` of the two
+        // 5-point differences (`D(w) = (8 sin wh - sin 2wh) / 6h`) that white position noise
+        // goes through.
+        let gain = |k: usize| {
+            let w = std::f64::consts::TAU * k as f64 / (m as f64 * h);
+            ((8.0 * (w * h).sin() - (2.0 * w * h).sin()) / (6.0 * h)).powi(4)
+        };
+        let mut bands: Vec<(f64, f64, f64)> = Vec::new();
         let mut lo = f_lo;
         while lo * step <= f_hi {
             let (k0, k1) = (
@@ -86,26 +96,32 @@ pub fn cutoff_from_accelerations(
                 ((lo * step) * m as f64 / fs).ceil() as usize,
             );
             if k1 > k0 {
-                let p = buf[k0..k1].iter().map(|c| c.norm_sqr()).sum::<f64>() / (k1 - k0) as f64;
-                bands.push(((lo * lo * step).sqrt(), p));
+                let c = (k1 - k0) as f64;
+                let p = buf[k0..k1].iter().map(|c| c.norm_sqr()).sum::<f64>() / c;
+                let g = (k0..k1).map(gain).sum::<f64>() / c;
+                bands.push((lo * step, p, g));
             }
             lo *= step;
         }
-        let (k, _) = bands
-            .iter()
-            .enumerate()
-            .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
-            .map(|(k, b)| (k, b.1))
-            .unwrap_or((0, 0.0));
-        minima.push(if k + 1 == bands.len() {
-            f64::INFINITY
-        } else {
-            bands[k].0
+        // The noise level from the top band (noise there, by the premise), through the gain;
+        // the joint's cutoff is the upper edge of the highest band below it whose power is more
+        // than twice the noise's (signal above noise).
+        let top = bands.len().saturating_sub(1);
+        let level = bands
+            .get(top)
+            .map_or(0.0, |b| if b.2 > 0.0 { b.1 / b.2 } else { 0.0 });
+        let above = bands[..top].iter().rposition(|b| b.1 > 2.0 * level * b.2);
+        cutoffs.push(match above {
+            Some(k) if k + 1 == top => f64::INFINITY,
+            Some(k) => bands[k].0,
+            None => bands.first().map_or(f64::INFINITY, |b| b.0),
         });
     }
-    let highest = minima.iter().cloned().fold(0.0, f64::max);
-    let cutoff = (highest.is_finite() && highest < 0.45 * fs).then_some(highest);
-    Ok((cutoff, minima))
+    let mut sorted = cutoffs.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    let cutoff = (median.is_finite() && median < 0.45 * fs).then_some(median);
+    Ok((cutoff, cutoffs))
 }
 
 #[cfg(test)]
@@ -160,9 +176,11 @@ mod tests {
         let noisier = positions(1e-3, 3);
         let (c2, _) = cutoff_from_accelerations(&[&noisier], h).unwrap();
         assert!(c2.unwrap() < c, "{c2:?} vs {c}");
-        // The highest of the joints' minima.
+        // The (upper) median of the joints' cutoffs.
         let (c3, m3) = cutoff_from_accelerations(&[&noisier, &noisy], h).unwrap();
         assert_eq!(c3, Some(c), "{m3:?}");
+        let (c4, m4) = cutoff_from_accelerations(&[&noisier, &noisy, &noisier], h).unwrap();
+        assert_eq!(c4, c2, "{m4:?}");
     }
 
     #[test]
