@@ -432,3 +432,29 @@ fn a_csv_log_with_other_names_and_units_gives_the_same_fit() {
     println!("CSV: {err:e} (bound {bound:e}); Parquet: {err_pq:e} (bound {bound_pq:e})");
     assert!(err <= bound, "{err} > {bound}");
 }
+
+/// A built-in arm (no source file to edit): the identified URDF is the model written out,
+/// with the consistent fit's last body; loading it gives that body.
+#[test]
+fn a_builtin_arm_gets_its_identified_urdf_written_out() {
+    let d = dir("builtin");
+    run(&d, "thesis-arm-5.40", &["duration=12.0"]);
+    let id = identify(&d, "thesis-arm-5.40", &["--estimate", "last-body"]);
+    let text = std::fs::read_to_string(d.join("id/thesis-arm-5.40.identified.urdf")).unwrap();
+    let opts = sacm_io::urdf::UrdfOptions {
+        allow_triangle_violations: true,
+        ..Default::default()
+    };
+    let m = sacm_io::urdf::load_urdf_str(&text, "identified", &opts).unwrap();
+    let body = &id["consistent"]["bodies"][0];
+    let b = m.body_index(body["body"].as_str().unwrap()).unwrap();
+    let loaded = m.inertia(b).parameters();
+    for (k, v) in body["parameters"].as_array().unwrap().iter().enumerate() {
+        let v = v.as_f64().unwrap();
+        assert!(
+            (loaded[k] - v).abs() <= 1e-9 * (1.0 + v.abs()),
+            "{k}: {} vs {v}",
+            loaded[k]
+        );
+    }
+}

@@ -233,9 +233,10 @@ pub fn urdf_parts(
     out
 }
 
-/// Writes `identification.json` (`value`) into `dir` (created) and, for a URDF model with a
-/// consistent fit, `STEM.identified.urdf` (the source file `model_path` with the fit written
-/// in; a payload as its own link when `payload`).
+/// Writes `identification.json` (`value`) into `dir` (created) and, with a consistent fit,
+/// `STEM.identified.urdf`: for a URDF model its source file `model_path` with the fit written
+/// in, for a built-in or a DH table the model written out ([`crate::urdf_write`]); a payload
+/// as its own link when `payload`.
 pub fn write_identification(
     dir: &std::path::Path,
     model_path: &str,
@@ -252,19 +253,25 @@ pub fn write_identification(
     let path = dir.join("identification.json");
     let text = serde_json::to_string_pretty(value).expect("a JSON value serialises") + "\n";
     std::fs::write(&path, text).map_err(|e| io(&path, e))?;
-    if let (true, Some(c)) = (model_path.ends_with(".urdf"), &id.consistent) {
-        let source = std::fs::read_to_string(model_path)
-            .map_err(|e| io(std::path::Path::new(model_path), e))?;
-        let urdf = crate::urdf_export::identified_urdf(
-            &source,
-            model_path,
-            model,
-            &urdf_parts(model, id, c, payload),
-        )?;
-        let stem = std::path::Path::new(model_path)
+    if let Some(c) = &id.consistent {
+        let parts = urdf_parts(model, id, c, payload);
+        // A URDF model: its file with the fit written in; any other: the model written out.
+        let urdf = if model_path.ends_with(".urdf") {
+            let source = std::fs::read_to_string(model_path)
+                .map_err(|e| io(std::path::Path::new(model_path), e))?;
+            crate::urdf_export::identified_urdf(&source, model_path, model, &parts)?
+        } else {
+            crate::urdf_write::model_urdf(model, &parts)
+        };
+        // A file's stem; a built-in's whole name (`thesis-arm-5.40`).
+        let file = model_path.ends_with(".urdf") || model_path.ends_with(".toml");
+        let stem = match std::path::Path::new(model_path)
             .file_stem()
             .and_then(|s| s.to_str())
-            .unwrap_or("model");
+        {
+            Some(s) if file => s,
+            _ => model_path,
+        };
         let path = dir.join(format!("{stem}.identified.urdf"));
         std::fs::write(&path, urdf).map_err(|e| io(&path, e))?;
     }

@@ -20,6 +20,7 @@ pub mod thesis_experiments;
 pub mod torque_csv;
 pub mod urdf;
 pub mod urdf_export;
+pub mod urdf_write;
 
 pub use error::LoadError;
 

@@ -25,12 +25,12 @@ pub struct Identified {
     pub payload: Option<(usize, [f64; PARAMS_PER_BODY])>,
 }
 
-fn num(v: f64) -> String {
+pub(crate) fn num(v: f64) -> String {
     // Shortest round-trip form: reading it back gives the same f64.
     format!("{v:?}")
 }
 
-fn inertial_xml(p: &[f64; PARAMS_PER_BODY], indent: &str) -> String {
+pub(crate) fn inertial_xml(p: &[f64; PARAMS_PER_BODY], indent: &str) -> String {
     let body = Inertia::from_parameters(p);
     let (m, c, i) = (p[0], body.com(), body.inertia_about_com());
     format!(

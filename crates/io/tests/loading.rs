@@ -316,3 +316,57 @@ fn bad_state_files_are_clear_errors() {
     .unwrap();
     assert_eq!(ok.tau.unwrap()[0], vec![1.0, 2.0, 3.0]);
 }
+
+/// Built-ins and a URDF written out by `urdf_write::model_urdf` load back to the same
+/// rigid-body dynamics: RNEA at seeded random states to 1e-9 relative (the placements' rpy
+/// round trip and the shortest round-trip numbers; URDF carries no armature), the same joints
+/// and friction.
+#[test]
+fn a_model_written_as_urdf_loads_back_to_the_same_dynamics() {
+    use sacm_core::dynamics::{rnea, Workspace};
+    for name in ["thesis-arm", "puma560", "models/urdf/panda/panda.urdf"] {
+        let path = if name.ends_with(".urdf") {
+            format!("{}/../../{name}", env!("CARGO_MANIFEST_DIR"))
+        } else {
+            name.to_string()
+        };
+        let m = sacm_io::load_model(&path, &[]).unwrap();
+        let text = sacm_io::urdf_write::model_urdf(&m, &Default::default());
+        // (The thesis arm's links are rods: zero moments about their axis, at the limit of the
+        // triangle inequality the loader checks by default.)
+        let opts = sacm_io::urdf::UrdfOptions {
+            allow_triangle_violations: true,
+            ..Default::default()
+        };
+        let back = sacm_io::urdf::load_urdf_str(&text, "written", &opts).unwrap();
+        assert_eq!(back.dof(), m.dof(), "{name}");
+        for (a, b) in m.joints().iter().zip(back.joints()) {
+            assert_eq!(
+                (a.name.as_str(), a.kind.is_prismatic()),
+                (b.name.as_str(), b.kind.is_prismatic())
+            );
+            assert_eq!(a.friction, b.friction, "{name}: {}", a.name);
+        }
+        let (mut wa, mut wb) = (Workspace::new(&m), Workspace::new(&back));
+        let states = sacm_core::dynamics::base_parameters::random_states(&m, 20, 7);
+        let n = m.dof();
+        let (mut ta, mut tb) = (vec![0.0; n], vec![0.0; n]);
+        for (q, qd, qdd) in &states {
+            rnea(&m, &mut wa.rnea, q, qd, qdd, &mut ta).unwrap();
+            rnea(&back, &mut wb.rnea, q, qd, qdd, &mut tb).unwrap();
+            // URDF has no armature: the original's share comes off.
+            for i in 0..n {
+                ta[i] -= m.armature()[i] * qdd[i];
+            }
+            let scale = ta.iter().map(|v| v.abs()).fold(1.0, f64::max);
+            for i in 0..n {
+                assert!(
+                    (ta[i] - tb[i]).abs() <= 1e-9 * scale,
+                    "{name}: joint {i}: {} vs {}",
+                    ta[i],
+                    tb[i]
+                );
+            }
+        }
+    }
+}
