@@ -13,7 +13,7 @@
 //!
 //! One cutoff serves every joint (the torque of each joint depends on every joint's
 //! acceleration, so the regression needs one filter on all signals): the median of the
-//! joints' (the upper one for an even count). Measured on six arms with realistic sensors,
+//! joints' (the upper one for an even count). Measured on four arms with realistic sensors,
 //! the joints' cutoffs cluster, with an outlier where a light joint's acceleration carries
 //! real but negligible high-frequency content (a UR10's last wrist at 271 Hz against 3-13 Hz
 //! for the others): the highest would pass every other joint's noise (held-out residual 15 N m
