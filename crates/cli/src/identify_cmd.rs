@@ -54,14 +54,6 @@ impl LogArgs {
             None => None,
             Some(s) => Some(parse_torque_timing(s)?),
         };
-        for (name, v) in [
-            ("--torque-scale", self.torque_scale),
-            ("--time-scale", self.time_scale),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(arg(name, &v.to_string(), "a positive number"));
-            }
-        }
         Ok(LogOptions {
             rename,
             degrees: self.degrees,

@@ -40,11 +40,16 @@ pub fn run(args: &ReplayArgs) -> Result<(), CliError> {
         .scenario
         .clone()
         .unwrap_or_else(|| DEFAULT_SCENARIO.to_string());
+    let locks = args
+        .locks
+        .iter()
+        .map(|s| sacm_io::parse_lock(s))
+        .collect::<Result<Vec<_>, _>>()?;
     let spec = ReplaySpec {
         scenario: &name,
         sets: &args.sets,
         model: &args.model,
-        locks: &args.locks,
+        locks: &locks,
         reference: &args.reference,
     };
     let resolved = replay_scenario(&spec)?;

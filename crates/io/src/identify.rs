@@ -2,6 +2,7 @@
 //! their names, `identification.json`'s value, the identified URDF's parts, and the replay of a
 //! scenario's controller over a log.
 
+use sacm_core::config::EstimateSpec;
 use sacm_core::estimation::{FrictionColumns, Unknowns};
 use sacm_core::identification::{ConsistentResult, Cutoff, Identification, RobotLog, TorqueTiming};
 use sacm_core::model::{Inertia, Model, PARAMS_PER_BODY};
@@ -22,15 +23,11 @@ fn field(field: &str, value: &str, expected: &str) -> LoadError {
     }
 }
 
-/// `all`, `last-body`, `payload`, `payload-point-mass`, or body names separated by commas.
+/// `all`, `last-body`, `payload`, `payload-point-mass` (as a scenario's `estimate`), or body
+/// names separated by commas.
 pub fn parse_estimate(s: &str) -> Unknowns {
-    match s {
-        "all" => Unknowns::AllBodies,
-        "last-body" => Unknowns::LastBody,
-        "payload" => Unknowns::Payload,
-        "payload-point-mass" => Unknowns::PayloadPointMass,
-        list => Unknowns::Bodies(list.split(',').map(|b| b.trim().to_string()).collect()),
-    }
+    sacm_core::config::unknowns(&EstimateSpec::Named(s.to_string()), "estimate")
+        .unwrap_or_else(|_| Unknowns::Bodies(s.split(',').map(|b| b.trim().to_string()).collect()))
 }
 
 /// `viscous+coulomb`, `viscous`, `coulomb` or `none`.
@@ -285,7 +282,8 @@ pub struct ReplaySpec<'a> {
     pub sets: &'a [String],
     /// The arm (wins over the scenario's).
     pub model: &'a str,
-    pub locks: &'a [String],
+    /// Joints locked at a position (rad or m).
+    pub locks: &'a [(String, f64)],
     /// `log` or `scenario`.
     pub reference: &'a str,
 }
@@ -306,8 +304,11 @@ pub fn replay_scenario(spec: &ReplaySpec) -> Result<Resolved, LoadError> {
         scenario.model.lock = spec
             .locks
             .iter()
-            .map(|s| crate::parse_lock(s).map(|(joint, value)| LockSpec { joint, value }))
-            .collect::<Result<_, _>>()?;
+            .map(|(joint, value)| LockSpec {
+                joint: joint.clone(),
+                value: *value,
+            })
+            .collect();
     }
     resolve(&scenario)
 }

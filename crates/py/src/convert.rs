@@ -356,3 +356,22 @@ pub fn batch_of(shape: &[usize], n: usize, name: &str) -> PyResult<Option<usize>
         ))),
     }
 }
+
+/// `lock`: joints fixed at a position, `{"joint": value}` (rad or m).
+pub fn locks(lock: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, f64)>> {
+    let mut out = Vec::new();
+    if let Some(d) = lock {
+        for (k, v) in d.iter() {
+            let name: String = k
+                .extract()
+                .map_err(|_| value_error(format!("a key of lock is {k}, expected a joint name")))?;
+            let x: f64 = v.extract().map_err(|_| {
+                value_error(format!(
+                    "lock[{name:?}] is {v}, expected a number (rad or m)"
+                ))
+            })?;
+            out.push((name, x));
+        }
+    }
+    Ok(out)
+}

@@ -16,25 +16,6 @@ use sacm_report::LogOptions;
 
 use crate::convert::{json_to_py, runtime_error, value_error};
 
-/// `{"joint": value}` as `JOINT=VALUE` strings (as `--lock`).
-fn lock_strings(lock: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
-    let mut out = Vec::new();
-    if let Some(d) = lock {
-        for (k, v) in d.iter() {
-            let name: String = k
-                .extract()
-                .map_err(|_| value_error(format!("a key of lock is {k}, expected a joint name")))?;
-            let x: f64 = v.extract().map_err(|_| {
-                value_error(format!(
-                    "lock[{name:?}] is {v}, expected a number (rad or m)"
-                ))
-            })?;
-            out.push(format!("{name}={x:?}"));
-        }
-    }
-    Ok(out)
-}
-
 /// The log options from the keywords (`columns`: `{"log name": "sacm name"}`).
 fn log_options(
     columns: Option<&Bound<'_, PyDict>>,
@@ -107,11 +88,7 @@ pub fn identify(
     torque_timing: Option<&str>,
     out: Option<&str>,
 ) -> PyResult<Py<PyAny>> {
-    let locks: Vec<(String, f64)> = lock_strings(lock)?
-        .iter()
-        .map(|s| sacm_io::parse_lock(s))
-        .collect::<Result<_, _>>()
-        .map_err(value_error)?;
+    let locks = crate::convert::locks(lock)?;
     let arm = sacm_io::load_model(model, &locks).map_err(value_error)?;
     let opts = log_options(columns, degrees, torque_scale, time_scale, torque_timing)?;
     let data = read_log(&arm, log, &opts)?;
@@ -166,7 +143,7 @@ pub fn replay(
     torque_timing: Option<&str>,
 ) -> PyResult<Py<PyAny>> {
     let sets = crate::runs::sets(set)?;
-    let locks = lock_strings(lock)?;
+    let locks = crate::convert::locks(lock)?;
     let spec = ReplaySpec {
         scenario,
         sets: &sets,

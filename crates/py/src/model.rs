@@ -66,20 +66,7 @@ impl PyModel {
     #[staticmethod]
     #[pyo3(signature = (path, lock=None))]
     fn from_urdf(path: &str, lock: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        let mut locks = Vec::new();
-        if let Some(d) = lock {
-            for (k, v) in d.iter() {
-                let name: String = k.extract().map_err(|_| {
-                    value_error(format!("a key of lock is {k}, expected a joint name"))
-                })?;
-                let x: f64 = v.extract().map_err(|_| {
-                    value_error(format!(
-                        "lock[{name:?}] is {v}, expected a number (rad or m)"
-                    ))
-                })?;
-                locks.push((name, x));
-            }
-        }
+        let locks = crate::convert::locks(lock)?;
         let opts = sacm_io::urdf::UrdfOptions {
             locks,
             ..Default::default()

@@ -1,4 +1,4 @@
-"""Shared paths for the Python package's tests (run by scripts/test.sh, or `pytest crates/py/tests`
+"""Shared paths for the Python package's tests (run by scripts/test_python.sh, or `pytest crates/py/tests`
 after `maturin develop`)."""
 
 import os
@@ -17,7 +17,7 @@ def repo():
 
 @pytest.fixture(scope="session")
 def sacm_bin():
-    """The command-line tool built from the same checkout (scripts/test.sh builds it)."""
+    """The command-line tool built from the same checkout (scripts/test_python.sh builds it)."""
     exe = os.environ.get("SACM_BIN") or str(REPO / "target" / "release" / "sacm")
     if not os.path.exists(exe):
         exe = shutil.which("sacm") or exe

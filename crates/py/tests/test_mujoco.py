@@ -12,7 +12,7 @@ sacm's plant:
 import importlib.util
 import sys
 
-import mujoco  # noqa: F401  (scripts/test.sh installs it: a missing MuJoCo fails, not skips)
+import mujoco  # noqa: F401  (scripts/test_python.sh installs it: a missing MuJoCo fails, not skips)
 import numpy as np
 import pytest
 

@@ -108,7 +108,7 @@ def ray_cluster():
     """A Ray cluster on this machine: a head and a worker node, each its own raylet and
     processes (Ray's own multi-node test cluster), shut down after the tests."""
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
-    import ray  # scripts/test.sh installs it: a missing Ray fails, not skips
+    import ray  # scripts/test_python.sh installs it: a missing Ray fails, not skips
     from ray.cluster_utils import Cluster
 
     cluster = Cluster(initialize_head=True,

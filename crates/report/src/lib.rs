@@ -25,8 +25,8 @@ pub mod writers;
 pub use error::ReportError;
 pub use plots::{plot_boxes, plot_identification, plot_run, plot_torque_fit, BoxGroup, FIGURES};
 #[cfg(feature = "parquet")]
-pub use robot_log::write_log_parquet;
-pub use robot_log::{log_tape, read_robot_log, LogOptions};
+pub use robot_log::{log_sources, write_log_parquet};
+pub use robot_log::{read_robot_log, LogOptions};
 pub use run_dir::{write_run_dir, RunFiles};
 #[cfg(feature = "parquet")]
 pub use table::{write_rows_parquet, write_rows_parquet_to};

@@ -16,7 +16,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use sacm_core::identification::{RobotLog, TorqueTiming};
-use sacm_core::sim::tape::{Column, Tape};
+use sacm_core::sim::tape::Tape;
 
 use crate::error::ReportError;
 
@@ -208,6 +208,14 @@ pub fn read_robot_log(
     prismatic: &[bool],
     opts: &LogOptions,
 ) -> Result<RobotLog, ReportError> {
+    for (name, v) in [
+        ("torque_scale", opts.torque_scale),
+        ("time_scale", opts.time_scale),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(bad(path, name, v.to_string(), "a positive factor"));
+        }
+    }
     let table = read_table(path)?;
     let mut index: HashMap<String, usize> = HashMap::new();
     for (k, name) in table.names.iter().enumerate() {
@@ -312,99 +320,72 @@ pub fn read_robot_log(
     Ok(log)
 }
 
-/// The log a run leaves (`log.parquet`'s columns) from its tape: the sensors' `q`, `qd`
-/// (the tape's `q_m`, `qd_m` where recorded), `tau + dist`, and the reference.
-pub fn log_tape(tape: &Tape) -> Tape {
+/// The columns of the log a run leaves (`log.parquet`), borrowed from its tape: the sensors'
+/// `q`, `qd` (the tape's `q_m`, `qd_m` where recorded), `qdd` (`qdd_m`), `tau + dist`, the
+/// drives' `tau_m` (the tape's `tau` where no fault recorded its own), and the reference.
+#[cfg(feature = "parquet")]
+pub fn log_sources(tape: &Tape) -> Vec<crate::writers::ColumnSource<'_>> {
+    use crate::writers::ColumnSource;
     let n = tape.joints.len();
-    let col = |name: &str| tape.column(name);
-    let unit = |name: &str| {
-        tape.index(name)
-            .map(|k| tape.columns[k].unit.clone())
-            .unwrap_or_default()
-    };
-    let mut columns = Vec::new();
-    if let Some(t) = col("t") {
-        columns.push(Column {
-            name: "t".into(),
-            unit: "s".into(),
-            values: t.to_vec(),
-        });
-    }
-    for (out, sensed, plain) in [("q", "q_m", "q"), ("qd", "qd_m", "qd")] {
-        for i in 1..=n {
-            let src = format!("{sensed}{i}");
-            let src = if tape.index(&src).is_some() {
-                src
-            } else {
-                format!("{plain}{i}")
-            };
-            if let Some(v) = col(&src) {
-                columns.push(Column {
-                    name: format!("{out}{i}"),
-                    unit: unit(&src),
-                    values: v.to_vec(),
-                });
+    let find = |name: &str| tape.index(name).map(|k| &tape.columns[k]);
+    let mut out = Vec::new();
+    // Column `out` from the first of `names` the tape has (plus `add`, summed).
+    let mut push = |out_name: String, names: &[String], add: Option<String>| {
+        if let Some(c) = names.iter().find_map(|s| find(s)) {
+            let mut parts = vec![&c.values[..]];
+            if let Some(d) = add.as_deref().and_then(find) {
+                parts.push(&d.values[..]);
             }
+            out.push(ColumnSource {
+                name: out_name,
+                unit: c.unit.clone(),
+                parts,
+            });
+        }
+    };
+    push("t".into(), &["t".into()], None);
+    for (name, sensed) in [("q", "q_m"), ("qd", "qd_m")] {
+        for i in 1..=n {
+            push(
+                format!("{name}{i}"),
+                &[format!("{sensed}{i}"), format!("{name}{i}")],
+                None,
+            );
         }
     }
     for i in 1..=n {
-        if let (Some(a), Some(d)) = (col(&format!("tau{i}")), col(&format!("dist{i}"))) {
-            columns.push(Column {
-                name: format!("tau{i}"),
-                unit: unit(&format!("tau{i}")),
-                values: a.iter().zip(d).map(|(x, y)| x + y).collect(),
-            });
-        }
+        push(
+            format!("tau{i}"),
+            &[format!("tau{i}")],
+            Some(format!("dist{i}")),
+        );
     }
     for i in 1..=n {
-        if let Some(v) = col(&format!("qdd_m{i}")) {
-            columns.push(Column {
-                name: format!("qdd{i}"),
-                unit: unit(&format!("qdd_m{i}")),
-                values: v.to_vec(),
-            });
-        }
+        push(format!("qdd{i}"), &[format!("qdd_m{i}")], None);
     }
     for i in 1..=n {
-        let src = format!("tau_m{i}");
-        let src = if tape.index(&src).is_some() {
-            src
-        } else {
-            format!("tau{i}")
-        };
-        if let Some(v) = col(&src) {
-            columns.push(Column {
-                name: format!("tau_m{i}"),
-                unit: unit(&src),
-                values: v.to_vec(),
-            });
-        }
+        push(
+            format!("tau_m{i}"),
+            &[format!("tau_m{i}"), format!("tau{i}")],
+            None,
+        );
     }
     for prefix in ["q_d", "qd_d", "qdd_d"] {
         for i in 1..=n {
-            let name = format!("{prefix}{i}");
-            if let Some(v) = col(&name) {
-                columns.push(Column {
-                    name: name.clone(),
-                    unit: unit(&name),
-                    values: v.to_vec(),
-                });
-            }
+            push(format!("{prefix}{i}"), &[format!("{prefix}{i}")], None);
         }
     }
-    Tape {
-        columns,
-        joints: tape.joints.clone(),
-    }
+    out
 }
 
-/// Writes [`log_tape`] of `tape` as Parquet at `path`, the torque marked as held.
+/// Writes [`log_sources`] of `tape` as Parquet at `path`, the torque marked as held.
 #[cfg(feature = "parquet")]
 pub fn write_log_parquet(tape: &Tape, path: impl AsRef<Path>) -> Result<(), ReportError> {
     let path: PathBuf = path.as_ref().to_path_buf();
     let file = std::fs::File::create(&path).map_err(|e| ReportError::io(&path, e))?;
-    crate::writers::write_parquet_meta_to(
-        &log_tape(tape),
+    crate::writers::write_sources_to(
+        &log_sources(tape),
+        &tape.joints,
         file,
         &path,
         &[(TORQUE_TIMING_KEY, "zero-order-hold")],

@@ -9,6 +9,7 @@ use std::path::Path;
 #[cfg(feature = "parquet")]
 pub use self::parquet_writer::{
     arrow_schema, arrow_schema_meta, write_parquet, write_parquet_meta_to, write_parquet_to,
+    write_sources_to, ColumnSource,
 };
 use sacm_core::control::{EventData, PlantChange, SwitchReason};
 use sacm_core::sim::tape::{EventRecord, Tape};
@@ -246,21 +247,39 @@ mod parquet_writer {
 
     /// [`arrow_schema`] with extra schema metadata entries.
     pub fn arrow_schema_meta(tape: &Tape, extra: &[(&str, &str)]) -> Schema {
-        let fields: Vec<Field> = tape
+        let names = tape
             .columns
             .iter()
-            .map(|c| {
-                Field::new(&c.name, DataType::Float64, false).with_metadata(HashMap::from([(
+            .map(|c| (c.name.as_str(), c.unit.as_str()));
+        schema_of(names, &tape.joints, extra)
+    }
+
+    fn schema_of<'a>(
+        columns: impl Iterator<Item = (&'a str, &'a str)>,
+        joints: &[String],
+        extra: &[(&str, &str)],
+    ) -> Schema {
+        let fields: Vec<Field> = columns
+            .map(|(name, unit)| {
+                Field::new(name, DataType::Float64, false).with_metadata(HashMap::from([(
                     UNIT_METADATA_KEY.to_string(),
-                    c.unit.clone(),
+                    unit.to_string(),
                 )]))
             })
             .collect();
         // One entry per metadata map keeps the encoded schema independent of hash order.
-        let joints = serde_json::to_string(&tape.joints).expect("a Vec<String> always serialises");
+        let joints = serde_json::to_string(joints).expect("a Vec<String> always serialises");
         let mut meta = HashMap::from([(JOINTS_METADATA_KEY.to_string(), joints)]);
         meta.extend(extra.iter().map(|(k, v)| (k.to_string(), v.to_string())));
         Schema::new(fields).with_metadata(meta)
+    }
+
+    /// A column written from borrowed series: the element-wise sum of `parts` (one part: the
+    /// series itself), formed one row group at a time.
+    pub struct ColumnSource<'a> {
+        pub name: String,
+        pub unit: String,
+        pub parts: Vec<&'a [f64]>,
     }
 
     /// Rows per row group of the time series (about 33 MB of values for 66 columns).
@@ -297,7 +316,43 @@ mod parquet_writer {
         extra: &[(&str, &str)],
     ) -> Result<(), ReportError> {
         checked_len(tape, path)?;
-        let schema = Arc::new(arrow_schema_meta(tape, extra));
+        let sources: Vec<ColumnSource> = tape
+            .columns
+            .iter()
+            .map(|c| ColumnSource {
+                name: c.name.clone(),
+                unit: c.unit.clone(),
+                parts: vec![&c.values[..]],
+            })
+            .collect();
+        write_sources_to(&sources, &tape.joints, sink, path, extra)
+    }
+
+    /// Writes `sources` as a Parquet file as [`write_parquet`] does, each column formed a row
+    /// group at a time (nothing of the whole length is copied); `joints` go in the schema's
+    /// metadata with `extra`. Every part must have the first's length.
+    pub fn write_sources_to<W: std::io::Write + Send>(
+        sources: &[ColumnSource],
+        joints: &[String],
+        sink: W,
+        path: &Path,
+        extra: &[(&str, &str)],
+    ) -> Result<(), ReportError> {
+        let rows = sources
+            .first()
+            .and_then(|c| c.parts.first())
+            .map_or(0, |p| p.len());
+        if let Some(c) = sources
+            .iter()
+            .find(|c| c.parts.iter().any(|p| p.len() != rows))
+        {
+            return Err(ReportError::InvalidTape {
+                path: path.to_path_buf(),
+                reason: format!("column '{}' is not {rows} rows long", c.name),
+            });
+        }
+        let names = sources.iter().map(|c| (c.name.as_str(), c.unit.as_str()));
+        let schema = Arc::new(schema_of(names, joints, extra));
         let arrow_err = |source| ReportError::Arrow {
             path: path.to_path_buf(),
             source,
@@ -315,20 +370,24 @@ mod parquet_writer {
             source,
         };
         let mut writer = ArrowWriter::try_new(sink, schema.clone(), Some(props)).map_err(pq_err)?;
-        if tape.columns.is_empty() || tape.is_empty() {
+        if sources.is_empty() || rows == 0 {
             writer
                 .write(&RecordBatch::new_empty(schema.clone()))
                 .map_err(pq_err)?;
         }
         // Row group by row group: the copy handed to Arrow is one group's, not the tape's.
-        let rows = tape.len();
         let mut start = 0;
-        while start < rows && !tape.columns.is_empty() {
+        while start < rows && !sources.is_empty() {
             let end = (start + ROW_GROUP).min(rows);
-            let arrays: Vec<ArrayRef> = tape
-                .columns
+            let arrays: Vec<ArrayRef> = sources
                 .iter()
-                .map(|c| Arc::new(Float64Array::from(c.values[start..end].to_vec())) as ArrayRef)
+                .map(|c| {
+                    let mut v = c.parts[0][start..end].to_vec();
+                    for p in &c.parts[1..] {
+                        v.iter_mut().zip(&p[start..end]).for_each(|(a, b)| *a += b);
+                    }
+                    Arc::new(Float64Array::from(v)) as ArrayRef
+                })
                 .collect();
             let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(arrow_err)?;
             writer.write(&batch).map_err(pq_err)?;

@@ -105,7 +105,9 @@ pub fn controller_model(
     Ok(model)
 }
 
-fn unknowns(e: &EstimateSpec, what: &str) -> Result<Unknowns, ControlError> {
+/// What `estimate` names (`"last-body"`, `"all"`, `"payload"`, `"payload-point-mass"`, body
+/// names); `what` is the key path in the error.
+pub fn unknowns(e: &EstimateSpec, what: &str) -> Result<Unknowns, ControlError> {
     match e {
         EstimateSpec::Named(s) if s == "last-body" => Ok(Unknowns::LastBody),
         EstimateSpec::Named(s) if s == "all" => Ok(Unknowns::AllBodies),

@@ -41,7 +41,7 @@ mod supervisor_specs;
 
 pub use build::{
     build_adaptive_law, build_controller, build_estimator, build_guarded, controller_model,
-    default_kd, gains, payload_inertia, per_joint, positive,
+    default_kd, gains, payload_inertia, per_joint, positive, unknowns,
 };
 pub use build_supervisor::build_supervisor;
 pub use derive::{

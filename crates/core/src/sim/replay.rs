@@ -68,17 +68,20 @@ pub fn replay(
             expected: "the reference the arm followed (the detector compares with it), or a scenario trajectory (--reference scenario)".into(),
         });
     }
-    let qd_log: Vec<Vec<f64>> = match &log.qd {
-        Some(v) => v.clone(),
+    let derived: Vec<Vec<f64>>;
+    let qd_log: &[Vec<f64>] = match &log.qd {
+        Some(v) => v,
         None => {
             // Velocities by central differences (replay is off-line).
-            log.q
+            derived = log
+                .q
                 .iter()
                 .map(|q| {
                     let mut d = vec![0.0; len];
                     crate::identification::signal::derivative(q, h, &mut d).map(|_| d)
                 })
-                .collect::<Result<_, _>>()?
+                .collect::<Result<_, _>>()?;
+            &derived
         }
     };
     controller.reset();
@@ -124,7 +127,7 @@ pub fn replay(
     for k in 0..len {
         let t = log.t[k];
         RobotLog::row(&log.q, k, &mut q);
-        RobotLog::row(&qd_log, k, &mut qd);
+        RobotLog::row(qd_log, k, &mut qd);
         if let Some(a) = &log.qdd {
             RobotLog::row(a, k, &mut qdd);
         }

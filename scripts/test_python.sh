@@ -1,16 +1,14 @@
 #!/usr/bin/env bash
-# Every test the project has, in one command (README.md; .ci/run calls it): the Rust
-# workspace's tests, then the Python package's. The package is installed as a user installs
+# The Python half of the README's test command (`cargo test --workspace --profile fast &&
+# scripts/test_python.sh`; .ci/run runs that line): the package is installed as a user installs
 # it (`pip install ./crates/py`: an isolated build, maturin from PyPI) into a virtual environment under target/
 # (SACM_VENV to choose another), with the pinned test requirements from PyPI; then pytest.
 # Needs the Rust toolchain and python3 (3.9 or later) with pip and venv.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # The `fast` profile (Cargo.toml): release's optimisation, built in parallel without LTO or
-# debug info (the simulation tests run at release speed; the build takes half as long).
-echo "== cargo test --workspace --profile fast"
-cargo test --workspace --profile fast
-cargo build --profile fast -q -p sacm # the command line the Python tests compare against
+# debug info; the command line the Python tests compare against, in it.
+cargo build --profile fast -q -p sacm
 venv=${SACM_VENV:-target/py-venv}
 [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
 venv=$(cd "$venv" && pwd)
