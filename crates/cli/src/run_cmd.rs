@@ -108,13 +108,38 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
     })?;
     let mut resolved = resolved;
     let mut progress = Progress::new(resolved.scenario.duration);
-    let run = sacm_io::run_summary::run_resolved(&mut resolved, &mut |t| progress.tick(t))?;
+    // The time series streams into the folder as the run goes: memory does not grow with
+    // the horizon.
+    let s = resolved.scenario.clone();
+    let steps = resolved.simulation.steps();
+    let period = resolved.simulation.cfg.control_period;
+    let mut stream = sacm_report::RunDirStream::create(
+        &dir,
+        sacm_report::Recording {
+            csv: match s.output.csv {
+                sacm_io::scenario::CsvChoice::Always(true) => sacm_report::CsvRule::Always,
+                sacm_io::scenario::CsvChoice::Always(false) => sacm_report::CsvRule::Never,
+                sacm_io::scenario::CsvChoice::Auto(_) => {
+                    sacm_report::CsvRule::UpTo(sacm_io::scenario::CSV_AUTO_VALUES as u64)
+                }
+            },
+            parquet: s.output.parquet,
+            plots: s.output.plots,
+            record_every: s.output.record_every,
+            planned_rows: steps + 1,
+            span: (0.0, steps as f64 * period),
+        },
+    )?;
+    let run = sacm_io::run_summary::run_resolved_with(
+        &mut resolved,
+        &mut |t| progress.tick(t),
+        &mut stream,
+        false,
+    )?;
     progress.finish();
     let (out, summary, js, payload) = (&run.output, &run.summary, &run.json, &run.payload);
-    let s = &resolved.scenario;
-    let values = out.tape.len() * out.tape.columns.len();
-    let csv = s.output.csv.writes(values);
-    if !csv && s.output.csv == sacm_io::scenario::CsvChoice::default() {
+    if !stream.writes_csv() && s.output.csv == sacm_io::scenario::CsvChoice::default() {
+        let values = (steps + 1).div_ceil(s.output.record_every.max(1)) * out.tape.columns.len();
         errln!(
             "note: timeseries.csv not written: {values} values, above output.csv = \"auto\"'s {} (output.csv = true writes it; timeseries.parquet has them all)",
             sacm_io::scenario::CSV_AUTO_VALUES
@@ -124,16 +149,17 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
         name: &s.name,
         scenario_toml: &resolved_text,
         summary: js,
-        csv,
+        csv: stream.writes_csv(),
         parquet: s.output.parquet,
         plots: s.output.plots,
+        record_every: s.output.record_every,
     };
-    sacm_report::write_run_dir(&dir, &files, out)?;
+    stream.finish(&files, &out.events)?;
     outln!(
         "{}: {} ({} rows) -> {}",
         s.name,
         out.stop.describe(),
-        out.tape.len(),
+        summary.rows,
         dir.display()
     );
     outln!(

@@ -161,6 +161,10 @@ fn bad_scenarios_exit_non_zero_naming_the_problem() {
             "whole number of integration steps",
         ),
         (vec!["bench", "sim", "nope"], "nope"),
+        (
+            vec!["run", "ct-tracking", "--set", "output.record_every=0"],
+            "output.record_every",
+        ),
     ];
     for (args, needle) in cases {
         let (code, _, err) = sacm(&args);

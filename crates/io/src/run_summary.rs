@@ -11,7 +11,8 @@
 //! (sacm_core::model::payload_export).
 
 use sacm_core::estimation::{payload_report, PayloadReport};
-use sacm_core::sim::metrics::Summary;
+use sacm_core::sim::metrics::{MetricsAccumulator, Summary};
+use sacm_core::sim::tape::{EventRecord, RowSink, Tape, Tee};
 use sacm_core::sim::{RunOutput, Simulation};
 use serde_json::{json, Value};
 
@@ -26,54 +27,102 @@ pub struct RunPayload {
     pub value: &'static str,
 }
 
-/// The tape row of the reported estimate (module doc) and what it is.
-fn reported_row(out: &RunOutput) -> Option<(usize, &'static str)> {
-    let rows = out.tape.len();
-    let last = rows.checked_sub(1)?;
-    let returned = out.tape.column("mode").and_then(|m| {
-        (1..m.len())
-            .rev()
-            .find(|&k| m[k - 1] == 0.0 && m[k] == 1.0)
-            .map(|k| k - 1)
-    });
-    Some(match returned {
-        Some(k) => (
-            k,
-            "estimate handed to the adaptive law at the last return to adaptive mode",
-        ),
-        None => (last, "final estimate"),
-    })
+/// The estimate a payload report reads (module doc), captured as the rows arrive: the
+/// `hat_*` values of the row before the latest switch from PD (`mode` 0) to adaptive (1), and
+/// of the last row.
+pub struct ReportedEstimate {
+    names: Vec<String>,
+    /// Columns of `t`, `mode` and each `hat_*` (`None` until the first rows, or when one is
+    /// missing).
+    cols: Option<(usize, Option<usize>, Vec<usize>)>,
+    prev: Option<(f64, f64, Vec<f64>)>,
+    returned: Option<(f64, Vec<f64>)>,
 }
 
-/// The report of the run's payload estimate; `None` when the controller estimates no
-/// payload.
-pub fn final_payload(sim: &Simulation, out: &RunOutput) -> Result<Option<RunPayload>, LoadError> {
+impl ReportedEstimate {
+    /// For the parameters `names` (the columns `hat_NAME`).
+    pub fn new(names: Vec<String>) -> Self {
+        Self {
+            names,
+            cols: None,
+            prev: None,
+            returned: None,
+        }
+    }
+
+    /// The reported row's time, estimate and what it is.
+    pub fn finish(self) -> Option<(f64, Vec<f64>, &'static str)> {
+        match (self.returned, self.prev) {
+            (Some((t, v)), _) => Some((
+                t,
+                v,
+                "estimate handed to the adaptive law at the last return to adaptive mode",
+            )),
+            (None, Some((t, _, v))) => Some((t, v, "final estimate")),
+            (None, None) => None,
+        }
+    }
+}
+
+impl RowSink for ReportedEstimate {
+    fn rows(&mut self, tape: &Tape, rows: std::ops::Range<usize>, _: &[EventRecord]) {
+        if self.cols.is_none() {
+            let hat: Option<Vec<usize>> = self
+                .names
+                .iter()
+                .map(|n| tape.index(&format!("hat_{n}")))
+                .collect();
+            self.cols = tape
+                .index("t")
+                .zip(hat)
+                .map(|(t, h)| (t, tape.index("mode"), h));
+            if self.cols.is_none() {
+                self.names.clear();
+                self.cols = Some((usize::MAX, None, Vec::new()));
+            }
+        }
+        let Some((it, mode, hat)) = &self.cols else {
+            return;
+        };
+        if *it == usize::MAX {
+            return;
+        }
+        for r in rows {
+            let m = mode.map_or(f64::NAN, |k| tape.columns[k].values[r]);
+            let t = tape.columns[*it].values[r];
+            let prev = self
+                .prev
+                .get_or_insert_with(|| (t, f64::NAN, vec![0.0; hat.len()]));
+            if prev.1 == 0.0 && m == 1.0 {
+                self.returned = Some((prev.0, prev.2.clone()));
+            }
+            prev.0 = t;
+            prev.1 = m;
+            for (v, &k) in prev.2.iter_mut().zip(hat) {
+                *v = tape.columns[k].values[r];
+            }
+        }
+    }
+}
+
+/// The report of the run's payload estimate (`reported`: [`ReportedEstimate::finish`]);
+/// `None` when the controller estimates no payload.
+pub fn final_payload(
+    sim: &Simulation,
+    reported: Option<(f64, Vec<f64>, &'static str)>,
+) -> Result<Option<RunPayload>, LoadError> {
     let Some(par) = sim.controller.parameterization() else {
         return Ok(None);
     };
     if par.payload().is_none() {
         return Ok(None);
     }
-    let Some((row, value)) = reported_row(out) else {
+    let Some((t, theta, value)) = reported else {
         return Ok(None);
     };
-    let theta: Option<Vec<f64>> = par
-        .names()
-        .iter()
-        .map(|n| {
-            out.tape
-                .column(&format!("hat_{n}"))
-                .and_then(|c| c.get(row).copied())
-        })
-        .collect();
-    let Some(theta) = theta else {
+    if theta.len() != par.names().len() {
         return Ok(None);
-    };
-    let t = out
-        .tape
-        .column("t")
-        .and_then(|c| c.get(row).copied())
-        .unwrap_or(f64::NAN);
+    }
     let report =
         payload_report(par, &sim.plant.model, &theta, None).map_err(|e| LoadError::Field {
             field: "payload report".into(),
@@ -221,21 +270,40 @@ pub struct RunReport {
 }
 
 /// Runs a resolved scenario (`progress` gets the simulated time now and then) and summarises
-/// it: the one path of `sacm run`, `sacm reproduce` and `sacm sweep`.
+/// it: the one path of `sacm run`, `sacm reproduce` and `sacm sweep`. The output keeps the
+/// whole time series.
 pub fn run_resolved(
     r: &mut crate::resolve::Resolved,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunReport, LoadError> {
-    let output = r.simulation.run(progress);
-    let summary = sacm_core::sim::metrics::summarize(
-        &output.tape,
-        &output.events,
-        &output.saturated_steps,
-        output.control_period,
-        &r.metrics,
+    run_resolved_with(r, progress, &mut (), true)
+}
+
+/// [`run_resolved`] handing every row to `sink` as the run goes
+/// (`Simulation::run_with`); without `keep` the output's tape ends empty and memory does not
+/// grow with the horizon (the metrics and the payload's row are read as the rows pass).
+pub fn run_resolved_with(
+    r: &mut crate::resolve::Resolved,
+    progress: &mut dyn FnMut(f64),
+    sink: &mut dyn RowSink,
+    keep: bool,
+) -> Result<RunReport, LoadError> {
+    let mut metrics = MetricsAccumulator::new(r.metrics.clone(), r.simulation.cfg.control_period);
+    let names = r
+        .simulation
+        .controller
+        .parameterization()
+        .map(|p| p.names().iter().map(|s| s.to_string()).collect())
+        .unwrap_or_default();
+    let mut reported = ReportedEstimate::new(names);
+    let output = r.simulation.run_with(
+        progress,
+        &mut Tee(vec![&mut metrics, &mut reported, sink]),
+        keep,
     );
+    let summary = metrics.finish(&output.events, &output.saturated_steps);
     let mut json = summary_json(&r.scenario, &output, &summary);
-    let payload = final_payload(&r.simulation, &output)?;
+    let payload = final_payload(&r.simulation, reported.finish())?;
     if let Some(p) = &payload {
         json["payload"] = payload_json(p, &output);
     }

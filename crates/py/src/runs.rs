@@ -80,6 +80,7 @@ pub fn run(
             csv: s.output.csv.writes(values),
             parquet: s.output.parquet,
             plots: s.output.plots,
+            record_every: s.output.record_every,
         };
         py.detach(|| sacm_report::write_run_dir(Path::new(dir), &files, &run.output))
             .map_err(runtime_error)?;

@@ -23,11 +23,13 @@ pub mod table;
 pub mod writers;
 
 pub use error::ReportError;
-pub use plots::{plot_boxes, plot_identification, plot_run, plot_torque_fit, BoxGroup, FIGURES};
+pub use plots::{
+    plot_boxes, plot_identification, plot_run, plot_torque_fit, BoxGroup, PlotStream, FIGURES,
+};
 #[cfg(feature = "parquet")]
 pub use robot_log::{log_sources, write_log_parquet};
 pub use robot_log::{read_robot_log, LogOptions};
-pub use run_dir::{write_run_dir, RunFiles};
+pub use run_dir::{write_run_dir, CsvRule, Recording, RunDirStream, RunFiles};
 #[cfg(feature = "parquet")]
 pub use table::{write_rows_parquet, write_rows_parquet_to};
 pub use writers::{events_value, write_csv, write_events_json};

@@ -9,7 +9,7 @@ use std::path::Path;
 #[cfg(feature = "parquet")]
 pub use self::parquet_writer::{
     arrow_schema, arrow_schema_meta, write_parquet, write_parquet_meta_to, write_parquet_to,
-    write_sources_to, ColumnSource,
+    write_sources_to, ColumnSource, ParquetStream,
 };
 use sacm_core::control::{EventData, PlantChange, SwitchReason};
 use sacm_core::sim::tape::{EventRecord, Tape};
@@ -64,20 +64,51 @@ fn csv_field(name: &str) -> std::borrow::Cow<'_, str> {
 pub fn write_csv(tape: &Tape, path: impl AsRef<Path>) -> Result<(), ReportError> {
     let path = path.as_ref();
     let n = checked_len(tape, path)?;
-    let mut w = create(path)?;
-    let io = |e| ReportError::io(path, e);
-    let header: Vec<_> = tape.columns.iter().map(|c| csv_field(&c.name)).collect();
-    writeln!(w, "{}", header.join(",")).map_err(io)?;
-    for row in 0..n {
-        for (j, c) in tape.columns.iter().enumerate() {
-            if j > 0 {
-                w.write_all(b",").map_err(io)?;
-            }
-            write!(w, "{:?}", c.values[row]).map_err(io)?;
-        }
-        w.write_all(b"\n").map_err(io)?;
+    let mut w = CsvStream::create(path, tape)?;
+    w.rows(tape, 0..n)?;
+    w.close()
+}
+
+/// A CSV file as [`write_csv`] writes it, the rows appended as they come.
+pub struct CsvStream {
+    w: BufWriter<File>,
+    path: std::path::PathBuf,
+}
+
+impl CsvStream {
+    /// Creates the file with the header of `tape`'s columns.
+    pub fn create(path: &Path, tape: &Tape) -> Result<Self, ReportError> {
+        let mut w = create(path)?;
+        let header: Vec<_> = tape.columns.iter().map(|c| csv_field(&c.name)).collect();
+        writeln!(w, "{}", header.join(",")).map_err(|e| ReportError::io(path, e))?;
+        Ok(Self {
+            w,
+            path: path.to_path_buf(),
+        })
     }
-    w.flush().map_err(io)
+
+    /// Appends the rows `rows` of `tape`.
+    pub fn rows(
+        &mut self,
+        tape: &Tape,
+        rows: impl IntoIterator<Item = usize>,
+    ) -> Result<(), ReportError> {
+        let io = |e| ReportError::io(&self.path, e);
+        for row in rows {
+            for (j, c) in tape.columns.iter().enumerate() {
+                if j > 0 {
+                    self.w.write_all(b",").map_err(io)?;
+                }
+                write!(self.w, "{:?}", c.values[row]).map_err(io)?;
+            }
+            self.w.write_all(b"\n").map_err(io)?;
+        }
+        Ok(())
+    }
+
+    pub fn close(mut self) -> Result<(), ReportError> {
+        self.w.flush().map_err(|e| ReportError::io(&self.path, e))
+    }
 }
 
 /// One event as JSON: `t`, `kind`, `detail`, then its typed fields.
@@ -282,15 +313,22 @@ mod parquet_writer {
         pub parts: Vec<&'a [f64]>,
     }
 
-    /// Rows per row group of the time series (about 33 MB of values for 66 columns).
-    const ROW_GROUP: usize = 65_536;
+    /// Rows per row group of the time series (8.7 MB of values for 66 columns): a writer
+    /// holds a group's compressed pages until the group is complete, so a streamed run's
+    /// writers hold about 5 MB (65 536 rows held 17 MB more at a 10-minute run's peak).
+    const ROW_GROUP: usize = 16_384;
+
+    /// Bytes of values per data page (Parquet's default is 1 MiB): a writer holds one open page
+    /// per column uncompressed, 66 MiB for 66 columns at the default; 64 KiB pages hold 4 MiB
+    /// and the files are 1 % larger (BENCHMARKS.md).
+    const PAGE_BYTES: usize = 64 * 1024;
 
     /// Writes the tape as a Parquet file (one `Float64` column per tape column, field
     /// metadata `"unit"`, row groups of [`ROW_GROUP`] rows), readable by pyarrow, pandas
-    /// and polars: each
-    /// column's bytes split into streams (BYTE_STREAM_SPLIT: the exponents and high mantissa
-    /// bytes of a smooth series repeat) and compressed with zstd level 3 (BENCHMARKS.md gives
-    /// the ratio).
+    /// and polars: each column's bytes split into streams (BYTE_STREAM_SPLIT: the exponents
+    /// and high mantissa bytes of a smooth series repeat) and compressed with zstd level 1
+    /// (level 3's context per column is 2.4 times larger, 770 kB against 325 kB, for files
+    /// 0.5 % smaller; BENCHMARKS.md gives the ratio).
     pub fn write_parquet(tape: &Tape, path: impl AsRef<Path>) -> Result<(), ReportError> {
         let path = path.as_ref();
         checked_len(tape, path)?;
@@ -352,48 +390,106 @@ mod parquet_writer {
             });
         }
         let names = sources.iter().map(|c| (c.name.as_str(), c.unit.as_str()));
-        let schema = Arc::new(schema_of(names, joints, extra));
-        let arrow_err = |source| ReportError::Arrow {
-            path: path.to_path_buf(),
-            source,
-        };
-        let props = WriterProperties::builder()
-            .set_compression(Compression::ZSTD(
-                ZstdLevel::try_new(3).expect("zstd level 3 exists"),
-            ))
-            .set_dictionary_enabled(false)
-            .set_encoding(Encoding::BYTE_STREAM_SPLIT)
-            .set_max_row_group_row_count(Some(ROW_GROUP))
-            .build();
-        let pq_err = |source| ReportError::Parquet {
-            path: path.to_path_buf(),
-            source,
-        };
-        let mut writer = ArrowWriter::try_new(sink, schema.clone(), Some(props)).map_err(pq_err)?;
-        if sources.is_empty() || rows == 0 {
-            writer
-                .write(&RecordBatch::new_empty(schema.clone()))
-                .map_err(pq_err)?;
-        }
+        let mut stream = ParquetStream::new(names, joints, extra, sink, path)?;
         // Row group by row group: the copy handed to Arrow is one group's, not the tape's.
         let mut start = 0;
         while start < rows && !sources.is_empty() {
             let end = (start + ROW_GROUP).min(rows);
-            let arrays: Vec<ArrayRef> = sources
+            let columns: Vec<Vec<f64>> = sources
                 .iter()
                 .map(|c| {
                     let mut v = c.parts[0][start..end].to_vec();
                     for p in &c.parts[1..] {
                         v.iter_mut().zip(&p[start..end]).for_each(|(a, b)| *a += b);
                     }
-                    Arc::new(Float64Array::from(v)) as ArrayRef
+                    v
                 })
                 .collect();
-            let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(arrow_err)?;
-            writer.write(&batch).map_err(pq_err)?;
+            stream.write(columns)?;
             start = end;
         }
-        writer.close().map_err(pq_err)?;
-        Ok(())
+        stream.close()
+    }
+
+    /// A Parquet file written as [`write_parquet`] writes it, a batch of rows at a time
+    /// (Arrow gathers them into row groups of [`ROW_GROUP`] rows): what a run streaming its
+    /// rows to disk holds is one row group's encoded values.
+    pub struct ParquetStream<W: std::io::Write + Send> {
+        writer: ArrowWriter<W>,
+        schema: Arc<Schema>,
+        path: std::path::PathBuf,
+        rows: usize,
+    }
+
+    impl<W: std::io::Write + Send> ParquetStream<W> {
+        /// Columns `(name, unit)`; `joints` and `extra` go in the schema's metadata; `path`
+        /// names the file in errors.
+        pub fn new<'a>(
+            columns: impl Iterator<Item = (&'a str, &'a str)>,
+            joints: &[String],
+            extra: &[(&str, &str)],
+            sink: W,
+            path: &Path,
+        ) -> Result<Self, ReportError> {
+            let schema = Arc::new(schema_of(columns, joints, extra));
+            let props = WriterProperties::builder()
+                .set_compression(Compression::ZSTD(
+                    ZstdLevel::try_new(1).expect("zstd level 1 exists"),
+                ))
+                .set_dictionary_enabled(false)
+                .set_encoding(Encoding::BYTE_STREAM_SPLIT)
+                .set_max_row_group_row_count(Some(ROW_GROUP))
+                .set_data_page_size_limit(PAGE_BYTES)
+                .build();
+            let writer =
+                ArrowWriter::try_new(sink, schema.clone(), Some(props)).map_err(|source| {
+                    ReportError::Parquet {
+                        path: path.to_path_buf(),
+                        source,
+                    }
+                })?;
+            Ok(Self {
+                writer,
+                schema,
+                path: path.to_path_buf(),
+                rows: 0,
+            })
+        }
+
+        /// Appends rows: one vector per column, all of one length.
+        pub fn write(&mut self, columns: Vec<Vec<f64>>) -> Result<(), ReportError> {
+            let arrays: Vec<ArrayRef> = columns
+                .into_iter()
+                .map(|v| Arc::new(Float64Array::from(v)) as ArrayRef)
+                .collect();
+            let batch = RecordBatch::try_new(self.schema.clone(), arrays).map_err(|source| {
+                ReportError::Arrow {
+                    path: self.path.clone(),
+                    source,
+                }
+            })?;
+            self.rows += batch.num_rows();
+            self.writer
+                .write(&batch)
+                .map_err(|source| ReportError::Parquet {
+                    path: self.path.clone(),
+                    source,
+                })
+        }
+
+        /// Finishes the file (an empty one still has its schema).
+        pub fn close(mut self) -> Result<(), ReportError> {
+            let err = |source| ReportError::Parquet {
+                path: self.path.clone(),
+                source,
+            };
+            if self.rows == 0 {
+                self.writer
+                    .write(&RecordBatch::new_empty(self.schema.clone()))
+                    .map_err(err)?;
+            }
+            self.writer.close().map_err(err)?;
+            Ok(())
+        }
     }
 }

@@ -1,8 +1,10 @@
 //! What each injected fault did (docs/FAULTS.md's outcome table): the measurement guard's
 //! refusals and safe mode, the tip error, and every estimate's error once the run has had
-//! `window` seconds after the fault to recover.
+//! `window` seconds after the fault to recover. Computed as the rows arrive
+//! ([`FaultWindows`], fed by [`super::metrics::MetricsAccumulator`]): each fault keeps a
+//! few numbers, not its rows.
 
-use super::tape::{EventRecord, Tape};
+use super::tape::EventRecord;
 use crate::control::EventData;
 
 /// One estimated parameter's error after a fault.
@@ -35,95 +37,146 @@ pub struct FaultMetrics {
     pub estimates: Vec<EstimateError>,
 }
 
-/// The outcome of every fault in `events` (their start and end events), `window` s after
-/// each ends.
-pub fn fault_metrics(
-    tape: &Tape,
-    events: &[EventRecord],
-    period: f64,
+/// One fault being watched: from its start to `window` after its end.
+#[derive(Clone, Debug)]
+struct Open {
+    kind: &'static str,
+    joint: Option<usize>,
+    t: f64,
+    end: Option<f64>,
+    safe_rows: usize,
+    tip_max: f64,
+    /// The estimates and truths at `window` after the end, once reached.
+    at: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+/// The faults' windows as the rows arrive (one row: its time, tip error, safe-mode flag and
+/// the estimated parameters' estimates and truths).
+#[derive(Clone, Debug)]
+pub struct FaultWindows {
     window: f64,
-) -> Vec<FaultMetrics> {
-    let t = tape.column("t").unwrap_or(&[]);
-    let Some(&last) = t.last() else {
-        return Vec::new();
-    };
-    let tip = tape.column("tip_error").unwrap_or(&[]);
-    let safe = tape.column("safe_mode");
-    let range = |a: f64, b: f64| t.partition_point(|&x| x < a)..t.partition_point(|&x| x < b);
-    let estimated: Vec<(&str, &[f64], &[f64])> = tape
-        .columns
-        .iter()
-        .filter_map(|c| {
-            let name = c.name.strip_prefix("hat_")?;
-            let truth = tape.column(&format!("true_{name}"))?;
-            Some((name, &c.values[..], truth))
-        })
-        .collect();
-    let mut out = Vec::new();
-    for (k, e) in events.iter().enumerate() {
-        let EventData::Fault {
-            kind,
-            joint,
-            start: true,
-        } = e.data
-        else {
-            continue;
-        };
-        // A fault that began after the last recorded instant (a run stopped meanwhile) has
-        // no outcome to read.
-        if e.t > last {
-            continue;
+    period: f64,
+    open: Vec<Open>,
+}
+
+impl FaultWindows {
+    pub fn new(window: f64, period: f64) -> Self {
+        Self {
+            window,
+            period,
+            open: Vec::new(),
         }
-        let end = events[k + 1..]
-            .iter()
-            .find(|f| {
-                matches!(f.data, EventData::Fault { kind: k2, joint: j2, start: false }
-                    if k2 == kind && j2 == joint)
-            })
-            .map_or(last, |f| f.t);
-        let until = end + window;
-        let span = range(e.t, until + 0.5 * period);
-        let refused_stretches = events
-            .iter()
-            .filter(|r| {
-                matches!(r.data, EventData::SensorInvalid { .. })
-                    && r.t >= e.t - 0.5 * period
-                    && r.t <= until + 0.5 * period
-            })
-            .count();
-        let safe_mode_s = safe.and_then(|s| s.get(span.clone())).map_or(0.0, |s| {
-            s.iter().filter(|v| **v != 0.0).count() as f64 * period
-        });
-        let tip_error_max_mm = tip
-            .get(span.clone())
-            .map_or(0.0, |v| v.iter().fold(0.0f64, |a, &x| a.max(x.abs())));
-        let at = t
-            .partition_point(|&x| x < until - 0.5 * period)
-            .min(t.len() - 1);
-        let estimates = estimated
-            .iter()
-            .map(|(name, hat, truth)| {
-                let scale = if truth[at] != 0.0 {
-                    truth[at].abs()
-                } else {
-                    truth.iter().fold(0.0f64, |a, &x| a.max(x.abs()))
+    }
+
+    /// A recorded event (in the order recorded, before the row at its time).
+    pub fn event(&mut self, e: &EventRecord) {
+        if let EventData::Fault { kind, joint, start } = e.data {
+            if start {
+                self.open.push(Open {
+                    kind,
+                    joint,
+                    t: e.t,
+                    end: None,
+                    safe_rows: 0,
+                    tip_max: 0.0,
+                    at: None,
+                });
+            } else {
+                // Every earlier start of the same fault that has no end yet ends here.
+                for o in self
+                    .open
+                    .iter_mut()
+                    .filter(|o| o.end.is_none() && o.kind == kind && o.joint == joint)
+                {
+                    o.end = Some(e.t);
+                }
+            }
+        }
+    }
+
+    /// One row: time, tip error, whether the guard's safe mode is on, and the estimates and
+    /// truths of the estimated parameters.
+    pub fn row(&mut self, t: f64, tip: f64, safe: bool, hat: &[f64], truth: &[f64]) {
+        let half = 0.5 * self.period;
+        for o in &mut self.open {
+            if t < o.t {
+                continue;
+            }
+            if let Some(end) = o.end {
+                let until = end + self.window;
+                if t >= until + half {
+                    continue;
+                }
+                if o.at.is_none() && t >= until - half {
+                    o.at = Some((hat.to_vec(), truth.to_vec()));
+                }
+            }
+            o.safe_rows += safe as usize;
+            o.tip_max = o.tip_max.max(tip.abs());
+        }
+    }
+
+    /// The outcome of every fault that began by the last row (`last`: its time, estimates and
+    /// truths; `None`: no row), with `params` the estimated parameters' names and `truth_max`
+    /// their truths' largest magnitudes over the run; `events` every recorded event (for the
+    /// refused stretches).
+    pub fn finish(
+        self,
+        last: Option<(f64, &[f64], &[f64])>,
+        params: &[String],
+        truth_max: &[f64],
+        events: &[EventRecord],
+    ) -> Vec<FaultMetrics> {
+        let Some((last_t, last_hat, last_truth)) = last else {
+            return Vec::new();
+        };
+        let half = 0.5 * self.period;
+        self.open
+            .into_iter()
+            // A fault that began after the last recorded instant (a run stopped meanwhile)
+            // has no outcome to read.
+            .filter(|o| o.t <= last_t)
+            .map(|o| {
+                let end = o.end.unwrap_or(last_t);
+                let until = end + self.window;
+                let refused_stretches = events
+                    .iter()
+                    .filter(|r| {
+                        matches!(r.data, EventData::SensorInvalid { .. })
+                            && r.t >= o.t - half
+                            && r.t <= until + half
+                    })
+                    .count();
+                let (hat, truth) = match &o.at {
+                    Some((h, tr)) => (&h[..], &tr[..]),
+                    None => (last_hat, last_truth),
                 };
-                EstimateError {
-                    param: name.to_string(),
-                    percent: (scale > 0.0).then(|| 100.0 * (hat[at] - truth[at]) / scale),
+                let estimates = params
+                    .iter()
+                    .enumerate()
+                    .map(|(i, name)| {
+                        let scale = if truth[i] != 0.0 {
+                            truth[i].abs()
+                        } else {
+                            truth_max[i]
+                        };
+                        EstimateError {
+                            param: name.clone(),
+                            percent: (scale > 0.0).then(|| 100.0 * (hat[i] - truth[i]) / scale),
+                        }
+                    })
+                    .collect();
+                FaultMetrics {
+                    kind: o.kind.to_string(),
+                    joint: o.joint,
+                    t: o.t,
+                    end,
+                    refused_stretches,
+                    safe_mode_s: o.safe_rows as f64 * self.period,
+                    tip_error_max_mm: o.tip_max,
+                    estimates,
                 }
             })
-            .collect();
-        out.push(FaultMetrics {
-            kind: kind.to_string(),
-            joint,
-            t: e.t,
-            end,
-            refused_stretches,
-            safe_mode_s,
-            tip_error_max_mm,
-            estimates,
-        });
+            .collect()
     }
-    out
 }

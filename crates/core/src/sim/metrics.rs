@@ -14,15 +14,23 @@
 //!   at the window's end).
 //! - peak and RMS applied torque, and saturation time (`T` times the saturated periods).
 //! - identification, for every estimated parameter `x` (tape columns `hat_x`, `true_x`): the
-//!   error `d = hat_x - true_x`; band `b = max(identification_band |true_x(end)|,
-//!   identification_floor max_y |true_y(end)|)` over the parameters `y` of the same unit;
+//!   error `d = hat_x - true_x`; at each instant the band `b(t) = max(identification_band
+//!   |true_x(t)|, identification_floor max_y |true_y(t)|)` over the parameters `y` of the same
+//!   unit (the truths in force then; the reported `band` is the last instant's);
 //!   identification time `t_i - t_c`, with `t_c` the last instant the truth changed (an event;
 //!   `0` if never) and `t_i` the first instant after which `|d| <= b` until the end (`0` if it
 //!   never leaves, `None` if outside at the end); steady-state error mean and spread
 //!   (standard deviation) of `d` over the last `steady_window` s.
 //! - per injected fault: [`super::fault_metrics`].
+//!
+//! Every figure is computed as the rows arrive ([`MetricsAccumulator`], a [`RowSink`]): a run
+//! that streams its rows to disk keeps the last `max(steady_window, pre_window)` seconds of a
+//! few columns, not the run. (Until issue 17 the band was the truths' at the end for every
+//! instant; that needs the whole run kept. The two differ only where another parameter of
+//! the same unit changed its truth after `x` last changed its own.)
 
-use super::tape::{EventRecord, Tape};
+pub use super::metrics_acc::MetricsAccumulator;
+use super::tape::{EventRecord, RowSink, Tape};
 use crate::control::{EventData, Mode, SwitchReason};
 
 /// Windows and bands of the metrics.
@@ -133,9 +141,14 @@ pub struct SwitchingMetrics {
     pub changes: Vec<ChangeResponse>,
 }
 
-fn switching(tape: &Tape, events: &[EventRecord], period: f64) -> Option<SwitchingMetrics> {
-    let mode = tape.column("mode")?;
-    let time_in_pd = mode.iter().filter(|m| **m == 0.0).count() as f64 * period;
+/// The switching metrics from the events, with `pd_rows` the rows in PD mode (`None`: the
+/// tape has no `mode` column).
+pub(super) fn switching(
+    events: &[EventRecord],
+    pd_rows: Option<usize>,
+    period: f64,
+) -> Option<SwitchingMetrics> {
+    let time_in_pd = pd_rows? as f64 * period;
     let sw: Vec<(f64, bool)> = events
         .iter()
         .filter_map(|e| match e.data {
@@ -195,27 +208,9 @@ fn switching(tape: &Tape, events: &[EventRecord], period: f64) -> Option<Switchi
     })
 }
 
-fn rms(x: &[f64]) -> f64 {
-    if x.is_empty() {
-        return 0.0;
-    }
-    (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
-}
-
-fn max_abs(x: &[f64]) -> f64 {
-    x.iter().fold(0.0f64, |a, v| a.max(v.abs()))
-}
-
-fn mean(x: &[f64]) -> f64 {
-    if x.is_empty() {
-        0.0
-    } else {
-        x.iter().sum::<f64>() / x.len() as f64
-    }
-}
-
-/// Computes the metrics of a tape. `events` are the applied events (kinds `stop` and
-/// `controller:*` are ignored).
+/// Computes the metrics of a whole tape. `events` are the applied events (kinds `stop` and
+/// `controller:*` are ignored). The same as feeding the tape's rows to a
+/// [`MetricsAccumulator`] as a run records them.
 pub fn summarize(
     tape: &Tape,
     events: &[EventRecord],
@@ -223,149 +218,7 @@ pub fn summarize(
     period: f64,
     cfg: &MetricsConfig,
 ) -> Summary {
-    let n = tape.joints.len();
-    let t = tape.column("t").unwrap_or(&[]);
-    let tip = tape.column("tip_error").unwrap_or(&[]);
-    let col = |p: &str, i: usize| tape.column(&format!("{p}{}", i + 1)).unwrap_or(&[]);
-    let end = t.last().copied().unwrap_or(0.0);
-    let range = |a: f64, b: f64| {
-        let lo = t.partition_point(|&x| x < a);
-        let hi = t.partition_point(|&x| x < b);
-        lo..hi
-    };
-    let steady = range(end - cfg.steady_window + 0.5 * period, end + period);
-    // Plant events only (not the stop, not what controllers report).
-    let evs: Vec<&EventRecord> = events
-        .iter()
-        .filter(|e| matches!(e.data, EventData::Plant(_)))
-        .collect();
-    let mut ems = Vec::new();
-    for (k, ev) in evs.iter().enumerate() {
-        let t_next = evs.get(k + 1).map_or(end + period, |e| e.t);
-        let pre = range(ev.t - cfg.pre_window, ev.t);
-        let post = range(ev.t, t_next);
-        let baseline = mean(&tip[pre.clone()]);
-        let pre_max = tip[pre.clone()].iter().fold(0.0f64, |a, &v| a.max(v));
-        let band = cfg.band_floor_mm.max(cfg.band_factor * pre_max);
-        let max_dev = tip[post.clone()]
-            .iter()
-            .fold(f64::NEG_INFINITY, |a, &v| a.max(v - baseline));
-        let outside: Vec<usize> = post.clone().filter(|&r| tip[r] > band).collect();
-        let reconverge = match outside.last() {
-            None => Some(0.0),
-            Some(&r) if r + 1 >= post.end => None,
-            Some(&r) => Some(t[r + 1] - ev.t),
-        };
-        let joint_dev = (0..n)
-            .map(|i| {
-                let e = col("e", i);
-                let m0 = mean(&e[pre.clone()]);
-                e[post.clone()]
-                    .iter()
-                    .fold(0.0f64, |a, &v| a.max((v - m0).abs()))
-            })
-            .collect();
-        ems.push(EventMetrics {
-            t: ev.t,
-            kind: ev.kind.clone(),
-            baseline_mm: baseline,
-            max_deviation_mm: if max_dev.is_finite() { max_dev } else { 0.0 },
-            band_mm: band,
-            reconverge_time: reconverge,
-            joint_max_deviation: joint_dev,
-        });
-    }
-    Summary {
-        simulated_time: end,
-        rows: t.len(),
-        tip_error_max_mm: max_abs(tip),
-        tip_error_rms_mm: rms(tip),
-        joint_error_max: (0..n).map(|i| max_abs(col("e", i))).collect(),
-        joint_error_rms: (0..n).map(|i| rms(col("e", i))).collect(),
-        steady_window: cfg.steady_window,
-        steady_tip_error_mean_mm: mean(&tip[steady.clone()]),
-        steady_tip_error_max_mm: max_abs(&tip[steady.clone()]),
-        steady_joint_error_mean_abs: (0..n)
-            .map(|i| {
-                mean(
-                    &col("e", i)[steady.clone()]
-                        .iter()
-                        .map(|v| v.abs())
-                        .collect::<Vec<_>>(),
-                )
-            })
-            .collect(),
-        steady_joint_error_max_abs: (0..n)
-            .map(|i| max_abs(&col("e", i)[steady.clone()]))
-            .collect(),
-        torque_peak: (0..n).map(|i| max_abs(col("tau", i))).collect(),
-        torque_rms: (0..n).map(|i| rms(col("tau", i))).collect(),
-        saturation_time: saturated_steps.iter().map(|&s| s as f64 * period).collect(),
-        events: ems,
-        identification: identification(tape, t, steady, cfg),
-        switching: switching(tape, events, period),
-        faults: super::fault_metrics::fault_metrics(tape, events, period, cfg.fault_window),
-    }
-}
-
-fn identification(
-    tape: &Tape,
-    t: &[f64],
-    steady: std::ops::Range<usize>,
-    cfg: &MetricsConfig,
-) -> Vec<IdentificationMetrics> {
-    let pairs: Vec<(&str, &[f64], &[f64], &str)> = tape
-        .columns
-        .iter()
-        .filter_map(|c| {
-            let name = c.name.strip_prefix("hat_")?;
-            let truth = tape.column(&format!("true_{name}"))?;
-            Some((name, c.values.as_slice(), truth, c.unit.as_str()))
-        })
-        .collect();
-    let last = t.len().saturating_sub(1);
-    if t.is_empty() {
-        return Vec::new();
-    }
-    pairs
-        .iter()
-        .map(|&(name, hat, truth, unit)| {
-            let scale = pairs
-                .iter()
-                .filter(|p| p.3 == unit)
-                .fold(0.0f64, |a, p| a.max(p.2[last].abs()));
-            let band =
-                (cfg.identification_band * truth[last].abs()).max(cfg.identification_floor * scale);
-            let changed = (1..t.len())
-                .rev()
-                .find(|&k| truth[k] != truth[k - 1])
-                .unwrap_or(0);
-            let outside = (changed..t.len())
-                .rev()
-                .find(|&k| (hat[k] - truth[k]).abs() > band || hat[k].is_nan());
-            let time = match outside {
-                None => Some(0.0),
-                Some(k) if k == last => None,
-                Some(k) => Some(t[k + 1] - t[changed]),
-            };
-            let d: Vec<f64> = steady.clone().map(|k| hat[k] - truth[k]).collect();
-            let m = mean(&d);
-            let spread = if d.is_empty() {
-                0.0
-            } else {
-                (d.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / d.len() as f64).sqrt()
-            };
-            IdentificationMetrics {
-                param: name.to_string(),
-                unit: unit.to_string(),
-                truth: truth[last],
-                estimate: hat[last],
-                band,
-                truth_changed_at: t[changed],
-                time,
-                steady_error_mean: m,
-                steady_error_spread: spread,
-            }
-        })
-        .collect()
+    let mut acc = MetricsAccumulator::new(cfg.clone(), period);
+    acc.rows(tape, 0..tape.len(), events);
+    acc.finish(events, saturated_steps)
 }

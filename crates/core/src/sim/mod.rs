@@ -13,6 +13,7 @@ pub mod integrator;
 pub mod integrator_choice;
 pub mod limits;
 pub mod metrics;
+mod metrics_acc;
 pub mod plant;
 pub mod replay;
 pub mod runner;

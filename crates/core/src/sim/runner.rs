@@ -14,7 +14,7 @@ use super::implicit::ImplicitEuler;
 use super::integrator::{DormandPrince, Rk4};
 use super::plant::Plant;
 use super::sensors::{SensorKind, Sensors};
-use super::tape::{EventRecord, RowBlock, Tape};
+use super::tape::{EventRecord, RowBlock, RowSink, Tape};
 use super::trajectory::{Trajectory, TrajectoryError};
 use crate::control::EventData;
 use crate::control::{
@@ -119,6 +119,10 @@ pub struct RunOutput {
     pub counters: ControllerCounters,
 }
 
+/// Rows a streaming run hands to its sink at a time ([`Simulation::run_with`]): 4096 rows of
+/// 66 columns are 2.2 MB.
+pub const STREAM_ROWS: usize = 4096;
+
 /// A configured closed loop.
 pub struct Simulation {
     pub cfg: SimConfig,
@@ -155,6 +159,20 @@ impl Simulation {
     /// sensors, the disturbance and the actuators are restored at the end (the final truth is
     /// in the tape's `true_*` columns). So running it again gives the same output.
     pub fn run(&mut self, progress: &mut dyn FnMut(f64)) -> RunOutput {
+        self.run_with(progress, &mut (), true)
+    }
+
+    /// [`Simulation::run`] handing every row to `sink` as it goes, [`STREAM_ROWS`] rows at a
+    /// time (and the rest at the end, after the stop event). With `keep` the output's tape
+    /// holds the whole run as `run`'s does; without, it is cleared after each hand-over, so
+    /// memory does not grow with the horizon and the output's tape ends empty (its columns
+    /// named).
+    pub fn run_with(
+        &mut self,
+        progress: &mut dyn FnMut(f64),
+        sink: &mut dyn RowSink,
+        keep: bool,
+    ) -> RunOutput {
         self.controller.reset();
         self.trajectory.reset();
         self.faults.reset();
@@ -250,7 +268,14 @@ impl Simulation {
                 cols.push((format!("true_{name}"), parameter_unit(name).into()));
             }
         }
-        let mut tape = Tape::with_columns(joints, &cols, steps + 1);
+        let capacity = if keep {
+            steps + 1
+        } else {
+            (steps + 1).min(STREAM_ROWS + RowBlock::ROWS)
+        };
+        let mut tape = Tape::with_columns(joints, &cols, capacity);
+        // The first row not yet handed to the sink.
+        let mut handed = 0;
         let mut row = vec![0.0; cols.len()];
         let mut block = RowBlock::new(cols.len());
         let mut records = Vec::new();
@@ -416,6 +441,14 @@ impl Simulation {
                 p.theta_of(&self.plant.model, &mut row[truth_at..]);
             }
             block.push(&row, &mut tape);
+            if tape.len() - handed >= STREAM_ROWS {
+                sink.rows(&tape, handed..tape.len(), &records);
+                handed = tape.len();
+                if !keep {
+                    tape.clear();
+                    handed = 0;
+                }
+            }
             if k % report_every == 0 {
                 progress(t);
             }
@@ -493,6 +526,10 @@ impl Simulation {
                     diverged: matches!(stop, StopReason::Diverged { .. }),
                 },
             });
+        }
+        sink.rows(&tape, handed..tape.len(), &records);
+        if !keep {
+            tape.clear();
         }
         let out = RunOutput {
             stop,

@@ -40,6 +40,32 @@ pub struct EventRecord {
     pub data: crate::control::EventData,
 }
 
+/// Receives a run's rows as they are recorded: every row, in order, a chunk at a time
+/// ([`super::Simulation::run_with`]). Metrics, file writers and plots that must not hold the
+/// whole run are sinks.
+pub trait RowSink {
+    /// The rows `rows` of `tape` are new since the last call (a streaming run clears the tape
+    /// after each call, a kept one does not); `events` is every event recorded so far (those
+    /// at the new rows' instants included).
+    fn rows(&mut self, tape: &Tape, rows: std::ops::Range<usize>, events: &[EventRecord]);
+}
+
+/// A sink that drops everything.
+impl RowSink for () {
+    fn rows(&mut self, _: &Tape, _: std::ops::Range<usize>, _: &[EventRecord]) {}
+}
+
+/// Several sinks fed in turn.
+pub struct Tee<'a>(pub Vec<&'a mut dyn RowSink>);
+
+impl RowSink for Tee<'_> {
+    fn rows(&mut self, tape: &Tape, rows: std::ops::Range<usize>, events: &[EventRecord]) {
+        for s in &mut self.0 {
+            s.rows(tape, rows.clone(), events);
+        }
+    }
+}
+
 impl Tape {
     /// An empty tape with the given columns, each with room for `capacity` rows.
     pub fn with_columns(
@@ -73,6 +99,12 @@ impl Tape {
     }
     pub fn index(&self, name: &str) -> Option<usize> {
         self.columns.iter().position(|c| c.name == name)
+    }
+    /// Drops every row, keeping the columns and their capacity.
+    pub fn clear(&mut self) {
+        for c in &mut self.columns {
+            c.values.clear();
+        }
     }
     /// Appends one row (values in column order); allocation-free while within capacity.
     pub fn push_row(&mut self, row: &[f64]) {

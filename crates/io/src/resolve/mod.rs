@@ -40,6 +40,13 @@ pub struct Resolved {
 pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
     let mut s = s.clone();
     positive("duration", s.duration)?;
+    if s.output.record_every == 0 {
+        return Err(field(
+            "output.record_every",
+            0,
+            "a whole number of control instants, 1 or more",
+        ));
+    }
     let (period, _) = s.rates.period_and_substeps().map_err(from_control)?;
     // Every part of a run walks its control instants (the reference-limit check, the nominal
     // run, the loop): a horizon of more instants than this is refused before any of them.

@@ -13,6 +13,7 @@ use super::trajectory;
 use crate::check::{field, positive};
 use crate::scenario::Scenario;
 use crate::LoadError;
+use sacm_core::sim::tape::{EventRecord, RowSink, Tape};
 
 /// Peak |tau| per joint of the nominal run: computed torque with `nominal_lambda` on the exact
 /// plant model, ideal sensors, no torque limits, no disturbance, no events; same trajectory,
@@ -54,7 +55,9 @@ pub fn nominal_peak_torque(
         q0: q0.to_vec(),
         qd0: qd0.to_vec(),
     };
-    let out = sim.run(&mut |_| {});
+    // Only the peaks are kept: the run streams (its memory does not grow with the horizon).
+    let mut peaks = PeakTorque(vec![0.0; n]);
+    let out = sim.run_with(&mut |_| {}, &mut peaks, false);
     if !out.stop.is_horizon() {
         return Err(field(
             "disturbance.reference_torque",
@@ -65,13 +68,18 @@ pub fn nominal_peak_torque(
             ),
         ));
     }
-    Ok((1..=n)
-        .map(|i| {
-            out.tape
-                .column(&format!("tau{i}"))
-                .unwrap()
-                .iter()
-                .fold(0.0f64, |a, v| a.max(v.abs()))
-        })
-        .collect())
+    Ok(peaks.0)
+}
+
+/// The largest |tau_i| of the rows that pass.
+struct PeakTorque(Vec<f64>);
+
+impl RowSink for PeakTorque {
+    fn rows(&mut self, tape: &Tape, rows: std::ops::Range<usize>, _: &[EventRecord]) {
+        for (i, peak) in self.0.iter_mut().enumerate() {
+            if let Some(c) = tape.column(&format!("tau{}", i + 1)) {
+                *peak = c[rows.clone()].iter().fold(*peak, |a, v| a.max(v.abs()));
+            }
+        }
+    }
 }

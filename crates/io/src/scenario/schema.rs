@@ -258,6 +258,15 @@ pub struct OutputSpec {
     pub parquet: bool,
     #[serde(default = "yes")]
     pub plots: bool,
+    /// Every k-th control instant goes to the time-series files (`timeseries.*`,
+    /// `log.parquet`; default 1: every instant). The metrics and the figures see every
+    /// instant whatever k is.
+    #[serde(default = "one")]
+    pub record_every: usize,
+}
+
+fn one() -> usize {
+    1
 }
 
 impl Default for OutputSpec {
@@ -266,6 +275,7 @@ impl Default for OutputSpec {
             csv: CsvChoice::default(),
             parquet: true,
             plots: true,
+            record_every: 1,
         }
     }
 }

@@ -1,12 +1,11 @@
 //! The per-figure content: which tape columns each figure draws, with their labels and units.
 
-use sacm_core::sim::tape::Tape;
-
-use super::series::{runs, Figure, Panel, Series};
+use super::series::{Figure, Panel, Series};
+use super::stream::Decimated;
 use super::{DESIRED, MEASURED};
 
 /// Number of joints: the tape's joint names, or the highest `i` with a per-joint column.
-fn joint_count(tape: &Tape) -> usize {
+fn joint_count(tape: &Decimated) -> usize {
     let has = |i: usize| {
         ["q", "q_d", "e", "tau", "tau_cmd"]
             .iter()
@@ -19,11 +18,11 @@ fn joint_count(tape: &Tape) -> usize {
     n
 }
 
-fn unit_of<'a>(tape: &'a Tape, name: &str) -> &'a str {
+fn unit_of<'a>(tape: &'a Decimated, name: &str) -> &'a str {
     tape.columns
         .iter()
-        .find(|c| c.name == name)
-        .map_or("", |c| c.unit.as_str())
+        .find(|c| c.0 == name)
+        .map_or("", |c| c.1.as_str())
 }
 
 fn position_desc(unit: &str) -> String {
@@ -49,23 +48,42 @@ fn torque_desc(unit: &str) -> String {
     }
 }
 
-fn joint_caption(tape: &Tape, i: usize) -> String {
+fn joint_caption(tape: &Decimated, i: usize) -> String {
     match tape.joints.get(i - 1) {
         Some(name) if !name.is_empty() => format!("joint {i} ({name})"),
         _ => format!("joint {i}"),
     }
 }
 
+/// Whether a figure draws the column `name` (the others are not kept for the figures).
+pub(super) fn drawn(name: &str) -> bool {
+    let joint = |p: &str| {
+        name.strip_prefix(p)
+            .is_some_and(|i| !i.is_empty() && i.bytes().all(|b| b.is_ascii_digit()))
+    };
+    ["q", "q_d", "e", "tau", "tau_cmd"].iter().any(|p| joint(p))
+        || name.starts_with("hat_")
+        || name.starts_with("true_")
+        || [
+            "tip_error",
+            "mode",
+            "blend",
+            "detect_signal",
+            "detect_threshold",
+        ]
+        .contains(&name)
+}
+
 /// The figures that the tape has data for, with their decimated series.
-pub(super) fn figures(tape: &Tape, t: &[f64], t_range: (f64, f64), title: &str) -> Vec<Figure> {
+pub(super) fn figures(tape: &Decimated, title: &str) -> Vec<Figure> {
     let n = joint_count(tape);
     let series = |name: &str, label: String, color, dashed| {
-        tape.column(name).map(|y| Series {
+        tape.column(name).map(|runs| Series {
             label,
-            runs: runs(t, y, t_range),
+            runs: runs.to_vec(),
             color,
             dashed,
-            dense: super::series::dense(y.len()),
+            dense: super::series::dense(tape.samples),
         })
     };
     let with_title = |what: &str| {
@@ -167,15 +185,15 @@ pub(super) fn figures(tape: &Tape, t: &[f64], t_range: (f64, f64), title: &str) 
     // plant's true values, when the controller estimates (columns hat_x, true_x).
     let mut est_panels: Vec<Panel> = Vec::new();
     for wanted in ["kg", "kg m"] {
-        for c in &tape.columns {
-            let Some(name) = c.name.strip_prefix("hat_") else {
+        for (col, unit) in &tape.columns {
+            let Some(name) = col.strip_prefix("hat_") else {
                 continue;
             };
-            if c.unit != wanted || est_panels.len() >= 4 {
+            if unit != wanted || est_panels.len() >= 4 {
                 continue;
             }
             let s: Vec<Series> = [
-                series(&c.name, format!("{name} (estimate)"), MEASURED, false),
+                series(col, format!("{name} (estimate)"), MEASURED, false),
                 series(
                     &format!("true_{name}"),
                     format!("{name} (true)"),
@@ -188,7 +206,7 @@ pub(super) fn figures(tape: &Tape, t: &[f64], t_range: (f64, f64), title: &str) 
             .collect();
             est_panels.push(Panel {
                 caption: name.to_string(),
-                y_desc: format!("{name} [{}]", c.unit),
+                y_desc: format!("{name} [{unit}]"),
                 series: s,
             });
         }

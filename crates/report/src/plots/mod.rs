@@ -9,11 +9,12 @@ mod figures;
 mod fonts;
 mod layout;
 mod series;
+mod stream;
 
 use std::path::{Path, PathBuf};
 
 use plotters::style::RGBColor;
-use sacm_core::sim::tape::{EventRecord, Tape};
+use sacm_core::sim::tape::{EventRecord, RowSink, Tape};
 
 use crate::error::ReportError;
 pub use boxplot::{plot_boxes, BoxGroup};
@@ -22,6 +23,7 @@ use figures::figures;
 use fonts::ensure_font;
 pub use fonts::FONT_FAMILY;
 use series::{finite_range, padded};
+pub use stream::PlotStream;
 
 /// The figures [`plot_run`] draws, by file stem.
 pub const FIGURES: [&str; 6] = [
@@ -73,32 +75,35 @@ pub fn plot_run(
         path: out_dir.to_path_buf(),
         reason: "the tape has no `t` column".into(),
     })?;
-    let Some(t_range) = time_axis(t, out_dir)? else {
+    let Some(seen) = finite_range(t.iter().copied()) else {
         return Ok(Vec::new());
     };
-    let mut written = Vec::new();
-    for fig in figures(tape, t, t_range, title) {
-        let svg = out_dir.join(format!("{}.svg", fig.stem));
-        write_svg(&svg, &fig, events, t_range)?;
-        written.push(svg);
-        let png = out_dir.join(format!("{}.png", fig.stem));
-        write_png(&png, &fig, events, t_range)?;
-        written.push(png);
-    }
-    Ok(written)
+    let Some(t_range) = time_axis(seen, out_dir)? else {
+        return Ok(Vec::new());
+    };
+    let mut stream = PlotStream::new(t_range);
+    stream.rows(tape, 0..tape.len(), events);
+    stream.finish(events, out_dir, title)
 }
 
-/// The time axis of `t` (padded when it is a single instant; `None`: no finite time), with the
-/// font loaded and `out_dir` created.
-fn time_axis(t: &[f64], out_dir: &Path) -> Result<Option<(f64, f64)>, ReportError> {
-    let Some(t_range) = finite_range(t.iter().copied()) else {
-        return Ok(None);
-    };
-    let t_range = if t_range.1 > t_range.0 {
+/// The range of the finite values of `t` (`None`: none).
+pub fn finite_span(t: &[f64]) -> Option<(f64, f64)> {
+    finite_range(t.iter().copied())
+}
+
+/// The time axis over `t_range`: itself, padded when it is a single instant.
+pub fn time_span(t_range: (f64, f64)) -> (f64, f64) {
+    if t_range.1 > t_range.0 {
         t_range
     } else {
         padded(t_range)
-    };
+    }
+}
+
+/// The time axis of the finite times' range `t_range` ([`time_span`]), with the font loaded
+/// and `out_dir` created.
+fn time_axis(t_range: (f64, f64), out_dir: &Path) -> Result<Option<(f64, f64)>, ReportError> {
+    let t_range = time_span(t_range);
     ensure_font().map_err(|reason| ReportError::Plot {
         path: out_dir.to_path_buf(),
         source: reason.into(),
@@ -122,7 +127,10 @@ pub fn plot_torque_fit(
     title: &str,
 ) -> Result<Vec<PathBuf>, ReportError> {
     let out_dir = out_dir.as_ref();
-    let Some(t_range) = time_axis(t, out_dir)? else {
+    let Some(seen) = finite_range(t.iter().copied()) else {
+        return Ok(Vec::new());
+    };
+    let Some(t_range) = time_axis(seen, out_dir)? else {
         return Ok(Vec::new());
     };
     let n = joints.len();

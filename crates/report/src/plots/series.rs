@@ -40,58 +40,124 @@ pub(super) struct Figure {
 }
 
 /// Splits `(t, y)` at non-finite values and decimates long runs (see [`DECIMATE_BUCKETS`]).
-pub(super) fn runs(t: &[f64], y: &[f64], (t0, t1): (f64, f64)) -> Vec<Vec<(f64, f64)>> {
-    let mut out = Vec::new();
-    let mut run: Vec<(f64, f64)> = Vec::new();
+pub(super) fn runs(t: &[f64], y: &[f64], t_range: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let mut b = RunsBuilder::new(t_range);
     for (&ti, &yi) in t.iter().zip(y) {
-        if ti.is_finite() && yi.is_finite() {
-            run.push((ti, yi));
-        } else if !run.is_empty() {
-            out.push(std::mem::take(&mut run));
-        }
+        b.push(ti, yi);
     }
-    if !run.is_empty() {
-        out.push(run);
-    }
-    for r in &mut out {
-        if r.len() > 4 * DECIMATE_BUCKETS {
-            *r = decimate(r, (t0, t1));
-        }
-    }
-    out
+    b.finish()
 }
 
-/// M4 decimation: per time bucket, the first, minimum, maximum and last point, in order.
-fn decimate(run: &[(f64, f64)], (t0, t1): (f64, f64)) -> Vec<(f64, f64)> {
-    let span = (t1 - t0).max(f64::MIN_POSITIVE);
-    let bucket =
-        |t: f64| (((t - t0) / span * DECIMATE_BUCKETS as f64) as usize).min(DECIMATE_BUCKETS - 1);
-    let mut out = Vec::with_capacity(4 * DECIMATE_BUCKETS + 4);
-    let mut i = 0;
-    while i < run.len() {
-        let b = bucket(run[i].0);
-        let start = i;
-        let (mut lo, mut hi) = (i, i);
-        while i < run.len() && bucket(run[i].0) == b {
-            if run[i].1 < run[lo].1 {
-                lo = i;
-            }
-            if run[i].1 > run[hi].1 {
-                hi = i;
-            }
-            i += 1;
+/// One decimation bucket's first, lowest, highest and latest point, with their indices in
+/// the run.
+#[derive(Clone, Copy, Debug)]
+struct Bucket {
+    index: usize,
+    first: (usize, (f64, f64)),
+    lo: (usize, (f64, f64)),
+    hi: (usize, (f64, f64)),
+    last: (usize, (f64, f64)),
+}
+
+/// [`runs`] as the samples arrive: a run is kept whole up to `4 DECIMATE_BUCKETS` points and
+/// reduced to its buckets' first, minimum, maximum and last point (M4) beyond, so that what
+/// it holds does not grow with the run. `t_range` sets the buckets.
+pub(crate) struct RunsBuilder {
+    t_range: (f64, f64),
+    done: Vec<Vec<(f64, f64)>>,
+    /// The current run's points while it is short.
+    raw: Vec<(f64, f64)>,
+    /// The current run's decimated points and its open bucket.
+    m4: Vec<(f64, f64)>,
+    bucket: Option<Bucket>,
+    len: usize,
+}
+
+impl RunsBuilder {
+    pub(crate) fn new(t_range: (f64, f64)) -> Self {
+        Self {
+            t_range,
+            done: Vec::new(),
+            raw: Vec::new(),
+            m4: Vec::new(),
+            bucket: None,
+            len: 0,
         }
-        let mut idx = [start, lo, hi, i - 1];
-        idx.sort_unstable();
-        let mut last = usize::MAX;
-        for k in idx {
-            if k != last {
-                out.push(run[k]);
-                last = k;
+    }
+
+    fn bucket_of(&self, t: f64) -> usize {
+        let (t0, t1) = self.t_range;
+        let span = (t1 - t0).max(f64::MIN_POSITIVE);
+        (((t - t0) / span * DECIMATE_BUCKETS as f64) as usize).min(DECIMATE_BUCKETS - 1)
+    }
+
+    fn close_bucket(&mut self) {
+        if let Some(b) = self.bucket.take() {
+            let mut idx = [b.first, b.lo, b.hi, b.last];
+            idx.sort_unstable_by_key(|p| p.0);
+            let mut last = usize::MAX;
+            for (k, p) in idx {
+                if k != last {
+                    self.m4.push(p);
+                    last = k;
+                }
             }
         }
     }
-    out
+
+    fn end_run(&mut self) {
+        self.close_bucket();
+        if self.len > 4 * DECIMATE_BUCKETS {
+            self.done.push(std::mem::take(&mut self.m4));
+        } else if self.len > 0 {
+            self.done.push(std::mem::take(&mut self.raw));
+        }
+        self.raw.clear();
+        self.m4.clear();
+        self.len = 0;
+    }
+
+    /// One sample (a non-finite one ends the current run).
+    pub(crate) fn push(&mut self, t: f64, y: f64) {
+        if !(t.is_finite() && y.is_finite()) {
+            self.end_run();
+            return;
+        }
+        let (i, p, b) = (self.len, (t, y), self.bucket_of(t));
+        self.len += 1;
+        if self.len <= 4 * DECIMATE_BUCKETS {
+            self.raw.push(p);
+        } else if !self.raw.is_empty() {
+            self.raw = Vec::new();
+        }
+        match &mut self.bucket {
+            Some(c) if c.index == b => {
+                if y < c.lo.1 .1 {
+                    c.lo = (i, p);
+                }
+                if y > c.hi.1 .1 {
+                    c.hi = (i, p);
+                }
+                c.last = (i, p);
+            }
+            _ => {
+                self.close_bucket();
+                self.bucket = Some(Bucket {
+                    index: b,
+                    first: (i, p),
+                    lo: (i, p),
+                    hi: (i, p),
+                    last: (i, p),
+                });
+            }
+        }
+    }
+
+    /// The runs, decimated where long.
+    pub(crate) fn finish(mut self) -> Vec<Vec<(f64, f64)>> {
+        self.end_run();
+        self.done
+    }
 }
 
 pub(super) fn finite_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
