@@ -267,6 +267,8 @@ pub struct RunReport {
     pub summary: Summary,
     pub json: Value,
     pub payload: Option<RunPayload>,
+    /// The scenario's `output.record_every` (what a host writing the time series keeps).
+    pub record_every: usize,
 }
 
 /// Runs a resolved scenario (`progress` gets the simulated time now and then) and summarises
@@ -312,5 +314,6 @@ pub fn run_resolved_with(
         summary,
         json,
         payload,
+        record_every: r.scenario.output.record_every,
     })
 }

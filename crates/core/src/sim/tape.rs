@@ -100,6 +100,22 @@ impl Tape {
     pub fn index(&self, name: &str) -> Option<usize> {
         self.columns.iter().position(|c| c.name == name)
     }
+    /// A copy with every `k`-th row from the first (`output.record_every`).
+    pub fn every(&self, k: usize) -> Tape {
+        let k = k.max(1);
+        Tape {
+            columns: self
+                .columns
+                .iter()
+                .map(|c| Column {
+                    name: c.name.clone(),
+                    unit: c.unit.clone(),
+                    values: c.values.iter().step_by(k).copied().collect(),
+                })
+                .collect(),
+            joints: self.joints.clone(),
+        }
+    }
     /// Drops every row, keeping the columns and their capacity.
     pub fn clear(&mut self) {
         for c in &mut self.columns {
@@ -163,6 +179,20 @@ mod tests {
         let names: Vec<(String, String)> =
             (0..cols).map(|j| (format!("c{j}"), "u".into())).collect();
         Tape::with_columns(vec![], &names, rows)
+    }
+
+    /// `every(k)` keeps rows 0, k, 2k, ... of every column (and everything for k = 0 or 1).
+    #[test]
+    fn every_keeps_each_kth_row_from_the_first() {
+        let mut t = tape(2, 10);
+        for r in 0..10 {
+            t.push_row(&[r as f64, -(r as f64)]);
+        }
+        let e = t.every(4);
+        assert_eq!(e.column("c0").unwrap(), &[0.0, 4.0, 8.0]);
+        assert_eq!(e.column("c1").unwrap(), &[-0.0, -4.0, -8.0]);
+        assert_eq!(t.every(1), t);
+        assert_eq!(t.every(0), t);
     }
 
     /// The block gives the tape `push_row` gives, for row counts around the block size (the
