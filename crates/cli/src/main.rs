@@ -176,6 +176,8 @@ pub enum CliError {
     #[error(transparent)]
     Report(#[from] sacm_report::ReportError),
     #[error(transparent)]
+    RunDir(#[from] sacm_io::run_dir::RunDirError),
+    #[error(transparent)]
     Reproduce(#[from] sacm_reproduce::ReproduceError),
     #[error("cannot write '{path}': {source}")]
     Write {

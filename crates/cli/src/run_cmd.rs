@@ -110,51 +110,20 @@ pub fn run(a: &RunArgs) -> Result<i32, CliError> {
     let mut progress = Progress::new(resolved.scenario.duration);
     // The time series streams into the folder as the run goes: memory does not grow with
     // the horizon.
-    let s = resolved.scenario.clone();
-    let steps = resolved.simulation.steps();
-    let period = resolved.simulation.cfg.control_period;
-    let mut stream = sacm_report::RunDirStream::create(
-        &dir,
-        sacm_report::Recording {
-            csv: match s.output.csv {
-                sacm_io::scenario::CsvChoice::Always(true) => sacm_report::CsvRule::Always,
-                sacm_io::scenario::CsvChoice::Always(false) => sacm_report::CsvRule::Never,
-                sacm_io::scenario::CsvChoice::Auto(_) => {
-                    sacm_report::CsvRule::UpTo(sacm_io::scenario::CSV_AUTO_VALUES as u64)
-                }
-            },
-            parquet: s.output.parquet,
-            plots: s.output.plots,
-            record_every: s.output.record_every,
-            planned_rows: steps + 1,
-            span: (0.0, steps as f64 * period),
-        },
-    )?;
-    let run = sacm_io::run_summary::run_resolved_with(
-        &mut resolved,
-        &mut |t| progress.tick(t),
-        &mut stream,
-        false,
-    )?;
+    let ran = sacm_io::run_dir::run_into_dir(&mut resolved, &dir, &resolved_text, &mut |t| {
+        progress.tick(t)
+    })?;
     progress.finish();
-    let (out, summary, js, payload) = (&run.output, &run.summary, &run.json, &run.payload);
-    if !stream.writes_csv() && s.output.csv == sacm_io::scenario::CsvChoice::default() {
-        let values = (steps + 1).div_ceil(s.output.record_every.max(1)) * out.tape.columns.len();
+    let s = &resolved.scenario;
+    let run = &ran.report;
+    let (out, summary, payload) = (&run.output, &run.summary, &run.payload);
+    if !ran.csv_written && s.output.csv == sacm_io::scenario::CsvChoice::default() {
         errln!(
-            "note: timeseries.csv not written: {values} values, above output.csv = \"auto\"'s {} (output.csv = true writes it; timeseries.parquet has them all)",
+            "note: timeseries.csv not written: {} values, above output.csv = \"auto\"'s {} (output.csv = true writes it; timeseries.parquet has them all)",
+            ran.values,
             sacm_io::scenario::CSV_AUTO_VALUES
         );
     }
-    let files = sacm_report::RunFiles {
-        name: &s.name,
-        scenario_toml: &resolved_text,
-        summary: js,
-        csv: stream.writes_csv(),
-        parquet: s.output.parquet,
-        plots: s.output.plots,
-        record_every: s.output.record_every,
-    };
-    stream.finish(&files, &out.events)?;
     outln!(
         "{}: {} ({} rows) -> {}",
         s.name,

@@ -12,6 +12,7 @@ pub mod error;
 pub mod identify;
 pub mod resolve;
 mod resolve_controller;
+pub mod run_dir;
 pub mod run_summary;
 pub mod scenario;
 pub mod states;

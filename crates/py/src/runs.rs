@@ -50,57 +50,72 @@ pub fn sets(set: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
 
 /// Runs a scenario (a built-in name, a thesis experiment or a TOML path) with the `set`
 /// overrides; writes the run's folder when `out` is given. Returns a dict: `timeseries`
-/// (Parquet bytes), `summary`, `events`, `scenario` (the resolved scenario), `stop`,
-/// `completed` (ran to the horizon), `out`.
+/// (Parquet bytes; `None` with `stream`), `summary`, `events`, `scenario` (the resolved
+/// scenario), `stop`, `completed` (ran to the horizon), `out`. With `stream` (needs `out`)
+/// the run streams into its folder as `sacm run` does and keeps no time series in memory.
 #[pyfunction]
-#[pyo3(signature = (name_or_path, set=None, out=None))]
+#[pyo3(signature = (name_or_path, set=None, out=None, stream=false))]
 pub fn run(
     py: Python<'_>,
     name_or_path: &str,
     set: Option<&Bound<'_, PyAny>>,
     out: Option<&str>,
+    stream: bool,
 ) -> PyResult<Py<PyAny>> {
     let sets = sets(set)?;
     let scenario = load_scenario(name_or_path, &sets).map_err(value_error)?;
     let mut resolved = resolve(&scenario).map_err(value_error)?;
-    let run = py
-        .detach(|| sacm_io::run_summary::run_resolved(&mut resolved, &mut |_| {}))
-        .map_err(runtime_error)?;
-    let s = &resolved.scenario;
-    let mut bytes = Vec::new();
-    // The time series as the files keep it (every `output.record_every`-th row).
-    let every;
-    let tape = if run.record_every > 1 {
-        every = run.output.tape.every(run.record_every);
-        &every
-    } else {
-        &run.output.tape
-    };
-    sacm_report::write_parquet_to(tape, &mut bytes, Path::new("timeseries"))
-        .map_err(runtime_error)?;
-    if let Some(dir) = out {
-        let text = toml::to_string(s).map_err(runtime_error)?;
-        let values = run.output.tape.len() * run.output.tape.columns.len();
-        let files = sacm_report::RunFiles {
-            name: &s.name,
-            scenario_toml: &text,
-            summary: &run.json,
-            csv: s.output.csv.writes(values),
-            parquet: s.output.parquet,
-            plots: s.output.plots,
-            record_every: s.output.record_every,
-        };
-        py.detach(|| sacm_report::write_run_dir(Path::new(dir), &files, &run.output))
+    let text = toml::to_string(&resolved.scenario).map_err(runtime_error)?;
+    let (run, bytes) = if stream {
+        let dir = out.ok_or_else(|| {
+            value_error("stream is True without out: a streamed run writes its time series to out")
+        })?;
+        let ran = py
+            .detach(|| {
+                sacm_io::run_dir::run_into_dir(&mut resolved, Path::new(dir), &text, &mut |_| {})
+            })
             .map_err(runtime_error)?;
-    }
+        (ran.report, None)
+    } else {
+        let run = py
+            .detach(|| sacm_io::run_summary::run_resolved(&mut resolved, &mut |_| {}))
+            .map_err(runtime_error)?;
+        let mut bytes = Vec::new();
+        // The time series as the files keep it (every `output.record_every`-th row).
+        let every;
+        let tape = if run.record_every > 1 {
+            every = run.output.tape.every(run.record_every);
+            &every
+        } else {
+            &run.output.tape
+        };
+        sacm_report::write_parquet_to(tape, &mut bytes, Path::new("timeseries"))
+            .map_err(runtime_error)?;
+        if let Some(dir) = out {
+            let s = &resolved.scenario;
+            let values = run.output.tape.len() * run.output.tape.columns.len();
+            let files = sacm_report::RunFiles {
+                name: &s.name,
+                scenario_toml: &text,
+                summary: &run.json,
+                csv: s.output.csv.writes(values),
+                parquet: s.output.parquet,
+                plots: s.output.plots,
+                record_every: s.output.record_every,
+            };
+            py.detach(|| sacm_report::write_run_dir(Path::new(dir), &files, &run.output))
+                .map_err(runtime_error)?;
+        }
+        (run, Some(bytes))
+    };
     let d = PyDict::new(py);
-    d.set_item("timeseries", PyBytes::new(py, &bytes))?;
+    d.set_item("timeseries", bytes.map(|b| PyBytes::new(py, &b)))?;
     d.set_item("summary", json_to_py(py, &run.json)?)?;
     d.set_item(
         "events",
         json_to_py(py, &sacm_report::events_value(&run.output.events))?,
     )?;
-    let scen = serde_json::to_value(s).map_err(runtime_error)?;
+    let scen = serde_json::to_value(&resolved.scenario).map_err(runtime_error)?;
     d.set_item("scenario", json_to_py(py, &scen)?)?;
     d.set_item("stop", run.output.stop.describe())?;
     d.set_item("completed", run.output.stop.is_horizon())?;

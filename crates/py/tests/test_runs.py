@@ -52,6 +52,25 @@ def test_a_run_is_the_command_lines_run(tmp_path, sacm_bin):
     assert r.timeseries.schema.field("tau1").metadata[b"unit"] == b"N m"
 
 
+def test_a_streamed_run_is_the_command_lines_run(tmp_path, sacm_bin):
+    cli = tmp_path / "cli"
+    subprocess.run([sacm_bin, "run", "switching-cycle", "--set", "seed=3", "--set",
+                    "output.record_every=5", "--out", str(cli)], check=True, capture_output=True)
+    py = tmp_path / "py"
+    r = sacm.run("switching-cycle", set={"seed": 3, "output.record_every": 5}, out=str(py),
+                 stream=True)
+    assert r.completed and r.summary == json.load(open(cli / "summary.json"))
+    names = sorted(os.listdir(cli))
+    assert sorted(os.listdir(py)) == names
+    for f in names:
+        assert (py / f).read_bytes() == (cli / f).read_bytes(), f
+    # The time series is the folder's file: every 5th of the 24001 instants.
+    assert r.timeseries.num_rows == 4801
+    assert r.timeseries.column("t").to_numpy()[1] == pytest.approx(0.005)
+    with pytest.raises(ValueError, match="stream"):
+        sacm.run("ct-tracking", stream=True)
+
+
 def test_a_list_of_sets_and_a_diverging_run(tmp_path):
     # A divergence bound the regulation's first motion exceeds.
     r = sacm.run("pd-regulation", set=["limits.max_velocity=0.05"])

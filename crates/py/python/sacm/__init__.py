@@ -97,7 +97,14 @@ class Run:
     @property
     def timeseries(self):
         if self._table is None:
-            self._table = _table(self._bytes)
+            if self._bytes is None:
+                # A streamed run: its time series is the folder's file, memory-mapped.
+                import os
+                import pyarrow.parquet as pq
+
+                self._table = pq.read_table(os.path.join(self.out, "timeseries.parquet"), memory_map=True)
+            else:
+                self._table = _table(self._bytes)
         return self._table
 
     def __repr__(self) -> str:
@@ -108,13 +115,17 @@ def run(
     name_or_path: str,
     set: Optional[Union[Dict[str, Any], List[str]]] = None,
     out: Optional[str] = None,
+    stream: bool = False,
 ) -> Run:
     """Runs a scenario: a built-in name (``sacm.list_scenarios()``), a thesis experiment id
     or a scenario TOML path, with ``set`` overrides (``{"seed": 5, "disturbance.fraction":
     0.1}`` or ``["seed=5"]``, as ``sacm run --set``). ``out``: also write the run's folder
     (``summary.json``, ``events.json``, ``timeseries.parquet``, figures) as ``sacm run
-    --out`` does. A run that diverges returns what it computed (``completed`` False)."""
-    return Run(_sacm.run(name_or_path, set, out))
+    --out`` does. ``stream`` (needs ``out``): the run streams its time series into the
+    folder as it goes, as ``sacm run`` does, so a long run's memory does not grow with its
+    horizon; ``timeseries`` then reads the folder's file. A run that diverges returns what
+    it computed (``completed`` False)."""
+    return Run(_sacm.run(name_or_path, set, out, stream))
 
 
 def reproduce(out: Optional[str] = None, quick: bool = False) -> Dict[str, Any]:
