@@ -194,14 +194,10 @@ pub fn sweep(a: &SweepArgs) -> Result<(), CliError> {
                     if let Some(r) = &run.report {
                         let d = series_dir(&dir, c);
                         std::fs::create_dir_all(&d).map_err(io_err(&d))?;
-                        let every;
-                        let tape = if r.record_every > 1 {
-                            every = r.output.tape.every(r.record_every);
-                            &every
-                        } else {
-                            &r.output.tape
-                        };
-                        sacm_report::write_parquet(tape, d.join("timeseries.parquet"))?;
+                        sacm_report::write_parquet(
+                            &r.recorded_tape(),
+                            d.join("timeseries.parquet"),
+                        )?;
                     }
                 }
                 let text = serde_json::to_string_pretty(

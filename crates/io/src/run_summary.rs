@@ -271,6 +271,18 @@ pub struct RunReport {
     pub record_every: usize,
 }
 
+impl RunReport {
+    /// The time series as a run's files keep it: every `output.record_every`-th row (the
+    /// output's tape itself when that is every row).
+    pub fn recorded_tape(&self) -> std::borrow::Cow<'_, Tape> {
+        if self.record_every > 1 {
+            std::borrow::Cow::Owned(self.output.tape.every(self.record_every))
+        } else {
+            std::borrow::Cow::Borrowed(&self.output.tape)
+        }
+    }
+}
+
 /// Runs a resolved scenario (`progress` gets the simulated time now and then) and summarises
 /// it: the one path of `sacm run`, `sacm reproduce` and `sacm sweep`. The output keeps the
 /// whole time series.

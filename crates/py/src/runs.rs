@@ -82,14 +82,7 @@ pub fn run(
             .map_err(runtime_error)?;
         let mut bytes = Vec::new();
         // The time series as the files keep it (every `output.record_every`-th row).
-        let every;
-        let tape = if run.record_every > 1 {
-            every = run.output.tape.every(run.record_every);
-            &every
-        } else {
-            &run.output.tape
-        };
-        sacm_report::write_parquet_to(tape, &mut bytes, Path::new("timeseries"))
+        sacm_report::write_parquet_to(&run.recorded_tape(), &mut bytes, Path::new("timeseries"))
             .map_err(runtime_error)?;
         if let Some(dir) = out {
             let s = &resolved.scenario;
