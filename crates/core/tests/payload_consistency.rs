@@ -294,3 +294,98 @@ fn the_metric_length_must_be_positive() {
         assert!(e.contains("consistency length") && e.contains("> 0"), "{e}");
     }
 }
+
+/// The payload's sphere (`within`): a near-massless speck 30 m away (a dropped payload's
+/// estimate) is pulled onto the sphere with no more second moment than it leaves room for;
+/// a body inside is left bit for bit; projecting again changes nothing; an infinite radius
+/// is the projection without a sphere, bit for bit.
+#[test]
+fn a_payload_is_held_within_the_reach() {
+    let r = 1.5;
+    let proj = ConsistencyProjection::mass_and_com_first().within(r);
+    let m = 2e-4;
+    let speck = Inertia::from_mass_com_inertia(
+        m,
+        Vector3::new(30.0, -4.0, 2.0),
+        Matrix3::from_diagonal(&Vector3::new(0.05, 0.2, 0.2)),
+    )
+    .parameters();
+    let mut p = speck;
+    assert!(proj.project(&mut p));
+    assert_eq!(p[0], m, "the mass is kept");
+    let h = Vector3::new(p[1], p[2], p[3]);
+    assert!(
+        (h.norm() / m - r).abs() < 1e-9 * r,
+        "the centre of mass on the sphere"
+    );
+    assert!(
+        h.normalize()
+            .dot(&Vector3::new(30.0, -4.0, 2.0).normalize())
+            > 1.0 - 1e-12
+    );
+    let j = pseudo_inertia(&p);
+    let sigma_trace = j[(0, 0)] + j[(1, 1)] + j[(2, 2)];
+    assert!(sigma_trace <= m * r * r * (1.0 + 1e-9), "{sigma_trace}");
+    assert!(p[4..].iter().all(|x| x.abs() <= m * r * r), "{p:?}");
+    let again = p;
+    assert!(!proj.project(&mut p) && p == again, "idempotent");
+    // Inside the sphere: untouched.
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for _ in 0..100 {
+        let b = realisable(&mut rng);
+        let mut q = b;
+        assert!(!proj.project(&mut q) && q == b);
+    }
+    // No sphere: the plain projection.
+    let plain = ConsistencyProjection::mass_and_com_first();
+    for _ in 0..200 {
+        let b = arbitrary(&mut rng);
+        let (mut x, mut y) = (b, b);
+        let acted = plain.project(&mut x);
+        assert_eq!(plain.within(f64::INFINITY).project(&mut y), acted);
+        assert_eq!(x, y);
+    }
+}
+
+/// The second moment the sphere leaves room for is the nearest in the Frobenius norm: no
+/// body of the same mass and centre of mass inside the sphere is closer.
+#[test]
+fn the_spheres_second_moment_is_the_nearest_that_fits() {
+    let r = 0.5;
+    let proj = ConsistencyProjection::mass_and_com_first().within(r);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for _ in 0..200 {
+        let m = rng.random_range(0.01..2.0);
+        let c = Vector3::new(
+            rng.random_range(-0.3..0.3),
+            rng.random_range(-0.3..0.3),
+            rng.random_range(-0.3..0.3),
+        );
+        let big = Matrix3::from_diagonal(&Vector3::new(
+            rng.random_range(0.0..2.0),
+            rng.random_range(0.0..2.0),
+            rng.random_range(0.0..2.0),
+        ));
+        let b = Inertia::from_mass_com_inertia(m, c, big).parameters();
+        let mut p = b;
+        proj.project(&mut p);
+        let sig = |q: &[f64; 10]| pseudo_inertia(q).fixed_view::<3, 3>(0, 0).into_owned();
+        let d = (sig(&p) - sig(&b)).norm();
+        // Candidates: the same mass and centre, a second moment about the centre that fits.
+        for _ in 0..20 {
+            let s: Vector3<f64> = Vector3::new(
+                rng.random_range(0.0..1.0),
+                rng.random_range(0.0..1.0),
+                rng.random_range(0.0..1.0),
+            );
+            let room = (m * r * r - m * c.norm_squared()).max(0.0);
+            let scale: f64 = rng.random_range(0.0..1.0);
+            let s = s * (room / s.sum().max(1e-300)) * scale;
+            let principal = Matrix3::from_diagonal(&Vector3::new(s.y + s.z, s.x + s.z, s.x + s.y));
+            let cand = Inertia::from_mass_com_inertia(m, c, principal).parameters();
+            if (c.norm() <= r) && proj.is_consistent(&cand) {
+                assert!(d <= (sig(&cand) - sig(&b)).norm() * (1.0 + 1e-9) + 1e-12);
+            }
+        }
+    }
+}

@@ -30,6 +30,18 @@
 //!   `L` of the tip link's size, 0.1 m, clipping moved the identified 1.500 kg of a Panda
 //!   payload by 4 %.)
 //!
+//! The payload's projection also holds the mass inside a sphere of radius `R` about the frame
+//! origin ([`ConsistencyProjection::within`]; the payload estimate's `R` is the arm's reach,
+//! the chain's length from the base to the tip frame): the necessary condition `tr(J Q) >= 0`
+//! of Wensing, Kim and Slotine for a density supported in the sphere, `Q = diag(-1/R^2 1, 1)`,
+//! i.e. `tr(Sigma) <= m R^2`, with the centre of mass within `R`. The centre of mass is
+//! pulled radially onto the sphere where it lies outside, and the second moment about it is
+//! the Frobenius-nearest one `>= 0` with trace `<= m R^2 - m |c|^2` (its eigenvalues lowered
+//! by one amount and clipped at zero). Without it, a near-massless estimate (a dropped
+//! payload's: 0.0002 kg with a centre of mass 30 m away) was consistent with an inertia of
+//! 0.2 kg m^2 about the tip body, ten times the UR10's wrist; handed to the adaptive law with
+//! realistic sensors, that wrist oscillated into its velocity limit 31 ms later.
+//!
 //! Both are closed-form, deterministic and allocate nothing (a 4 x 4 or 3 x 3 symmetric
 //! eigendecomposition on the stack); the set is convex, so either projection is
 //! non-expansive in its metric: the projected estimate is never farther from a consistent
@@ -111,6 +123,9 @@ pub enum ConsistencyMetric {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ConsistencyProjection {
     metric: ConsistencyMetric,
+    /// The radius of the sphere about the frame origin that holds the body's mass, m
+    /// (infinite: no bound; [`ConsistencyProjection::within`]).
+    radius: f64,
 }
 
 /// `V diag(max(lambda, 0)) V^T`, symmetric by construction.
@@ -139,6 +154,7 @@ impl ConsistencyProjection {
         if length.is_finite() && length > 0.0 {
             Ok(Self {
                 metric: ConsistencyMetric::Scaled { length },
+                radius: f64::INFINITY,
             })
         } else {
             Err(ControlError::Config {
@@ -154,7 +170,17 @@ impl ConsistencyProjection {
     pub fn mass_and_com_first() -> Self {
         Self {
             metric: ConsistencyMetric::MassAndComFirst,
+            radius: f64::INFINITY,
         }
+    }
+
+    /// The same with the mass held inside the sphere of `radius` (m) about the frame origin
+    /// (the mass-and-centre-of-mass metric only): the centre of mass within `radius`, and the
+    /// second moment `tr(Sigma) <= m radius^2` (Wensing, Kim and Slotine's bounding-volume
+    /// condition `tr(J Q) >= 0` for a sphere), so a near-massless body has a near-zero
+    /// inertia, not the inertia of a speck metres away.
+    pub fn within(self, radius: f64) -> Self {
+        Self { radius, ..self }
     }
 
     pub fn metric(&self) -> ConsistencyMetric {
@@ -177,7 +203,7 @@ impl ConsistencyProjection {
         }
         match self.metric {
             ConsistencyMetric::Scaled { length } => project_scaled(p, length),
-            ConsistencyMetric::MassAndComFirst => project_mass_and_com_first(p),
+            ConsistencyMetric::MassAndComFirst => project_mass_and_com_first(p, self.radius),
         }
     }
 }
@@ -209,9 +235,9 @@ fn project_scaled(p: &mut [f64; PARAMS_PER_BODY], length: f64) -> bool {
     true
 }
 
-fn project_mass_and_com_first(p: &mut [f64; PARAMS_PER_BODY]) -> bool {
+fn project_mass_and_com_first(p: &mut [f64; PARAMS_PER_BODY], radius: f64) -> bool {
     let m = p[0];
-    let h = nalgebra::Vector3::new(p[1], p[2], p[3]);
+    let mut h = nalgebra::Vector3::new(p[1], p[2], p[3]);
     if m < 0.0 || (m == 0.0 && h != nalgebra::Vector3::zeros()) {
         *p = [0.0; PARAMS_PER_BODY];
         return true;
@@ -219,25 +245,59 @@ fn project_mass_and_com_first(p: &mut [f64; PARAMS_PER_BODY]) -> bool {
     let j = pseudo_inertia(p);
     let sigma: Matrix3<f64> = j.fixed_view::<3, 3>(0, 0).into_owned();
     // The first moment's share h h^T / m (none for the massless body).
-    let hh = if m > 0.0 {
-        h * h.transpose() / m
-    } else {
-        Matrix3::zeros()
+    let share = |h: &nalgebra::Vector3<f64>| {
+        if m > 0.0 {
+            h * h.transpose() / m
+        } else {
+            Matrix3::zeros()
+        }
     };
-    let sigma_c = sigma - hh;
+    // The second moment about the centre of mass, then the centre within the sphere.
+    let sigma_c = sigma - share(&h);
+    let mut moved = false;
+    if m > 0.0 && h.norm() > m * radius {
+        h *= m * radius / h.norm();
+        moved = true;
+    }
+    let hh = share(&h);
     let Some(e) = SymmetricEigen::try_new(sigma_c, f64::EPSILON, EIGEN_ITERATIONS) else {
         *p = [0.0; PARAMS_PER_BODY];
         return true;
     };
     // Rounding of Sigma_C is relative to the terms it is the difference of.
     let scale = sigma.abs().max().max(hh.abs().max());
-    if -e.eigenvalues.min() <= ROUNDING_LEVEL * scale {
+    let negative = -e.eigenvalues.min() > ROUNDING_LEVEL * scale;
+    // The room the sphere leaves for the second moment about the centre of mass.
+    let room = (m * radius * radius - hh.trace()).max(0.0);
+    let over = e.eigenvalues.map(|l| l.max(0.0)).sum() > room + ROUNDING_LEVEL * scale;
+    if !negative && !moved && !over {
         return false;
     }
-    let s = hh + clipped(&e.eigenvalues, &e.eigenvectors);
+    // The Frobenius-nearest second moment that is >= 0 with trace <= room: the eigenvalues
+    // lowered by one amount and clipped at zero (the projection onto a simplex).
+    let lam = if over {
+        let mut sorted = [e.eigenvalues[0], e.eigenvalues[1], e.eigenvalues[2]];
+        sorted.sort_unstable_by(|a, b| b.total_cmp(a));
+        // (With no room at all every eigenvalue goes to zero: the first candidate.)
+        let (mut shift, mut sum) = (sorted[0] - room, 0.0);
+        for (k, l) in sorted.iter().enumerate() {
+            sum += l;
+            let t = (sum - room) / (k + 1) as f64;
+            if *l > t {
+                shift = t;
+            }
+        }
+        e.eigenvalues.map(|l| l - shift)
+    } else {
+        e.eigenvalues
+    };
+    let s = hh + clipped(&lam, &e.eigenvectors);
     let mut jp = j;
     jp.fixed_view_mut::<3, 3>(0, 0).copy_from(&s);
-    // m and h are J's last column, unchanged.
+    for k in 0..3 {
+        jp[(k, 3)] = h[k];
+        jp[(3, k)] = h[k];
+    }
     *p = from_pseudo_inertia(&jp);
     true
 }
