@@ -10,7 +10,6 @@ use thiserror::Error;
 
 use crate::resolve::Resolved;
 use crate::run_summary::{run_resolved_with, RunReport};
-use crate::scenario::{CsvChoice, CSV_AUTO_VALUES};
 use crate::LoadError;
 
 /// Why a run into a folder failed (a run that diverges is not a failure: its report says so).
@@ -44,11 +43,7 @@ pub fn run_into_dir(
     let mut stream = sacm_report::RunDirStream::create(
         dir,
         sacm_report::Recording {
-            csv: match out.csv {
-                CsvChoice::Always(true) => sacm_report::CsvRule::Always,
-                CsvChoice::Always(false) => sacm_report::CsvRule::Never,
-                CsvChoice::Auto(_) => sacm_report::CsvRule::UpTo(CSV_AUTO_VALUES as u64),
-            },
+            csv: out.csv.rule(),
             parquet: out.parquet,
             plots: out.plots,
             record_every: out.record_every,
@@ -57,7 +52,7 @@ pub fn run_into_dir(
         },
     )?;
     let report = run_resolved_with(r, progress, &mut stream, false)?;
-    let csv_written = stream.writes_csv();
+    let (csv_written, values) = (stream.writes_csv(), stream.planned_values() as usize);
     let files = sacm_report::RunFiles {
         name: &r.scenario.name,
         scenario_toml,
@@ -68,7 +63,6 @@ pub fn run_into_dir(
         record_every: out.record_every,
     };
     stream.finish(&files, &report.output.events)?;
-    let values = (steps + 1).div_ceil(out.record_every.max(1)) * report.output.tape.columns.len();
     Ok(RunDir {
         report,
         csv_written,

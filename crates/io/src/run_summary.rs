@@ -27,14 +27,17 @@ pub struct RunPayload {
     pub value: &'static str,
 }
 
+/// The columns of `t`, `mode` (if any) and each `hat_*`.
+type EstimateColumns = (usize, Option<usize>, Vec<usize>);
+
 /// The estimate a payload report reads (module doc), captured as the rows arrive: the
 /// `hat_*` values of the row before the latest switch from PD (`mode` 0) to adaptive (1), and
 /// of the last row.
 pub struct ReportedEstimate {
     names: Vec<String>,
-    /// Columns of `t`, `mode` and each `hat_*` (`None` until the first rows, or when one is
-    /// missing).
-    cols: Option<(usize, Option<usize>, Vec<usize>)>,
+    /// Columns of `t`, `mode` and each `hat_*`, found with the first rows (the inner `None`:
+    /// one is missing, nothing to report).
+    cols: Option<Option<EstimateColumns>>,
     prev: Option<(f64, f64, Vec<f64>)>,
     returned: Option<(f64, Vec<f64>)>,
 }
@@ -66,27 +69,19 @@ impl ReportedEstimate {
 
 impl RowSink for ReportedEstimate {
     fn rows(&mut self, tape: &Tape, rows: std::ops::Range<usize>, _: &[EventRecord]) {
-        if self.cols.is_none() {
+        let cols = self.cols.get_or_insert_with(|| {
             let hat: Option<Vec<usize>> = self
                 .names
                 .iter()
                 .map(|n| tape.index(&format!("hat_{n}")))
                 .collect();
-            self.cols = tape
-                .index("t")
+            tape.index("t")
                 .zip(hat)
-                .map(|(t, h)| (t, tape.index("mode"), h));
-            if self.cols.is_none() {
-                self.names.clear();
-                self.cols = Some((usize::MAX, None, Vec::new()));
-            }
-        }
-        let Some((it, mode, hat)) = &self.cols else {
+                .map(|(t, h)| (t, tape.index("mode"), h))
+        });
+        let Some((it, mode, hat)) = &*cols else {
             return;
         };
-        if *it == usize::MAX {
-            return;
-        }
         for r in rows {
             let m = mode.map_or(f64::NAN, |k| tape.columns[k].values[r]);
             let t = tape.columns[*it].values[r];

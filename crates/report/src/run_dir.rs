@@ -46,6 +46,17 @@ pub enum CsvRule {
     UpTo(u64),
 }
 
+impl CsvRule {
+    /// Whether a series of `values` values is written as CSV.
+    pub fn writes(self, values: u64) -> bool {
+        match self {
+            CsvRule::Always => true,
+            CsvRule::Never => false,
+            CsvRule::UpTo(max) => values <= max,
+        }
+    }
+}
+
 /// How a streamed run's folder records it.
 #[derive(Clone, Debug)]
 pub struct Recording {
@@ -68,6 +79,8 @@ pub struct RunDirStream {
     started: bool,
     /// The run's index of the next row to arrive.
     next: usize,
+    /// [`RunDirStream::planned_values`].
+    values: u64,
     csv: Option<CsvStream>,
     #[cfg(feature = "parquet")]
     timeseries: Option<crate::writers::ParquetStream<std::fs::File>>,
@@ -95,6 +108,7 @@ impl RunDirStream {
             rec,
             started: false,
             next: 0,
+            values: 0,
             csv: None,
             #[cfg(feature = "parquet")]
             timeseries: None,
@@ -111,16 +125,17 @@ impl RunDirStream {
         self.csv.is_some()
     }
 
+    /// The values the recorded series has if the run reaches its horizon (rows kept times
+    /// columns; known with the first rows): what [`CsvRule::UpTo`] is judged on.
+    pub fn planned_values(&self) -> u64 {
+        self.values
+    }
+
     fn start(&mut self, tape: &Tape) -> Result<(), ReportError> {
         self.started = true;
         let k = self.rec.record_every.max(1);
-        let values = self.rec.planned_rows.div_ceil(k) as u64 * tape.columns.len() as u64;
-        let csv = match self.rec.csv {
-            CsvRule::Always => true,
-            CsvRule::Never => false,
-            CsvRule::UpTo(max) => values <= max,
-        };
-        if csv {
+        self.values = self.rec.planned_rows.div_ceil(k) as u64 * tape.columns.len() as u64;
+        if self.rec.csv.writes(self.values) {
             self.csv = Some(CsvStream::create(&self.dir.join("timeseries.csv"), tape)?);
         }
         #[cfg(feature = "parquet")]

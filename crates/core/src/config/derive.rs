@@ -284,21 +284,9 @@ pub fn apparent_inertia(model: &Model, q0: &[f64]) -> Result<Vec<f64>, ControlEr
     Ok(inertias_and_gravity(model, q0)?.1)
 }
 
-/// The arm's reach `R`, m: the lengths of the joint placements along the chain from the
-/// tip frame's body to the base, plus the tip frame's offset (an upper bound of the tip's
-/// distance from the first joint in any configuration). At least 1 mm.
+/// The arm's reach `R`, m ([`Model::reach`]).
 pub fn reach(model: &Model) -> f64 {
-    let tip = &model.frames()[model.tip_frame()];
-    let mut r = tip.placement.trans.norm();
-    let mut b = tip.body;
-    while b < model.dof() {
-        let j = &model.joints()[b];
-        if j.parent < model.dof() {
-            r += j.placement.trans.norm();
-        }
-        b = j.parent;
-    }
-    r.max(1e-3)
+    model.reach()
 }
 
 /// The tip body's size `r_b`, m: the largest of the tip frame's offset in its body and the

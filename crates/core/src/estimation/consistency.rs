@@ -32,7 +32,7 @@
 //!
 //! The payload's projection also holds the mass inside a sphere of radius `R` about the frame
 //! origin ([`ConsistencyProjection::within`]; the payload estimate's `R` is the arm's reach,
-//! the chain's length from the base to the tip frame): the necessary condition `tr(J Q) >= 0`
+//! `Model::reach`): the necessary condition `tr(J Q) >= 0`
 //! of Wensing, Kim and Slotine for a density supported in the sphere, `Q = diag(-1/R^2 1, 1)`,
 //! i.e. `tr(Sigma) <= m R^2`, with the centre of mass within `R`. The centre of mass is
 //! pulled radially onto the sphere where it lies outside, and the second moment about it is

@@ -91,19 +91,12 @@ impl PayloadUnknowns {
                 expected: "a tip frame on a moving body (it is on the fixed base)".into(),
             });
         }
-        // The arm's reach: the chain's length from the base to the tip frame. A payload held
-        // at the tip lies within it of the tip body's origin.
-        let mut reach = tip.placement.trans.norm();
-        let mut b = tip.body;
-        while b != BASE && b < model.dof() {
-            reach += model.joints()[b].placement.trans.norm();
-            b = model.joints()[b].parent;
-        }
+        // A payload held at the tip lies within the arm's reach of the tip body's origin.
         Ok(Some(Self {
             kind,
             body: tip.body,
             prior: model.own_inertia(tip.body).parameters(),
-            projection: ConsistencyProjection::mass_and_com_first().within(reach),
+            projection: ConsistencyProjection::mass_and_com_first().within(model.reach()),
         }))
     }
 

@@ -156,6 +156,22 @@ impl Model {
     pub fn tip_frame(&self) -> usize {
         self.tip
     }
+    /// The arm's reach, m: the lengths of the joint placements along the chain from the tip
+    /// frame's body to the base, plus the tip frame's offset (an upper bound of the tip's
+    /// distance from the first joint in any configuration). At least 1 mm.
+    pub fn reach(&self) -> f64 {
+        let tip = &self.frames()[self.tip_frame()];
+        let mut r = tip.placement.trans.norm();
+        let mut b = tip.body;
+        while b < self.dof() {
+            let j = &self.joints()[b];
+            if j.parent < self.dof() {
+                r += j.placement.trans.norm();
+            }
+            b = j.parent;
+        }
+        r.max(1e-3)
+    }
     pub fn gravity(&self) -> Vector3<f64> {
         self.gravity
     }

@@ -234,12 +234,17 @@ pub enum AutoWord {
 pub const CSV_AUTO_VALUES: usize = 2_000_000;
 
 impl CsvChoice {
+    /// The rule the run's folder applies (`sacm_report::RunDirStream`).
+    pub fn rule(self) -> sacm_report::CsvRule {
+        match self {
+            CsvChoice::Always(true) => sacm_report::CsvRule::Always,
+            CsvChoice::Always(false) => sacm_report::CsvRule::Never,
+            CsvChoice::Auto(_) => sacm_report::CsvRule::UpTo(CSV_AUTO_VALUES as u64),
+        }
+    }
     /// Whether a series of `values` values is written as CSV.
     pub fn writes(self, values: usize) -> bool {
-        match self {
-            CsvChoice::Always(b) => b,
-            CsvChoice::Auto(_) => values <= CSV_AUTO_VALUES,
-        }
+        self.rule().writes(values as u64)
     }
 }
 
