@@ -41,7 +41,10 @@ the nominal run's peak torque, 50 Hz band); the switch-back criterion's disturba
 stays the scenario's, sized for 5 % (a design assumption). Ideal sensors measure the
 acceleration (`acceleration = true`, as the built-ins do); realistic ones are the derived
 encoder, velocity filter and no acceleration (`sensors = { kind = "realistic" }`; their
-noise defaults to 0, so at 0 % disturbance every seed gives the same run).
+noise defaults to 0, so at 0 % disturbance every seed gives the same run). Both built-ins
+run the default detector (the reference residual, its window derived from the rows' filter:
+8 ms) and the covariance stationarity test (`stationarity = "covariance"` in their scenario
+files; docs/SUPERVISOR.md).
 """
 
 TARGET = """
@@ -133,7 +136,8 @@ learnt baseline, or `false-alarm-rate`, the baseline plus the quiet spread at th
 `parameters`, each parameter within its tolerance; `torque`, the movement's torque within a
 tolerance-sized mismatch's; `covariance`, the chi-square test of the movement against the
 estimate's covariance, no tolerance) on the same runs, ideal sensors, seeds 1-30
-(docs/SUPERVISOR.md says which is the default and why).
+(docs/SUPERVISOR.md says which is the default and why; the sweeps set the test on every
+case, so these tables do not depend on the built-ins' own choice).
 """)
     for name, title in VARIANTS:
         s = run(a.sacm, name, os.path.join(a.out, name))

@@ -5,7 +5,7 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use sacm_core::config::*;
-use sacm_core::control::{Controller, Measurement, Mode, Reference};
+use sacm_core::control::{Controller, DetectionSignal, Measurement, Mode, Reference};
 use sacm_core::model::builtin::builtin;
 use sacm_core::Model;
 
@@ -172,6 +172,54 @@ fn derived_defaults_are_written_back() {
     assert_eq!(sv.detection.lambda.as_deref(), Some(&[10.0; 3][..]));
     assert_eq!(sv.adaptive.estimate, sv.estimator.estimate);
     assert_eq!(sv.adaptive.friction, sv.estimator.friction);
+}
+
+/// The detection window is a quarter of the time constant of the filter of the rows the
+/// residual is made of (docs/SUPERVISOR.md): the composite law's while it pauses the
+/// estimator, else the estimator's; 50 ms for the unfiltered tracking error; a set one kept.
+#[test]
+fn the_detection_window_follows_the_rows_filter() {
+    let model = arm();
+    let q0 = [0.0, 0.3, -0.4];
+    let window = |edit: &dyn Fn(&mut SupervisorSpec)| {
+        let mut sv = supervisor(Mode::Pd);
+        edit(&mut sv);
+        let mut spec = ControllerSpec::Supervisor(Box::new(sv));
+        build_controller(&model, &mut spec, &ctx(&q0)).unwrap();
+        let ControllerSpec::Supervisor(sv) = spec else {
+            unreachable!()
+        };
+        sv.detection.window.unwrap()
+    };
+    let quarter = |hz: f64| 0.25 / (2.0 * std::f64::consts::PI * hz);
+    assert_eq!(window(&|_| {}), quarter(5.0));
+    assert_eq!(
+        window(&|sv| sv.adaptive.composite = Some(CompositeSpec {
+            filter_hz: 10.0,
+            ..Default::default()
+        })),
+        quarter(10.0)
+    );
+    assert_eq!(
+        window(&|sv| {
+            sv.pause_estimator = false;
+            sv.estimator.filter_hz = 2.0;
+        }),
+        quarter(2.0)
+    );
+    // Never below one control period.
+    assert_eq!(
+        window(&|sv| sv.adaptive.composite = Some(CompositeSpec {
+            filter_hz: 1e3,
+            ..Default::default()
+        })),
+        PERIOD
+    );
+    assert_eq!(
+        window(&|sv| sv.detection.signal = DetectionSignal::Tracking),
+        0.05
+    );
+    assert_eq!(window(&|sv| sv.detection.window = Some(0.02)), 0.02);
 }
 
 #[test]

@@ -74,10 +74,15 @@ pub const PD_DEFAULT: &[&str] = &[
     "controller.estimator.discretisation=\"increments\"",
 ];
 /// The thesis's algorithms in the supervisor: its adaptive law, its energy estimator as
-/// written (every row taken: no innovation gate), Eq. 5.34.
+/// written (every row taken: no innovation gate), Eq. 5.34, and the switch back once each
+/// estimate has converged (the parameter test). The thesis gives its monitor no window: the
+/// 50 ms one its figures were measured with is kept (the default's is derived from the
+/// rows' filter, docs/SUPERVISOR.md; on the thesis's single energy row it raises false alarms).
 pub const CYCLE_FAITHFUL: &[&str] = &[
     "controller.adaptive.law=\"thesis\"",
     "controller.switch_back.criterion=\"thesis\"",
+    "controller.switch_back.stationarity=\"parameters\"",
+    "controller.detection.window=0.05",
     "controller.estimator.kind=\"energy\"",
     "controller.estimator.discretisation=\"thesis\"",
     "controller.estimator.friction=\"none\"",

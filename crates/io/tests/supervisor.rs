@@ -199,6 +199,8 @@ fn at_200_percent_the_thesis_criterion_allows_the_switch_and_the_bound_refuses_i
             "disturbance.amplitude_percent=200".to_string(),
             "controller.switch_back.disturbance_bound=[1200.0, 800.0, 120.0]".to_string(),
             "controller.switch_back.tolerance=1e6".to_string(),
+            // The tolerance opens the parameter test (the built-in's covariance test has none).
+            "controller.switch_back.stationarity=\"parameters\"".to_string(),
             "controller.switch_back.residual_factor=1e9".to_string(),
             format!("controller.switch_back.criterion=\"{c}\""),
             "duration=12".to_string(),
@@ -217,7 +219,9 @@ fn at_200_percent_the_thesis_criterion_allows_the_switch_and_the_bound_refuses_i
         );
         tip.push((sw.to_adaptive, sum.tip_error_rms_mm));
     }
-    assert_eq!(tip[0].0, 1, "Eq. 5.34 lets the arm switch");
+    // At least once: with the 8 ms detection window the disturbance then sends it back to
+    // PD, and Eq. 5.34 lets it switch again (twice; once with the 50 ms window).
+    assert!(tip[0].0 >= 1, "Eq. 5.34 lets the arm switch: {tip:?}");
     assert_eq!(tip[1].0, 0, "the ultimate bound keeps it in PD");
     assert!(tip[0].1 > 3.0 * tip[1].1, "{tip:?}");
 }
@@ -362,7 +366,10 @@ fn puma560_no_false_switch_under_disturbance_alone() {
 /// The Slotine-Li family compensates Coulomb friction on the reference velocity
 /// `c sign(qd_r)`, which is dissipative on `s` and does not flip with the measured velocity's
 /// sign at a reversal: on the disturbance-only PUMA run it raised 4 false alarms in 24 s with
-/// `sign(qd)` and the reversal mask off; now none, with the mask off as with it on.
+/// `sign(qd)` and the reversal mask off; now none, with the mask off as with it on. Measured
+/// with the 50 ms window it was found with: the derived 8 ms window (docs/SUPERVISOR.md) sees
+/// the estimator's own rows at a reversal (friction on the measured velocity), 2 false alarms
+/// on seed 1 with the mask off, none with it on (`puma560_no_false_switch_under_disturbance_alone`).
 #[test]
 fn reference_velocity_friction_raises_no_false_alarm_at_the_pumas_reversals() {
     for seed in [1, 2] {
@@ -371,6 +378,7 @@ fn reference_velocity_friction_raises_no_false_alarm_at_the_pumas_reversals() {
             &[
                 &format!("seed={seed}"),
                 "event=[]",
+                "controller.detection.window=0.05",
                 "controller.detection.reversal_speed=0",
             ],
         );

@@ -42,21 +42,33 @@ pub fn build_supervisor(
         .clone();
     per_joint("controller.detection.lambda", &lambda, n)?;
     let lmax = lambda.iter().cloned().fold(0.0, f64::max);
+    let window = *d.window.get_or_insert_with(|| match d.signal {
+        DetectionSignal::Tracking => 0.05,
+        _ => {
+            // The rows the residual is made of: the composite law's own while it pauses the
+            // estimator, else the estimator's.
+            let hz = match (&sv.adaptive.composite, sv.pause_estimator) {
+                (Some(c), true) => c.filter_hz,
+                _ => sv.estimator.filter_hz,
+            };
+            (0.25 / (2.0 * std::f64::consts::PI * hz)).max(ctx.period)
+        }
+    });
     if d.threshold == super::ThresholdKind::FalseAlarmRate {
-        let alpha = d.false_alarm_rate * d.window / 3600.0;
+        let alpha = d.false_alarm_rate * window / 3600.0;
         if !(alpha > 0.0 && alpha < 0.5) {
             return Err(ControlError::Config {
                 field: "controller.detection.false_alarm_rate".into(),
                 value: d.false_alarm_rate.to_string(),
                 expected: format!(
                     "false alarms per hour > 0 and below one per two windows ({} per hour)",
-                    1800.0 / d.window
+                    1800.0 / window
                 ),
             });
         }
     }
     let detector = DetectorConfig {
-        window: d.window,
+        window,
         factor: d.factor,
         floor: *d.floor.get_or_insert(match d.signal {
             DetectionSignal::Tracking => 1.5e-3 * lmax,
@@ -66,7 +78,7 @@ pub fn build_supervisor(
         threshold: match d.threshold {
             super::ThresholdKind::Factor => crate::control::Threshold::Factor,
             super::ThresholdKind::FalseAlarmRate => crate::control::Threshold::Spread {
-                z: crate::control::z_for_false_alarm_rate(d.false_alarm_rate, d.window),
+                z: crate::control::z_for_false_alarm_rate(d.false_alarm_rate, window),
             },
         },
     };

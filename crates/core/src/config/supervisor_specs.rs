@@ -80,8 +80,12 @@ pub struct DetectionSpec {
     /// estimate that lags the adaptive one, rows of reversing joints left out
     /// (docs/SUPERVISOR.md).
     pub signal: DetectionSignal,
-    /// Moving-average window, s (default 0.05).
-    pub window: f64,
+    /// Moving-average window, s. Default: for the prediction-error signals a quarter of the
+    /// rows' filter time constant, `1 / (4 lambda_f)` (8 ms at `filter_hz` = 5; at least one
+    /// control period): the rows are already low-passed at `lambda_f`, so a longer average
+    /// barely lowers their noise and only delays the alarm (docs/SUPERVISOR.md); 0.05 for
+    /// `tracking`, which is not filtered.
+    pub window: Option<f64>,
     /// How the alarm threshold follows the residual's quiet level (default `factor`).
     pub threshold: ThresholdKind,
     /// `threshold = "factor"`: alarm above `factor` x baseline (default 4)...
@@ -117,7 +121,7 @@ impl Default for DetectionSpec {
     fn default() -> Self {
         Self {
             signal: DetectionSignal::ReferenceResidual,
-            window: 0.05,
+            window: None,
             threshold: ThresholdKind::Factor,
             factor: 4.0,
             false_alarm_rate: 0.01,
