@@ -286,7 +286,7 @@ fn the_encoder_default_is_the_coarsest_that_keeps_the_payload_precision() {
         };
         let rb = tip_body_size(&model);
         let allowed_min = PRECISION * m_s * g * rb;
-        let allowed_max = PRECISION * m_s * g * reach(&model);
+        let allowed_max = PRECISION * m_s * g * model.reach();
         assert!(worst(cpr) <= allowed_max * (1.0 + 1e-12), "{arm}");
         assert!(
             worst(cpr / 2.0) > allowed_min,

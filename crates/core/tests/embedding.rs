@@ -207,6 +207,17 @@ fn the_detection_window_follows_the_rows_filter() {
         }),
         quarter(2.0)
     );
+    // A composite spec the law does not use leaves the estimator's rows.
+    assert_eq!(
+        window(&|sv| {
+            sv.adaptive.law = LawKind::SlotineLi;
+            sv.adaptive.composite = Some(CompositeSpec {
+                filter_hz: 10.0,
+                ..Default::default()
+            });
+        }),
+        quarter(5.0)
+    );
     // Never below one control period.
     assert_eq!(
         window(&|sv| sv.adaptive.composite = Some(CompositeSpec {

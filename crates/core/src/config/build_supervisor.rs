@@ -6,7 +6,7 @@ use super::build::{
     build_adaptive_law, build_estimator, controller_model, gains, per_joint, rooted,
 };
 use super::build_servo::pd_regulator;
-use super::specs::{ControllerModelSpec, GainSpec};
+use super::specs::{ControllerModelSpec, GainSpec, LawKind};
 use super::supervisor_specs::{CriterionKind, SupervisorSpec};
 use super::BuildContext;
 use crate::control::{
@@ -47,8 +47,8 @@ pub fn build_supervisor(
         _ => {
             // The rows the residual is made of: the composite law's own while it pauses the
             // estimator, else the estimator's.
-            let hz = match (&sv.adaptive.composite, sv.pause_estimator) {
-                (Some(c), true) => c.filter_hz,
+            let hz = match (sv.adaptive.law, &sv.adaptive.composite, sv.pause_estimator) {
+                (LawKind::Composite, Some(c), true) => c.filter_hz,
                 _ => sv.estimator.filter_hz,
             };
             (0.25 / (2.0 * std::f64::consts::PI * hz)).max(ctx.period)

@@ -284,11 +284,6 @@ pub fn apparent_inertia(model: &Model, q0: &[f64]) -> Result<Vec<f64>, ControlEr
     Ok(inertias_and_gravity(model, q0)?.1)
 }
 
-/// The arm's reach `R`, m ([`Model::reach`]).
-pub fn reach(model: &Model) -> f64 {
-    model.reach()
-}
-
 /// The tip body's size `r_b`, m: the largest of the tip frame's offset in its body and the
 /// body's centre of mass (where a payload sits and what its first and second moments scale
 /// with). At least 1 cm.
@@ -319,7 +314,7 @@ pub(super) fn gravity_or_standard(model: &Model) -> f64 {
 /// friction `(r_b / R)^2`: independent of `m_s` (standard gravity when the model has none).
 pub fn full_scale_ratio(model: &Model) -> super::GainByUnit {
     let g = gravity_or_standard(model);
-    let big_r = reach(model);
+    let big_r = model.reach();
     let rb = tip_body_size(model);
     let kg = 1.0 / (g * big_r).powi(2);
     super::GainByUnit {

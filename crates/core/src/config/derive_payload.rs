@@ -11,7 +11,7 @@
 //! **Stationarity tolerance:** a fraction `PRECISION` of the payload's full scales
 //! (`m_s`, `m_s r_b`, `m_s r_b^2`, with `r_b` the tip body's size, [`super::tip_body_size`]),
 //! and for friction the same fraction of the payload's full-scale torque `m_s g R` (`R` the
-//! reach, [`super::reach`]: a friction estimate as precise, in torque, as the mass): an
+//! reach, [`Model::reach`](crate::model::Model::reach): a friction estimate as precise, in torque, as the mass): an
 //! estimate that still moves more than that over the window is not yet the payload's value.
 //!
 //! **Payload inertia ratio `rho_i`**: `H_ii(q0)` with the payload scale `m_s` as a point mass
@@ -21,7 +21,7 @@
 //! the one designed (the servo-bandwidth bound [`adaptive_servo_factor`] of the adaptive
 //! laws' default `lambda`).
 
-use super::derive::{gravity_or_standard, inertias_and_gravity, reach, tip_body_size};
+use super::derive::{gravity_or_standard, inertias_and_gravity, tip_body_size};
 use super::GainByUnit;
 use crate::dynamics::kinematics::{forward_kinematics, KinematicsWs};
 use crate::model::{Inertia, Model, BASE};
@@ -89,7 +89,7 @@ pub fn default_tolerance(model: &Model, q0: &[f64]) -> Result<GainByUnit, Contro
         kg: m,
         kg_m: m * rb,
         kg_m2: m * rb * rb,
-        friction: Some(m * gravity_or_standard(model) * reach(model)),
+        friction: Some(m * gravity_or_standard(model) * model.reach()),
     })
 }
 

@@ -47,8 +47,8 @@ pub use build_supervisor::build_supervisor;
 pub use derive::{
     apparent_inertia, check_coupled_loop, check_sampled_loop, coupled_loop_radius,
     default_act_gradient_gain, default_gradient_gain, default_lambda, default_ls_gain,
-    default_pd_gains, full_scale_ratio, joint_bandwidths, reach, sampled_loop_radius,
-    sampling_bandwidth, tip_body_size,
+    default_pd_gains, full_scale_ratio, joint_bandwidths, sampled_loop_radius, sampling_bandwidth,
+    tip_body_size,
 };
 pub use derive_payload::{
     adaptive_servo_factor, default_tolerance, payload_inertia_ratio, payload_scale, PRECISION,
