@@ -14,6 +14,7 @@ fn ctx(q0: &[f64]) -> BuildContext<'_> {
         period: PERIOD,
         q0,
         acceleration_measured: true,
+        path: &[],
     }
 }
 
@@ -86,7 +87,7 @@ fn every_controller_builds_with_its_gains_derived_from_the_arm() {
                 ..Default::default()
             })));
         }
-        let (kp, kv) = default_pd_gains(&model, &q0, PERIOD).unwrap();
+        let (kp, kv) = default_pd_gains(&model, &q0, &[], PERIOD).unwrap();
         let mut h = nalgebra::DMatrix::zeros(n, n);
         sacm_core::dynamics::crba::crba(
             &model,
@@ -161,7 +162,7 @@ fn gains_unstable_at_the_control_rate_are_refused_with_a_working_value() {
     let model = builtin("thesis-arm-5.40").unwrap();
     let q0 = [0.0, 0.5, -0.5];
     let h = apparent_inertia(&model, &q0).unwrap();
-    let (kp, kv) = default_pd_gains(&model, &q0, PERIOD).unwrap();
+    let (kp, kv) = default_pd_gains(&model, &q0, &[], PERIOD).unwrap();
     let mut bad_kv = kv.clone();
     bad_kv[2] = 2.5 * h[2] / PERIOD;
     let mut spec = ControllerSpec::Pd(PdControllerSpec {
@@ -274,7 +275,7 @@ fn the_encoder_default_is_the_coarsest_that_keeps_the_payload_precision() {
         let fc = default_velocity_cutoff_hz(PERIOD);
         let cpr = default_counts_per_rev(&model, &q0, PERIOD, fc).unwrap();
         assert_eq!(cpr.log2().fract(), 0.0, "{arm}: {cpr}");
-        let (_, kv) = default_pd_gains(&model, &q0, PERIOD).unwrap();
+        let (_, kv) = default_pd_gains(&model, &q0, &[], PERIOD).unwrap();
         let m_s = payload_scale(&model, &q0).unwrap();
         let g = model.gravity().norm();
         // The lever of each joint to the tip frame, at least the tip body's size: here the
@@ -381,6 +382,7 @@ fn the_acceleration_source_follows_the_sensors() {
             assert_eq!(spec.acceleration, AccelerationChoice::Auto);
             let ctx = BuildContext {
                 acceleration_measured: measured,
+                path: &[],
                 ..ctx(&q0)
             };
             build_adaptive_law(&model, &mut spec, &ctx, "controller").unwrap();
@@ -394,6 +396,7 @@ fn the_acceleration_source_follows_the_sensors() {
     };
     let ctx = BuildContext {
         acceleration_measured: false,
+        path: &[],
         ..ctx(&q0)
     };
     let e = build_adaptive_law(&model, &mut spec, &ctx, "controller")

@@ -23,6 +23,7 @@ fn ctx(q0: &[f64]) -> BuildContext<'_> {
         period: PERIOD,
         q0,
         acceleration_measured: true,
+        path: &[],
     }
 }
 

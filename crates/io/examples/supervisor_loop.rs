@@ -79,6 +79,7 @@ fn run() -> Result<bool, Box<dyn std::error::Error>> {
         period: PERIOD,
         q0: &qr,
         acceleration_measured: true,
+        path: &[],
     };
     // Periodic checks the step contract: one step per period (a missed deadline is an error).
     let mut sup = Periodic::new(build_supervisor(&arm, &mut spec, &ctx)?, PERIOD)?;

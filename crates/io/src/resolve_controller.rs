@@ -40,12 +40,14 @@ pub(crate) fn controller(
     period: f64,
     q0: &[f64],
     acceleration_measured: bool,
+    path: &[Vec<f64>],
 ) -> Result<Box<dyn Controller>, LoadError> {
     read_samples(spec)?;
     let ctx = BuildContext {
         period,
         q0,
         acceleration_measured,
+        path,
     };
     build_guarded(plant, spec, guard, &ctx).map_err(crate::check::from_control)
 }

@@ -254,3 +254,39 @@ fn the_payload_scale_needs_at_most_half_of_every_effort_limit() {
         println!("{arm}: payload scale {m_s:.3} kg");
     }
 }
+
+/// The derived gains keep the sampled loop stable at every configuration of the planned path,
+/// not only at `q0`. On the xArm7 the PD and Slotine-Li gains derived at `q0` alone are
+/// unstable along part of its cycle's path (the adaptive loop's spectral radius reached 4.4 at
+/// 3.1 s: joints 1 and 3 chattered at the Nyquist rate into their effort limits, which the
+/// reversal mask then hid from the detector); the builder, given the path, lowers them.
+#[test]
+fn the_derived_gains_keep_the_xarm7s_loop_stable_along_its_path() {
+    use sacm_core::config::{coupled_loop_radius, default_pd_gains, ControllerSpec};
+    let urdf = repo("models/urdf/xarm7/xarm7.urdf");
+    let s = load_scenario("switching-cycle", &[format!("model.name=\"{urdf}\"")]).unwrap();
+    let mut r = resolve(&s).unwrap();
+    let model = sacm_io::load_model(&urdf, &[]).unwrap();
+    let period = 1e-3;
+    let path = sacm_core::sim::limits::sample_path(
+        r.simulation.trajectory.as_mut(),
+        r.scenario.duration,
+        400,
+    )
+    .unwrap();
+    let ControllerSpec::Supervisor(sup) = &r.scenario.controller else {
+        panic!("the cycle runs the supervisor");
+    };
+    let worst = |kp: &[f64], kv: &[f64]| {
+        path.iter()
+            .map(|q| coupled_loop_radius(&model, q, kp, kv, period).unwrap())
+            .fold(0.0, f64::max)
+    };
+    let (lambda, kd) = (&sup.adaptive.lambda, sup.adaptive.kd.as_ref().unwrap());
+    let kp_of = |kd: &[f64]| -> Vec<f64> { kd.iter().zip(lambda).map(|(k, l)| k * l).collect() };
+    assert!(worst(&sup.pd.kp, &sup.pd.kv) < 1.0);
+    assert!(worst(&kp_of(kd), kd) < 1.0);
+    // Without the path: the same derivation at q0 alone leaves the loop unstable on it.
+    let (kp0, kv0) = default_pd_gains(&model, &r.simulation.q0, &[], period).unwrap();
+    assert!(worst(&kp0, &kv0) > 1.0);
+}

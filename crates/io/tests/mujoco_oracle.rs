@@ -228,6 +228,7 @@ fn open_loop_errors_name_the_file_and_the_field() {
         period: 1e-3,
         q0: &[0.0; 7],
         acceleration_measured: false,
+        path: &[],
     };
     let e = sacm_core::config::build_controller(&arm, &mut spec, &ctx)
         .err()

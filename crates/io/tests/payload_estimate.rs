@@ -176,6 +176,7 @@ fn the_hand_over_to_an_adaptive_law_is_consistent() {
         period: 1e-3,
         q0: &q0,
         acceleration_measured: true,
+        path: &[],
     };
     let mut spec = AdaptiveSpec {
         estimate: EstimateSpec::Named("payload".into()),

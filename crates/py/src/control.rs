@@ -85,6 +85,7 @@ impl Core {
             period,
             q0,
             acceleration_measured,
+            path: &[],
         };
         let inner = build_guarded(&arm, &mut spec, &mut guard, &ctx).map_err(value_error)?;
         let column = |name: &str| inner.view_columns().iter().position(|(c, _)| c == name);

@@ -524,6 +524,9 @@ pub fn build_adaptive_law(
                 let m = super::apparent_inertia(&model, ctx.q0)?;
                 ok_kd = a.lambda.iter().zip(&m).map(|(l, m)| 2.0 * l * m).collect();
             }
+            if a.kd.is_none() {
+                ok_kd = super::build_servo::stable_along_path(&model, ctx, &a.lambda, ok_kd)?;
+            }
             let kd = a.kd.get_or_insert_with(|| ok_kd.clone()).clone();
             per_joint(&at("kd"), &kd, n)?;
             super::check_coupled_loop(

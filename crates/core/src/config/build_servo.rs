@@ -1,5 +1,6 @@
-//! The servo parts every builder shares: the PD regulator with its derived gains, and the
-//! computed-torque laws' `lambda`, each checked stable when sampled at the control rate.
+//! The servo parts every builder shares: the PD regulator with its derived gains, the
+//! computed-torque laws' `lambda` and Slotine-Li's `K_D` along the planned path, each checked
+//! stable when sampled at the control rate.
 
 use super::build::{err, per_joint, positive, rooted};
 use super::specs::PdSpec;
@@ -17,7 +18,7 @@ pub(super) fn pd_regulator(
     path: &str,
 ) -> Result<Pd, ControlError> {
     let n = own.dof();
-    let working = super::default_pd_gains(own, ctx.q0, ctx.period)?;
+    let working = super::default_pd_gains(own, ctx.q0, ctx.path, ctx.period)?;
     if gains.kp.is_empty() {
         *gains.kp = working.0.clone();
     }
@@ -103,4 +104,44 @@ impl PdSpec {
             gravity_compensation: self.gravity_compensation,
         }
     }
+}
+
+/// Slotine-Li's `K_D` (a PD of `kv = K_D`, `kp = K_D lambda` on `H`) lowered where its
+/// sampled loop is unstable somewhere on the planned path (`ctx.path`): by the one factor that
+/// brings the largest `H(q)^-1 K_D` and `H(q)^-1 K_D Lambda` over the path within the
+/// sampling bandwidth's `2 omega_T` and `omega_T^2` (the PD regulator's mode limit,
+/// [`super::default_pd_gains`]), then halved while a configuration is still unstable (at
+/// most ten times). Where the path keeps the loop stable, `kd` is returned unchanged. The
+/// xArm7's `2 lambda_i H_ii(q0)` gave a spectral radius of 4.4 at 3.1 s of its cycle (joints
+/// 1 and 3 chattering at the Nyquist rate into their effort limits).
+pub(super) fn stable_along_path(
+    model: &Model,
+    ctx: &BuildContext,
+    lambda: &[f64],
+    mut kd: Vec<f64>,
+) -> Result<Vec<f64>, ControlError> {
+    let kp_of = |kd: &[f64]| -> Vec<f64> { kd.iter().zip(lambda).map(|(k, l)| k * l).collect() };
+    let unstable = |kd: &[f64]| -> Result<bool, ControlError> {
+        let kp = kp_of(kd);
+        for q in ctx.path {
+            if super::coupled_loop_radius(model, q, &kp, kd, ctx.period)? >= 1.0 {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    };
+    if ctx.path.is_empty() || !unstable(&kd)? {
+        return Ok(kd);
+    }
+    let wt = super::sampling_bandwidth(ctx.period);
+    let [damp, stiff] = super::derive::largest_rates(model, ctx.q0, ctx.path, [&kd, &kp_of(&kd)])?;
+    let s = (2.0 * wt / damp).min(wt * wt / stiff).min(1.0);
+    kd.iter_mut().for_each(|k| *k *= s);
+    for _ in 0..10 {
+        if !unstable(&kd)? {
+            break;
+        }
+        kd.iter_mut().for_each(|k| *k *= 0.5);
+    }
+    Ok(kd)
 }

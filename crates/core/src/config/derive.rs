@@ -147,17 +147,71 @@ pub fn joint_bandwidths(
 /// The PD regulator's default gains `kp_i = H_ii w_i^2`, `kv_i = 2 H_ii w_i`: critically damped
 /// on the locked inertia, with `w_i` the joint's bandwidth ([`joint_bandwidths`]) lowered
 /// where the coupled loop `H edd + Kv ed + Kp e = 0` would be faster than a decoupled loop
-/// at the sampling bandwidth `omega_T` ([`mode_limited_bandwidths`]).
+/// at the sampling bandwidth `omega_T` ([`mode_limited_bandwidths`]) at `q0`; where that loop
+/// is unstable at a configuration of `path`, the limits are taken over the whole path.
 pub fn default_pd_gains(
     model: &Model,
     q0: &[f64],
+    path: &[Vec<f64>],
     period: f64,
 ) -> Result<(Vec<f64>, Vec<f64>), ControlError> {
-    let (w, h) = mode_limited_bandwidths(model, q0, period)?;
-    Ok((
-        w.iter().zip(&h).map(|(w, h)| h * w * w).collect(),
-        w.iter().zip(&h).map(|(w, h)| 2.0 * h * w).collect(),
-    ))
+    let gains = |path: &[Vec<f64>]| -> Result<(Vec<f64>, Vec<f64>), ControlError> {
+        let (w, h) = mode_limited_bandwidths(model, q0, path, period)?;
+        Ok((
+            w.iter().zip(&h).map(|(w, h)| h * w * w).collect(),
+            w.iter().zip(&h).map(|(w, h)| 2.0 * h * w).collect(),
+        ))
+    };
+    let at_q0 = gains(&[])?;
+    // Only where the path needs it: most arms' loops are as stable along their paths as at
+    // q0, and the limits over the path would soften them for nothing.
+    for q in path {
+        if coupled_loop_radius(model, q, &at_q0.0, &at_q0.1, period)? >= 1.0 {
+            return gains(path);
+        }
+    }
+    Ok(at_q0)
+}
+
+/// `lambda_max(H^-1 K)` for `K = diag(k)`: the symmetric `L^-1 K L^-T`, `H = L L^T`.
+fn largest_rate(h: &DMatrix<f64>, k: &[f64]) -> Result<f64, ControlError> {
+    let n = k.len();
+    let linv = h
+        .clone()
+        .cholesky()
+        .ok_or(ControlError::NotPositiveDefinite {
+            what: "the mass matrix along the path",
+        })?
+        .l()
+        .solve_lower_triangular(&DMatrix::identity(n, n))
+        .expect("a Cholesky factor is invertible");
+    let s =
+        &linv * DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(k)) * linv.transpose();
+    if s.iter().any(|x| !x.is_finite()) {
+        return Ok(f64::INFINITY);
+    }
+    Ok(((&s + s.transpose()) * 0.5)
+        .symmetric_eigenvalues()
+        .iter()
+        .cloned()
+        .fold(0.0, f64::max))
+}
+
+/// The largest `lambda_max(H(q)^-1 diag(k))` over `q0` and `path`, for each gain set of `ks`.
+pub(super) fn largest_rates<const K: usize>(
+    model: &Model,
+    q0: &[f64],
+    path: &[Vec<f64>],
+    ks: [&[f64]; K],
+) -> Result<[f64; K], ControlError> {
+    let mut out = [0.0f64; K];
+    for q in std::iter::once(q0).chain(path.iter().map(|q| q.as_slice())) {
+        let (h, _) = mass_matrix_and_inverse(model, q)?;
+        for (o, k) in out.iter_mut().zip(ks) {
+            *o = (*o).max(largest_rate(&h, k)?);
+        }
+    }
+    Ok(out)
 }
 
 /// The bandwidths of [`default_pd_gains`], rad/s. A decoupled loop at `omega_T` has stiffness
@@ -166,44 +220,32 @@ pub fn default_pd_gains(
 /// (`w_i^2 H_ii (H^-1)_ii <= omega_T^2`, `2 w_i H_ii (H^-1)_ii <= 2 omega_T`: a joint whose
 /// torque also swings lighter neighbours, `H_ii (H^-1)_ii > 1`, is slowed by that ratio),
 /// then all joints by the one factor that brings the largest eigenvalues within the same
-/// limits.
+/// limits. The gains are set on `H_ii(q0)`; the ratios and eigenvalues are the largest over
+/// `q0` and the configurations of `path` (the loop the arm meets as it moves).
 ///
 /// Returns the bandwidths and the locked inertias `H_ii(q0)` they were derived on.
 fn mode_limited_bandwidths(
     model: &Model,
     q0: &[f64],
+    path: &[Vec<f64>],
     period: f64,
 ) -> Result<(Vec<f64>, Vec<f64>), ControlError> {
     let n = model.dof();
-    let (h, inv) = mass_matrix_and_inverse(model, q0)?;
+    let (h, _) = mass_matrix_and_inverse(model, q0)?;
     let (w, _) = joint_bandwidths(model, q0, period)?;
     let wt = sampling_bandwidth(period);
     let hd: Vec<f64> = (0..n).map(|i| h[(i, i)]).collect();
-    let mut w: Vec<f64> = (0..n)
-        .map(|i| w[i].min(wt / (hd[i] * inv[(i, i)])))
-        .collect();
-    // lambda_max(H^-1 K) for K = diag(k_i): the symmetric L^-1 K L^-T, H = L L^T.
-    let linv = h
-        .cholesky()
-        .ok_or(ControlError::NotPositiveDefinite {
-            what: "the mass matrix at q0",
-        })?
-        .l()
-        .solve_lower_triangular(&DMatrix::identity(n, n))
-        .expect("a Cholesky factor is invertible");
-    let largest = |k: Vec<f64>| {
-        let s = &linv * DMatrix::from_diagonal(&nalgebra::DVector::from_vec(k)) * linv.transpose();
-        if s.iter().any(|x| !x.is_finite()) {
-            return f64::INFINITY;
+    let mut ratio = vec![0.0f64; n];
+    for q in std::iter::once(q0).chain(path.iter().map(|q| q.as_slice())) {
+        let (_, inv) = mass_matrix_and_inverse(model, q)?;
+        for i in 0..n {
+            ratio[i] = ratio[i].max(hd[i] * inv[(i, i)]);
         }
-        ((&s + s.transpose()) * 0.5)
-            .symmetric_eigenvalues()
-            .iter()
-            .cloned()
-            .fold(0.0, f64::max)
-    };
-    let stiff = largest((0..n).map(|i| hd[i] * w[i] * w[i]).collect());
-    let damp = largest((0..n).map(|i| 2.0 * hd[i] * w[i]).collect());
+    }
+    let mut w: Vec<f64> = (0..n).map(|i| w[i].min(wt / ratio[i])).collect();
+    let stiff: Vec<f64> = (0..n).map(|i| hd[i] * w[i] * w[i]).collect();
+    let damp: Vec<f64> = (0..n).map(|i| 2.0 * hd[i] * w[i]).collect();
+    let [stiff, damp] = largest_rates(model, q0, path, [&stiff, &damp])?;
     let s = (wt / stiff.sqrt()).min(2.0 * wt / damp).min(1.0);
     w.iter_mut().for_each(|w| *w *= s);
     Ok((w, hd))

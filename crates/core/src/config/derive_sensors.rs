@@ -43,7 +43,8 @@ pub fn default_counts_per_rev(
     period: f64,
     cutoff_hz: f64,
 ) -> Result<f64, ControlError> {
-    let (_, kv) = super::default_pd_gains(model, q0, period)?;
+    // The gains at q0 alone (the path can only lower them: a finer encoder).
+    let (_, kv) = super::default_pd_gains(model, q0, &[], period)?;
     let m_s = payload_scale(model, q0)?;
     let g = gravity_or_standard(model);
     let rb = tip_body_size(model);

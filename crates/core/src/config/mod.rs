@@ -15,7 +15,7 @@
 //!     ..Default::default()
 //! });
 //! let q0 = [0.0, 0.5, -0.5];
-//! let ctx = BuildContext { period: 1e-3, q0: &q0, acceleration_measured: true };
+//! let ctx = BuildContext { period: 1e-3, q0: &q0, acceleration_measured: true, path: &[] };
 //! let mut pd = build_controller(&arm, &mut spec, &ctx).unwrap();
 //! let y = Measurement { q: &q0, qd: &[0.0; 3], qdd: None, tau: None };
 //! let r = Reference { q: &[0.1, 0.5, -0.5], qd: &[0.0; 3], qdd: &[0.0; 3] };
@@ -88,6 +88,12 @@ pub struct BuildContext<'a> {
     /// Whether the measurement carries the joint accelerations (needed by
     /// `acceleration = measured`).
     pub acceleration_measured: bool,
+    /// Configurations along the planned path, rad or m per joint (empty: none known, as in
+    /// a host's own loop). The derived servo gains keep the sampled loop stable at each of
+    /// them as well as at `q0` (an arm whose coupling grows along its path, the xArm7,
+    /// chattered at the Nyquist rate with gains stable at `q0`); `sacm run` gives the
+    /// trajectory at 1000 instants ([`crate::sim::limits::sample_path`]).
+    pub path: &'a [Vec<f64>],
 }
 
 /// A PD regulator (Eq. 5.23, + integral, + gravity compensation), optionally with an

@@ -63,7 +63,9 @@ pub(crate) fn crba_poses(
     check_ws(ws.lanes.len(), model)?;
     check_mat("mass matrix", m, n, n)?;
     if !is_chain(model) {
-        m.fill(0.0);
+        // The slice's fill: nalgebra's `fill` walks the entries one by one (a tenth of the
+        // Panda's mass matrix time).
+        m.as_mut_slice().fill(0.0);
     }
     let data = m.as_mut_slice();
     match &model.subtree_end {

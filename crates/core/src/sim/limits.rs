@@ -107,6 +107,28 @@ pub fn check_reference_limits(
     result
 }
 
+/// The planned configurations at `count` instants spread evenly over `[0, duration]` (the
+/// trajectory reset after): the path the builders check the sampled loops along
+/// ([`crate::config::BuildContext::path`]).
+pub fn sample_path(
+    traj: &mut dyn Trajectory,
+    duration: f64,
+    count: usize,
+) -> Result<Vec<Vec<f64>>, TrajectoryError> {
+    let n = traj.dof();
+    let (mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n]);
+    let k = count.max(2) - 1;
+    let path = (0..=k)
+        .map(|i| {
+            let mut q = vec![0.0; n];
+            traj.eval(duration * i as f64 / k as f64, &mut q, &mut qd, &mut qdd)?;
+            Ok(q)
+        })
+        .collect();
+    traj.reset();
+    path
+}
+
 /// Per joint, the model's effort limit (infinite where it gives none); `None` when no joint
 /// has one.
 pub fn effort_limits(model: &Model) -> Option<Vec<f64>> {

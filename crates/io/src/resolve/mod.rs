@@ -21,6 +21,9 @@ use crate::check::{field, from_control, per_joint, positive};
 use crate::scenario::*;
 use crate::LoadError;
 
+/// Configurations of the planned path the builders check the derived gains along.
+const PATH_SAMPLES: usize = 1000;
+
 pub use nominal::nominal_peak_torque;
 pub use plant::plant_model;
 pub use trajectory::trajectory;
@@ -164,6 +167,10 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
         .disturbance
         .build(n, nominal, s.seed.wrapping_mul(2).wrapping_add(2))
         .map_err(from_control)?;
+    // The planned path the derived gains are checked along (1000 instants: on the
+    // committed arms' exciting trajectories, several per period of the highest harmonic).
+    let path = sacm_core::sim::limits::sample_path(traj.as_mut(), s.duration, PATH_SAMPLES)
+        .map_err(|e| field("trajectory", e.to_string(), "a followable trajectory"))?;
     let simulation = Simulation {
         cfg,
         controller: crate::resolve_controller::controller(
@@ -173,6 +180,7 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
             period,
             &q0,
             s.sensors.acceleration,
+            &path,
         )?,
         trajectory: traj,
         sensors,

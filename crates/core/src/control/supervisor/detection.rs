@@ -162,31 +162,49 @@ impl RowScales {
     }
 }
 
-/// The last time each joint was slower than `speed`; its row is left out for `hold` after.
+/// The last time each joint was slower than `speed` (measured), and whether its path was
+/// then planned slow too (within `hold`); its row is left out for `hold` after a planned
+/// reversal. A reversal the trajectory plans is where Coulomb friction's `sign(qd)` model
+/// fails (the joint may stick; the filtered rows remember it for a few filter time
+/// constants); a reversal it does not plan is the arm leaving its path, which is what the
+/// detector is for (masked on the measured velocity alone, a payload that swung the wrist
+/// through zero hid itself). The window follows the measured reversal, which lags the
+/// planned one by the tracking error.
 #[derive(Clone, Debug)]
 pub(super) struct ReversalMask {
     speed: f64,
     hold: f64,
     slow_since: Vec<f64>,
+    planned_since: Vec<f64>,
+    planned: Vec<bool>,
 }
 
 impl ReversalMask {
     /// No joint has been slow yet.
     fn reset(&mut self) {
         self.slow_since.fill(f64::NEG_INFINITY);
+        self.planned_since.fill(f64::NEG_INFINITY);
+        self.planned.fill(false);
     }
     fn new(speed: f64, hold: f64, n: usize) -> Self {
         Self {
             speed,
             hold,
             slow_since: vec![f64::NEG_INFINITY; n],
+            planned_since: vec![f64::NEG_INFINITY; n],
+            planned: vec![false; n],
         }
     }
 
-    fn update(&mut self, t: f64, qd: &[f64]) {
-        for (since, &v) in self.slow_since.iter_mut().zip(qd) {
+    /// `qd` measured, `ed = qd_d - qd` (so the planned velocity is `qd + ed`).
+    fn update(&mut self, t: f64, qd: &[f64], ed: &[f64]) {
+        for (i, (&v, &dv)) in qd.iter().zip(ed).enumerate() {
+            if (v + dv).abs() < self.speed {
+                self.planned_since[i] = t;
+            }
             if v.abs() < self.speed {
-                *since = t;
+                self.slow_since[i] = t;
+                self.planned[i] = t - self.planned_since[i] < self.hold;
             }
         }
     }
@@ -197,7 +215,7 @@ impl ReversalMask {
     }
 
     fn masked(&self, t: f64, i: usize) -> bool {
-        t - self.slow_since[i] < self.hold
+        self.planned[i] && t - self.slow_since[i] < self.hold
     }
 }
 
@@ -354,7 +372,7 @@ impl ChangeSignals {
         src: &Residual,
         resid: f64,
     ) -> f64 {
-        self.reversals.update(t, qd);
+        self.reversals.update(t, qd, &self.ed);
         if mode == Mode::Pd {
             return resid;
         }
@@ -442,5 +460,31 @@ impl ChangeSignals {
         self.reversals.reset();
         self.s2 = 0.0;
         self.value = 0.0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ReversalMask;
+
+    /// A joint that slows through zero where its path does not (a payload swinging the
+    /// wrist) keeps its row; one that reverses where the path does is masked for the hold.
+    #[test]
+    fn the_reversal_mask_leaves_an_unplanned_reversal_in_the_residual() {
+        let mut mask = ReversalMask::new(0.05, 0.1, 2);
+        // Joint 0: measured 0.01 rad/s, planned 0.3 (ed = 0.29). Joint 1: both 0.01.
+        mask.update(1.0, &[0.01, 0.01], &[0.29, 0.0]);
+        assert!(!mask.masked(1.0, 0));
+        assert!(mask.masked(1.0, 1));
+        // Both fast again: joint 1 stays masked for the hold, then counts.
+        mask.update(1.05, &[0.3, 0.3], &[0.0, 0.0]);
+        assert!(mask.masked(1.05, 1));
+        assert!(!mask.masked(1.11, 1));
+        // A planned reversal the arm does not follow (it keeps moving) is not masked; the
+        // arm reversing 50 ms after the plan is, for the hold after its own reversal.
+        mask.update(2.0, &[0.3, 0.3], &[-0.29, -0.29]);
+        assert!(!mask.masked(2.0, 0) && !mask.masked(2.0, 1));
+        mask.update(2.05, &[0.01, 0.3], &[0.29, 0.0]);
+        assert!(mask.masked(2.05, 0) && mask.masked(2.14, 0) && !mask.masked(2.16, 0));
     }
 }

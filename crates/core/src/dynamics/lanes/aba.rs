@@ -5,7 +5,7 @@
 use super::algebra::{Frc, Mot, M3};
 use super::real::Real;
 use super::rigid::{cross_axis, inertia_mul};
-use super::rnea::gravity_motion;
+use super::rnea::{gravity_motion, Xfs};
 use super::xf::JointXf;
 use crate::model::{JointGeom, JointMotion};
 use crate::model::{Model, BASE};
@@ -110,9 +110,10 @@ pub(crate) fn aba<T: Real>(
     qdd: &mut [T],
 ) -> Result<(), (usize, usize, f64)> {
     let n = model.dof();
+    Xfs::At(q).fill(model, &mut ws.xf);
     for i in 0..n {
         let g = &model.geometry[i];
-        let x = g.at(q[i]);
+        let x = ws.xf[i];
         let p = model.parents[i];
         let vj = g.axis_times(qd[i]);
         let v = if p == BASE {
@@ -128,7 +129,6 @@ pub(crate) fn aba<T: Real>(
             c: M3::splat(&inertia.i_o),
         };
         ws.pa[i] = v.cross_force(&inertia_mul(inertia, &v));
-        ws.xf[i] = x;
         ws.v[i] = v;
     }
     for i in (0..n).rev() {

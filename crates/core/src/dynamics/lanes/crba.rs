@@ -69,8 +69,8 @@ impl<T: Real> CrbaLanes<T> {
 /// The joint transforms at the state, and every body's own inertia as its composite one.
 #[inline(always)]
 fn start<T: Real>(model: &Model, ws: &mut CrbaLanes<T>, xfs: Xfs<T>) {
+    xfs.fill(model, &mut ws.xf);
     for i in 0..model.dof() {
-        ws.xf[i] = xfs.get(model, i);
         ws.ic[i] = Rig::splat(&model.inertias[i]);
     }
 }

@@ -31,6 +31,17 @@ pub trait Real:
     fn sin_cos(self) -> (Self, Self);
     /// The first lane that is not `> 0` (NaN included), with its value.
     fn first_not_positive(self) -> Option<(usize, f64)>;
+    /// `each(i, sin x_i, cos x_i)` for every `x_i` of `x`, each the bits of
+    /// [`Real::sin_cos`]; `f64` takes four at a time in SIMD lanes
+    /// ([`crate::sin_cos::sin_cos_n`]), without the quadrant's branch that random angles
+    /// mispredict.
+    #[inline(always)]
+    fn sin_cos_each(x: &[Self], mut each: impl FnMut(usize, Self, Self)) {
+        for (i, v) in x.iter().enumerate() {
+            let (s, c) = v.sin_cos();
+            each(i, s, c);
+        }
+    }
     #[inline(always)]
     fn zero() -> Self {
         Self::splat(0.0)
@@ -50,6 +61,20 @@ impl Real for f64 {
     #[inline(always)]
     fn first_not_positive(self) -> Option<(usize, f64)> {
         (self.is_nan() || self <= 0.0).then_some((0, self))
+    }
+    #[inline(always)]
+    fn sin_cos_each(x: &[Self], mut each: impl FnMut(usize, Self, Self)) {
+        let n = x.len();
+        for k in (0..n).step_by(4) {
+            let v: [f64; 4] = match x.get(k..k + 4) {
+                Some(c) => [c[0], c[1], c[2], c[3]],
+                None => std::array::from_fn(|l| x.get(k + l).copied().unwrap_or(0.0)),
+            };
+            let (s, c) = crate::sin_cos::sin_cos_n(v);
+            for l in 0..4.min(n - k) {
+                each(k + l, s[l], c[l]);
+            }
+        }
     }
 }
 

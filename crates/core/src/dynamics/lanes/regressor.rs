@@ -92,9 +92,10 @@ pub(crate) fn regressor<T: Real>(
 ) {
     let n = model.dof();
     let a0 = gravity_motion::<T>(model, true);
+    xfs.fill(model, &mut ws.xf);
     for i in 0..n {
         let g = &model.geometry[i];
-        let x = xfs.get(model, i);
+        let x = ws.xf[i];
         let p = model.parents[i];
         let (vp, ap) = if p == BASE {
             (Mot::zero(), g.inv_motion(&x, &a0))
@@ -103,7 +104,6 @@ pub(crate) fn regressor<T: Real>(
         };
         let v = vp.add(&g.axis_times(qd[i]));
         let a = ap.add(&g.axis_times(qdd[i])).add(&cross_axis(g, &v, qd[i]));
-        ws.xf[i] = x;
         ws.v[i] = v;
         ws.a[i] = a;
         ws.axes[i * n + i] = g.axis_times(T::splat(1.0));

@@ -16,11 +16,15 @@ pub(crate) enum Xfs<'a, T> {
 }
 
 impl<T: Real> Xfs<'_, T> {
+    /// Every joint's transform into `out`, the sines of all joints taken together
+    /// ([`Real::sin_cos_each`]).
     #[inline(always)]
-    pub fn get(&self, model: &Model, i: usize) -> JointXf<T> {
+    pub fn fill(&self, model: &Model, out: &mut [JointXf<T>]) {
         match self {
-            Xfs::At(q) => model.geometry[i].at(q[i]),
-            Xfs::Given(x) => x[i],
+            Xfs::At(q) => T::sin_cos_each(&q[..model.dof()], |i, s, c| {
+                out[i] = model.geometry[i].at_sin_cos(q[i], s, c);
+            }),
+            Xfs::Given(x) => out[..model.dof()].copy_from_slice(&x[..model.dof()]),
         }
     }
 }
@@ -72,9 +76,10 @@ pub(crate) fn rnea<T: Real>(
 ) {
     let n = model.dof();
     let a0 = gravity_motion::<T>(model, gravity);
+    xfs.fill(model, &mut ws.xf);
     for i in 0..n {
         let g = &model.geometry[i];
-        let x = xfs.get(model, i);
+        let x = ws.xf[i];
         let p = model.parents[i];
         let (mut v, mut a) = if p == BASE {
             (Mot::zero(), g.inv_motion(&x, &a0))
@@ -93,7 +98,6 @@ pub(crate) fn rnea<T: Real>(
         if qd.is_some() {
             f = f.add(&v.cross_force(&inertia_mul(inertia, &v)));
         }
-        ws.xf[i] = x;
         ws.v[i] = v;
         ws.a[i] = a;
         ws.f[i] = f;

@@ -49,11 +49,19 @@ impl JointGeom {
     pub fn at<T: Real>(&self, q: T) -> JointXf<T> {
         let (s, c) = match self.motion {
             JointMotion::Prismatic(_) => (q, T::zero()),
-            JointMotion::Axis { neg, .. } => {
-                let (s, c) = q.sin_cos();
-                (if neg { -s } else { s }, c)
-            }
-            JointMotion::General(_) => q.sin_cos(),
+            _ => q.sin_cos(),
+        };
+        self.at_sin_cos(q, s, c)
+    }
+
+    /// [`JointGeom::at`] with `(sin q, cos q)` given (ignored by a prismatic joint), so that a
+    /// caller can take the sines of several joints at once.
+    #[inline(always)]
+    pub fn at_sin_cos<T: Real>(&self, q: T, s: T, c: T) -> JointXf<T> {
+        let (s, c) = match self.motion {
+            JointMotion::Prismatic(_) => (q, T::zero()),
+            JointMotion::Axis { neg: true, .. } => (-s, c),
+            _ => (s, c),
         };
         let mut x = JointXf { s, c, r: None };
         if let PlaceRot::General(p) = &self.rot {
