@@ -167,8 +167,8 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, LoadError> {
         .disturbance
         .build(n, nominal, s.seed.wrapping_mul(2).wrapping_add(2))
         .map_err(from_control)?;
-    // The planned path the derived gains are checked along (1000 instants: on the
-    // committed arms' exciting trajectories, several per period of the highest harmonic).
+    // The planned path the derived gains are checked along: 1000 instants over the horizon
+    // (24 ms apart on the 24-s cycle, whose unstable stretch on the xArm7 lasted about 2 s).
     let path = sacm_core::sim::limits::sample_path(traj.as_mut(), s.duration, PATH_SAMPLES)
         .map_err(|e| field("trajectory", e.to_string(), "a followable trajectory"))?;
     let simulation = Simulation {

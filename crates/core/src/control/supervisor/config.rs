@@ -115,11 +115,11 @@ pub struct SupervisorConfig {
     /// Time constant of the reference estimate of [`DetectionSignal::ReferenceResidual`], s.
     pub reference_time: f64,
     /// Velocity reversals: a joint's row of [`DetectionSignal::ReferenceResidual`] is left
-    /// out while both its measured and its planned velocity are, or were within the last
-    /// `reversal_hold`, below `reversal_speed` (Coulomb friction's `sign(qd)` model does not
-    /// hold through a reversal, where the joint may stick; the filtered rows remember it for
-    /// a few filter time constants; a reversal the path does not plan is not masked).
-    /// `reversal_speed = 0`: every row always counts.
+    /// out for `reversal_hold` after its measured velocity was below `reversal_speed`, when its
+    /// planned velocity was also below it within `reversal_hold` of that sample (Coulomb
+    /// friction's `sign(qd)` model does not hold through a reversal, where the joint may
+    /// stick; the filtered rows remember it for a few filter time constants; a reversal the
+    /// path does not plan is not masked). `reversal_speed = 0`: every row always counts.
     pub reversal_speed: f64,
     pub reversal_hold: f64,
     pub detector: DetectorConfig,
