@@ -18,7 +18,11 @@ pub(super) fn pd_regulator(
     path: &str,
 ) -> Result<Pd, ControlError> {
     let n = own.dof();
-    let working = super::default_pd_gains(own, ctx.q0, ctx.path, ctx.period)?;
+    // The path only when a gain is derived (given gains are checked at q0, and `working`
+    // is then only the error's suggestion).
+    let derived = gains.kp.is_empty() || gains.kv.is_empty();
+    let along: &[Vec<f64>] = if derived { ctx.path } else { &[] };
+    let working = super::default_pd_gains(own, ctx.q0, along, ctx.period)?;
     if gains.kp.is_empty() {
         *gains.kp = working.0.clone();
     }

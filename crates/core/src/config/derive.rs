@@ -69,22 +69,30 @@ pub(super) fn inertias_and_gravity(
     Ok((locked, (0..n).map(|i| 1.0 / inv[(i, i)]).collect(), g))
 }
 
+/// `H(q)` and its Cholesky factor.
+fn mass_matrix_and_cholesky(
+    model: &Model,
+    q: &[f64],
+) -> Result<(DMatrix<f64>, nalgebra::Cholesky<f64, nalgebra::Dyn>), ControlError> {
+    let n = model.dof();
+    let mut h = DMatrix::zeros(n, n);
+    crba(model, &mut CrbaWs::new(model), q, &mut h)?;
+    let chol = h
+        .clone()
+        .cholesky()
+        .ok_or(ControlError::NotPositiveDefinite {
+            what: "the mass matrix at q0",
+        })?;
+    Ok((h, chol))
+}
+
 /// `H(q0)` and its inverse.
 fn mass_matrix_and_inverse(
     model: &Model,
     q0: &[f64],
 ) -> Result<(DMatrix<f64>, DMatrix<f64>), ControlError> {
-    let n = model.dof();
-    let mut h = DMatrix::zeros(n, n);
-    crba(model, &mut CrbaWs::new(model), q0, &mut h)?;
-    let inv = h
-        .clone()
-        .cholesky()
-        .ok_or(ControlError::NotPositiveDefinite {
-            what: "the mass matrix at q0",
-        })?
-        .inverse();
-    Ok((h, inv))
+    let (h, chol) = mass_matrix_and_cholesky(model, q0)?;
+    Ok((h, chol.inverse()))
 }
 
 /// The spectral radius of the coupled sampled loop `H qdd = -Kp e - Kv ed` (diagonal `kp`,
@@ -174,27 +182,22 @@ pub fn default_pd_gains(
 }
 
 /// `lambda_max(H^-1 K)` for `K = diag(k)`: the symmetric `L^-1 K L^-T`, `H = L L^T`.
-fn largest_rate(h: &DMatrix<f64>, k: &[f64]) -> Result<f64, ControlError> {
+fn largest_rate(chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>, k: &[f64]) -> f64 {
     let n = k.len();
-    let linv = h
-        .clone()
-        .cholesky()
-        .ok_or(ControlError::NotPositiveDefinite {
-            what: "the mass matrix along the path",
-        })?
+    let linv = chol
         .l()
         .solve_lower_triangular(&DMatrix::identity(n, n))
         .expect("a Cholesky factor is invertible");
     let s =
         &linv * DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(k)) * linv.transpose();
     if s.iter().any(|x| !x.is_finite()) {
-        return Ok(f64::INFINITY);
+        return f64::INFINITY;
     }
-    Ok(((&s + s.transpose()) * 0.5)
+    ((&s + s.transpose()) * 0.5)
         .symmetric_eigenvalues()
         .iter()
         .cloned()
-        .fold(0.0, f64::max))
+        .fold(0.0, f64::max)
 }
 
 /// The largest `lambda_max(H(q)^-1 diag(k))` over `q0` and `path`, for each gain set of `ks`.
@@ -206,9 +209,9 @@ pub(super) fn largest_rates<const K: usize>(
 ) -> Result<[f64; K], ControlError> {
     let mut out = [0.0f64; K];
     for q in std::iter::once(q0).chain(path.iter().map(|q| q.as_slice())) {
-        let (h, _) = mass_matrix_and_inverse(model, q)?;
+        let (_, chol) = mass_matrix_and_cholesky(model, q)?;
         for (o, k) in out.iter_mut().zip(ks) {
-            *o = (*o).max(largest_rate(&h, k)?);
+            *o = (*o).max(largest_rate(&chol, k));
         }
     }
     Ok(out)

@@ -61,9 +61,7 @@ pub fn all_terms(
             expected: n,
         });
     }
-    for i in 0..n {
-        ws.poses[i] = model.geometry[i].at(q[i]);
-    }
+    Xfs::At(q).fill(model, &mut ws.poses);
     let poses = Xfs::Given(&ws.poses);
     if let Some(m) = terms.mass_matrix {
         crba_poses(model, &mut ws.crba, poses, m)?;

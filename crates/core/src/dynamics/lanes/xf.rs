@@ -42,20 +42,11 @@ impl JointGeom {
         v.c_cross(&self.t)
     }
 
-    /// The joint's transform at `q`. A general placement rotation is composed with the
-    /// joint's rotation once here (`P J(q)`, 12 multiplications for a coordinate axis), so
-    /// that each later use costs one 3x3 product instead of two.
-    #[inline(always)]
-    pub fn at<T: Real>(&self, q: T) -> JointXf<T> {
-        let (s, c) = match self.motion {
-            JointMotion::Prismatic(_) => (q, T::zero()),
-            _ => q.sin_cos(),
-        };
-        self.at_sin_cos(q, s, c)
-    }
-
-    /// [`JointGeom::at`] with `(sin q, cos q)` given (ignored by a prismatic joint), so that a
-    /// caller can take the sines of several joints at once.
+    /// The joint's transform at `q`, given `(sin q, cos q)` (ignored by a prismatic joint;
+    /// [`crate::dynamics::lanes::rnea::Xfs::fill`] takes the sines of all joints at once). A
+    /// general placement rotation is composed with the joint's rotation once here (`P J(q)`,
+    /// 12 multiplications for a coordinate axis), so that each later use costs one 3x3
+    /// product instead of two.
     #[inline(always)]
     pub fn at_sin_cos<T: Real>(&self, q: T, s: T, c: T) -> JointXf<T> {
         let (s, c) = match self.motion {
